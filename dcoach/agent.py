@@ -1,0 +1,206 @@
+"""The Enhanced D-COACH agent: Algorithm 2 of Perez-Dattari et al. (ICRA 2019) and its ablations.
+
+Variant A: policy and autoencoder costs, the encoder frozen while the autoencoder reconstructs well
+(the full method). Variant B: both costs, never frozen. Variant C: the policy cost only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+
+from dcoach.buffer import CorrectionsBuffer
+from dcoach.errors import ConfigError
+from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor
+
+VARIANTS = ("A", "B", "C")
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
+
+    variant: str = "A"
+    """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only."""
+    error_magnitude: float = 0.3
+    """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
+    learning_rate: float = 1e-3
+    """Adam learning rate of every step (the reference's 3e-3 did not learn here; see README)."""
+    buffer_capacity: int = 1000
+    """K: the most (image, label) pairs the buffer keeps (paper: 1000)."""
+    buffer_min_size: int = 20
+    """k: batch updates start once the buffer holds this many pairs (paper: 20)."""
+    replay_interval: int = 10
+    """b: a batch update every this many steps, corrected or not (paper: 10)."""
+    batch_size: int = 8
+    """N: pairs sampled per batch update (paper: 8)."""
+    ae_threshold: float = 0.002
+    """epsilon: the encoder is frozen while the mean reconstruction error is below this (A only)."""
+    ae_window: int = 50
+    """Reconstruction errors averaged for the freezing decision (reference: 50)."""
+    ae_check_interval: int = 40
+    """Steps between freezing decisions (reference: 40)."""
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    """Sizes of the networks."""
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ConfigError(f"unknown variant {self.variant!r}; allowed: {', '.join(VARIANTS)}")
+        positive = {"error_magnitude": self.error_magnitude, "learning_rate": self.learning_rate,
+                    "buffer_capacity": self.buffer_capacity, "buffer_min_size": self.buffer_min_size,
+                    "replay_interval": self.replay_interval, "batch_size": self.batch_size,
+                    "ae_window": self.ae_window, "ae_check_interval": self.ae_check_interval}
+        for name, value in positive.items():
+            if not value > 0:
+                raise ConfigError(f"agent {name} must be > 0, got {value}")
+        if self.ae_threshold < 0:
+            raise ConfigError(f"agent ae_threshold must be >= 0, got {self.ae_threshold}")
+
+    @property
+    def uses_autoencoder(self) -> bool:
+        """Whether the autoencoder cost is trained (variants A and B)."""
+        return self.variant in ("A", "B")
+
+    @property
+    def freezes_encoder(self) -> bool:
+        """Whether the encoder may be frozen (variant A with epsilon > 0)."""
+        return self.variant == "A" and self.ae_threshold > 0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "AgentConfig":
+        values = dict(values)
+        values["network"] = NetworkConfig(**{k: tuple(v) for k, v in values["network"].items()})
+        return cls(**values)
+
+
+@dataclass
+class LearnStats:
+    """What one call of `DCoachAgent.learn` did."""
+
+    corrected: bool
+    """Whether h was non-zero, so a label was made and stored."""
+    label: np.ndarray | None
+    """The label y = clip(a + e h) (A,), or None without a correction."""
+    updates: int
+    """Optimiser steps taken."""
+
+
+class DCoachAgent:
+    """A D-COACH learner for image observations (H, W, C) uint8 and actions in [-1, 1]^A."""
+
+    def __init__(self, obs_shape: tuple[int, int, int], action_size: int,
+                 config: AgentConfig = AgentConfig(), seed: int = 0):
+        self.config = config
+        self.obs_shape = tuple(int(v) for v in obs_shape)
+        self.action_size = int(action_size)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.network = DCoachNetwork(self.obs_shape, self.action_size, config.network)
+        # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
+        self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
+        self.buffer = CorrectionsBuffer(config.buffer_capacity, self.obs_shape, self.action_size)
+        self.rng = np.random.default_rng(seed)
+        self.step = 0
+        self.encoder_frozen = False
+        self.ae_errors: deque[float] = deque(maxlen=config.ae_window)
+        self.updates = 0
+
+    # -- acting -------------------------------------------------------------------------------
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """The policy's action (A,) float32 in [-1, 1] for one image (H, W, C) uint8."""
+        return self.network.act(observation)
+
+    def reconstruct(self, observation: np.ndarray) -> np.ndarray:
+        """The autoencoder's reconstruction of one image, as uint8 (H, W, C)."""
+        with torch.no_grad():
+            image = self.network.reconstruct(images_to_tensor(observation[None]))[0]
+        return (image.permute(1, 2, 0).numpy() * 255.0 + 0.5).astype(np.uint8)
+
+    @property
+    def ae_error(self) -> float:
+        """Mean reconstruction error (MSE per pixel in [0, 1] units) of the recent batches, or NaN."""
+        return float(np.mean(self.ae_errors)) if self.ae_errors else math.nan
+
+    # -- learning (Algorithm 2) ---------------------------------------------------------------
+    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
+        """Learn from the teacher's correction `h` (A,) of `action`, taken on `observation`.
+
+        Call once per environment step, with h = 0 when the teacher gave no correction.
+        """
+        updates_before = self.updates
+        label = None
+        if np.any(h):
+            label = np.clip(action + self.config.error_magnitude * np.asarray(h, dtype=np.float32),
+                            -1.0, 1.0).astype(np.float32)
+            self._update(observation[None], label[None], with_autoencoder=False)
+            self._batch_update()
+            self.buffer.append(observation, label)
+        if self.step % self.config.replay_interval == 0:
+            self._batch_update()
+        self.step += 1
+        if self.config.freezes_encoder and self.step % self.config.ae_check_interval == 0:
+            self.encoder_frozen = (len(self.ae_errors) == self.ae_errors.maxlen
+                                   and self.ae_error < self.config.ae_threshold)
+        return LearnStats(corrected=label is not None, label=label, updates=self.updates - updates_before)
+
+    def _batch_update(self) -> None:
+        if len(self.buffer) < self.config.buffer_min_size:
+            return
+        images, labels = self.buffer.sample(self.config.batch_size, self.rng)
+        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder)
+
+    def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
+        """One Adam step of the policy cost (and the autoencoder cost) on images (B, H, W, C)."""
+        x = images_to_tensor(images)
+        train_encoder = not self.encoder_frozen
+        with torch.set_grad_enabled(train_encoder):
+            latent = self.network.encoder(x)
+        action = self.network.head(latent.flatten(1))
+        loss = nn.functional.mse_loss(action, torch.from_numpy(labels))
+        if with_autoencoder:
+            # Trained while unfrozen; when frozen the error is still measured for the decision.
+            with torch.set_grad_enabled(train_encoder):
+                ae_loss = nn.functional.mse_loss(self.network.decoder(latent), x)
+            self.ae_errors.append(float(ae_loss.detach()))
+            if train_encoder:
+                loss = loss + ae_loss
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.updates += 1
+
+    # -- state ----------------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Everything needed to continue learning exactly: weights, optimiser, buffer, counters, RNG."""
+        return {
+            "config": self.config.to_dict(),
+            "obs_shape": self.obs_shape,
+            "action_size": self.action_size,
+            "network": self.network.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            "step": self.step,
+            "updates": self.updates,
+            "encoder_frozen": self.encoder_frozen,
+            "ae_errors": list(self.ae_errors),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore a state saved by `state_dict` into an agent of the same shapes and config."""
+        self.network.load_state_dict(state["network"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.rng.bit_generator.state = state["rng"]
+        self.step = state["step"]
+        self.updates = state["updates"]
+        self.encoder_frozen = state["encoder_frozen"]
+        self.ae_errors = deque(state["ae_errors"], maxlen=self.config.ae_window)

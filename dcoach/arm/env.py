@@ -1,0 +1,168 @@
+"""The arm's gymnasium environment: image observations, Cartesian actions, the paper's cost.
+
+One environment serves every task: a task (an `ArmTask`) supplies the scene file, places and
+moves the objects, and knows the oracle's action. The env turns actions into end-effector
+targets, runs mink IK, steps the backend and renders the overhead camera.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from dcoach.arm.cost import image_distance_cost
+from dcoach.arm.ik import ArmIK, IKConfig
+from dcoach.arm.model import ArmScene, load_scene
+from dcoach.arm.sim import SimBackend
+from dcoach.arm.workspace import Workspace
+from dcoach.errors import ActionError, ConfigError
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Settings shared by every arm task."""
+
+    obs_height: int = 64
+    """Height of the policy's image [px]."""
+    obs_width: int = 64
+    """Width of the policy's image [px]."""
+    control_hz: float = field(default=10.0, metadata={"flag": "--hz"})
+    """Control rate [Hz]: one action per 1 / control_hz seconds of simulated time."""
+    episode_seconds: float = 30.0
+    """Episode length in simulated time [s]."""
+    ik: IKConfig = field(default_factory=IKConfig)
+    """The differential IK's settings."""
+
+    def __post_init__(self) -> None:
+        if self.obs_height < 8 or self.obs_width < 8:
+            raise ConfigError(f"observation size must be at least 8x8 px, got {self.obs_height}x{self.obs_width}")
+        if not (math.isfinite(self.control_hz) and self.control_hz > 0):
+            raise ConfigError(f"control_hz must be a positive number of Hz, got {self.control_hz}")
+        if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
+            raise ConfigError(f"episode_seconds must be a positive number of seconds, got {self.episode_seconds}")
+
+    @property
+    def period(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.control_hz
+
+    @property
+    def episode_steps(self) -> int:
+        """Control steps per episode."""
+        return max(1, round(self.episode_seconds * self.control_hz))
+
+
+class ArmTask(Protocol):
+    """What a task adds to the arm: its scene, its objects' behaviour and its oracle."""
+
+    name: str
+    """Short name, e.g. 'reacher' (checkpoints and summaries carry it)."""
+    scene_file: str
+    """MJCF scene in assets/ with a mount frame, the overhead camera and a body named 'object'."""
+    ee_height: float
+    """World z of the end-effector target above the table [m]."""
+
+    def reset(self, sim: SimBackend, workspace: Workspace, rng: np.random.Generator) -> None:
+        """Place the objects for a new episode."""
+
+    def before_physics(self, sim: SimBackend, period: float) -> None:
+        """Move scripted objects over the coming control period [s]."""
+
+    def teacher_target(self, sim: SimBackend) -> np.ndarray:
+        """Where the oracle wants the end effector, world x, y (2,) [m]."""
+
+    def terminated(self, sim: SimBackend) -> bool:
+        """Whether the episode ended by the task's own rule (not by time)."""
+
+    def info(self, sim: SimBackend) -> dict[str, Any]:
+        """Task-specific entries for the step's info."""
+
+
+OBJECT_BODY = "object"
+
+
+class ArmEnv(gym.Env):
+    """A 3-DoF arm seen from above, taught through normalised end-effector targets.
+
+    Observation: the overhead image, uint8 (obs_height, obs_width, 3).
+    Action: Box(-1, 1, (2,)), the end-effector target in image axes (+x right, +y up), mapped onto
+    the workspace; values outside [-1, 1] are clipped, NaN or infinite values raise ActionError.
+    Reward: minus the cost. info: cost, teacher_action (2,), ee_px and object_px (2,) [full-frame px].
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, task: ArmTask, config: EnvConfig = EnvConfig(), render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.task = task
+        self.config = config
+        self.render_mode = render_mode
+        self.scene: ArmScene = load_scene(task.scene_file)
+        self.sim = SimBackend(self.scene)
+        self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
+        self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
+        self.observation_space = gym.spaces.Box(0, 255, (config.obs_height, config.obs_width, 3), np.uint8)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.steps = 0
+
+    @property
+    def home_action(self) -> np.ndarray:
+        """The action (2,) whose target is where the end effector is at the home keyframe."""
+        self.ik.reset(self.scene.home_q)
+        home = self.scene.arm_to_world(self.ik.ee_position())
+        return self.workspace.point_to_action(home)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self.sim.reset(self.scene.home_q)
+        self.ik.reset(self.sim.joint_positions())
+        self.task.reset(self.sim, self.workspace, self.np_random)
+        self.steps = 0
+        return self._observation(), self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (2,):
+            raise ActionError(f"action must have shape (2,) (x, y in [-1, 1]), got shape {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ActionError(f"action must be finite numbers in [-1, 1], got {action.tolist()}")
+        target = self.workspace.action_to_point(np.clip(action, -1.0, 1.0))
+        q_target = self.ik.solve(self.scene.world_to_arm(target), self.config.period)
+        self.sim.command(q_target)
+        self.task.before_physics(self.sim, self.config.period)
+        self.sim.advance(self.config.period)
+        self.steps += 1
+        info = self._info()
+        terminated = bool(self.task.terminated(self.sim))
+        truncated = self.steps >= self.config.episode_steps
+        return self._observation(), -info["cost"], terminated, truncated, info
+
+    def _observation(self) -> np.ndarray:
+        return self.sim.observation(self.config.obs_height, self.config.obs_width)
+
+    def _info(self) -> dict[str, Any]:
+        camera = self.sim.camera
+        ee_px = camera.project(self.sim.ee_position())
+        object_px = camera.project(self.sim.body_position(OBJECT_BODY))
+        info = {
+            "cost": image_distance_cost(ee_px, object_px, camera.width, camera.height),
+            "teacher_action": self.workspace.point_to_action(self.task.teacher_target(self.sim)),
+            "ee_px": ee_px,
+            "object_px": object_px,
+        }
+        info.update(self.task.info(self.sim))
+        return info
+
+    def render(self) -> np.ndarray | None:
+        """The overhead camera's full frame (480, 640, 3) uint8 with render_mode 'rgb_array'."""
+        if self.render_mode != "rgb_array":
+            return None
+        return self.sim.full_frame()
+
+    def close(self) -> None:
+        self.sim.close()

@@ -1,0 +1,82 @@
+"""The arm's MJCF model and the scenes composed from it with MjSpec.
+
+The arm is defined once in assets/arm3dof.xml; a scene file (table, objects, the overhead camera
+and a frame named "arm_mount") gets the arm attached at that frame, its names prefixed "arm/".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from dcoach.errors import ConfigError
+
+ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
+"""Where the MJCF files live (the repository's assets/ folder)."""
+ARM_FILE = ASSETS_DIR / "arm3dof.xml"
+ARM_PREFIX = "arm/"
+"""Prefix of the arm's element names inside a scene."""
+JOINT_NAMES = ("base_yaw", "shoulder", "elbow")
+"""The arm's joints (and their position actuators), base to tip."""
+EE_SITE = "ee"
+"""The end-effector site, at the centre of the tip's marker sphere."""
+MOUNT_FRAME = "arm_mount"
+CAMERA_NAME = "overhead"
+WORKSPACE_GEOM = "workspace"
+"""A flat box geom on the table whose extent defines the reachable workspace."""
+
+
+@dataclass(frozen=True)
+class ArmScene:
+    """A compiled scene with the arm attached, plus the arm alone for IK."""
+
+    model: mujoco.MjModel
+    """The whole scene; the arm's names carry ARM_PREFIX."""
+    arm_model: mujoco.MjModel
+    """The arm on its own, base at its origin: what IK works in."""
+    mount_position: np.ndarray
+    """(3,) the arm base's origin in the world frame [m]."""
+    mount_rotation: np.ndarray
+    """(3, 3) the arm base's orientation in the world frame (columns: base axes)."""
+    home_q: np.ndarray
+    """(3,) joint angles of the arm's `home` keyframe [rad]."""
+
+    def world_to_arm(self, point: np.ndarray) -> np.ndarray:
+        """A world point (3,) [m] expressed in the arm base's frame."""
+        return self.mount_rotation.T @ (np.asarray(point, dtype=np.float64) - self.mount_position)
+
+    def arm_to_world(self, point: np.ndarray) -> np.ndarray:
+        """A point (3,) in the arm base's frame expressed in the world frame [m]."""
+        return self.mount_rotation @ np.asarray(point, dtype=np.float64) + self.mount_position
+
+
+def load_arm_model() -> mujoco.MjModel:
+    """The arm alone, compiled from assets/arm3dof.xml."""
+    return mujoco.MjModel.from_xml_path(str(ARM_FILE))
+
+
+def load_scene(scene_file: str | Path) -> ArmScene:
+    """Compile `scene_file` (a path, or a name in assets/) with the arm attached at its mount frame."""
+    path = Path(scene_file)
+    if not path.is_absolute() and not path.exists():
+        path = ASSETS_DIR / path
+    if not path.is_file():
+        raise ConfigError(f"scene file {scene_file} not found (looked in {ASSETS_DIR})")
+    scene_spec = mujoco.MjSpec.from_file(str(path))
+    arm_spec = mujoco.MjSpec.from_file(str(ARM_FILE))
+    mount = scene_spec.frame(MOUNT_FRAME)
+    if mount is None:
+        raise ConfigError(f"scene {path.name} has no frame named {MOUNT_FRAME!r} to attach the arm to")
+    scene_spec.attach(arm_spec, prefix=ARM_PREFIX, frame=mount)
+    model = scene_spec.compile()
+
+    arm_model = load_arm_model()
+    home_q = arm_model.key("home").qpos.copy()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    base = data.body(ARM_PREFIX + "base")
+    return ArmScene(model=model, arm_model=arm_model, mount_position=base.xpos.copy(),
+                    mount_rotation=base.xmat.reshape(3, 3).copy(), home_q=home_q)

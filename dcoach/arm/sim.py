@@ -1,0 +1,114 @@
+"""The MuJoCo simulation backend: joint readings, joint targets and camera frames of a scene."""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from dcoach.arm.camera import PinholeCamera
+from dcoach.arm.image import resize_area
+from dcoach.arm.model import ARM_PREFIX, CAMERA_NAME, EE_SITE, JOINT_NAMES, ArmScene
+
+FULL_FRAME = (480, 640)
+"""(height, width) of the overhead camera's full frame [px]."""
+SUPERSAMPLING = 2
+"""Observations are rendered at this multiple of their size, then area-averaged (anti-aliasing)."""
+OBSERVATION_TESSELLATION = (12, 6)
+"""(slices, stacks) of round geoms in observation renders: MuJoCo's default (28, 16) costs twice
+the CPU render time and makes no visible difference at 128 px."""
+
+
+class SimBackend:
+    """The arm and its scene simulated in MuJoCo, seen through the overhead camera."""
+
+    def __init__(self, scene: ArmScene):
+        self.scene = scene
+        self.model = scene.model
+        self.data = mujoco.MjData(self.model)
+        self.qpos_index = np.array([self.model.joint(ARM_PREFIX + n).qposadr[0] for n in JOINT_NAMES])
+        self.actuator_index = np.array([self.model.actuator(ARM_PREFIX + n).id for n in JOINT_NAMES])
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        mujoco.mj_forward(self.model, self.data)
+        self.camera = PinholeCamera.from_model(self.model, self.data, CAMERA_NAME,
+                                               width=FULL_FRAME[1], height=FULL_FRAME[0])
+
+    # -- the arm ----------------------------------------------------------------------------------
+    def reset(self, q: np.ndarray) -> None:
+        """Put the scene at its initial state with the arm at rest at joint angles q (3,) [rad]."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self.qpos_index] = q
+        self.data.ctrl[self.actuator_index] = q
+        mujoco.mj_forward(self.model, self.data)
+
+    def forward(self) -> None:
+        """Recompute positions after the state was set by hand (e.g. a moved mocap body)."""
+        mujoco.mj_forward(self.model, self.data)
+
+    def joint_positions(self) -> np.ndarray:
+        """Measured joint angles (3,) [rad]."""
+        return self.data.qpos[self.qpos_index].copy()
+
+    def command(self, q: np.ndarray) -> None:
+        """Set the joint targets (3,) [rad] of the position actuators."""
+        self.data.ctrl[self.actuator_index] = q
+
+    def advance(self, duration: float) -> None:
+        """Simulate `duration` seconds (a whole number of physics steps)."""
+        steps = max(1, round(duration / self.model.opt.timestep))
+        mujoco.mj_step(self.model, self.data, nstep=steps)
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset [s]."""
+        return float(self.data.time)
+
+    def ee_position(self) -> np.ndarray:
+        """The end-effector site in the world (3,) [m]."""
+        return self.data.site(ARM_PREFIX + EE_SITE).xpos.copy()
+
+    def body_position(self, name: str) -> np.ndarray:
+        """A scene body's origin in the world (3,) [m]."""
+        return self.data.body(name).xpos.copy()
+
+    # -- the camera -------------------------------------------------------------------------------
+    def _renderer(self, height: int, width: int, coarse: bool) -> mujoco.Renderer:
+        key = (height, width, coarse)
+        if key not in self._renderers:
+            # A copy of the model whose offscreen buffer is just this size renders faster; the
+            # copy only serves the visual settings, the state comes from self.data each time.
+            model = copy.copy(self.model)
+            model.vis.global_.offwidth, model.vis.global_.offheight = width, height
+            if coarse:
+                model.vis.quality.numslices, model.vis.quality.numstacks = OBSERVATION_TESSELLATION
+            self._renderers[key] = mujoco.Renderer(model, height=height, width=width)
+        return self._renderers[key]
+
+    def render(self, height: int, width: int, coarse: bool = False) -> np.ndarray:
+        """The overhead camera's image at height x width, uint8 (height, width, 3).
+
+        coarse: draw round geoms with fewer triangles (OBSERVATION_TESSELLATION), for speed.
+        """
+        renderer = self._renderer(height, width, coarse)
+        renderer.update_scene(self.data, camera=CAMERA_NAME)
+        return renderer.render()
+
+    def full_frame(self) -> np.ndarray:
+        """The overhead camera's full frame, uint8 (480, 640, 3)."""
+        return self.render(*FULL_FRAME)
+
+    def observation(self, height: int, width: int) -> np.ndarray:
+        """The policy's view: the camera's whole field at (height, width, 3), uint8.
+
+        The camera is defined by its intrinsics, so a render at any size shows the full frame's
+        field. Rendered at SUPERSAMPLING x the size and area-averaged: close to downsampling the
+        full frame, for a fraction of its render time.
+        """
+        frame = self.render(SUPERSAMPLING * height, SUPERSAMPLING * width, coarse=True)
+        return resize_area(frame, height, width)
+
+    def close(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()

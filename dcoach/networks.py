@@ -1,0 +1,124 @@
+"""The networks of Enhanced D-COACH: a convolutional encoder shared by the policy head and a decoder.
+
+Architecture of the authors' reference implementation: three 3x3 convolutions of stride 2 with
+16, 8 and 4 filters (a 64x64 image becomes 8x8x4 = 256 latent values), a decoder mirroring them
+with transposed convolutions and a sigmoid output, and a head of two 300-unit tanh layers with a
+tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from dcoach.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Sizes of the D-COACH networks."""
+
+    conv_filters: tuple[int, ...] = (16, 8, 4)
+    """Filters of each stride-2 3x3 convolution of the encoder."""
+    hidden_units: tuple[int, ...] = (300, 300)
+    """Units of each tanh layer of the policy head."""
+
+
+def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """uint8 images (B, H, W, C) in [0, 255] -> float tensor (B, C, H, W) in [0, 1]."""
+    tensor = torch.as_tensor(images)
+    return tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0)
+
+
+class Encoder(nn.Module):
+    """Stride-2 convolutions: (B, C, H, W) -> latent (B, F, H / 2^n, W / 2^n) in [0, 1]."""
+
+    def __init__(self, channels: int, filters: Sequence[int]):
+        super().__init__()
+        layers: list[nn.Module] = []
+        previous = channels
+        for index, count in enumerate(filters):
+            layers.append(nn.Conv2d(previous, count, kernel_size=3, stride=2, padding=1))
+            # The latent is a sigmoid so that it shares the decoder's [0, 1] range.
+            layers.append(nn.Sigmoid() if index == len(filters) - 1 else nn.ReLU())
+            previous = count
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.layers(x)
+
+
+class Decoder(nn.Module):
+    """Transposed convolutions mirroring the encoder: latent -> image (B, C, H, W) in [0, 1]."""
+
+    def __init__(self, channels: int, filters: Sequence[int]):
+        super().__init__()
+        layers: list[nn.Module] = []
+        sizes = list(reversed(filters)) + [channels]
+        for index in range(len(filters)):
+            layers.append(
+                nn.ConvTranspose2d(sizes[index], sizes[index + 1], kernel_size=3, stride=2,
+                                   padding=1, output_padding=1)
+            )
+            layers.append(nn.Sigmoid() if index == len(filters) - 1 else nn.ReLU())
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        return self.layers(z)
+
+
+class PolicyHead(nn.Module):
+    """Fully connected tanh layers: flattened latent (B, D) -> action (B, A) in [-1, 1]."""
+
+    def __init__(self, latent_size: int, action_size: int, hidden: Sequence[int]):
+        super().__init__()
+        layers: list[nn.Module] = []
+        previous = latent_size
+        for units in hidden:
+            layers += [nn.Linear(previous, units), nn.Tanh()]
+            previous = units
+        layers += [nn.Linear(previous, action_size), nn.Tanh()]
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, latent: torch.Tensor) -> torch.Tensor:
+        return self.layers(latent)
+
+
+class DCoachNetwork(nn.Module):
+    """Encoder, decoder and policy head for images of shape (H, W, C) and actions of size A."""
+
+    def __init__(self, obs_shape: tuple[int, int, int], action_size: int,
+                 config: NetworkConfig = NetworkConfig()):
+        super().__init__()
+        height, width, channels = obs_shape
+        factor = 2 ** len(config.conv_filters)
+        if height % factor or width % factor:
+            raise ConfigError(
+                f"image size {height}x{width} must be divisible by {factor} "
+                f"(one halving per convolution of {config.conv_filters}); 64x64 is the default")
+        self.obs_shape = tuple(obs_shape)
+        self.action_size = action_size
+        self.config = config
+        self.encoder = Encoder(channels, config.conv_filters)
+        self.decoder = Decoder(channels, config.conv_filters)
+        with torch.no_grad():
+            latent = self.encoder(torch.zeros(1, channels, height, width))
+        self.latent_size = int(latent.numel())
+        self.head = PolicyHead(self.latent_size, action_size, config.hidden_units)
+
+    def policy(self, x: torch.Tensor) -> torch.Tensor:
+        """Images (B, C, H, W) in [0, 1] -> actions (B, A) in [-1, 1]."""
+        return self.head(self.encoder(x).flatten(1))
+
+    def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
+        """Images (B, C, H, W) in [0, 1] -> reconstructions of the same shape."""
+        return self.decoder(self.encoder(x))
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """The action (A,) float32 in [-1, 1] for one uint8 image (H, W, C)."""
+        with torch.no_grad():
+            return self.policy(images_to_tensor(observation[None]))[0].numpy()

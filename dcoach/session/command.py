@@ -1,0 +1,136 @@
+"""The teaching command shared by every task: parse options, teach, report, write outputs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
+from dcoach.checkpoint import save_policy
+from dcoach.errors import DCoachError
+from dcoach.session.cli_config import add_config_options, config_from_args
+from dcoach.session.config import SessionConfig
+from dcoach.session.loop import SessionRecord, SessionResult, replay_cost, run_session
+from dcoach.session.outputs import POLICY_FILE, write_costs, write_summary
+from dcoach.teachers import SimulatedTeacher, TeacherConfig
+
+TEACHERS = ("sim",)
+"""Teachers available from the command line."""
+
+
+def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=f"python -m tasks.{task_name}",
+        description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.")
+    parser.add_argument("--teacher", required=True, choices=TEACHERS,
+                        help="who corrects the policy: sim = the simulated teacher")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="write summary.json, costs.csv and policy.pt to this folder")
+    add_config_options(parser, SessionConfig, "session")
+    add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
+    add_config_options(parser, TeacherConfig, "simulated teacher")
+    add_config_options(parser, env_config_cls, "environment")
+    add_config_options(parser, task_config_cls, task_name)
+    return parser
+
+
+def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
+    def report(sim_seconds: float, record: SessionRecord, agent: DCoachAgent, wall_seconds: float) -> None:
+        recent = record.cost[-600:]
+        frozen = "frozen" if agent.encoder_frozen else "training"
+        ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
+        print(f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min"
+              f"  cost {np.mean(recent):.4f}  corrections {int(np.sum(record.corrected)):5d}"
+              f"{ae}  encoder {frozen}  realtime x{sim_seconds / max(wall_seconds, 1e-9):.1f}",
+              flush=True)
+    return report
+
+
+def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, control_hz: float,
+              result: SessionResult, teacher_cost: float, home_cost: float) -> dict[str, Any]:
+    """The figures of a finished session, as written to summary.json."""
+    window = result.record.window(session.final_seconds)
+    step_ms = 1e3 * np.asarray(result.record.step_seconds)
+    return {
+        "task": task_name,
+        "variant": agent.config.variant,
+        "seed": session.seed,
+        "minutes": session.minutes,
+        "hz": control_hz,
+        "steps": result.steps,
+        "corrections": result.corrections,
+        "final_cost": float(np.mean(np.asarray(result.record.cost)[window])),
+        "teacher_cost": teacher_cost,
+        "home_cost": home_cost,
+        "wall_s": result.wall_seconds,
+        "realtime_factor": result.realtime_factor,
+        "step_ms_p50": float(np.percentile(step_ms, 50)),
+        "step_ms_p99": float(np.percentile(step_ms, 99)),
+        "ae_error": None if np.isnan(agent.ae_error) else agent.ae_error,
+        "encoder_frozen": agent.encoder_frozen,
+        "agent_config": agent.config.to_dict(),
+    }
+
+
+def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
+                         task_config_cls: type, argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """Parse `argv`, teach a policy on the task, print progress and a summary, write --out files.
+
+    Bad options exit with status 2 and a message naming what is allowed.
+    """
+    parser = build_parser(task_name, env_config_cls, task_config_cls)
+    args = parser.parse_args(argv)
+    try:
+        session = config_from_args(SessionConfig, args)
+        agent_config = config_from_args(AgentConfig, args)
+        teacher_config = config_from_args(TeacherConfig, args)
+        env_config = config_from_args(env_config_cls, args)
+        task_config = config_from_args(task_config_cls, args)
+    except DCoachError as error:
+        parser.error(str(error))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+
+    torch.set_num_threads(session.torch_threads)
+    env = make_env(config=env_config, task=task_config)
+    rng = np.random.default_rng(session.seed)
+    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], agent_config,
+                        seed=int(rng.integers(2**31)))
+    teacher = SimulatedTeacher(teacher_config, np.random.default_rng(rng.integers(2**31)))
+    result = run_session(env, agent, teacher, session,
+                         _progress_printer(task_name, agent_config.variant, session.seed, session.minutes))
+
+    window = result.record.window(session.final_seconds)
+    teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])
+    home = env.unwrapped.home_action
+    home_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: home)
+    summary = summarise(task_name, agent, session, env_config.control_hz, result, teacher_cost, home_cost)
+    env.close()
+
+    print(f"[{task_name} {agent_config.variant} seed {session.seed}] done: final cost {summary['final_cost']:.4f}"
+          f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
+          f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
+    if args.out is not None:
+        write_summary(args.out, summary)
+        write_costs(args.out, result.record)
+        save_policy(args.out / POLICY_FILE, agent.network, task_name,
+                    metadata={"variant": agent_config.variant, "seed": session.seed})
+        print(f"wrote {args.out / 'summary.json'}, {args.out / 'costs.csv'}, {args.out / POLICY_FILE}")
+    return summary
+
+
+def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Callable[[], None]:
+    """A `main()` for a task module."""
+    def main(argv: Sequence[str] | None = None) -> None:
+        try:
+            run_teaching_command(task_name, make_env, env_config_cls, task_config_cls, argv)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            raise SystemExit(130)
+    return main

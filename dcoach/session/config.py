@@ -1,0 +1,37 @@
+"""Settings of a teaching session."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from dcoach.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """How long a session runs and how it reports."""
+
+    minutes: float = 10.0
+    """Teacher time: simulated minutes of interaction."""
+    seed: int = 0
+    """Seed of everything random in the session (episodes, network, buffer sampling, teacher)."""
+    progress_seconds: float = 60.0
+    """Simulated seconds between progress lines."""
+    final_seconds: float = 60.0
+    """The final cost is the mean cost over this last stretch of simulated time [s]."""
+    torch_threads: int = 1
+    """CPU threads for PyTorch (1 is fastest for these small networks on 2 cores)."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.minutes) and self.minutes > 0):
+            raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
+        if self.progress_seconds <= 0 or self.final_seconds <= 0:
+            raise ConfigError("progress_seconds and final_seconds must be > 0")
+        if self.torch_threads < 1:
+            raise ConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
+
+    @property
+    def seconds(self) -> float:
+        """Teacher time in simulated seconds."""
+        return 60.0 * self.minutes

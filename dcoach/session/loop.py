@@ -1,0 +1,131 @@
+"""The interactive loop of Algorithm 2: observe, act, get the teacher's correction, learn."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from dcoach.agent import DCoachAgent
+from dcoach.session.config import SessionConfig
+
+
+class Teacher(Protocol):
+    """Anything that corrects actions: returns h in {-1, 0, 1}^A for the agent's action."""
+
+    def feedback(self, agent_action: np.ndarray, teacher_action: np.ndarray, step: int) -> np.ndarray: ...
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    """The reset seed of episode number `episode` of a session seeded `seed`."""
+    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+
+
+@dataclass
+class SessionRecord:
+    """What happened at every step of a session; arrays of one entry per step."""
+
+    time: list[float] = field(default_factory=list)
+    """Simulated session time at the end of the step [s]."""
+    cost: list[float] = field(default_factory=list)
+    """The step's cost (normalised image distance)."""
+    corrected: list[bool] = field(default_factory=list)
+    """Whether the teacher corrected the step's action."""
+    episode: list[int] = field(default_factory=list)
+    """Episode number."""
+    episode_step: list[int] = field(default_factory=list)
+    """Step number within its episode (1 for the first step)."""
+    step_seconds: list[float] = field(default_factory=list)
+    """Wall time of the step: act, env step, feedback and learning [s]."""
+
+    def window(self, seconds: float) -> np.ndarray:
+        """Indices of the steps in the last `seconds` of simulated time."""
+        times = np.asarray(self.time)
+        return np.flatnonzero(times > times[-1] - seconds)
+
+
+@dataclass
+class SessionResult:
+    record: SessionRecord
+    wall_seconds: float
+    """Wall time of the whole loop [s]."""
+
+    @property
+    def steps(self) -> int:
+        return len(self.record.time)
+
+    @property
+    def corrections(self) -> int:
+        return int(np.sum(self.record.corrected))
+
+    @property
+    def simulated_seconds(self) -> float:
+        return self.record.time[-1] if self.record.time else 0.0
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall second."""
+        return self.simulated_seconds / self.wall_seconds if self.wall_seconds > 0 else float("inf")
+
+
+ProgressCallback = Callable[[float, SessionRecord, DCoachAgent, float], None]
+"""Called with (simulated time [s], record so far, agent, wall seconds so far)."""
+
+
+def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: SessionConfig,
+                on_progress: ProgressCallback | None = None) -> SessionResult:
+    """Teach `agent` on `env` with `teacher` for config.minutes of simulated time.
+
+    Episodes are reset with seeds from `episode_seed(config.seed, n)`. `env` must report the
+    oracle's action as info['teacher_action'] and the step's cost as info['cost'].
+    """
+    period = 1.0 / env.unwrapped.config.control_hz
+    total_steps = max(1, round(config.seconds / period))
+    progress_steps = max(1, round(config.progress_seconds / period))
+    record = SessionRecord()
+    episode, episode_step = 0, 0
+    observation, info = env.reset(seed=episode_seed(config.seed, episode))
+    start = time.perf_counter()
+    for step in range(total_steps):
+        step_start = time.perf_counter()
+        action = agent.act(observation)
+        h = teacher.feedback(action, info["teacher_action"], agent.step)
+        next_observation, _, terminated, truncated, next_info = env.step(action)
+        stats = agent.learn(observation, action, h)
+        episode_step += 1
+        record.time.append((step + 1) * period)
+        record.cost.append(float(next_info["cost"]))
+        record.corrected.append(stats.corrected)
+        record.episode.append(episode)
+        record.episode_step.append(episode_step)
+        observation, info = next_observation, next_info
+        if terminated or truncated:
+            episode, episode_step = episode + 1, 0
+            observation, info = env.reset(seed=episode_seed(config.seed, episode))
+        record.step_seconds.append(time.perf_counter() - step_start)
+        if on_progress is not None and ((step + 1) % progress_steps == 0 or step + 1 == total_steps):
+            on_progress(record.time[-1], record, agent, time.perf_counter() - start)
+    return SessionResult(record=record, wall_seconds=time.perf_counter() - start)
+
+
+def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,
+                policy: Callable[[np.ndarray, dict], np.ndarray]) -> float:
+    """Mean cost of `policy(observation, info) -> action` over the same seeded episodes and steps
+    as the session steps `indices`: a paired reference for the session's costs there."""
+    wanted: dict[int, set[int]] = {}
+    for index in indices:
+        wanted.setdefault(record.episode[index], set()).add(record.episode_step[index])
+    costs = []
+    for episode, steps in sorted(wanted.items()):
+        observation, info = env.reset(seed=episode_seed(seed, episode))
+        for step in range(1, max(steps) + 1):
+            observation, _, terminated, truncated, info = env.step(policy(observation, info))
+            if step in steps:
+                costs.append(info["cost"])
+            if terminated or truncated:
+                break
+    return float(np.mean(costs))
