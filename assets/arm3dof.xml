@@ -40,10 +40,13 @@
             <inertial pos="0 0 0.08" mass="0.06" diaginertia="1.5e-4 1.5e-4 8e-6"/>
             <joint name="elbow" axis="0 1 0" range="-2.6 2.6"/>
             <geom name="elbow_visual" class="visual" type="cylinder" size="0.016 0.018" quat="0.7071068 0.7071068 0 0" material="servo_black"/>
-            <geom name="forearm_visual" class="visual" type="capsule" fromto="0 0 0 0 0 0.17" size="0.009" material="link_grey"/>
+            <!-- The link ends short of the marker, joined to it by a thin tip, so that the camera
+                 sees almost the whole marker sphere. -->
+            <geom name="forearm_visual" class="visual" type="capsule" fromto="0 0 0 0 0 0.13" size="0.007" material="link_grey"/>
+            <geom name="tip_visual" class="visual" type="cylinder" fromto="0 0 0.13 0 0 0.165" size="0.0025" material="link_grey"/>
             <geom name="forearm_collision" class="collision" type="capsule" fromto="0 0 0 0 0 0.155" size="0.009"/>
             <geom name="tip_collision" class="collision" type="sphere" size="0.012" pos="0 0 0.17"/>
-            <geom name="ee_marker" class="visual" type="sphere" size="0.012" pos="0 0 0.17" material="marker_blue"/>
+            <geom name="ee_marker" class="visual" type="sphere" size="0.015" pos="0 0 0.17" material="marker_blue"/>
             <site name="ee" pos="0 0 0.17" size="0.004" rgba="1 1 1 1"/>
           </body>
         </body>

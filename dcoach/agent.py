@@ -6,6 +6,7 @@ Variant A: policy and autoencoder costs, the encoder frozen while the autoencode
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 from dataclasses import asdict, dataclass, field
@@ -179,8 +180,12 @@ class DCoachAgent:
 
     # -- state ----------------------------------------------------------------------------------
     def state_dict(self) -> dict:
-        """Everything needed to continue learning exactly: weights, optimiser, buffer, counters, RNG."""
-        return {
+        """Everything needed to continue learning exactly: weights, optimiser, buffer, counters, RNG.
+
+        A deep copy: the optimiser's state_dict shares its live tensors, which would otherwise keep
+        changing (and be shared with any agent that loads them).
+        """
+        return copy.deepcopy({
             "config": self.config.to_dict(),
             "obs_shape": self.obs_shape,
             "action_size": self.action_size,
@@ -192,7 +197,7 @@ class DCoachAgent:
             "updates": self.updates,
             "encoder_frozen": self.encoder_frozen,
             "ae_errors": list(self.ae_errors),
-        }
+        })
 
     def load_state_dict(self, state: dict) -> None:
         """Restore a state saved by `state_dict` into an agent of the same shapes and config."""

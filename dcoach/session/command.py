@@ -103,8 +103,9 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
     agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], agent_config,
                         seed=int(rng.integers(2**31)))
     teacher = SimulatedTeacher(teacher_config, np.random.default_rng(rng.integers(2**31)))
-    result = run_session(env, agent, teacher, session,
-                         _progress_printer(task_name, agent_config.variant, session.seed, session.minutes))
+    progress = None if session.quiet else _progress_printer(task_name, agent_config.variant, session.seed,
+                                                             session.minutes)
+    result = run_session(env, agent, teacher, session, progress)
 
     window = result.record.window(session.final_seconds)
     teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])

@@ -22,6 +22,8 @@ class SessionConfig:
     """The final cost is the mean cost over this last stretch of simulated time [s]."""
     torch_threads: int = 1
     """CPU threads for PyTorch (1 is fastest for these small networks on 2 cores)."""
+    quiet: bool = False
+    """Print only the final summary line, no progress lines."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.minutes) and self.minutes > 0):

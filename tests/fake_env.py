@@ -1,0 +1,48 @@
+"""A tiny image environment with no MuJoCo, for learner tests: find the bright square."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+
+class SquareEnv(gym.Env):
+    """32x32x3 images of a white 6x6 square on grey at a random place; the oracle's action is
+    the square's centre in [-1, 1]^2 (x right, y up). A new random place every step."""
+
+    SIZE = 32
+    SQUARE = 6
+
+    def __init__(self):
+        self.observation_space = gym.spaces.Box(0, 255, (self.SIZE, self.SIZE, 3), np.uint8)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.corner = np.zeros(2, dtype=int)
+
+    def _observation(self) -> np.ndarray:
+        image = np.full((self.SIZE, self.SIZE, 3), 60, dtype=np.uint8)
+        row, col = self.corner
+        image[row:row + self.SQUARE, col:col + self.SQUARE] = 255
+        return image
+
+    def _teacher_action(self) -> np.ndarray:
+        span = self.SIZE - self.SQUARE
+        x = self.corner[1] / span * 2 - 1
+        y = 1 - self.corner[0] / span * 2
+        return np.array([x, y], dtype=np.float32)
+
+    def _info(self, action=None) -> dict:
+        teacher = self._teacher_action()
+        cost = 0.0 if action is None else float(np.linalg.norm(np.asarray(action) - teacher))
+        return {"teacher_action": teacher, "cost": cost}
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.corner = self.np_random.integers(0, self.SIZE - self.SQUARE + 1, size=2)
+        return self._observation(), self._info()
+
+    def step(self, action):
+        info = self._info(action)
+        self.corner = self.np_random.integers(0, self.SIZE - self.SQUARE + 1, size=2)
+        next_info = self._info()
+        next_info["cost"] = info["cost"]
+        return self._observation(), -info["cost"], False, False, next_info

@@ -1,0 +1,111 @@
+"""The learner on a tiny fake image environment: no MuJoCo anywhere."""
+
+import numpy as np
+import pytest
+import torch
+
+from dcoach import AgentConfig, ConfigError, DCoachAgent, SimulatedTeacher, TeacherConfig
+from fake_env import SquareEnv
+
+
+def teach(agent: DCoachAgent, steps: int, seed: int = 0) -> list[float]:
+    """Algorithm 2 on the square env; returns the distance to the oracle's action per step."""
+    env = SquareEnv()
+    teacher = SimulatedTeacher(TeacherConfig(alpha=1.0, tau=0.0), np.random.default_rng(seed))
+    observation, info = env.reset(seed=seed)
+    errors = []
+    for _ in range(steps):
+        action = agent.act(observation)
+        h = teacher.feedback(action, info["teacher_action"], agent.step)
+        next_observation, _, _, _, next_info = env.step(action)
+        agent.learn(observation, action, h)
+        errors.append(next_info["cost"])
+        observation, info = next_observation, next_info
+    return errors
+
+
+def encoder_weights(agent: DCoachAgent) -> list[torch.Tensor]:
+    return [p.detach().clone() for p in agent.network.encoder.parameters()]
+
+
+@pytest.mark.parametrize("variant", ["A", "B", "C"])
+def test_every_variant_learns_on_the_fake_env(variant):
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant=variant), seed=0)
+    errors = teach(agent, 1500)
+    first, last = np.mean(errors[:100]), np.mean(errors[-200:])
+    assert last < 0.5 * first, (first, last)
+
+
+def test_frozen_updates_leave_the_encoder_untouched_and_unfrozen_ones_change_it():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A"), seed=0)
+    teach(agent, 100)
+    assert len(agent.buffer) >= agent.config.buffer_min_size
+    images, labels = agent.buffer.sample(8, agent.rng)
+
+    before = encoder_weights(agent)
+    agent.encoder_frozen = False
+    agent._update(images, labels, with_autoencoder=True)
+    assert any(not torch.equal(a, b) for a, b in zip(before, encoder_weights(agent)))
+
+    agent.encoder_frozen = True
+    before = encoder_weights(agent)
+    head_before = [p.detach().clone() for p in agent.network.head.parameters()]
+    for _ in range(5):
+        agent._update(images, labels, with_autoencoder=True)
+        agent._update(images[:1], labels[:1], with_autoencoder=False)
+    assert all(torch.equal(a, b) for a, b in zip(before, encoder_weights(agent)))
+    assert any(not torch.equal(a, b) for a, b in zip(head_before, agent.network.head.parameters()))
+
+
+def test_variant_a_freezes_once_reconstruction_is_good_and_b_never_does():
+    config = dict(ae_threshold=1.0, ae_window=5, ae_check_interval=10)  # any error is "good"
+    frozen_a = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A", **config), seed=0)
+    teach(frozen_a, 200)
+    assert frozen_a.encoder_frozen
+    never = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B", **config), seed=0)
+    teach(never, 200)
+    assert not never.encoder_frozen
+
+
+def test_variant_c_trains_no_autoencoder():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="C"), seed=0)
+    decoder_before = [p.detach().clone() for p in agent.network.decoder.parameters()]
+    teach(agent, 200)
+    assert np.isnan(agent.ae_error)
+    assert all(torch.equal(a, b) for a, b in zip(decoder_before, agent.network.decoder.parameters()))
+
+
+def test_label_is_the_action_moved_by_e_times_h_and_clipped():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(error_magnitude=0.3), seed=0)
+    observation = SquareEnv().reset(seed=0)[0]
+    stats = agent.learn(observation, np.array([0.1, 0.9], dtype=np.float32), np.array([1, 1], dtype=np.int8))
+    assert stats.corrected
+    np.testing.assert_allclose(stats.label, [0.4, 1.0], atol=1e-6)
+    assert len(agent.buffer) == 1
+    assert not agent.learn(observation, np.zeros(2, np.float32), np.zeros(2, np.int8)).corrected
+    assert len(agent.buffer) == 1
+
+
+def test_same_seed_same_learning():
+    runs = [teach(DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=3), 150, seed=1) for _ in range(2)]
+    assert runs[0] == runs[1]
+
+
+def test_state_dict_continues_exactly():
+    reference = DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=0)
+    teach(reference, 120)
+    copy = DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=99)
+    copy.load_state_dict(reference.state_dict())
+    assert teach(reference, 60, seed=5) == teach(copy, 60, seed=5)
+
+
+def test_network_size_follows_the_observation_shape():
+    assert DCoachAgent((64, 64, 3), 2).network.latent_size == 8 * 8 * 4
+    assert DCoachAgent((32, 48, 1), 3).network.latent_size == 4 * 6 * 4
+    with pytest.raises(ConfigError, match="divisible by 8"):
+        DCoachAgent((30, 30, 3), 2)
+
+
+def test_unknown_variant_is_refused_with_the_allowed_ones():
+    with pytest.raises(ConfigError, match="A, B, C"):
+        AgentConfig(variant="D")
