@@ -44,6 +44,8 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args(argv)
+    if "--variant" in extra:
+        parser.error("choose variants with --variants, not --variant after --")
 
     jobs = [(variant, seed) for variant in args.variants for seed in parse_seeds(args.seeds)]
     commands = [["--teacher", "sim", "--quiet", "--variant", v, "--seed", str(s), "--minutes", str(args.minutes),

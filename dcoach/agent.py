@@ -142,21 +142,27 @@ class DCoachAgent:
             label = np.clip(action + self.config.error_magnitude * np.asarray(h, dtype=np.float32),
                             -1.0, 1.0).astype(np.float32)
             self._update(observation[None], label[None], with_autoencoder=False)
-            self._batch_update()
+            self._batch_update(periodic=False)
             self.buffer.append(observation, label)
         if self.step % self.config.replay_interval == 0:
-            self._batch_update()
+            self._batch_update(periodic=True)
         self.step += 1
         if self.config.freezes_encoder and self.step % self.config.ae_check_interval == 0:
             self.encoder_frozen = (len(self.ae_errors) == self.ae_errors.maxlen
                                    and self.ae_error < self.config.ae_threshold)
         return LearnStats(corrected=label is not None, label=label, updates=self.updates - updates_before)
 
-    def _batch_update(self) -> None:
+    def _batch_update(self, periodic: bool) -> None:
+        """A policy step on N buffer pairs, with an autoencoder step while the encoder is unfrozen.
+
+        While frozen, the reconstruction error is still measured, on the periodic updates only
+        (every b steps is plenty to notice it rising, and the decoder pass is half the cost).
+        """
         if len(self.buffer) < self.config.buffer_min_size:
             return
         images, labels = self.buffer.sample(self.config.batch_size, self.rng)
-        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder)
+        measure = periodic or not self.encoder_frozen
+        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder and measure)
 
     def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
         """One Adam step of the policy cost (and the autoencoder cost) on images (B, H, W, C)."""

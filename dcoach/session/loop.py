@@ -109,7 +109,8 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
         record.step_seconds.append(time.perf_counter() - step_start)
         if on_progress is not None and ((step + 1) % progress_steps == 0 or step + 1 == total_steps):
             on_progress(record.time[-1], record, agent, time.perf_counter() - start)
-    return SessionResult(record=record, wall_seconds=time.perf_counter() - start)
+    wall_seconds = time.perf_counter() - start
+    return SessionResult(record=record, wall_seconds=wall_seconds)
 
 
 def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,

@@ -1,0 +1,93 @@
+"""Speed benchmark: the environment step and its parts, the learner's steps, and a whole session.
+
+    python -m benchmarks.speed [--minutes 10] [--variant A]
+
+Targets (issue 2): an environment step (IK, physics, render) under 1.5 ms; a real-time factor of at
+least 20 for variant A at 10 Hz (30 is the aim).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+
+def timed(fn, repeats: int) -> np.ndarray:
+    """Wall times [ms] of `repeats` calls of fn, after 20 warm-up calls."""
+    for _ in range(20):
+        fn()
+    times = np.empty(repeats)
+    for index in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times[index] = time.perf_counter() - start
+    return 1e3 * times
+
+
+def report(name: str, times_ms: np.ndarray) -> None:
+    print(f"  {name:<42} mean {times_ms.mean():6.3f} ms   p50 {np.percentile(times_ms, 50):6.3f}"
+          f"   p99 {np.percentile(times_ms, 99):6.3f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--minutes", type=float, default=10.0, help="simulated minutes of the session")
+    parser.add_argument("--variant", default="A")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    from dcoach import AgentConfig, DCoachAgent
+    from dcoach.session import run_teaching_command
+    from tasks.reacher import EnvConfig, ReacherConfig, make_env
+
+    env = make_env()
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = iter(np.clip(np.cumsum(rng.normal(0, 0.1, (100000, 2)), axis=0) % 2 - 1, -1, 1).astype(np.float32))
+
+    def env_step() -> None:
+        _, _, _, truncated, _ = env.step(next(actions))
+        if truncated:
+            env.reset(seed=1)
+
+    print("environment (reacher, 64x64 observation):")
+    report("env.step (IK + physics + render + cost)", timed(env_step, 3000))
+    target = env.scene.world_to_arm(env.workspace.action_to_point(np.array([0.3, -0.2])))
+    report("  mink IK (3 iterations)", timed(lambda: env.ik.solve(target, 0.1), 2000))
+    report("  physics (50 steps of 2 ms)", timed(lambda: env.sim.advance(0.1), 2000))
+    report("  render 128x128 + area average to 64x64", timed(lambda: env.sim.observation(64, 64), 2000))
+    report("  full frame 640x480 (viewing only)", timed(env.sim.full_frame, 200))
+
+    print("learner (64x64x3, batch 8, 1 thread):")
+    agent = DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=0)
+    observation = env.reset(seed=0)[0]
+    for _ in range(30):
+        agent.buffer.append(observation, np.zeros(2, np.float32))
+    labels = np.zeros((1, 2), np.float32)
+    report("act", timed(lambda: agent.act(observation), 2000))
+    for frozen in (False, True):
+        agent.encoder_frozen = frozen
+        state = "frozen" if frozen else "unfrozen"
+        report(f"correction step (1 image), encoder {state}",
+               timed(lambda: agent._update(observation[None], labels, with_autoencoder=False), 500))
+        report(f"batch update (periodic, AE measured), encoder {state}",
+               timed(lambda: agent._batch_update(periodic=True), 500))
+    env.close()
+
+    print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes):")
+    summary = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
+                                   ["--teacher", "sim", "--quiet", "--variant", args.variant,
+                                    "--minutes", str(args.minutes)])
+    print(f"  full step with learning: p50 {summary['step_ms_p50']:.2f} ms, p99 {summary['step_ms_p99']:.2f} ms")
+    print(f"  realtime factor x{summary['realtime_factor']:.1f} (target >= 20, aim 30); "
+          f"encoder frozen at the end: {summary['encoder_frozen']}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""Smoke runs of the reacher command on a tiny budget, as a user runs it."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dcoach import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "tasks.reacher", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
+    out = tmp_path / "run"
+    result = run("--teacher", "sim", "--minutes", "0.1", "--progress-seconds", "3", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "cost" in result.stdout and "realtime x" in result.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("task", "variant", "seed", "minutes", "steps", "corrections", "final_cost", "teacher_cost",
+                "home_cost", "wall_s", "realtime_factor"):
+        assert key in summary, key
+    assert summary["task"] == "reacher" and summary["variant"] == "A" and summary["steps"] == 60
+    assert 0 < summary["teacher_cost"] < summary["home_cost"] <= 1
+    rows = (out / "costs.csv").read_text().splitlines()
+    assert rows[0] == "time_s,cost,corrected" and len(rows) == 61
+    assert sum(int(row.split(",")[2]) for row in rows[1:]) == summary["corrections"]
+    network, metadata = load_policy(out / "policy.pt", task="reacher")
+    assert metadata["variant"] == "A" and network.obs_shape == (64, 64, 3)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C')"),
+    (["--minutes", "0"], "minutes must be a positive number"),
+    (["--hz", "-5"], "control_hz must be a positive number"),
+    (["--minutes", "abc"], "invalid float value"),
+])
+def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message):
+    result = run("--teacher", "sim", *args)
+    assert result.returncode == 2
+    assert message in result.stderr
+
+
+def test_unknown_teacher_is_refused():
+    result = run("--teacher", "wizard")
+    assert result.returncode == 2 and "choose from 'sim'" in result.stderr
+
+
+def test_the_learner_layer_imports_no_simulator():
+    code = "import sys, dcoach; bad = [m for m in ('mujoco', 'mink', 'rerun', 'dm_control') if m in sys.modules]; print(bad)"
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert result.stdout.strip() == "[]", result.stdout + result.stderr
