@@ -43,7 +43,7 @@ def main() -> None:
     torch.set_num_threads(1)
 
     from dcoach import AgentConfig, DCoachAgent
-    from dcoach.session import run_teaching_command
+    from tasks.teach import run_teaching_command
     from tasks.reacher import EnvConfig, ReacherConfig, make_env
 
     env = make_env()

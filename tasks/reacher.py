@@ -14,7 +14,7 @@ import numpy as np
 
 from dcoach.arm import OBJECT_BODY, ArmEnv, EnvConfig, SimBackend, SmoothRandomPath, Workspace
 from dcoach.errors import ConfigError
-from dcoach.session import main_for
+from tasks.teach import main_for
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -76,8 +76,36 @@ ProgressCallback = Callable[[float, SessionRecord, DCoachAgent, float], None]
 """Called with (simulated time [s], record so far, agent, wall seconds so far)."""
 
 
+@dataclass
+class StepEvent:
+    """One step of a session, as an observer (a recorder, a viewer) sees it."""
+
+    step: int
+    """Session step number, from 0."""
+    time: float
+    """Simulated session time at the end of the step [s]."""
+    observation: np.ndarray
+    """The image s_t the action was chosen on, uint8 (H, W, C)."""
+    action: np.ndarray
+    """a_t = pi(s_t) (A,)."""
+    h: np.ndarray
+    """The teacher's correction of a_t (A,) in {-1, 0, 1}."""
+    label: np.ndarray | None
+    """The label clip(a_t + e h_t) (A,), or None without a correction."""
+    info: dict
+    """The env's info after the step (cost, teacher_action, ee_px, object_px...)."""
+    corrections: int
+    """Corrections so far in the session."""
+    agent: DCoachAgent
+
+
+class StepObserver(Protocol):
+    def on_step(self, event: StepEvent) -> None: ...
+
+
 def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: SessionConfig,
-                on_progress: ProgressCallback | None = None) -> SessionResult:
+                on_progress: ProgressCallback | None = None,
+                observers: Sequence[StepObserver] = ()) -> SessionResult:
     """Teach `agent` on `env` with `teacher` for config.minutes of simulated time.
 
     Episodes are reset with seeds from `episode_seed(config.seed, n)`. `env` must report the
@@ -102,6 +130,12 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
         record.corrected.append(stats.corrected)
         record.episode.append(episode)
         record.episode_step.append(episode_step)
+        if observers:
+            event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
+                              label=stats.label, info=next_info, corrections=int(np.sum(record.corrected)),
+                              agent=agent)
+            for observer in observers:
+                observer.on_step(event)
         observation, info = next_observation, next_info
         if terminated or truncated:
             episode, episode_step = episode + 1, 0

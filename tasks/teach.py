@@ -1,4 +1,4 @@
-"""The teaching command shared by every task: parse options, teach, report, write outputs."""
+"""The teaching command shared by every task: parse options, teach, report, record, write outputs."""
 
 from __future__ import annotations
 
@@ -13,12 +13,11 @@ import torch
 
 from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
-from dcoach.errors import DCoachError
-from dcoach.session.cli_config import add_config_options, config_from_args
-from dcoach.session.config import SessionConfig
-from dcoach.session.loop import SessionRecord, SessionResult, replay_cost, run_session
-from dcoach.session.outputs import POLICY_FILE, write_costs, write_summary
+from dcoach.errors import ConfigError, DCoachError
+from dcoach.session import (POLICY_FILE, SessionConfig, SessionRecord, SessionResult, add_config_options,
+                            config_from_args, replay_cost, run_session, write_costs, write_summary)
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
+from dcoach.viz import RERUN_TARGETS, open_recorder, parse_rerun_target
 
 TEACHERS = ("sim",)
 """Teachers available from the command line."""
@@ -32,6 +31,12 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
                         help="who corrects the policy: sim = the simulated teacher")
     parser.add_argument("--out", type=Path, default=None,
                         help="write summary.json, costs.csv and policy.pt to this folder")
+    parser.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
+                        help="record the session with rerun: save:PATH.rrd writes a file, spawn starts "
+                             "a local viewer, serve serves a web viewer (for a remote machine)")
+    parser.add_argument("--rerun-frame-every", type=int, default=5, metavar="STEPS",
+                        help="log the full camera frame and the reconstruction every this many steps "
+                             "(default: 5)")
     add_config_options(parser, SessionConfig, "session")
     add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
     add_config_options(parser, TeacherConfig, "simulated teacher")
@@ -92,6 +97,9 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
         teacher_config = config_from_args(TeacherConfig, args)
         env_config = config_from_args(env_config_cls, args)
         task_config = config_from_args(task_config_cls, args)
+        rerun_target = parse_rerun_target(args.rerun) if args.rerun is not None else None
+        if args.rerun_frame_every < 1:
+            raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
     except DCoachError as error:
         parser.error(str(error))
     if args.out is not None:
@@ -105,7 +113,13 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
     teacher = SimulatedTeacher(teacher_config, np.random.default_rng(rng.integers(2**31)))
     progress = None if session.quiet else _progress_printer(task_name, agent_config.variant, session.seed,
                                                              session.minutes)
-    result = run_session(env, agent, teacher, session, progress)
+    recorder = (open_recorder(rerun_target, env.unwrapped, frame_every=args.rerun_frame_every)
+                if rerun_target is not None else None)
+    try:
+        result = run_session(env, agent, teacher, session, progress, observers=[recorder] if recorder else [])
+    finally:
+        if recorder is not None:
+            recorder.close()
 
     window = result.record.window(session.final_seconds)
     teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])

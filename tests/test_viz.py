@@ -1,0 +1,93 @@
+"""rerun recordings: record a short session to a file and read it back with rerun's own reader."""
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+STEPS = 120  # 0.2 simulated minutes at 10 Hz
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("recorded")
+    from tasks.reacher import main
+    main(["--teacher", "sim", "--minutes", "0.2", "--quiet", "--out", str(folder / "out"),
+          "--rerun", f"save:{folder / 'session.rrd'}"])
+    import rerun.chunk
+    reader = rerun.chunk.RrdReader(folder / "session.rrd")
+    columns: dict[str, dict[str, list]] = {}
+    for chunk in reader.store().stream():
+        batch = chunk.to_record_batch()
+        entity = columns.setdefault(chunk.entity_path, {})
+        for name in batch.schema.names:
+            if name in ("step",) or ":" in name:
+                entity.setdefault(name, []).extend(batch.column(name).to_pylist())
+    with open(folder / "out" / "costs.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    return reader, columns, rows
+
+
+def series(columns, entity: str) -> tuple[np.ndarray, list]:
+    data = columns[entity]
+    values = next(v for k, v in data.items() if k.endswith("Scalars:scalars") or k.endswith("TextLog:text"))
+    steps = np.asarray(data["step"])
+    order = np.argsort(steps, kind="stable")
+    return steps[order], [values[i] for i in order]
+
+
+def test_the_recording_holds_every_entity(recorded):
+    reader, columns, _ = recorded
+    entities = set(reader.store().schema().entity_paths())
+    expected = {"/camera/full", "/policy/input", "/policy/reconstruction", "/world/target", "/world/ee_path",
+                "/action/x", "/action/y", "/action/label_x", "/action/label_y", "/feedback/h",
+                "/feedback/events", "/metrics/cost", "/metrics/ae_error", "/metrics/corrections",
+                "/metrics/encoder_frozen", "/world/scene/capsules", "/world/scene/boxes", "/world/scene/spheres"}
+    assert expected <= entities, expected - entities
+    assert reader.blueprints(), "a default blueprint is stored with the recording"
+
+
+def test_every_step_is_logged_with_the_session_costs(recorded):
+    _, columns, rows = recorded
+    steps, costs = series(columns, "/metrics/cost")
+    assert steps.tolist() == list(range(STEPS)) and len(rows) == STEPS
+    np.testing.assert_allclose([c[0] for c in costs], [float(r["cost"]) for r in rows], atol=1e-6)
+    input_steps = sorted(columns["/policy/input"]["step"])
+    assert input_steps == list(range(STEPS))
+    # Full frames at the lower rate: every 5th step.
+    assert sorted(columns["/camera/full"]["step"]) == list(range(0, STEPS, 5))
+
+
+def test_corrections_appear_as_events_at_their_steps(recorded):
+    _, columns, rows = recorded
+    corrected_steps = [i for i, row in enumerate(rows) if row["corrected"] == "1"]
+    assert 0 < len(corrected_steps) < STEPS
+    event_steps, texts = series(columns, "/feedback/events")
+    assert event_steps.tolist() == corrected_steps
+    assert texts[0][0].startswith(f"step {corrected_steps[0]}: h = ")
+    h_steps, h_values = series(columns, "/feedback/h")
+    nonzero = [int(s) for s, h in zip(h_steps, h_values) if any(h)]
+    assert nonzero == corrected_steps
+
+
+def test_running_without_rerun_imports_no_rerun_module():
+    code = ("import sys; from tasks.reacher import main; "
+            "main(['--teacher', 'sim', '--minutes', '0.02', '--quiet']); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'rerun'))")
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                            env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("target, message", [("save:run.txt", "ending in .rrd"), ("cloud", "allowed: save:PATH.rrd, spawn, serve")])
+def test_bad_rerun_targets_exit_2(target, message):
+    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--rerun", target],
+                            cwd=ROOT, capture_output=True, text=True,
+                            env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
+    assert result.returncode == 2 and message in result.stderr
