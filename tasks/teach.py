@@ -34,9 +34,9 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
     parser.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
                         help="record the session with rerun: save:PATH.rrd writes a file, spawn starts "
                              "a local viewer, serve serves a web viewer (for a remote machine)")
-    parser.add_argument("--rerun-frame-every", type=int, default=5, metavar="STEPS",
+    parser.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
                         help="log the full camera frame and the reconstruction every this many steps "
-                             "(default: 5)")
+                             "(default: 10)")
     add_config_options(parser, SessionConfig, "session")
     add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
     add_config_options(parser, TeacherConfig, "simulated teacher")

@@ -47,7 +47,9 @@ def test_the_recording_holds_every_entity(recorded):
     expected = {"/camera/full", "/policy/input", "/policy/reconstruction", "/world/target", "/world/ee_path",
                 "/action/x", "/action/y", "/action/label_x", "/action/label_y", "/feedback/h",
                 "/feedback/events", "/metrics/cost", "/metrics/ae_error", "/metrics/corrections",
-                "/metrics/encoder_frozen", "/world/scene/capsules", "/world/scene/boxes", "/world/scene/spheres"}
+                "/metrics/encoder_frozen", "/world/scene/world/boxes", "/world/scene/arm_upper_arm",
+                "/world/scene/arm_upper_arm/capsules", "/world/scene/arm_forearm/spheres",
+                "/world/scene/object/cylinders"}
     assert expected <= entities, expected - entities
     assert reader.blueprints(), "a default blueprint is stored with the recording"
 
@@ -59,8 +61,8 @@ def test_every_step_is_logged_with_the_session_costs(recorded):
     np.testing.assert_allclose([c[0] for c in costs], [float(r["cost"]) for r in rows], atol=1e-6)
     input_steps = sorted(columns["/policy/input"]["step"])
     assert input_steps == list(range(STEPS))
-    # Full frames at the lower rate: every 5th step.
-    assert sorted(columns["/camera/full"]["step"]) == list(range(0, STEPS, 5))
+    # Full frames at the lower rate: every 10th step.
+    assert sorted(columns["/camera/full"]["step"]) == list(range(0, STEPS, 10))
 
 
 def test_corrections_appear_as_events_at_their_steps(recorded):
@@ -91,3 +93,15 @@ def test_bad_rerun_targets_exit_2(target, message):
                             cwd=ROOT, capture_output=True, text=True,
                             env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
     assert result.returncode == 2 and message in result.stderr
+
+
+def test_body_poses_follow_the_arm(recorded):
+    """The forearm's logged translation at the last step is where the session left it: near
+    the end effector (within the forearm's length) and above the table."""
+    _, columns, _ = recorded
+    data = columns["/world/scene/arm_forearm"]
+    translations = next(v for k, v in data.items() if k.endswith("translation"))
+    quaternions = next(v for k, v in data.items() if k.endswith("quaternion"))
+    assert len(translations) == STEPS
+    assert all(0.05 < t[0][2] < 0.3 for t in translations)
+    assert all(abs(np.linalg.norm(q[0]) - 1) < 1e-6 for q in quaternions)

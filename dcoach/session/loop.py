@@ -116,6 +116,7 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
     progress_steps = max(1, round(config.progress_seconds / period))
     record = SessionRecord()
     episode, episode_step = 0, 0
+    corrections = 0
     observation, info = env.reset(seed=episode_seed(config.seed, episode))
     start = time.perf_counter()
     for step in range(total_steps):
@@ -128,11 +129,12 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
         record.time.append((step + 1) * period)
         record.cost.append(float(next_info["cost"]))
         record.corrected.append(stats.corrected)
+        corrections += stats.corrected
         record.episode.append(episode)
         record.episode_step.append(episode_step)
         if observers:
             event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
-                              label=stats.label, info=next_info, corrections=int(np.sum(record.corrected)),
+                              label=stats.label, info=next_info, corrections=corrections,
                               agent=agent)
             for observer in observers:
                 observer.on_step(event)

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import io
 from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+import PIL.Image
 import rerun as rr
 import rerun.blueprint as rrb
 
 from dcoach.arm.env import ArmEnv
 from dcoach.session.loop import StepEvent
-from dcoach.viz.scene3d import geom_batches, log_geoms
+from dcoach.viz.scene3d import SceneGeometry
 from dcoach.viz.target import RerunTarget
 
 
@@ -19,14 +21,21 @@ from dcoach.viz.target import RerunTarget
 class RecorderConfig:
     """What a recording holds and how often."""
 
-    frame_every: int = 5
-    """Log the full camera frame and the reconstruction every this many steps (5 at 10 Hz: 2 Hz)."""
+    frame_every: int = 10
+    """Log the full camera frame and the reconstruction every this many steps (10 at 10 Hz: 1 Hz)."""
     jpeg_quality: int = 85
-    """JPEG quality of the logged images."""
+    """JPEG quality of the logged full frames (the 64x64 images are logged raw)."""
     path_length: int = 50
     """Steps of the end effector's recent path drawn in 3D."""
     flush_every: int = 20
     """Time series are sent in columns of this many steps (one log call per series, not per step)."""
+
+
+def jpeg(image: np.ndarray, quality: int) -> rr.EncodedImage:
+    """An RGB uint8 image (H, W, 3) as a JPEG rerun image (encoded once, with no round trip)."""
+    stream = io.BytesIO()
+    PIL.Image.fromarray(image).save(stream, format="JPEG", quality=quality)
+    return rr.EncodedImage(contents=stream.getvalue(), media_type="image/jpeg")
 
 
 def default_blueprint() -> rrb.Blueprint:
@@ -48,29 +57,46 @@ def default_blueprint() -> rrb.Blueprint:
 
 
 class SeriesBuffer:
-    """Rows of time series and text logs, sent to rerun as columns: far fewer log calls."""
+    """Per-step rows of several entities, sent to rerun as columns every few steps: one call per
+    entity instead of one per step, which is most of what logging costs."""
 
     def __init__(self, recording: rr.RecordingStream):
         self.recording = recording
-        self.rows: dict[str, tuple[list[int], list[float], list]] = {}
+        self.rows: dict[str, tuple[str, list[int], list[float], list]] = {}
 
-    def add(self, entity: str, step: int, time: float, value) -> None:
-        steps, times, values = self.rows.setdefault(entity, ([], [], []))
+    def add(self, kind: str, entity: str, step: int, time: float, value) -> None:
+        """One row of `entity`: kind 'scalars' (a float or floats), 'text' (a str), 'transform'
+        (position (3,), quaternion xyzw (4,)), 'point' (position (3,)) or 'image' (uint8 (H, W, 3))."""
+        _, steps, times, values = self.rows.setdefault(entity, (kind, [], [], []))
         steps.append(step)
         times.append(time)
         values.append(value)
 
+    @staticmethod
+    def _columns(kind: str, values: list):
+        if kind == "text":
+            return rr.TextLog.columns(text=values, level=["INFO"] * len(values))
+        if kind == "transform":
+            return rr.Transform3D.columns(translation=np.array([v[0] for v in values]),
+                                          quaternion=np.array([v[1] for v in values]))
+        if kind == "point":
+            return rr.Points3D.columns(positions=np.array(values)).partition([1] * len(values))
+        if kind == "image":
+            height, width, _ = values[0].shape
+            image_format = rr.components.ImageFormat(width=width, height=height, color_model="RGB",
+                                                     channel_datatype="U8")
+            return rr.Image.columns(buffer=np.array(values).reshape(len(values), -1),
+                                    format=[image_format] * len(values))
+        return rr.Scalars.columns(scalars=np.array(values, dtype=np.float64))
+
     def flush(self) -> None:
-        for entity, (steps, times, values) in self.rows.items():
+        """Send every buffered row."""
+        for entity, (kind, steps, times, values) in self.rows.items():
             if not steps:
                 continue
-            if isinstance(values[0], str):
-                columns = rr.TextLog.columns(text=values, level=["INFO"] * len(values))
-            else:
-                columns = rr.Scalars.columns(scalars=np.array(values, dtype=np.float64))
             self.recording.send_columns(
                 entity, indexes=[rr.TimeColumn("step", sequence=steps), rr.TimeColumn("sim_time", duration=times)],
-                columns=columns)
+                columns=self._columns(kind, values))
             steps.clear()
             times.clear()
             values.clear()
@@ -94,8 +120,9 @@ class SessionRecorder:
             url = self.recording.serve_grpc(default_blueprint=blueprint)
             rr.serve_web_viewer(connect_to=url, open_browser=False)
             print(f"rerun: open the web viewer at http://localhost:9090/?url={url}", flush=True)
-        self.fixed_geoms, self.moving_geoms = geom_batches(env.sim.model)
-        self.ee_path: deque[np.ndarray] = deque(maxlen=config.path_length)
+        self.scene = SceneGeometry.from_model(env.sim.model)
+        self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
+        self.ee_path: deque[np.ndarray] = deque([env.sim.ee_position()], maxlen=config.path_length)
         self.series = SeriesBuffer(self.recording)
         self._log_static()
 
@@ -103,45 +130,48 @@ class SessionRecorder:
         self.recording.log(path, archetype, static=static)
 
     def _log_static(self) -> None:
-        log_geoms(self.recording, "world/scene", self.fixed_geoms, self.env.sim.data, static=True)
+        self.scene.log_static(self.recording, "world/scene")
         self._log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._log("action", rr.SeriesLines(names=["x", "y"]), static=True)
         self._log("feedback/h", rr.SeriesLines(names=["h_x", "h_y"]), static=True)
+        self._log("world/target", rr.Points3D.from_fields(radii=0.006, colors=[[255, 200, 0]]), static=True)
 
     def on_step(self, event: StepEvent) -> None:
         """Log one step: images, 3D poses, action, correction and metrics."""
         config = self.config
         self.recording.set_time("step", sequence=event.step)
         self.recording.set_time("sim_time", duration=event.time)
-        self._log("policy/input", rr.Image(event.observation).compress(jpeg_quality=config.jpeg_quality))
-        if event.step % config.frame_every == 0:
-            self._log("camera/full", rr.Image(self.env.sim.full_frame()).compress(jpeg_quality=config.jpeg_quality))
+        add = self.series.add
+        step, time = event.step, event.time
+        # Raw: 12 KiB a step, cheaper to log than to compress, and exactly what the policy saw.
+        add("image", "policy/input", step, time, event.observation)
+        if step % config.frame_every == 0:
+            self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002,
+                                                       colors=[[40, 90, 255]]))
+            self._log("camera/full", jpeg(self.env.sim.full_frame(), config.jpeg_quality))
             self._log("camera/full/ee", rr.Points2D([event.info["ee_px"]], radii=4, colors=[[40, 90, 255]]))
             self._log("camera/full/object", rr.Points2D([event.info["object_px"]], radii=4, colors=[[230, 30, 30]]))
             if event.agent.config.uses_autoencoder:
-                self._log("policy/reconstruction",
-                          rr.Image(event.agent.reconstruct(event.observation)).compress(jpeg_quality=config.jpeg_quality))
-        log_geoms(self.recording, "world/scene", self.moving_geoms, self.env.sim.data)
-        target = self.env.workspace.action_to_point(np.clip(event.action, -1, 1))
-        self._log("world/target", rr.Points3D([target], radii=0.006, colors=[[255, 200, 0]]))
+                self._log("policy/reconstruction", rr.Image(event.agent.reconstruct(event.observation)))
+        positions, quaternions = self.scene.body_poses(self.env.sim.data)
+        for entity, position, quaternion in zip(self.body_entities, positions, quaternions):
+            add("transform", entity, step, time, (position, quaternion))
+        add("point", "world/target", step, time, self.env.workspace.action_to_point(np.clip(event.action, -1, 1)))
         self.ee_path.append(self.env.sim.ee_position())
-        self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002, colors=[[40, 90, 255]]))
 
-        add = self.series.add
-        step, time = event.step, event.time
-        add("action/x", step, time, float(event.action[0]))
-        add("action/y", step, time, float(event.action[1]))
-        add("feedback/h", step, time, event.h.astype(np.float64))
+        add("scalars", "action/x", step, time, float(event.action[0]))
+        add("scalars", "action/y", step, time, float(event.action[1]))
+        add("scalars", "feedback/h", step, time, event.h.astype(np.float64))
         if event.label is not None:
-            add("action/label_x", step, time, float(event.label[0]))
-            add("action/label_y", step, time, float(event.label[1]))
-            add("feedback/events", step, time,
+            add("scalars", "action/label_x", step, time, float(event.label[0]))
+            add("scalars", "action/label_y", step, time, float(event.label[1]))
+            add("text", "feedback/events", step, time,
                 f"step {step}: h = {event.h.tolist()}, label = {np.round(event.label, 3).tolist()}")
-        add("metrics/cost", step, time, float(event.info["cost"]))
+        add("scalars", "metrics/cost", step, time, float(event.info["cost"]))
         if not np.isnan(event.agent.ae_error):
-            add("metrics/ae_error", step, time, event.agent.ae_error)
-        add("metrics/corrections", step, time, float(event.corrections))
-        add("metrics/encoder_frozen", step, time, float(event.agent.encoder_frozen))
+            add("scalars", "metrics/ae_error", step, time, event.agent.ae_error)
+        add("scalars", "metrics/corrections", step, time, float(event.corrections))
+        add("scalars", "metrics/encoder_frozen", step, time, float(event.agent.encoder_frozen))
         if (step + 1) % self.config.flush_every == 0:
             self.series.flush()
 

@@ -1,0 +1,44 @@
+"""What recording with rerun costs: the same session with and without --rerun save:, in one run.
+
+    python -m benchmarks.rerun_overhead [--minutes 10] [--frame-every 5]
+
+Target (issue 4): with recording, at least 80% of the real-time factor without it; a 10-minute
+reacher recording under 200 MB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--frame-every", type=int, default=10)
+    args = parser.parse_args()
+    from tasks.reacher import EnvConfig, ReacherConfig, make_env
+    from tasks.teach import run_teaching_command
+
+    common = ["--teacher", "sim", "--quiet", "--minutes", str(args.minutes)]
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "session.rrd"
+        plain = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig, common)
+        recorded = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
+                                        common + ["--rerun", f"save:{path}",
+                                                  "--rerun-frame-every", str(args.frame_every)])
+        size_mb = path.stat().st_size / 1e6
+    ratio = recorded["realtime_factor"] / plain["realtime_factor"]
+    print(f"\nrerun overhead, {args.minutes:g} simulated minutes, full frame every {args.frame_every} steps:")
+    print(f"  realtime factor without recording x{plain['realtime_factor']:.1f}, "
+          f"with x{recorded['realtime_factor']:.1f}: {100 * ratio:.0f}% kept (target >= 80%)")
+    print(f"  recording size {size_mb:.1f} MB (target < 200 MB for 10 minutes)")
+    assert plain["final_cost"] == recorded["final_cost"], "recording must not change the session"
+
+
+if __name__ == "__main__":
+    main()
