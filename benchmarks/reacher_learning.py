@@ -48,8 +48,9 @@ def main() -> None:
         parser.error("choose variants with --variants, not --variant after --")
 
     jobs = [(variant, seed) for variant in args.variants for seed in parse_seeds(args.seeds)]
-    commands = [["--teacher", "sim", "--quiet", "--variant", v, "--seed", str(s), "--minutes", str(args.minutes),
-                 *extra] for v, s in jobs]
+    # One PyTorch thread per session: the sessions share the cores.
+    commands = [["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", v, "--seed", str(s),
+                 "--minutes", str(args.minutes), *extra] for v, s in jobs]
     start = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         summaries = pool.map(run_one, commands, chunksize=1)

@@ -80,7 +80,7 @@ def main() -> None:
                timed(lambda: agent._batch_update(periodic=True), 500))
     env.close()
 
-    print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes):")
+    print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes, PyTorch on every core):")
     summary = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
                                    ["--teacher", "sim", "--quiet", "--variant", args.variant,
                                     "--minutes", str(args.minutes)])

@@ -40,7 +40,7 @@ class AgentConfig:
     """b: a batch update every this many steps, corrected or not (paper: 10)."""
     batch_size: int = 8
     """N: pairs sampled per batch update (paper: 8)."""
-    ae_threshold: float = 0.002
+    ae_threshold: float = 0.005
     """epsilon: the encoder is frozen while the mean reconstruction error is below this (A only)."""
     ae_window: int = 50
     """Reconstruction errors averaged for the freezing decision (reference: 50)."""

@@ -105,7 +105,7 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
 
-    torch.set_num_threads(session.torch_threads)
+    torch.set_num_threads(session.threads)
     env = make_env(config=env_config, task=task_config)
     rng = np.random.default_rng(session.seed)
     agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], agent_config,

@@ -17,7 +17,7 @@ STEPS = 120  # 0.2 simulated minutes at 10 Hz
 def recorded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recorded")
     from tasks.reacher import main
-    main(["--teacher", "sim", "--minutes", "0.2", "--quiet", "--out", str(folder / "out"),
+    main(["--teacher", "sim", "--minutes", "0.2", "--quiet", "--torch-threads", "1", "--out", str(folder / "out"),
           "--rerun", f"save:{folder / 'session.rrd'}"])
     import rerun.chunk
     reader = rerun.chunk.RrdReader(folder / "session.rrd")

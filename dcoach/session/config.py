@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 from dcoach.errors import ConfigError
@@ -20,8 +21,8 @@ class SessionConfig:
     """Simulated seconds between progress lines."""
     final_seconds: float = 60.0
     """The final cost is the mean cost over this last stretch of simulated time [s]."""
-    torch_threads: int = 1
-    """CPU threads for PyTorch (1 is fastest for these small networks on 2 cores)."""
+    torch_threads: int = 0
+    """CPU threads for PyTorch; 0: one per core (sessions run side by side should take 1 each)."""
     quiet: bool = False
     """Print only the final summary line, no progress lines."""
 
@@ -30,8 +31,13 @@ class SessionConfig:
             raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
         if self.progress_seconds <= 0 or self.final_seconds <= 0:
             raise ConfigError("progress_seconds and final_seconds must be > 0")
-        if self.torch_threads < 1:
-            raise ConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
+        if self.torch_threads < 0:
+            raise ConfigError(f"torch_threads must be >= 0 (0: one per core), got {self.torch_threads}")
+
+    @property
+    def threads(self) -> int:
+        """PyTorch threads to use."""
+        return self.torch_threads or os.cpu_count() or 1
 
     @property
     def seconds(self) -> float:
