@@ -79,6 +79,7 @@ def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, contro
         "step_ms_p99": float(np.percentile(step_ms, 99)),
         "ae_error": None if np.isnan(agent.ae_error) else agent.ae_error,
         "encoder_frozen": agent.encoder_frozen,
+        "interrupted": result.interrupted,
         "agent_config": agent.config.to_dict(),
     }
 
@@ -121,6 +122,13 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
         if recorder is not None:
             recorder.close()
 
+    if result.steps == 0:
+        env.close()
+        print(f"[{task_name}] interrupted before the first step: nothing to write", file=sys.stderr)
+        raise SystemExit(130)
+    if result.interrupted:
+        print(f"[{task_name}] interrupted after {result.simulated_seconds / 60:.2f} simulated minutes: "
+              "writing what was done", file=sys.stderr)
     window = result.record.window(session.final_seconds)
     teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])
     home = env.unwrapped.home_action
@@ -144,8 +152,10 @@ def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Calla
     """A `main()` for a task module."""
     def main(argv: Sequence[str] | None = None) -> None:
         try:
-            run_teaching_command(task_name, make_env, env_config_cls, task_config_cls, argv)
-        except KeyboardInterrupt:
+            summary = run_teaching_command(task_name, make_env, env_config_cls, task_config_cls, argv)
+        except KeyboardInterrupt:  # outside the session loop, e.g. while building the env
             print("interrupted", file=sys.stderr)
+            raise SystemExit(130)
+        if summary["interrupted"]:
             raise SystemExit(130)
     return main

@@ -59,3 +59,25 @@ def test_the_learner_layer_imports_no_simulator():
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                             env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert result.stdout.strip() == "[]", result.stdout + result.stderr
+
+
+def test_ctrl_c_stops_the_session_and_keeps_what_was_done(tmp_path):
+    import signal
+    import time
+    out = tmp_path / "run"
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--minutes", "30",
+                                "--progress-seconds", "1", "--torch-threads", "1", "--out", str(out)],
+                               cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Wait for the first progress line: the session loop is running.
+    first_line = process.stdout.readline()
+    assert "cost" in first_line, first_line + process.stderr.read()
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert "interrupted after" in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and 10 <= summary["steps"] < 18000
+    assert len((out / "costs.csv").read_text().splitlines()) == summary["steps"] + 1
+    load_policy(out / "policy.pt", task="reacher")

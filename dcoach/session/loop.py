@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -53,6 +56,8 @@ class SessionResult:
     record: SessionRecord
     wall_seconds: float
     """Wall time of the whole loop [s]."""
+    interrupted: bool = False
+    """Whether Ctrl-C stopped the session before its time was up (the record holds what was done)."""
 
     @property
     def steps(self) -> int:
@@ -103,13 +108,29 @@ class StepObserver(Protocol):
     def on_step(self, event: StepEvent) -> None: ...
 
 
+@contextlib.contextmanager
+def stop_on_ctrl_c() -> Iterator[threading.Event]:
+    """Within the block, Ctrl-C (SIGINT) sets the yielded event instead of raising, so that a loop
+    can stop at the end of a step with its state whole. Elsewhere than on the main thread, a no-op."""
+    requested = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield requested
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: requested.set())
+    try:
+        yield requested
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: SessionConfig,
                 on_progress: ProgressCallback | None = None,
                 observers: Sequence[StepObserver] = ()) -> SessionResult:
     """Teach `agent` on `env` with `teacher` for config.minutes of simulated time.
 
     Episodes are reset with seeds from `episode_seed(config.seed, n)`. `env` must report the
-    oracle's action as info['teacher_action'] and the step's cost as info['cost'].
+    oracle's action as info['teacher_action'] and the step's cost as info['cost']. Ctrl-C ends
+    the session early, at the end of the step it arrived in, with `interrupted` set.
     """
     period = 1.0 / env.unwrapped.config.control_hz
     total_steps = max(1, round(config.seconds / period))
@@ -119,34 +140,39 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
     corrections = 0
     observation, info = env.reset(seed=episode_seed(config.seed, episode))
     start = time.perf_counter()
-    for step in range(total_steps):
-        step_start = time.perf_counter()
-        action = agent.act(observation)
-        h = teacher.feedback(action, info["teacher_action"], agent.step)
-        next_observation, _, terminated, truncated, next_info = env.step(action)
-        stats = agent.learn(observation, action, h)
-        episode_step += 1
-        record.time.append((step + 1) * period)
-        record.cost.append(float(next_info["cost"]))
-        record.corrected.append(stats.corrected)
-        corrections += stats.corrected
-        record.episode.append(episode)
-        record.episode_step.append(episode_step)
-        if observers:
-            event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
-                              label=stats.label, info=next_info, corrections=corrections,
-                              agent=agent)
-            for observer in observers:
-                observer.on_step(event)
-        observation, info = next_observation, next_info
-        if terminated or truncated:
-            episode, episode_step = episode + 1, 0
-            observation, info = env.reset(seed=episode_seed(config.seed, episode))
-        record.step_seconds.append(time.perf_counter() - step_start)
-        if on_progress is not None and ((step + 1) % progress_steps == 0 or step + 1 == total_steps):
-            on_progress(record.time[-1], record, agent, time.perf_counter() - start)
+    interrupted = False
+    with stop_on_ctrl_c() as stop_requested:
+        for step in range(total_steps):
+            step_start = time.perf_counter()
+            action = agent.act(observation)
+            h = teacher.feedback(action, info["teacher_action"], agent.step)
+            next_observation, _, terminated, truncated, next_info = env.step(action)
+            stats = agent.learn(observation, action, h)
+            episode_step += 1
+            record.time.append((step + 1) * period)
+            record.cost.append(float(next_info["cost"]))
+            record.corrected.append(stats.corrected)
+            corrections += stats.corrected
+            record.episode.append(episode)
+            record.episode_step.append(episode_step)
+            if observers:
+                event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
+                                  label=stats.label, info=next_info, corrections=corrections,
+                                  agent=agent)
+                for observer in observers:
+                    observer.on_step(event)
+            observation, info = next_observation, next_info
+            if terminated or truncated:
+                episode, episode_step = episode + 1, 0
+                observation, info = env.reset(seed=episode_seed(config.seed, episode))
+            record.step_seconds.append(time.perf_counter() - step_start)
+            if on_progress is not None and ((step + 1) % progress_steps == 0 or step + 1 == total_steps):
+                on_progress(record.time[-1], record, agent, time.perf_counter() - start)
+            if stop_requested.is_set():
+                interrupted = True
+                break
     wall_seconds = time.perf_counter() - start
-    return SessionResult(record=record, wall_seconds=wall_seconds)
+    return SessionResult(record=record, wall_seconds=wall_seconds, interrupted=interrupted)
 
 
 def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,
