@@ -1,43 +1,10 @@
-<!-- Reacher scene: the arm over a table, a red disc that moves on the table (a mocap body, since
-     it is moved along a path rather than pushed), and the overhead camera. The arm is attached at
-     the frame "arm_mount" by dcoach.arm.model, with the prefix "arm/". World frame: origin at the
-     workspace centre on the table top, +x to the image's right, +y to the image's top. -->
+<!-- Reacher scene: a red disc moves over the table (a mocap body, since it is moved along a
+     path rather than pushed); the end effector must stay over it. -->
 <mujoco model="reacher">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002"/>
-
-  <visual>
-    <!-- No shadows and no multisampling: they dominate CPU render time (see shared/facts.md). -->
-    <quality shadowsize="0" offsamples="0"/>
-    <global offwidth="640" offheight="480"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.35 0.35 0.35" specular="0 0 0"/>
-  </visual>
-
-  <default>
-    <default class="scene_visual">
-      <geom contype="0" conaffinity="0" group="2"/>
-    </default>
-  </default>
-
-  <asset>
-    <material name="table_wood" rgba="0.55 0.45 0.35 1"/>
-    <material name="workspace_mat" rgba="0.75 0.72 0.66 1"/>
-    <material name="object_red" rgba="0.9 0.1 0.1 1"/>
-  </asset>
-
+  <include file="table.xml"/>
   <worldbody>
-    <light name="top" pos="0 0 1.2" dir="0 0 -1" directional="true" castshadow="false" diffuse="0.3 0.3 0.3"/>
-    <geom name="table" type="box" size="0.4 0.4 0.01" pos="0 0.05 -0.01" material="table_wood"/>
-    <geom name="workspace" class="scene_visual" type="box" size="0.12 0.09 0.0005" pos="0 0 0.0005" material="workspace_mat"/>
     <body name="object" mocap="true" pos="0 0 0.005">
       <geom name="object" class="scene_visual" type="cylinder" size="0.016 0.005" material="object_red"/>
     </body>
-    <!-- Straight down on the workspace from 0.6 m, seeing 0.347 x 0.26 m of the table. Defined by
-         its intrinsics (a 4.8 x 3.6 mm sensor behind an 8.33 mm lens) so that its field is the
-         same at every render size: a 64x64 render is the 640x480 frame squashed, as a resized
-         real camera frame is. -->
-    <camera name="overhead" pos="0 0 0.6" xyaxes="1 0 0 0 1 0" resolution="640 480"
-            sensorsize="0.0048 0.0036" focal="0.008326 0.008326"/>
-    <frame name="arm_mount" pos="0 0.21 0" euler="0 0 -1.5707963"/>
   </worldbody>
 </mujoco>

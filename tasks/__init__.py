@@ -3,3 +3,4 @@
 import gymnasium as gym
 
 gym.register(id="dcoach/Reacher-v0", entry_point="tasks.reacher:make_env")
+gym.register(id="dcoach/Pusher-v0", entry_point="tasks.pusher:make_env")

@@ -15,7 +15,8 @@ from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
 from dcoach.errors import ConfigError, DCoachError
 from dcoach.session import (POLICY_FILE, SessionConfig, SessionRecord, SessionResult, add_config_options,
-                            config_from_args, replay_cost, run_session, write_costs, write_summary)
+                            config_from_args, replay_cost, replay_episodes, run_session, write_costs,
+                            write_summary)
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
 from dcoach.viz import RERUN_TARGETS, open_recorder, parse_rerun_target
 
@@ -84,6 +85,29 @@ def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, contro
     }
 
 
+def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[str, Any]:
+    """For tasks that end in success: the policy's success rate over the episodes that ended in the
+    last session.success_seconds, the teacher's on the same seeded episodes, and the mean time to
+    succeed (None where no episode did)."""
+    last = record.time[-1] - session.success_seconds
+    ended = [end for end in record.episode_ends if end[1] > last] or record.episode_ends[-1:]
+    teacher = replay_episodes(env, session.seed, [end[0] for end in ended],
+                              lambda obs, info: info["teacher_action"])
+
+    def mean_time(outcomes: list[tuple[bool, float]]) -> float | None:
+        times = [seconds for success, seconds in outcomes if success]
+        return float(np.mean(times)) if times else None
+
+    policy = [(end[3], end[2]) for end in ended]
+    return {
+        "episodes_scored": len(ended),
+        "success_rate": float(np.mean([s for s, _ in policy])) if policy else None,
+        "teacher_success_rate": float(np.mean([s for s, _ in teacher])) if teacher else None,
+        "mean_success_seconds": mean_time(policy),
+        "teacher_mean_success_seconds": mean_time(teacher),
+    }
+
+
 def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
                          task_config_cls: type, argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Parse `argv`, teach a policy on the task, print progress and a summary, write --out files.
@@ -134,11 +158,16 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
     home = env.unwrapped.home_action
     home_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: home)
     summary = summarise(task_name, agent, session, env_config.control_hz, result, teacher_cost, home_cost)
+    if getattr(env.unwrapped.task, "episodic_success", False):
+        summary.update(success_summary(env, session, result.record))
     env.close()
 
     print(f"[{task_name} {agent_config.variant} seed {session.seed}] done: final cost {summary['final_cost']:.4f}"
           f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
           f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
+    if "success_rate" in summary:
+        print(f"[{task_name} {agent_config.variant} seed {session.seed}] success rate {summary['success_rate']:.2f}"
+              f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
     if args.out is not None:
         write_summary(args.out, summary)
         write_costs(args.out, result.record)

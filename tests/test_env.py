@@ -7,18 +7,29 @@ from gymnasium.utils.env_checker import check_env
 
 import tasks  # noqa: F401  (registers the envs)
 from dcoach import ActionError
-from tasks.reacher import make_env
+from tasks import pusher, reacher
+
+TASKS = {"reacher": reacher.make_env, "pusher": pusher.make_env}
 
 
-@pytest.fixture(scope="module")
-def env():
-    environment = make_env(render_mode="rgb_array")
+@pytest.fixture(scope="module", params=sorted(TASKS))
+def env(request):
+    """Each task's environment: the contract tests below run on every task."""
+    environment = TASKS[request.param](render_mode="rgb_array")
     yield environment
     environment.close()
 
 
-def test_registered_env_passes_gymnasium_checker():
-    environment = gym.make("dcoach/Reacher-v0")
+@pytest.fixture(scope="module")
+def reacher_env():
+    environment = reacher.make_env(render_mode="rgb_array")
+    yield environment
+    environment.close()
+
+
+@pytest.mark.parametrize("env_id", ["dcoach/Reacher-v0", "dcoach/Pusher-v0"])
+def test_registered_env_passes_gymnasium_checker(env_id):
+    environment = gym.make(env_id)
     check_env(environment.unwrapped, skip_render_check=True)
     assert environment.observation_space == gym.spaces.Box(0, 255, (64, 64, 3), np.uint8)
     assert environment.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -51,10 +62,12 @@ def test_values_are_finite_and_the_cost_lies_in_0_1(env):
         assert observation.dtype == np.uint8 and observation.shape == (64, 64, 3)
         assert 0.0 <= info["cost"] <= 1.0 and reward == -info["cost"]
         assert np.all(np.isfinite(info["teacher_action"])) and np.all(np.abs(info["teacher_action"]) <= 1)
-        assert not terminated
+        if terminated or truncated:
+            observation, info = env.reset(seed=2)
 
 
-def test_episodes_last_30_simulated_seconds_at_10_hz(env):
+def test_episodes_last_30_simulated_seconds_at_10_hz(reacher_env):
+    env = reacher_env
     env.reset(seed=0)
     steps = 0
     truncated = False
@@ -72,7 +85,8 @@ def test_malformed_actions_raise_a_clear_error(env, bad):
         env.step(np.array(bad, dtype=np.float32))
 
 
-def test_out_of_range_actions_are_clipped(env):
+def test_out_of_range_actions_are_clipped(reacher_env):
+    env = reacher_env
     env.reset(seed=0)
     for _ in range(30):
         env.step(np.array([5.0, -5.0], np.float32))
@@ -88,9 +102,10 @@ def _centroid(mask: np.ndarray) -> np.ndarray:
     return np.array([cols.mean() + 0.5, rows.mean() + 0.5])
 
 
-def test_cost_matches_the_rendered_full_frame(env):
+def test_cost_matches_the_rendered_full_frame(reacher_env):
     """Find the red object and the blue end-effector marker in the 640x480 frame by colour; their
     centroids must sit where the camera model projects them, and give the same cost."""
+    env = reacher_env
     observation, info = env.reset(seed=3)
     for action in ([0.6, -0.5], [-0.7, 0.4], [0.2, 0.8]):
         for _ in range(15):
@@ -126,7 +141,8 @@ def test_observation_is_the_whole_field_downsampled(env):
     assert np.mean(np.abs(downsampled - observation.astype(int))) < 6.0
 
 
-def test_teacher_action_tracks_the_object_and_beats_home(env):
+def test_teacher_action_tracks_the_object_and_beats_home(reacher_env):
+    env = reacher_env
     costs = {"teacher": [], "home": []}
     for name in costs:
         _, info = env.reset(seed=4)

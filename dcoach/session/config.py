@@ -21,6 +21,8 @@ class SessionConfig:
     """Simulated seconds between progress lines."""
     final_seconds: float = 60.0
     """The final cost is the mean cost over this last stretch of simulated time [s]."""
+    success_seconds: float = 180.0
+    """Tasks with a success: the success rate is over the episodes that ended in this last stretch [s]."""
     torch_threads: int = 0
     """CPU threads for PyTorch; 0: one per core (sessions run side by side should take 1 each)."""
     quiet: bool = False
@@ -29,8 +31,8 @@ class SessionConfig:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.minutes) and self.minutes > 0):
             raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
-        if self.progress_seconds <= 0 or self.final_seconds <= 0:
-            raise ConfigError("progress_seconds and final_seconds must be > 0")
+        if self.progress_seconds <= 0 or self.final_seconds <= 0 or self.success_seconds <= 0:
+            raise ConfigError("progress_seconds, final_seconds and success_seconds must be > 0")
         if self.torch_threads < 0:
             raise ConfigError(f"torch_threads must be >= 0 (0: one per core), got {self.torch_threads}")
 

@@ -44,6 +44,8 @@ class SessionRecord:
     """Step number within its episode (1 for the first step)."""
     step_seconds: list[float] = field(default_factory=list)
     """Wall time of the step: act, env step, feedback and learning [s]."""
+    episode_ends: list[tuple[int, float, float, bool]] = field(default_factory=list)
+    """Per finished episode: (episode, session time at its end [s], its length [s], info['success'])."""
 
     def window(self, seconds: float) -> np.ndarray:
         """Indices of the steps in the last `seconds` of simulated time."""
@@ -163,6 +165,8 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
                     observer.on_step(event)
             observation, info = next_observation, next_info
             if terminated or truncated:
+                record.episode_ends.append((episode, record.time[-1], episode_step * period,
+                                            bool(next_info.get("success", False))))
                 episode, episode_step = episode + 1, 0
                 observation, info = env.reset(seed=episode_seed(config.seed, episode))
             record.step_seconds.append(time.perf_counter() - step_start)
@@ -173,6 +177,22 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
                 break
     wall_seconds = time.perf_counter() - start
     return SessionResult(record=record, wall_seconds=wall_seconds, interrupted=interrupted)
+
+
+def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
+                    policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
+    """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
+    period = 1.0 / env.unwrapped.config.control_hz
+    outcomes = []
+    for episode in episodes:
+        observation, info = env.reset(seed=episode_seed(seed, episode))
+        steps, done = 0, False
+        while not done:
+            observation, _, terminated, truncated, info = env.step(policy(observation, info))
+            steps += 1
+            done = terminated or truncated
+        outcomes.append((bool(info.get("success", False)), steps * period))
+    return outcomes
 
 
 def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,
