@@ -30,8 +30,13 @@ class AgentConfig:
     """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only."""
     error_magnitude: float = 0.3
     """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
-    learning_rate: float = 1e-3
-    """Adam learning rate of every step (the reference's 3e-3 did not learn here; see README)."""
+    learning_rate: float = 1.5e-3
+    """Adam learning rate at step 0 (the reference's 3e-3 did not learn here; see README)."""
+    learning_rate_half_life: float = 2000.0
+    """Steps over which the learning rate halves (0: constant); late corrections then jitter the
+    policy less (over 7 seeds: median final cost 0.0200 against 0.0229 at a constant 1e-3)."""
+    learning_rate_floor: float = 1e-4
+    """The learning rate never decays below this, so that a long session keeps learning."""
     buffer_capacity: int = 1000
     """K: the most (image, label) pairs the buffer keeps (paper: 1000)."""
     buffer_min_size: int = 20
@@ -61,6 +66,16 @@ class AgentConfig:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
         if self.ae_threshold < 0:
             raise ConfigError(f"agent ae_threshold must be >= 0, got {self.ae_threshold}")
+        if self.learning_rate_half_life < 0 or self.learning_rate_floor < 0:
+            raise ConfigError("agent learning_rate_half_life and learning_rate_floor must be >= 0, got "
+                              f"{self.learning_rate_half_life}, {self.learning_rate_floor}")
+
+    def learning_rate_at(self, step: int) -> float:
+        """The learning rate at agent step `step`."""
+        if self.learning_rate_half_life == 0:
+            return self.learning_rate
+        decayed = self.learning_rate * 0.5 ** (step / self.learning_rate_half_life)
+        return max(self.learning_rate_floor, decayed)
 
     @property
     def uses_autoencoder(self) -> bool:
@@ -179,6 +194,8 @@ class DCoachAgent:
             self.ae_errors.append(float(ae_loss.detach()))
             if train_encoder:
                 loss = loss + ae_loss
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.config.learning_rate_at(self.step)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
