@@ -137,6 +137,9 @@ def make_env(config: EnvConfig = EnvConfig(), task: PusherConfig = PusherConfig(
     return ArmEnv(PusherTask(task), config, render_mode=render_mode)
 
 
+config_class = PusherConfig
+"""The task's configuration dataclass (for scripts that drive every task alike)."""
+
 main = main_for("pusher", make_env, EnvConfig, PusherConfig)
 
 if __name__ == "__main__":

@@ -78,6 +78,9 @@ def make_env(config: EnvConfig = EnvConfig(), task: ReacherConfig = ReacherConfi
     return ArmEnv(ReacherTask(task), config, render_mode=render_mode)
 
 
+config_class = ReacherConfig
+"""The task's configuration dataclass (for scripts that drive every task alike)."""
+
 main = main_for("reacher", make_env, EnvConfig, ReacherConfig)
 
 if __name__ == "__main__":

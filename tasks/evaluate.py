@@ -1,0 +1,236 @@
+"""Measure learning the way the paper did: several teaching sessions per variant, cost against
+teacher time, against the teacher's and the home pose's levels.
+
+    python -m tasks.evaluate --task reacher|pusher --variants A B C --sessions 7 --minutes 15 --out DIR
+                             [--workers W] [--seed S]
+    python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
+
+Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second),
+DIR/summary.json (per variant: median final cost with the interval holding the central 60% of
+sessions, simulated minutes to reach 95% of the final improvement over the home cost, corrections,
+success rate for the pusher; the teacher's and home references) and DIR/curves.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import multiprocessing
+import os
+import sys
+import time
+from importlib import import_module
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dcoach.agent import VARIANTS
+from dcoach.errors import CheckpointError, ConfigError
+
+TASK_NAMES = ("reacher", "pusher")
+SESSION_FOLDER = "sessions"
+
+
+def task_module(name: str):
+    if name not in TASK_NAMES:
+        raise ConfigError(f"unknown task {name!r}; allowed: {', '.join(TASK_NAMES)}")
+    return import_module(f"tasks.{name}")
+
+
+def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
+    """One teaching session in a worker process; returns its summary."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    task, variant, seed, minutes, out = job
+    from tasks.teach import run_teaching_command
+    module = task_module(task)
+    argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
+            "--minutes", str(minutes), "--out", str(out)]
+    import contextlib
+    import io
+    with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
+        summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
+    summary["session_dir"] = str(out)
+    return summary
+
+
+def per_second(costs_csv: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A session's costs.csv -> (second s (n,), mean cost over [s - 1, s) (n,))."""
+    with open(costs_csv) as stream:
+        rows = list(csv.DictReader(stream))
+    times = np.array([float(r["time_s"]) for r in rows])
+    costs = np.array([float(r["cost"]) for r in rows])
+    seconds = np.ceil(times - 1e-9).astype(int)
+    edges = np.unique(seconds)
+    means = np.array([costs[seconds == s].mean() for s in edges])
+    return edges, means
+
+
+def minutes_to_95(seconds: np.ndarray, costs: np.ndarray, home: float, final: float) -> float | None:
+    """Simulated minutes until the 30-s running mean of the cost first reaches 95% of the
+    session's final improvement over the home cost; None if it never improved."""
+    if final >= home:
+        return None
+    window = min(30, len(costs))
+    smooth = np.convolve(costs, np.ones(window) / window, mode="valid")
+    level = home - 0.95 * (home - final)
+    reached = np.flatnonzero(smooth <= level)
+    return float(seconds[reached[0] + window - 1]) / 60.0 if len(reached) else None
+
+
+def central(values: list[float]) -> dict[str, float]:
+    """Median and the interval holding the central 60% (20th to 80th percentiles)."""
+    array = np.asarray(values, dtype=float)
+    return {"median": float(np.median(array)), "low": float(np.percentile(array, 20)),
+            "high": float(np.percentile(array, 80))}
+
+
+def summarise_variants(summaries: list[dict], curves: dict[tuple[str, int], tuple[np.ndarray, np.ndarray]],
+                       variants: list[str]) -> dict:
+    """summary.json's figures from the sessions' summaries and per-second cost curves."""
+    result: dict[str, Any] = {"variants": {}}
+    for variant in variants:
+        rows = [s for s in summaries if s["variant"] == variant]
+        speeds = [minutes_to_95(*curves[(variant, s["seed"])], s["home_cost"], s["final_cost"]) for s in rows]
+        entry = {
+            "sessions": len(rows),
+            "final_cost": central([s["final_cost"] for s in rows]),
+            "minutes_to_95_percent": central([m for m in speeds if m is not None]) if any(
+                m is not None for m in speeds) else None,
+            "sessions_without_improvement": sum(m is None for m in speeds),
+            "corrections": central([s["corrections"] for s in rows]),
+            "realtime_factor": central([s["realtime_factor"] for s in rows]),
+        }
+        if "success_rate" in rows[0]:
+            entry["success_rate"] = central([s["success_rate"] for s in rows])
+        result["variants"][variant] = entry
+    result["teacher_cost"] = central([s["teacher_cost"] for s in summaries])
+    result["home_cost"] = central([s["home_cost"] for s in summaries])
+    if "teacher_success_rate" in summaries[0]:
+        result["teacher_success_rate"] = central([s["teacher_success_rate"] for s in summaries])
+    return result
+
+
+def plot_curves(path: Path, task: str, curves: dict, summary: dict) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axis = plt.subplots(figsize=(8, 5))
+    for variant in summary["variants"]:
+        series = [costs for (v, _), (_, costs) in sorted(curves.items()) if v == variant]
+        length = min(len(c) for c in series)
+        stack = np.stack([c[:length] for c in series])
+        minutes = np.arange(1, length + 1) / 60.0
+        mean = np.convolve(stack.mean(axis=0), np.ones(10) / 10, mode="same")
+        axis.plot(minutes, mean, label=f"{variant} (mean of {len(series)})")
+        axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
+    axis.axhline(summary["teacher_cost"]["median"], color="k", linestyle="--", label="teacher")
+    axis.axhline(summary["home_cost"]["median"], color="grey", linestyle=":", label="home")
+    axis.set_xlabel("teacher time [simulated min]")
+    axis.set_ylabel("cost (image distance / diagonal)")
+    axis.set_title(f"{task}: cost while teaching (band: central 60% of sessions)")
+    axis.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def progress_bar(done: int, total: int, start: float) -> None:
+    width = 30
+    filled = int(width * done / total)
+    print(f"\r[{'#' * filled}{'-' * (width - filled)}] {done}/{total} sessions, {time.perf_counter() - start:.0f} s",
+          end="" if done < total else "\n", flush=True)
+
+
+def evaluate_sessions(args: argparse.Namespace) -> dict:
+    out: Path = args.out
+    jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}")
+            for variant in args.variants for index in range(args.sessions)]
+    start = time.perf_counter()
+    summaries = []
+    progress_bar(0, len(jobs), start)
+    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        for summary in pool.imap_unordered(run_session_job, jobs):
+            summaries.append(summary)
+            progress_bar(len(summaries), len(jobs), start)
+    summaries.sort(key=lambda s: (args.variants.index(s["variant"]), s["seed"]))
+    curves = {(s["variant"], s["seed"]): per_second(Path(s["session_dir"]) / "costs.csv") for s in summaries}
+    with open(out / "curves.csv", "w", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(["variant", "session", "time_s", "cost"])
+        for s in summaries:
+            for second, cost in zip(*curves[(s["variant"], s["seed"])]):
+                writer.writerow([s["variant"], s["seed"] - args.seed, int(second), f"{cost:.6f}"])
+    summary = summarise_variants(summaries, curves, args.variants)
+    summary.update(task=args.task, sessions=args.sessions, minutes=args.minutes, seed=args.seed,
+                   wall_s=time.perf_counter() - start)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    plot_curves(out / "curves.png", args.task, curves, summary)
+    return summary
+
+
+def evaluate_policy(args: argparse.Namespace) -> dict:
+    """A saved policy acting alone (no learning) over held-out episodes."""
+    from dcoach import load_policy
+    from dcoach.session import episode_seed
+    module = task_module(args.task)
+    network, metadata = load_policy(args.policy, task=args.task)
+    env = module.make_env()
+    if tuple(env.observation_space.shape) != tuple(network.obs_shape):
+        raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
+                              f"gives {env.observation_space.shape}")
+    costs, successes = [], []
+    for episode in range(args.episodes):
+        # Held out: episode seeds no teaching session of a seed below 1000000 uses.
+        observation, info = env.reset(seed=episode_seed(1_000_000 + args.seed, episode))
+        done = False
+        while not done:
+            observation, _, terminated, truncated, info = env.step(network.act(observation))
+            costs.append(info["cost"])
+            done = terminated or truncated
+        successes.append(bool(info.get("success", False)))
+    env.close()
+    result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes,
+              "mean_cost": float(np.mean(costs)), **{k: v for k, v in metadata.items() if k != "task"}}
+    if getattr(env.task, "episodic_success", False):
+        result["success_rate"] = float(np.mean(successes))
+    return result
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m tasks.evaluate", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", required=True, help=f"one of {', '.join(TASK_NAMES)}")
+    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"], help=f"of {', '.join(VARIANTS)}")
+    parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant")
+    parser.add_argument("--minutes", type=float, default=15.0, help="simulated teacher minutes per session")
+    parser.add_argument("--out", type=Path, help="folder for curves.csv, summary.json, curves.png")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="sessions run in parallel")
+    parser.add_argument("--seed", type=int, default=0, help="session i of every variant uses seed S + i")
+    parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
+    parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy")
+    args = parser.parse_args(argv)
+    try:
+        task_module(args.task)
+        unknown = [v for v in args.variants if v not in VARIANTS]
+        if unknown:
+            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS)}")
+        if args.sessions < 1 or args.workers < 1 or args.episodes < 1 or not args.minutes > 0:
+            raise ConfigError("--sessions, --workers, --episodes and --minutes must be positive")
+        if args.policy is not None:
+            print(json.dumps(evaluate_policy(args), indent=2))
+            return
+        if args.out is None:
+            raise ConfigError("--out DIR is needed to evaluate teaching sessions")
+        args.out.mkdir(parents=True, exist_ok=True)
+    except (ConfigError, CheckpointError) as error:
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        raise SystemExit(2)
+    summary = evaluate_sessions(args)
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {args.out / 'curves.csv'}, {args.out / 'summary.json'}, {args.out / 'curves.png'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+"""The evaluation script on a tiny budget: files, figures, held-out policy runs, and bad input."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def evaluate(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "tasks.evaluate", *args], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def evaluation(tmp_path_factory):
+    out = tmp_path_factory.mktemp("evaluation")
+    result = evaluate("--task", "reacher", "--variants", "A", "C", "--sessions", "2", "--minutes", "0.25",
+                      "--workers", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    return out, result
+
+
+def test_writes_curves_summary_and_plot(evaluation):
+    out, result = evaluation
+    assert "4/4 sessions" in result.stdout
+    with open(out / "curves.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    assert set(rows[0]) == {"variant", "session", "time_s", "cost"}
+    sessions = {(r["variant"], r["session"]) for r in rows}
+    assert sessions == {("A", "0"), ("A", "1"), ("C", "0"), ("C", "1")}
+    assert sum(1 for r in rows if (r["variant"], r["session"]) == ("A", "0")) == 15  # one row a second
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["variants"]) == ["A", "C"]
+    final = summary["variants"]["A"]["final_cost"]
+    assert final["low"] <= final["median"] <= final["high"]
+    assert summary["teacher_cost"]["median"] < summary["home_cost"]["median"]
+    assert (out / "curves.png").stat().st_size > 10_000
+    # Session i of every variant shares its seed: the same episodes, so the references agree.
+    a0 = json.loads((out / "sessions" / "A-0" / "summary.json").read_text())
+    c0 = json.loads((out / "sessions" / "C-0" / "summary.json").read_text())
+    assert a0["teacher_cost"] == c0["teacher_cost"] and a0["seed"] == c0["seed"] == 0
+
+
+def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
+    out, _ = evaluation
+    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
+                      "--episodes", "1")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["episodes"] == 1 and 0 < report["mean_cost"] < 1 and report["variant"] == "A"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--task", "stacker", "--out", "x"], "unknown task 'stacker'; allowed: reacher, pusher"),
+    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C"),
+    (["--task", "reacher", "--policy", "missing.pt"], "does not exist"),
+])
+def test_bad_input_exits_2_with_a_clear_message(args, message):
+    result = evaluate(*args)
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+
+
+def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path):
+    out, _ = evaluation
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"\x00garbage")
+    result = evaluate("--task", "reacher", "--policy", str(junk))
+    assert result.returncode == 2 and "corrupt" in result.stderr
+    result = evaluate("--task", "pusher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"))
+    assert result.returncode == 2 and "'reacher', not 'pusher'" in result.stderr
