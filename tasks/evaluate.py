@@ -30,6 +30,8 @@ from dcoach.agent import VARIANTS
 from dcoach.errors import CheckpointError, ConfigError
 
 TASK_NAMES = ("reacher", "pusher")
+BASELINES = ("ddpg",)
+"""Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py)."""
 SESSION_FOLDER = "sessions"
 
 
@@ -45,6 +47,11 @@ def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
     task, variant, seed, minutes, out = job
     from tasks.teach import run_teaching_command
     module = task_module(task)
+    if variant == "ddpg":
+        from tasks.ddpg import run_ddpg
+        summary = run_ddpg(task, module.make_env, seed, minutes, out)
+        summary["session_dir"] = str(out)
+        return summary
     argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
             "--minutes", str(minutes), "--out", str(out)]
     import contextlib
@@ -102,13 +109,14 @@ def summarise_variants(summaries: list[dict], curves: dict[tuple[str, int], tupl
             "corrections": central([s["corrections"] for s in rows]),
             "realtime_factor": central([s["realtime_factor"] for s in rows]),
         }
-        if "success_rate" in rows[0]:
+        if all("success_rate" in s for s in rows):
             entry["success_rate"] = central([s["success_rate"] for s in rows])
         result["variants"][variant] = entry
     result["teacher_cost"] = central([s["teacher_cost"] for s in summaries])
     result["home_cost"] = central([s["home_cost"] for s in summaries])
-    if "teacher_success_rate" in summaries[0]:
-        result["teacher_success_rate"] = central([s["teacher_success_rate"] for s in summaries])
+    if any("teacher_success_rate" in s for s in summaries):
+        result["teacher_success_rate"] = central([s["teacher_success_rate"] for s in summaries
+                                                  if "teacher_success_rate" in s])
     return result
 
 
@@ -202,7 +210,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m tasks.evaluate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", required=True, help=f"one of {', '.join(TASK_NAMES)}")
-    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"], help=f"of {', '.join(VARIANTS)}")
+    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"],
+                        help=f"of {', '.join(VARIANTS + BASELINES)}")
     parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant")
     parser.add_argument("--minutes", type=float, default=15.0, help="simulated teacher minutes per session")
     parser.add_argument("--out", type=Path, help="folder for curves.csv, summary.json, curves.png")
@@ -213,9 +222,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         task_module(args.task)
-        unknown = [v for v in args.variants if v not in VARIANTS]
+        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
         if unknown:
-            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS)}")
+            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
         if args.sessions < 1 or args.workers < 1 or args.episodes < 1 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers, --episodes and --minutes must be positive")
         if args.policy is not None:

@@ -1,0 +1,102 @@
+"""The DDPG baseline: stable-baselines3's DDPG with its CNN policy on the same environment,
+rewarded with the negative cost, for the same simulated time as a teaching session.
+
+Used by `python -m tasks.evaluate --variants ... ddpg`; it writes the same summary.json and
+costs.csv as a teaching session, so that the evaluation treats both alike.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from dcoach.session import SessionRecord, episode_seed, replay_cost, write_costs, write_summary
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """DDPG's settings; stable-baselines3's defaults except where images make them unworkable."""
+
+    buffer_size: int = 20_000
+    """Replay buffer [transitions]: the default 1e6 of 64x64x3 images would take 12 GB."""
+    batch_size: int = 64
+    """Minibatch per gradient step."""
+    learning_starts: int = 200
+    """Random steps before learning."""
+    action_noise: float = 0.1
+    """Standard deviation of the Gaussian exploration noise, in action units."""
+
+
+class SeededEpisodes(gym.Wrapper):
+    """Resets episode n with episode_seed(seed, n), as teaching sessions do, so the teacher's and
+    home references replay the very same episodes."""
+
+    def __init__(self, env: gym.Env, seed: int):
+        super().__init__(env)
+        self.session_seed = seed
+        self.episode = -1
+
+    def reset(self, *, seed=None, options=None):
+        self.episode += 1
+        return self.env.reset(seed=episode_seed(self.session_seed, self.episode), options=options)
+
+
+def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path, final_seconds: float = 60.0,
+             config: DDPGConfig = DDPGConfig()) -> dict[str, Any]:
+    """Train DDPG for `minutes` of simulated time; write and return a session-like summary."""
+    import torch
+    from stable_baselines3 import DDPG
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    torch.set_num_threads(1)
+    base = make_env()
+    env = SeededEpisodes(base, seed)
+    period = 1.0 / base.config.control_hz
+    steps = max(1, round(60.0 * minutes / period))
+    record = SessionRecord()
+
+    class RecordCosts(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.episode_step = 0
+
+        def _on_step(self) -> bool:
+            info = self.locals["infos"][0]
+            self.episode_step += 1
+            record.time.append(len(record.time) * period + period)
+            record.cost.append(float(info["cost"]))
+            record.corrected.append(False)
+            record.episode.append(env.episode)
+            record.episode_step.append(self.episode_step)
+            if self.locals["dones"][0]:
+                self.episode_step = 0
+            return True
+
+    model = DDPG("CnnPolicy", env, buffer_size=config.buffer_size, batch_size=config.batch_size,
+                 learning_starts=config.learning_starts, optimize_memory_usage=True,
+                 replay_buffer_kwargs={"handle_timeout_termination": False},
+                 action_noise=NormalActionNoise(np.zeros(2), config.action_noise * np.ones(2)),
+                 seed=seed, device="cpu", verbose=0)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps, callback=RecordCosts())
+    wall = time.perf_counter() - start
+
+    window = record.window(final_seconds)
+    teacher_cost = replay_cost(base, seed, record, window, lambda obs, info: info["teacher_action"])
+    home = base.home_action
+    home_cost = replay_cost(base, seed, record, window, lambda obs, info: home)
+    summary = {"task": task, "variant": "ddpg", "seed": seed, "minutes": minutes, "steps": len(record.time),
+               "corrections": 0, "final_cost": float(np.mean(np.asarray(record.cost)[window])),
+               "teacher_cost": teacher_cost, "home_cost": home_cost, "wall_s": wall,
+               "realtime_factor": record.time[-1] / wall}
+    out.mkdir(parents=True, exist_ok=True)
+    write_summary(out, summary)
+    write_costs(out, record)
+    base.close()
+    return summary
