@@ -74,16 +74,28 @@ def per_second(costs_csv: Path) -> tuple[np.ndarray, np.ndarray]:
     return edges, means
 
 
+SMOOTHING_SECONDS = 30
+"""The plot shows each session's cost as a running mean over this many simulated seconds."""
+
+
+def trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Mean of the last `window` values at each index (fewer at the start), same length."""
+    sums = np.cumsum(np.insert(np.asarray(values, dtype=float), 0, 0.0))
+    counts = np.minimum(np.arange(1, len(values) + 1), window)
+    return (sums[1:] - sums[np.arange(len(values)) + 1 - counts]) / counts
+
+
 def minutes_to_95(seconds: np.ndarray, costs: np.ndarray, home: float, final: float) -> float | None:
-    """Simulated minutes until the 30-s running mean of the cost first reaches 95% of the
-    session's final improvement over the home cost; None if it never improved."""
+    """Simulated minutes until the running mean of the cost over SMOOTHING_SECONDS first reaches
+    95% of the session's final improvement over the home cost; None if it never improved."""
     if final >= home:
         return None
-    window = min(30, len(costs))
-    smooth = np.convolve(costs, np.ones(window) / window, mode="valid")
+    smooth = trailing_mean(costs, SMOOTHING_SECONDS)[SMOOTHING_SECONDS - 1:] if len(costs) >= SMOOTHING_SECONDS \
+        else trailing_mean(costs, len(costs))[-1:]
+    offset = len(costs) - len(smooth)
     level = home - 0.95 * (home - final)
     reached = np.flatnonzero(smooth <= level)
-    return float(seconds[reached[0] + window - 1]) / 60.0 if len(reached) else None
+    return float(seconds[reached[0] + offset]) / 60.0 if len(reached) else None
 
 
 def central(values: list[float]) -> dict[str, float]:
@@ -128,16 +140,15 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict) -> None:
     for variant in summary["variants"]:
         series = [costs for (v, _), (_, costs) in sorted(curves.items()) if v == variant]
         length = min(len(c) for c in series)
-        stack = np.stack([c[:length] for c in series])
+        stack = np.stack([trailing_mean(c[:length], SMOOTHING_SECONDS) for c in series])
         minutes = np.arange(1, length + 1) / 60.0
-        mean = np.convolve(stack.mean(axis=0), np.ones(10) / 10, mode="same")
-        axis.plot(minutes, mean, label=f"{variant} (mean of {len(series)})")
+        axis.plot(minutes, stack.mean(axis=0), label=f"{variant} (mean of {len(series)})")
         axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
     axis.axhline(summary["teacher_cost"]["median"], color="k", linestyle="--", label="teacher")
     axis.axhline(summary["home_cost"]["median"], color="grey", linestyle=":", label="home")
     axis.set_xlabel("teacher time [simulated min]")
     axis.set_ylabel("cost (image distance / diagonal)")
-    axis.set_title(f"{task}: cost while teaching (band: central 60% of sessions)")
+    axis.set_title(f"{task}: cost while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60% of sessions)")
     axis.legend()
     figure.tight_layout()
     figure.savefig(path, dpi=100)

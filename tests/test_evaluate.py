@@ -77,3 +77,15 @@ def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path):
     assert result.returncode == 2 and "corrupt" in result.stderr
     result = evaluate("--task", "pusher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"))
     assert result.returncode == 2 and "'reacher', not 'pusher'" in result.stderr
+
+
+def test_trailing_mean_and_minutes_to_95_percent():
+    import numpy as np
+
+    from tasks.evaluate import minutes_to_95, trailing_mean
+    np.testing.assert_allclose(trailing_mean(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
+    seconds = np.arange(1, 601)
+    costs = np.where(seconds < 120, 0.2, 0.02)  # drops at 2 minutes from home 0.2 to 0.02
+    # The 30-s running mean passes 95% of the improvement 29 s after the drop.
+    assert minutes_to_95(seconds, costs, home=0.2, final=0.02) == pytest.approx((120 + 28) / 60)
+    assert minutes_to_95(seconds, costs, home=0.01, final=0.02) is None
