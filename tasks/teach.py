@@ -108,6 +108,33 @@ def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[
     }
 
 
+def finish_session(task_name: str, env, agent: DCoachAgent, session: SessionConfig, control_hz: float,
+                   result: SessionResult, out: Path | None) -> dict[str, Any]:
+    """Measure the references, print the summary and write the --out files of a finished session."""
+    window = result.record.window(session.final_seconds)
+    teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])
+    home = env.unwrapped.home_action
+    home_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: home)
+    summary = summarise(task_name, agent, session, control_hz, result, teacher_cost, home_cost)
+    if getattr(env.unwrapped.task, "episodic_success", False):
+        summary.update(success_summary(env, session, result.record))
+    env.close()
+
+    print(f"[{task_name} {agent.config.variant} seed {session.seed}] done: final cost {summary['final_cost']:.4f}"
+          f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
+          f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
+    if "success_rate" in summary:
+        print(f"[{task_name} {agent.config.variant} seed {session.seed}] success rate {summary['success_rate']:.2f}"
+              f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
+    if out is not None:
+        write_summary(out, summary)
+        write_costs(out, result.record)
+        save_policy(out / POLICY_FILE, agent.network, task_name,
+                    metadata={"variant": agent.config.variant, "seed": session.seed})
+        print(f"wrote {out / 'summary.json'}, {out / 'costs.csv'}, {out / POLICY_FILE}")
+    return summary
+
+
 def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
                          task_config_cls: type, argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Parse `argv`, teach a policy on the task, print progress and a summary, write --out files.
@@ -140,40 +167,21 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
                                                              session.minutes)
     recorder = (open_recorder(rerun_target, env.unwrapped, frame_every=args.rerun_frame_every)
                 if rerun_target is not None else None)
+    completed = False
     try:
         result = run_session(env, agent, teacher, session, progress, observers=[recorder] if recorder else [])
+        if result.steps == 0:
+            env.close()
+            print(f"[{task_name}] interrupted before the first step: nothing to write", file=sys.stderr)
+            raise SystemExit(130)
+        if result.interrupted:
+            print(f"[{task_name}] interrupted after {result.simulated_seconds / 60:.2f} simulated minutes: "
+                  "writing what was done", file=sys.stderr)
+        summary = finish_session(task_name, env, agent, session, env_config.control_hz, result, args.out)
+        completed = True
     finally:
         if recorder is not None:
-            recorder.close()
-
-    if result.steps == 0:
-        env.close()
-        print(f"[{task_name}] interrupted before the first step: nothing to write", file=sys.stderr)
-        raise SystemExit(130)
-    if result.interrupted:
-        print(f"[{task_name}] interrupted after {result.simulated_seconds / 60:.2f} simulated minutes: "
-              "writing what was done", file=sys.stderr)
-    window = result.record.window(session.final_seconds)
-    teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])
-    home = env.unwrapped.home_action
-    home_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: home)
-    summary = summarise(task_name, agent, session, env_config.control_hz, result, teacher_cost, home_cost)
-    if getattr(env.unwrapped.task, "episodic_success", False):
-        summary.update(success_summary(env, session, result.record))
-    env.close()
-
-    print(f"[{task_name} {agent_config.variant} seed {session.seed}] done: final cost {summary['final_cost']:.4f}"
-          f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
-          f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
-    if "success_rate" in summary:
-        print(f"[{task_name} {agent_config.variant} seed {session.seed}] success rate {summary['success_rate']:.2f}"
-              f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
-    if args.out is not None:
-        write_summary(args.out, summary)
-        write_costs(args.out, result.record)
-        save_policy(args.out / POLICY_FILE, agent.network, task_name,
-                    metadata={"variant": agent_config.variant, "seed": session.seed})
-        print(f"wrote {args.out / 'summary.json'}, {args.out / 'costs.csv'}, {args.out / POLICY_FILE}")
+            recorder.close(keep_serving=completed)  # a served recording stays up until Ctrl-C
     return summary
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import time
 from collections import deque
 from dataclasses import dataclass
 
@@ -109,6 +110,7 @@ class SessionRecorder:
                  application_id: str = "dcoach"):
         self.config = config
         self.env = env
+        self.target = target
         self.recording = rr.RecordingStream(application_id)
         blueprint = default_blueprint()
         if target.kind == "save":
@@ -175,8 +177,17 @@ class SessionRecorder:
         if (step + 1) % self.config.flush_every == 0:
             self.series.flush()
 
-    def close(self) -> None:
-        """Flush and close the recording (the .rrd file is complete after this)."""
+    def close(self, keep_serving: bool = True) -> None:
+        """Flush and close the recording (the .rrd file is complete after this). A served
+        recording is kept served until Ctrl-C, so that it can still be watched, unless
+        keep_serving is False (the session failed)."""
         self.series.flush()
         self.recording.flush()
+        if self.target.kind == "serve" and keep_serving:
+            print("rerun: the session is over; still serving the recording, Ctrl-C to stop", flush=True)
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
         self.recording.disconnect()
