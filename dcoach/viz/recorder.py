@@ -49,8 +49,14 @@ def default_blueprint() -> rrb.Blueprint:
                                rrb.Spatial2DView(origin="policy/reconstruction", name="reconstruction")),
                 row_shares=[2, 1]),
             rrb.Vertical(
-                rrb.Spatial3DView(origin="world", name="scene"),
-                rrb.TimeSeriesView(origin="metrics", name="metrics"),
+                # Looking at the workspace from in front of the table, a little above the arm.
+                rrb.Spatial3DView(origin="world", name="scene",
+                                  eye_controls=rrb.EyeControls3D(position=(0.0, -0.45, 0.40),
+                                                                 look_target=(0.0, 0.05, 0.05),
+                                                                 eye_up=(0.0, 0.0, 1.0))),
+                rrb.TimeSeriesView(contents=["metrics/cost", "metrics/ae_error"], name="cost and AE error"),
+                rrb.TimeSeriesView(contents=["metrics/corrections", "metrics/encoder_frozen"],
+                                   name="corrections and freezing"),
                 rrb.TimeSeriesView(contents=["action/**", "feedback/h"], name="actions and corrections"),
                 rrb.TextLogView(origin="feedback/events", name="corrections")),
             column_shares=[1, 1]),
