@@ -30,8 +30,37 @@ from dcoach.agent import VARIANTS
 from dcoach.errors import CheckpointError, ConfigError
 
 TASK_NAMES = ("reacher", "pusher")
-BASELINES = ("ddpg",)
-"""Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py)."""
+BASELINES = ("ddpg", "teacher", "home")
+"""Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
+and the reference levels: the teacher acting itself, and the arm held at home."""
+
+
+def run_reference_job(task: str, module, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
+    """The teacher's or the home pose's session: the same seeded episodes, no learning."""
+    from dcoach.session import SessionConfig, replay_cost, run_fixed_policy, write_costs, write_summary
+    from tasks.teach import success_summary
+    env = module.make_env()
+    home = env.home_action
+    policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
+    session = SessionConfig(minutes=minutes, seed=seed)
+    start = time.perf_counter()
+    record = run_fixed_policy(env, seed, session.seconds, policies[variant])
+    wall = time.perf_counter() - start
+    window = record.window(session.final_seconds)
+    levels = {name: replay_cost(env, seed, record, window, policy) for name, policy in policies.items()}
+    summary = {"task": task, "variant": variant, "seed": seed, "minutes": minutes, "steps": len(record.time),
+               "corrections": 0, "final_cost": float(np.mean(np.asarray(record.cost)[window])),
+               "teacher_cost": levels["teacher"], "home_cost": levels["home"],
+               "wall_s": wall, "realtime_factor": record.time[-1] / wall}
+    if getattr(env.task, "episodic_success", False):
+        summary.update(success_summary(env, session, record))
+        if variant == "teacher":
+            summary["success_rate"] = summary["teacher_success_rate"]
+    out.mkdir(parents=True, exist_ok=True)
+    write_summary(out, summary)
+    write_costs(out, record)
+    env.close()
+    return summary
 SESSION_FOLDER = "sessions"
 
 
@@ -47,9 +76,12 @@ def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
     task, variant, seed, minutes, out = job
     from tasks.teach import run_teaching_command
     module = task_module(task)
-    if variant == "ddpg":
-        from tasks.ddpg import run_ddpg
-        summary = run_ddpg(task, module.make_env, seed, minutes, out)
+    if variant in BASELINES:
+        if variant == "ddpg":
+            from tasks.ddpg import run_ddpg
+            summary = run_ddpg(task, module.make_env, seed, minutes, out)
+        else:
+            summary = run_reference_job(task, module, variant, seed, minutes, out)
         summary["session_dir"] = str(out)
         return summary
     argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),

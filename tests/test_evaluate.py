@@ -21,7 +21,8 @@ def evaluate(*args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def evaluation(tmp_path_factory):
     out = tmp_path_factory.mktemp("evaluation")
-    result = evaluate("--task", "reacher", "--variants", "A", "C", "ddpg", "--sessions", "2", "--minutes", "0.25",
+    result = evaluate("--task", "reacher", "--variants", "A", "C", "ddpg", "teacher", "home", "--sessions", "2",
+                      "--minutes", "0.25",
                       "--workers", "2", "--out", str(out))
     assert result.returncode == 0, result.stderr
     return out, result
@@ -29,15 +30,18 @@ def evaluation(tmp_path_factory):
 
 def test_writes_curves_summary_and_plot(evaluation):
     out, result = evaluation
-    assert "6/6 sessions" in result.stdout
+    assert "10/10 sessions" in result.stdout
     with open(out / "curves.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert set(rows[0]) == {"variant", "session", "time_s", "cost"}
     sessions = {(r["variant"], r["session"]) for r in rows}
-    assert sessions == {(v, i) for v in ("A", "C", "ddpg") for i in ("0", "1")}
+    assert sessions == {(v, i) for v in ("A", "C", "ddpg", "teacher", "home") for i in ("0", "1")}
     assert sum(1 for r in rows if (r["variant"], r["session"]) == ("A", "0")) == 15  # one row a second
     summary = json.loads((out / "summary.json").read_text())
-    assert list(summary["variants"]) == ["A", "C", "ddpg"]
+    assert list(summary["variants"]) == ["A", "C", "ddpg", "teacher", "home"]
+    # The reference variants reproduce the sessions' own teacher and home levels.
+    assert summary["variants"]["teacher"]["final_cost"]["median"] == pytest.approx(summary["teacher_cost"]["median"])
+    assert summary["variants"]["home"]["final_cost"]["median"] == pytest.approx(summary["home_cost"]["median"])
     assert summary["variants"]["ddpg"]["corrections"]["median"] == 0
     final = summary["variants"]["A"]["final_cost"]
     assert final["low"] <= final["median"] <= final["high"]
@@ -61,7 +65,7 @@ def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
 
 @pytest.mark.parametrize("args, message", [
     (["--task", "stacker", "--out", "x"], "unknown task 'stacker'; allowed: reacher, pusher"),
-    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, ddpg"),
+    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, ddpg, teacher, home"),
     (["--task", "reacher", "--policy", "missing.pt"], "does not exist"),
 ])
 def test_bad_input_exits_2_with_a_clear_message(args, message):

@@ -179,6 +179,31 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
     return SessionResult(record=record, wall_seconds=wall_seconds, interrupted=interrupted)
 
 
+def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
+                     policy: Callable[[np.ndarray, dict], np.ndarray]) -> SessionRecord:
+    """What a session of `seconds` would record if `policy(observation, info) -> action` acted
+    alone, with no learning: the same seeded episodes as a teaching session of seed `seed`
+    (the teacher's and the home pose's levels, step by step)."""
+    period = 1.0 / env.unwrapped.config.control_hz
+    record = SessionRecord()
+    episode, episode_step = 0, 0
+    observation, info = env.reset(seed=episode_seed(seed, episode))
+    for step in range(max(1, round(seconds / period))):
+        observation, _, terminated, truncated, info = env.step(policy(observation, info))
+        episode_step += 1
+        record.time.append((step + 1) * period)
+        record.cost.append(float(info["cost"]))
+        record.corrected.append(False)
+        record.episode.append(episode)
+        record.episode_step.append(episode_step)
+        if terminated or truncated:
+            record.episode_ends.append((episode, record.time[-1], episode_step * period,
+                                        bool(info.get("success", False))))
+            episode, episode_step = episode + 1, 0
+            observation, info = env.reset(seed=episode_seed(seed, episode))
+    return record
+
+
 def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
                     policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
     """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
