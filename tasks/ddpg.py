@@ -69,11 +69,8 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path, final_se
         def _on_step(self) -> bool:
             info = self.locals["infos"][0]
             self.episode_step += 1
-            record.time.append(len(record.time) * period + period)
-            record.cost.append(float(info["cost"]))
-            record.corrected.append(False)
-            record.episode.append(env.episode)
-            record.episode_step.append(self.episode_step)
+            record.add_step((len(record.time) + 1) * period, float(info["cost"]), False, env.episode,
+                            self.episode_step)
             if self.locals["dones"][0]:
                 self.episode_step = 0
             return True

@@ -7,16 +7,18 @@ targets, runs mink IK, steps the backend and renders the overhead camera.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
-from dcoach.arm.model import ArmScene, load_scene
+from dcoach.arm.model import EE_SITE, ArmScene, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError
@@ -110,12 +112,13 @@ class ArmEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.steps = 0
 
-    @property
+    @functools.cached_property
     def home_action(self) -> np.ndarray:
         """The action (2,) whose target is where the end effector is at the home keyframe."""
-        self.ik.reset(self.scene.home_q)
-        home = self.scene.arm_to_world(self.ik.ee_position())
-        return self.workspace.point_to_action(home)
+        data = mujoco.MjData(self.scene.arm_model)
+        data.qpos[:] = self.scene.home_q
+        mujoco.mj_kinematics(self.scene.arm_model, data)
+        return self.workspace.point_to_action(self.scene.arm_to_world(data.site(EE_SITE).xpos))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)

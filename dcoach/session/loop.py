@@ -47,6 +47,14 @@ class SessionRecord:
     episode_ends: list[tuple[int, float, float, bool]] = field(default_factory=list)
     """Per finished episode: (episode, session time at its end [s], its length [s], info['success'])."""
 
+    def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int) -> None:
+        """Append one step's entries (step_seconds is appended by whoever times the step)."""
+        self.time.append(time)
+        self.cost.append(cost)
+        self.corrected.append(corrected)
+        self.episode.append(episode)
+        self.episode_step.append(episode_step)
+
     def window(self, seconds: float) -> np.ndarray:
         """Indices of the steps in the last `seconds` of simulated time."""
         times = np.asarray(self.time)
@@ -151,12 +159,8 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
             next_observation, _, terminated, truncated, next_info = env.step(action)
             stats = agent.learn(observation, action, h)
             episode_step += 1
-            record.time.append((step + 1) * period)
-            record.cost.append(float(next_info["cost"]))
-            record.corrected.append(stats.corrected)
+            record.add_step((step + 1) * period, float(next_info["cost"]), stats.corrected, episode, episode_step)
             corrections += stats.corrected
-            record.episode.append(episode)
-            record.episode_step.append(episode_step)
             if observers:
                 event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
                                   label=stats.label, info=next_info, corrections=corrections,
@@ -191,11 +195,7 @@ def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
     for step in range(max(1, round(seconds / period))):
         observation, _, terminated, truncated, info = env.step(policy(observation, info))
         episode_step += 1
-        record.time.append((step + 1) * period)
-        record.cost.append(float(info["cost"]))
-        record.corrected.append(False)
-        record.episode.append(episode)
-        record.episode_step.append(episode_step)
+        record.add_step((step + 1) * period, float(info["cost"]), False, episode, episode_step)
         if terminated or truncated:
             record.episode_ends.append((episode, record.time[-1], episode_step * period,
                                         bool(info.get("success", False))))
