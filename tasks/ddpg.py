@@ -15,7 +15,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from dcoach.session import SessionRecord, episode_seed, replay_cost, write_costs, write_summary
+from dcoach.session import SessionConfig, SessionRecord, episode_seed
+from tasks.teach import baseline_summary
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ class SeededEpisodes(gym.Wrapper):
         return self.env.reset(seed=episode_seed(self.session_seed, self.episode), options=options)
 
 
-def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path, final_seconds: float = 60.0,
+def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
              config: DDPGConfig = DDPGConfig()) -> dict[str, Any]:
     """Train DDPG for `minutes` of simulated time; write and return a session-like summary."""
     import torch
@@ -72,6 +73,7 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path, final_se
             record.add_step((len(record.time) + 1) * period, float(info["cost"]), False, env.episode,
                             self.episode_step)
             if self.locals["dones"][0]:
+                record.end_episode(env.episode, self.episode_step * period, bool(info.get("success", False)))
                 self.episode_step = 0
             return True
 
@@ -84,16 +86,6 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path, final_se
     model.learn(total_timesteps=steps, callback=RecordCosts())
     wall = time.perf_counter() - start
 
-    window = record.window(final_seconds)
-    teacher_cost = replay_cost(base, seed, record, window, lambda obs, info: info["teacher_action"])
-    home = base.home_action
-    home_cost = replay_cost(base, seed, record, window, lambda obs, info: home)
-    summary = {"task": task, "variant": "ddpg", "seed": seed, "minutes": minutes, "steps": len(record.time),
-               "corrections": 0, "final_cost": float(np.mean(np.asarray(record.cost)[window])),
-               "teacher_cost": teacher_cost, "home_cost": home_cost, "wall_s": wall,
-               "realtime_factor": record.time[-1] / wall}
-    out.mkdir(parents=True, exist_ok=True)
-    write_summary(out, summary)
-    write_costs(out, record)
+    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), record, wall, out)
     base.close()
     return summary

@@ -14,7 +14,9 @@ success rate for the pusher; the teacher's and home references) and DIR/curves.p
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import io
 import json
 import multiprocessing
 import os
@@ -35,32 +37,6 @@ BASELINES = ("ddpg", "teacher", "home")
 and the reference levels: the teacher acting itself, and the arm held at home."""
 
 
-def run_reference_job(task: str, module, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
-    """The teacher's or the home pose's session: the same seeded episodes, no learning."""
-    from dcoach.session import SessionConfig, replay_cost, run_fixed_policy, write_costs, write_summary
-    from tasks.teach import success_summary
-    env = module.make_env()
-    home = env.home_action
-    policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
-    session = SessionConfig(minutes=minutes, seed=seed)
-    start = time.perf_counter()
-    record = run_fixed_policy(env, seed, session.seconds, policies[variant])
-    wall = time.perf_counter() - start
-    window = record.window(session.final_seconds)
-    levels = {name: replay_cost(env, seed, record, window, policy) for name, policy in policies.items()}
-    summary = {"task": task, "variant": variant, "seed": seed, "minutes": minutes, "steps": len(record.time),
-               "corrections": 0, "final_cost": float(np.mean(np.asarray(record.cost)[window])),
-               "teacher_cost": levels["teacher"], "home_cost": levels["home"],
-               "wall_s": wall, "realtime_factor": record.time[-1] / wall}
-    if getattr(env.task, "episodic_success", False):
-        summary.update(success_summary(env, session, record))
-        if variant == "teacher":
-            summary["success_rate"] = summary["teacher_success_rate"]
-    out.mkdir(parents=True, exist_ok=True)
-    write_summary(out, summary)
-    write_costs(out, record)
-    env.close()
-    return summary
 SESSION_FOLDER = "sessions"
 
 
@@ -68,6 +44,23 @@ def task_module(name: str):
     if name not in TASK_NAMES:
         raise ConfigError(f"unknown task {name!r}; allowed: {', '.join(TASK_NAMES)}")
     return import_module(f"tasks.{name}")
+
+
+def run_reference_job(task: str, module, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
+    """The teacher's or the home pose's session: the same seeded episodes, no learning."""
+    from dcoach.session import SessionConfig, run_fixed_policy
+    from tasks.teach import baseline_summary
+    env = module.make_env()
+    home = env.home_action
+    policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
+    session = SessionConfig(minutes=minutes, seed=seed)
+    start = time.perf_counter()
+    record = run_fixed_policy(env, seed, session.seconds, policies[variant])
+    summary = baseline_summary(task, variant, env, session, record, time.perf_counter() - start, out)
+    if variant == "teacher" and "teacher_success_rate" in summary:
+        summary["success_rate"] = summary["teacher_success_rate"]
+    env.close()
+    return summary
 
 
 def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
@@ -86,8 +79,6 @@ def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
         return summary
     argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
             "--minutes", str(minutes), "--out", str(out)]
-    import contextlib
-    import io
     with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
         summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
     summary["session_dir"] = str(out)

@@ -108,13 +108,39 @@ def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[
     }
 
 
+def reference_costs(env, seed: int, record: SessionRecord, window: np.ndarray) -> tuple[float, float]:
+    """(teacher, home): the mean cost of the teacher acting itself and of the arm held at home,
+    over the same seeded episodes and steps as the session steps `window`."""
+    home = env.unwrapped.home_action
+    teacher_cost = replay_cost(env, seed, record, window, lambda obs, info: info["teacher_action"])
+    home_cost = replay_cost(env, seed, record, window, lambda obs, info: home)
+    return teacher_cost, home_cost
+
+
+def baseline_summary(task_name: str, variant: str, env, session: SessionConfig, record: SessionRecord,
+                     wall_seconds: float, out: Path) -> dict[str, Any]:
+    """The summary of a session that was not taught by D-COACH (DDPG, or a fixed policy), with
+    the same figures as a teaching session's; summary.json and costs.csv are written to `out`."""
+    window = record.window(session.final_seconds)
+    teacher_cost, home_cost = reference_costs(env, session.seed, record, window)
+    summary = {"task": task_name, "variant": variant, "seed": session.seed, "minutes": session.minutes,
+               "steps": len(record.time), "corrections": 0,
+               "final_cost": float(np.mean(np.asarray(record.cost)[window])),
+               "teacher_cost": teacher_cost, "home_cost": home_cost, "wall_s": wall_seconds,
+               "realtime_factor": record.time[-1] / wall_seconds}
+    if getattr(env.unwrapped.task, "episodic_success", False):
+        summary.update(success_summary(env, session, record))
+    out.mkdir(parents=True, exist_ok=True)
+    write_summary(out, summary)
+    write_costs(out, record)
+    return summary
+
+
 def finish_session(task_name: str, env, agent: DCoachAgent, session: SessionConfig, control_hz: float,
                    result: SessionResult, out: Path | None) -> dict[str, Any]:
     """Measure the references, print the summary and write the --out files of a finished session."""
     window = result.record.window(session.final_seconds)
-    teacher_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: info["teacher_action"])
-    home = env.unwrapped.home_action
-    home_cost = replay_cost(env, session.seed, result.record, window, lambda obs, info: home)
+    teacher_cost, home_cost = reference_costs(env, session.seed, result.record, window)
     summary = summarise(task_name, agent, session, control_hz, result, teacher_cost, home_cost)
     if getattr(env.unwrapped.task, "episodic_success", False):
         summary.update(success_summary(env, session, result.record))

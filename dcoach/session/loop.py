@@ -55,6 +55,10 @@ class SessionRecord:
         self.episode.append(episode)
         self.episode_step.append(episode_step)
 
+    def end_episode(self, episode: int, length: float, success: bool) -> None:
+        """Note that `episode` ended after `length` [s], at the session time of the last step."""
+        self.episode_ends.append((episode, self.time[-1], length, success))
+
     def window(self, seconds: float) -> np.ndarray:
         """Indices of the steps in the last `seconds` of simulated time."""
         times = np.asarray(self.time)
@@ -169,8 +173,7 @@ def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: Sess
                     observer.on_step(event)
             observation, info = next_observation, next_info
             if terminated or truncated:
-                record.episode_ends.append((episode, record.time[-1], episode_step * period,
-                                            bool(next_info.get("success", False))))
+                record.end_episode(episode, episode_step * period, bool(next_info.get("success", False)))
                 episode, episode_step = episode + 1, 0
                 observation, info = env.reset(seed=episode_seed(config.seed, episode))
             record.step_seconds.append(time.perf_counter() - step_start)
@@ -197,8 +200,7 @@ def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
         episode_step += 1
         record.add_step((step + 1) * period, float(info["cost"]), False, episode, episode_step)
         if terminated or truncated:
-            record.episode_ends.append((episode, record.time[-1], episode_step * period,
-                                        bool(info.get("success", False))))
+            record.end_episode(episode, episode_step * period, bool(info.get("success", False)))
             episode, episode_step = episode + 1, 0
             observation, info = env.reset(seed=episode_seed(seed, episode))
     return record
