@@ -52,11 +52,6 @@ class PinholeCamera:
         return cls(position=camera.xpos.copy(), rotation=camera.xmat.reshape(3, 3).copy(),
                    focal_px=(float(focal[0]), float(focal[1])), width=width, height=height)
 
-    @property
-    def diagonal_px(self) -> float:
-        """The image diagonal [px]."""
-        return math.hypot(self.width, self.height)
-
     def project(self, points: np.ndarray) -> np.ndarray:
         """World points (..., 3) [m] -> pixel coordinates (..., 2) [px]."""
         points = np.asarray(points, dtype=np.float64)

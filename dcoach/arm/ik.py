@@ -61,10 +61,6 @@ class ArmIK:
         """The current joint targets (3,) [rad]."""
         return self.configuration.q.copy()
 
-    def ee_position(self) -> np.ndarray:
-        """Where the end effector is at the current joint targets, in the base frame (3,) [m]."""
-        return self.configuration.get_transform_frame_to_world(EE_SITE, "site").translation().copy()
-
     def solve(self, target: np.ndarray, period: float) -> np.ndarray:
         """Move the joint targets toward putting the end effector at `target` (3,) [m, base frame].
 
