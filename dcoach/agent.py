@@ -9,13 +9,14 @@ from __future__ import annotations
 import copy
 import math
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import nn
 
 from dcoach.buffer import CorrectionsBuffer
+from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError
 from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor
 
@@ -88,13 +89,11 @@ class AgentConfig:
         return self.variant == "A" and self.ae_threshold > 0
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return config_to_dict(self)
 
     @classmethod
     def from_dict(cls, values: dict) -> "AgentConfig":
-        values = dict(values)
-        values["network"] = NetworkConfig(**{k: tuple(v) for k, v in values["network"].items()})
-        return cls(**values)
+        return config_from_dict(cls, values)
 
 
 @dataclass
@@ -146,16 +145,27 @@ class DCoachAgent:
         return float(np.mean(self.ae_errors)) if self.ae_errors else math.nan
 
     # -- learning (Algorithm 2) ---------------------------------------------------------------
+    def label(self, action: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """The label y = clip(a + e h) (A,) float32 for a correction h of the action a."""
+        return np.clip(np.asarray(action, dtype=np.float32)
+                       + self.config.error_magnitude * np.asarray(h, dtype=np.float32), -1.0, 1.0)
+
     def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
         """Learn from the teacher's correction `h` (A,) of `action`, taken on `observation`.
 
         Call once per environment step, with h = 0 when the teacher gave no correction.
         """
+        return self.learn_from_label(observation, self.label(action, h) if np.any(h) else None)
+
+    def learn_from_label(self, observation: np.ndarray, label: np.ndarray | None) -> LearnStats:
+        """One step of Algorithm 2 with its label already made (None: the step was not corrected).
+
+        Feeding a session's logged labels through this, step by step, repeats its learning: that
+        is how a recorded session is replayed offline.
+        """
         updates_before = self.updates
-        label = None
-        if np.any(h):
-            label = np.clip(action + self.config.error_magnitude * np.asarray(h, dtype=np.float32),
-                            -1.0, 1.0).astype(np.float32)
+        if label is not None:
+            label = np.asarray(label, dtype=np.float32)
             self._update(observation[None], label[None], with_autoencoder=False)
             self._batch_update(periodic=False)
             self.buffer.append(observation, label)

@@ -10,6 +10,7 @@ from typing import Any
 
 import torch
 
+from dcoach.atomic_files import write_atomically
 from dcoach.errors import CheckpointError
 from dcoach.networks import DCoachNetwork, NetworkConfig
 
@@ -32,9 +33,7 @@ def save_policy(path: str | os.PathLike, network: DCoachNetwork, task: str,
         "state_dict": network.state_dict(),
         "metadata": metadata or {},
     }
-    temporary = path.with_name(path.name + ".tmp")
-    torch.save(payload, temporary)
-    os.replace(temporary, path)
+    write_atomically(path, lambda stream: torch.save(payload, stream), binary=True)
 
 
 def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[DCoachNetwork, dict[str, Any]]:

@@ -17,3 +17,7 @@ class ActionError(DCoachError, ValueError):
 
 class CheckpointError(DCoachError):
     """A checkpoint file is missing, corrupt, or was made for another task or network."""
+
+
+class SessionError(DCoachError):
+    """A session folder is missing, corrupt, from another task or version, or already in use."""

@@ -57,3 +57,10 @@ class SimulatedTeacher:
         h[np.abs(difference) < self.config.dead_zone] = 0.0
         h[flips] *= -1.0
         return h.astype(np.int8)
+
+    def state_dict(self) -> dict:
+        """The random generator's state, so that a resumed session draws what it would have drawn."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.rng.bit_generator.state = state["rng"]

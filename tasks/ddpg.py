@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from dcoach.session import SessionConfig, SessionRecord, episode_seed
-from tasks.teach import baseline_summary
+from tasks.summaries import baseline_summary
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ def task_module(name: str):
 def run_reference_job(task: str, module, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
     """The teacher's or the home pose's session: the same seeded episodes, no learning."""
     from dcoach.session import SessionConfig, run_fixed_policy
-    from tasks.teach import baseline_summary
+    from tasks.summaries import baseline_summary
     env = module.make_env()
     home = env.home_action
     policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
@@ -215,28 +215,19 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
 def evaluate_policy(args: argparse.Namespace) -> dict:
     """A saved policy acting alone (no learning) over held-out episodes."""
     from dcoach import load_policy
-    from dcoach.session import episode_seed
+    from dcoach.session import held_out_performance
     module = task_module(args.task)
     network, metadata = load_policy(args.policy, task=args.task)
     env = module.make_env()
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):
         raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
                               f"gives {env.observation_space.shape}")
-    costs, successes = [], []
-    for episode in range(args.episodes):
-        # Held out: episode seeds no teaching session of a seed below 1000000 uses.
-        observation, info = env.reset(seed=episode_seed(1_000_000 + args.seed, episode))
-        done = False
-        while not done:
-            observation, _, terminated, truncated, info = env.step(network.act(observation))
-            costs.append(info["cost"])
-            done = terminated or truncated
-        successes.append(bool(info.get("success", False)))
+    mean_cost, success_rate = held_out_performance(env, network.act, args.episodes, args.seed)
     env.close()
     result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes,
-              "mean_cost": float(np.mean(costs)), **{k: v for k, v in metadata.items() if k != "task"}}
-    if getattr(env.task, "episodic_success", False):
-        result["success_rate"] = float(np.mean(successes))
+              "mean_cost": mean_cost, **{k: v for k, v in metadata.items() if k != "task"}}
+    if success_rate is not None:
+        result["success_rate"] = success_rate
     return result
 
 

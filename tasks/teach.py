@@ -1,10 +1,11 @@
-"""The teaching command shared by every task: parse options, teach, report, record, write outputs."""
+"""The teaching command shared by every task: parse options, teach, report, record, save, write outputs."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,15 +14,23 @@ import torch
 
 from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
-from dcoach.errors import ConfigError, DCoachError
-from dcoach.session import (POLICY_FILE, SessionConfig, SessionRecord, SessionResult, add_config_options,
-                            config_from_args, replay_cost, replay_episodes, run_session, write_costs,
+from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.errors import ConfigError, DCoachError, SessionError
+from dcoach.session import (POLICY_FILE, CorrectionLog, SessionConfig, SessionRecord, SessionResult, SessionStore,
+                            TeachingSession, add_config_options, config_from_args, run_session, write_costs,
                             write_summary)
+from dcoach.session.keys import KeyboardTeacher, KeyMap
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
-from dcoach.viz import RERUN_TARGETS, open_recorder, parse_rerun_target
+from dcoach.viz import KEYBOARD_MODES, RERUN_TARGETS, open_front_end, open_recorder, parse_rerun_target
+from tasks.summaries import reference_costs, success_summary, summarise
 
-TEACHERS = ("sim",)
+TEACHERS = ("sim", "keyboard")
 """Teachers available from the command line."""
+
+RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
+                     "SessionConfig.torch_threads", "SessionConfig.quiet", "SessionConfig.final_seconds",
+                     "SessionConfig.success_seconds")
+"""Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
 def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) -> argparse.ArgumentParser:
@@ -29,9 +38,23 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
         prog=f"python -m tasks.{task_name}",
         description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.")
     parser.add_argument("--teacher", required=True, choices=TEACHERS,
-                        help="who corrects the policy: sim = the simulated teacher")
+                        help="who corrects the policy: sim = the simulated teacher, keyboard = you, with "
+                             "the arrow keys (the session then runs at the real control rate)")
     parser.add_argument("--out", type=Path, default=None,
                         help="write summary.json, costs.csv and policy.pt to this folder")
+    folder = parser.add_mutually_exclusive_group()
+    folder.add_argument("--session", type=Path, default=None, metavar="DIR",
+                        help="keep the whole teaching state in DIR, saved every --save-seconds and at every "
+                             "exit, so that --resume DIR can continue it; DIR also gets the --out files")
+    folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                        help="continue the session kept in DIR up to --minutes of teacher time in all")
+    parser.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
+                        help="--teacher keyboard: a window (needs a display), the terminal (keys read in raw "
+                             "mode, a status line; watch the images with --rerun), or auto: a window if one "
+                             "can open, else the terminal (default: auto)")
+    parser.add_argument("--key-map", type=Path, default=None, metavar="FILE",
+                        help="--teacher keyboard: a TOML file with a [keys] table, key = [h per action "
+                             "dimension] (default: the arrow keys in image axes; see assets/keymaps/)")
     parser.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
                         help="record the session with rerun: save:PATH.rrd writes a file, spawn starts "
                              "a local viewer, serve serves a web viewer (for a remote machine)")
@@ -46,6 +69,19 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
     return parser
 
 
+def explicit_options(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> set[str]:
+    """The destinations of the options given on the command line (not left at their defaults)."""
+    defaults = {action: action.default for action in parser._actions}
+    for action in parser._actions:
+        action.default = argparse.SUPPRESS
+    try:
+        given = parser.parse_args(argv)
+    finally:
+        for action, default in defaults.items():
+            action.default = default
+    return set(vars(given))
+
+
 def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
     def report(sim_seconds: float, record: SessionRecord, agent: DCoachAgent, wall_seconds: float) -> None:
         recent = record.cost[-600:]
@@ -58,157 +94,198 @@ def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
     return report
 
 
-def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, control_hz: float,
-              result: SessionResult, teacher_cost: float, home_cost: float) -> dict[str, Any]:
-    """The figures of a finished session, as written to summary.json."""
-    window = result.record.window(session.final_seconds)
-    step_ms = 1e3 * np.asarray(result.record.step_seconds)
-    return {
-        "task": task_name,
-        "variant": agent.config.variant,
-        "seed": session.seed,
-        "minutes": session.minutes,
-        "hz": control_hz,
-        "steps": result.steps,
-        "corrections": result.corrections,
-        "final_cost": float(np.mean(np.asarray(result.record.cost)[window])),
-        "teacher_cost": teacher_cost,
-        "home_cost": home_cost,
-        "wall_s": result.wall_seconds,
-        "realtime_factor": result.realtime_factor,
-        "step_ms_p50": float(np.percentile(step_ms, 50)),
-        "step_ms_p99": float(np.percentile(step_ms, 99)),
-        "ae_error": None if np.isnan(agent.ae_error) else agent.ae_error,
-        "encoder_frozen": agent.encoder_frozen,
-        "interrupted": result.interrupted,
-        "agent_config": agent.config.to_dict(),
-    }
+@dataclass(frozen=True)
+class SessionSettings:
+    """Everything a session is made from; kept in its folder so that --resume rebuilds it."""
+
+    session: SessionConfig
+    agent: AgentConfig
+    teacher: TeacherConfig
+    env: Any
+    task: Any
+    agent_seed: int
+    teacher_seed: int
+
+    def manifest(self) -> dict[str, Any]:
+        return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,
+                "settings": {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
+                             "env": config_to_dict(self.env), "task": config_to_dict(self.task)}}
 
 
-def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[str, Any]:
-    """For tasks that end in success: the policy's success rate over the episodes that ended in the
-    last session.success_seconds, the teacher's on the same seeded episodes, and the mean time to
-    succeed (None where no episode did)."""
-    last = record.time[-1] - session.success_seconds
-    ended = [end for end in record.episode_ends if end[1] > last] or record.episode_ends[-1:]
-    teacher = replay_episodes(env, session.seed, [end[0] for end in ended],
-                              lambda obs, info: info["teacher_action"])
-
-    def mean_time(outcomes: list[tuple[bool, float]]) -> float | None:
-        times = [seconds for success, seconds in outcomes if success]
-        return float(np.mean(times)) if times else None
-
-    policy = [(end[3], end[2]) for end in ended]
-    return {
-        "episodes_scored": len(ended),
-        "success_rate": float(np.mean([s for s, _ in policy])) if policy else None,
-        "teacher_success_rate": float(np.mean([s for s, _ in teacher])) if teacher else None,
-        "mean_success_seconds": mean_time(policy),
-        "teacher_mean_success_seconds": mean_time(teacher),
-    }
+def settings_from_args(args: argparse.Namespace, env_config_cls: type, task_config_cls: type) -> SessionSettings:
+    session = config_from_args(SessionConfig, args)
+    rng = np.random.default_rng(session.seed)
+    return SessionSettings(session=session, agent=config_from_args(AgentConfig, args),
+                           teacher=config_from_args(TeacherConfig, args),
+                           env=config_from_args(env_config_cls, args), task=config_from_args(task_config_cls, args),
+                           agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)))
 
 
-def reference_costs(env, seed: int, record: SessionRecord, window: np.ndarray) -> tuple[float, float]:
-    """(teacher, home): the mean cost of the teacher acting itself and of the arm held at home,
-    over the same seeded episodes and steps as the session steps `window`."""
-    home = env.unwrapped.home_action
-    teacher_cost = replay_cost(env, seed, record, window, lambda obs, info: info["teacher_action"])
-    home_cost = replay_cost(env, seed, record, window, lambda obs, info: home)
-    return teacher_cost, home_cost
+def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dict[str, Any],
+                        env_config_cls: type, task_config_cls: type) -> SessionSettings:
+    """The saved session's settings, with the options a resume may change taken from `args`.
+    An option given that would change the session's own settings raises ConfigError."""
+    saved = manifest["settings"]
+    try:
+        settings = SessionSettings(
+            session=config_from_args(SessionConfig, args, seed=manifest["seed"]),
+            agent=config_from_dict(AgentConfig, saved["agent"]),
+            teacher=config_from_dict(TeacherConfig, saved["teacher"]),
+            env=config_from_dict(env_config_cls, saved["env"]), task=config_from_dict(task_config_cls, saved["task"]),
+            agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"])
+    except (KeyError, TypeError, ConfigError) as error:
+        raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
+    configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent, "TeacherConfig": settings.teacher,
+               env_config_cls.__name__: settings.env, task_config_cls.__name__: settings.task}
+    for dest in sorted(given):
+        if "." not in dest or dest in RESUMABLE_OPTIONS:
+            continue
+        owner, name = dest.split(".", 1)
+        if owner in configs and getattr(args, dest) != getattr(configs[owner], name):
+            raise ConfigError(f"--{name.replace('_', '-')} {getattr(args, dest)} differs from the session's "
+                              f"{getattr(configs[owner], name)}: a resumed session keeps its settings (it may "
+                              f"change only {', '.join('--' + o.split('.')[1].replace('_', '-') for o in RESUMABLE_OPTIONS)})")
+    return settings
 
 
-def baseline_summary(task_name: str, variant: str, env, session: SessionConfig, record: SessionRecord,
-                     wall_seconds: float, out: Path) -> dict[str, Any]:
-    """The summary of a session that was not taught by D-COACH (DDPG, or a fixed policy), with
-    the same figures as a teaching session's; summary.json and costs.csv are written to `out`."""
-    window = record.window(session.final_seconds)
-    teacher_cost, home_cost = reference_costs(env, session.seed, record, window)
-    summary = {"task": task_name, "variant": variant, "seed": session.seed, "minutes": session.minutes,
-               "steps": len(record.time), "corrections": 0,
-               "final_cost": float(np.mean(np.asarray(record.cost)[window])),
-               "teacher_cost": teacher_cost, "home_cost": home_cost, "wall_s": wall_seconds,
-               "realtime_factor": record.time[-1] / wall_seconds}
-    if getattr(env.unwrapped.task, "episodic_success", False):
-        summary.update(success_summary(env, session, record))
-    out.mkdir(parents=True, exist_ok=True)
+def make_teacher(args: argparse.Namespace, env, settings: SessionSettings):
+    """The simulated teacher, or a human at the keyboard (a window or the terminal)."""
+    if args.teacher == "sim":
+        return SimulatedTeacher(settings.teacher, np.random.default_rng(settings.teacher_seed))
+    key_map = KeyMap.from_file(args.key_map) if args.key_map is not None else KeyMap.arrows()
+    if key_map.action_size != env.action_space.shape[0]:
+        raise ConfigError(f"the key map corrects {key_map.action_size} action dimensions; this task has "
+                          f"{env.action_space.shape[0]}")
+    return KeyboardTeacher(key_map, open_front_end(args.keyboard, env.unwrapped, key_map))
+
+
+def _result(session: TeachingSession) -> SessionResult:
+    return SessionResult(record=session.record, wall_seconds=session.wall_seconds)
+
+
+def write_outputs(out: Path, task_name: str, summary: dict[str, Any], session: TeachingSession) -> None:
+    """summary.json, costs.csv and policy.pt in `out`."""
     write_summary(out, summary)
-    write_costs(out, record)
-    return summary
+    write_costs(out, session.record)
+    save_policy(out / POLICY_FILE, session.agent.network, task_name,
+                metadata={"variant": session.agent.config.variant, "seed": session.seed})
 
 
-def finish_session(task_name: str, env, agent: DCoachAgent, session: SessionConfig, control_hz: float,
-                   result: SessionResult, out: Path | None) -> dict[str, Any]:
-    """Measure the references, print the summary and write the --out files of a finished session."""
-    window = result.record.window(session.final_seconds)
-    teacher_cost, home_cost = reference_costs(env, session.seed, result.record, window)
-    summary = summarise(task_name, agent, session, control_hz, result, teacher_cost, home_cost)
+def finish_session(task_name: str, env, session: TeachingSession, config: SessionConfig, result: SessionResult,
+                   outs: Sequence[Path]) -> dict[str, Any]:
+    """Measure the references, print the summary and write the output files of a session."""
+    agent = session.agent
+    window = result.record.window(config.final_seconds)
+    teacher_cost, home_cost = reference_costs(env, config.seed, result.record, window)
+    summary = summarise(task_name, agent, config, env.unwrapped.config.control_hz, result, teacher_cost, home_cost)
     if getattr(env.unwrapped.task, "episodic_success", False):
-        summary.update(success_summary(env, session, result.record))
-    env.close()
+        summary.update(success_summary(env, config, result.record))
 
-    print(f"[{task_name} {agent.config.variant} seed {session.seed}] done: final cost {summary['final_cost']:.4f}"
+    label = f"[{task_name} {agent.config.variant} seed {config.seed}]"
+    print(f"{label} done: final cost {summary['final_cost']:.4f}"
           f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
           f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
     if "success_rate" in summary:
-        print(f"[{task_name} {agent.config.variant} seed {session.seed}] success rate {summary['success_rate']:.2f}"
+        print(f"{label} success rate {summary['success_rate']:.2f}"
               f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
-    if out is not None:
-        write_summary(out, summary)
-        write_costs(out, result.record)
-        save_policy(out / POLICY_FILE, agent.network, task_name,
-                    metadata={"variant": agent.config.variant, "seed": session.seed})
+    for out in outs:
+        write_outputs(out, task_name, summary, session)
         print(f"wrote {out / 'summary.json'}, {out / 'costs.csv'}, {out / POLICY_FILE}")
     return summary
 
 
 def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
                          task_config_cls: type, argv: Sequence[str] | None = None) -> dict[str, Any]:
-    """Parse `argv`, teach a policy on the task, print progress and a summary, write --out files.
+    """Parse `argv`, teach a policy on the task, print progress and a summary, write the output
+    files; with --session or --resume keep the session's folder saved throughout.
 
-    Bad options exit with status 2 and a message naming what is allowed.
+    Bad options, and a session folder that cannot be used, exit with status 2 and a message
+    naming what is wrong and what is allowed; nothing in the folder is changed then.
     """
     parser = build_parser(task_name, env_config_cls, task_config_cls)
     args = parser.parse_args(argv)
+    store, saved_state = None, None
     try:
-        session = config_from_args(SessionConfig, args)
-        agent_config = config_from_args(AgentConfig, args)
-        teacher_config = config_from_args(TeacherConfig, args)
-        env_config = config_from_args(env_config_cls, args)
-        task_config = config_from_args(task_config_cls, args)
+        if args.resume is not None:
+            store, saved_state = SessionStore.open(args.resume, task=task_name)
+            settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest,
+                                           env_config_cls, task_config_cls)
+        else:
+            settings = settings_from_args(args, env_config_cls, task_config_cls)
         rerun_target = parse_rerun_target(args.rerun) if args.rerun is not None else None
         if args.rerun_frame_every < 1:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
+        if args.key_map is not None:
+            KeyMap.from_file(args.key_map)  # a bad file is refused before anything starts
+        if args.session is not None:
+            SessionStore.refuse_existing(args.session)
     except DCoachError as error:
         parser.error(str(error))
+    config = settings.session
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
 
-    torch.set_num_threads(session.threads)
-    env = make_env(config=env_config, task=task_config)
-    rng = np.random.default_rng(session.seed)
-    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], agent_config,
-                        seed=int(rng.integers(2**31)))
-    teacher = SimulatedTeacher(teacher_config, np.random.default_rng(rng.integers(2**31)))
-    progress = None if session.quiet else _progress_printer(task_name, agent_config.variant, session.seed,
-                                                             session.minutes)
+    torch.set_num_threads(config.threads)
+    env = make_env(config=settings.env, task=settings.task)
+    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], settings.agent,
+                        seed=settings.agent_seed)
+    try:
+        teacher = make_teacher(args, env, settings)
+    except DCoachError as error:
+        env.close()
+        parser.error(str(error))
+    if args.session is not None:
+        store = SessionStore.create(args.session, task_name, settings.manifest())
+    session = TeachingSession(env, agent, teacher, config.seed)
+    if saved_state is not None:
+        session.load_state_dict(saved_state)
+        print(f"[{task_name}] resumed {store.directory} at {session.steps * session.period / 60:.2f} of "
+              f"{config.minutes:g} minutes, {session.corrections} corrections", flush=True)
+
+    log = CorrectionLog()
+    save = None
+    if store is not None:
+        def save(session: TeachingSession) -> None:
+            store.save(session.state_dict(), log)
+            running = summarise(task_name, agent, config, settings.env.control_hz, _result(session), None, None)
+            write_outputs(store.directory, task_name, running, session)
+        save(session)  # the folder holds a resumable session from the first step on
+
+    progress = None if config.quiet else _progress_printer(task_name, settings.agent.variant, config.seed,
+                                                            config.minutes)
     recorder = (open_recorder(rerun_target, env.unwrapped, frame_every=args.rerun_frame_every)
                 if rerun_target is not None else None)
+    observers = [log] + ([recorder] if recorder else []) + ([teacher] if isinstance(teacher, KeyboardTeacher) else [])
     completed = False
     try:
-        result = run_session(env, agent, teacher, session, progress, observers=[recorder] if recorder else [])
+        result = run_session(session, config, progress, observers=observers,
+                             controls=teacher if isinstance(teacher, KeyboardTeacher) else None,
+                             pace=isinstance(teacher, KeyboardTeacher), save=save)
+        if isinstance(teacher, KeyboardTeacher):
+            teacher.close()  # the terminal back to normal before the summary is printed
         if result.steps == 0:
-            env.close()
-            print(f"[{task_name}] interrupted before the first step: nothing to write", file=sys.stderr)
+            print(f"[{task_name}] stopped before the first step: nothing to write", file=sys.stderr)
             raise SystemExit(130)
         if result.interrupted:
-            print(f"[{task_name}] interrupted after {result.simulated_seconds / 60:.2f} simulated minutes: "
-                  "writing what was done", file=sys.stderr)
-        summary = finish_session(task_name, env, agent, session, env_config.control_hz, result, args.out)
+            print(f"[{task_name}] stopped ({result.stopped_by}) after {result.simulated_seconds / 60:.2f} "
+                  "simulated minutes: writing what was done", file=sys.stderr)
+        if store is not None and result.interrupted:
+            print(f"[{task_name}] continue with: python -m tasks.{task_name} --teacher {args.teacher} "
+                  f"--resume {store.directory}", file=sys.stderr)
+        outs = [path for path in (args.out, store.directory if store else None) if path is not None]
+        summary = finish_session(task_name, env, session, config, result, outs)
         completed = True
     finally:
+        if isinstance(teacher, KeyboardTeacher):
+            teacher.close()
+        env.close()
         if recorder is not None:
             recorder.close(keep_serving=completed)  # a served recording stays up until Ctrl-C
     return summary
+
+
+EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}
+"""Exit status by what ended the session."""
 
 
 def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Callable[[], None]:
@@ -219,6 +296,7 @@ def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Calla
         except KeyboardInterrupt:  # outside the session loop, e.g. while building the env
             print("interrupted", file=sys.stderr)
             raise SystemExit(130)
-        if summary["interrupted"]:
-            raise SystemExit(130)
+        status = EXIT_STATUS[summary["stopped_by"]]
+        if status:
+            raise SystemExit(status)
     return main

@@ -76,7 +76,7 @@ def test_ctrl_c_stops_the_session_and_keeps_what_was_done(tmp_path):
     process.send_signal(signal.SIGINT)
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
-    assert "interrupted after" in stderr
+    assert "stopped (SIGINT) after" in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and 10 <= summary["steps"] < 18000
     assert len((out / "costs.csv").read_text().splitlines()) == summary["steps"] + 1

@@ -145,6 +145,10 @@ class ArmEnv(gym.Env):
         truncated = self.steps >= self.config.episode_steps
         return self._observation(), -info["cost"], terminated, truncated, info
 
+    def target_px(self, action: np.ndarray) -> np.ndarray:
+        """Where the end-effector target that `action` (2,) sets appears in the full frame (2,) [px]."""
+        return self.sim.camera.project(self.workspace.action_to_point(np.clip(action, -1.0, 1.0)))
+
     def _observation(self) -> np.ndarray:
         return self.sim.observation(self.config.obs_height, self.config.obs_width)
 

@@ -2,10 +2,16 @@
 
 from dcoach.session.cli_config import add_config_options, config_from_args
 from dcoach.session.config import SessionConfig
-from dcoach.session.loop import (SessionRecord, SessionResult, StepEvent, StepObserver, Teacher, episode_seed,
-                                 replay_cost, replay_episodes, run_fixed_policy, run_session)
+from dcoach.session.controls import Command, Controls, LoopStatus
+from dcoach.session.loop import (SessionResult, StepEvent, StepObserver, Teacher, TeachingSession, run_session,
+                                 stop_on_signals)
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, SUMMARY_FILE, write_costs, write_summary
+from dcoach.session.record import SessionRecord, episode_seed
+from dcoach.session.replays import held_out_performance, replay_cost, replay_episodes, run_fixed_policy
+from dcoach.session.store import CorrectionLog, SessionStore
 
-__all__ = ["add_config_options", "config_from_args", "SessionConfig", "SessionRecord", "SessionResult",
-           "StepEvent", "StepObserver", "Teacher", "episode_seed", "replay_cost", "replay_episodes", "run_fixed_policy", "run_session", "COSTS_FILE",
-           "POLICY_FILE", "SUMMARY_FILE", "write_costs", "write_summary"]
+__all__ = ["add_config_options", "config_from_args", "SessionConfig", "Command", "Controls", "LoopStatus",
+           "SessionResult", "StepEvent", "StepObserver", "Teacher", "TeachingSession", "run_session",
+           "stop_on_signals", "COSTS_FILE", "POLICY_FILE", "SUMMARY_FILE", "write_costs", "write_summary",
+           "SessionRecord", "episode_seed", "held_out_performance", "replay_cost", "replay_episodes", "run_fixed_policy",
+           "CorrectionLog", "SessionStore"]

@@ -25,14 +25,16 @@ class SessionConfig:
     """Tasks with a success: the success rate is over the episodes that ended in this last stretch [s]."""
     torch_threads: int = 0
     """CPU threads for PyTorch; 0: one per core (sessions run side by side should take 1 each)."""
+    save_seconds: float = 30.0
+    """With --session: wall seconds between saves of the session (it is saved at every exit too)."""
     quiet: bool = False
     """Print only the final summary line, no progress lines."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.minutes) and self.minutes > 0):
             raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
-        if self.progress_seconds <= 0 or self.final_seconds <= 0 or self.success_seconds <= 0:
-            raise ConfigError("progress_seconds, final_seconds and success_seconds must be > 0")
+        if min(self.progress_seconds, self.final_seconds, self.success_seconds, self.save_seconds) <= 0:
+            raise ConfigError("progress_seconds, final_seconds, success_seconds and save_seconds must be > 0")
         if self.torch_threads < 0:
             raise ConfigError(f"torch_threads must be >= 0 (0: one per core), got {self.torch_threads}")
 

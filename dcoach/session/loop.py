@@ -1,13 +1,19 @@
-"""The interactive loop of Algorithm 2: observe, act, get the teacher's correction, learn."""
+"""The interactive loop of Algorithm 2: observe, act, get the teacher's correction, learn.
+
+`TeachingSession` holds a session between steps (and saves and restores it exactly);
+`run_session` drives it for the asked teacher time, paced for a human or as fast as it can,
+handling the teacher's commands, signals and periodic saves.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import gymnasium as gym
@@ -15,6 +21,8 @@ import numpy as np
 
 from dcoach.agent import DCoachAgent
 from dcoach.session.config import SessionConfig
+from dcoach.session.controls import Command, Controls, LoopStatus
+from dcoach.session.record import SessionRecord, episode_seed
 
 
 class Teacher(Protocol):
@@ -23,55 +31,44 @@ class Teacher(Protocol):
     def feedback(self, agent_action: np.ndarray, teacher_action: np.ndarray, step: int) -> np.ndarray: ...
 
 
-def episode_seed(seed: int, episode: int) -> int:
-    """The reset seed of episode number `episode` of a session seeded `seed`."""
-    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
-
-
 @dataclass
-class SessionRecord:
-    """What happened at every step of a session; arrays of one entry per step."""
+class StepEvent:
+    """One step of a session, as an observer (a recorder, a viewer, the corrections log) sees it."""
 
-    time: list[float] = field(default_factory=list)
+    step: int
+    """Session step number, from 0."""
+    time: float
     """Simulated session time at the end of the step [s]."""
-    cost: list[float] = field(default_factory=list)
-    """The step's cost (normalised image distance)."""
-    corrected: list[bool] = field(default_factory=list)
-    """Whether the teacher corrected the step's action."""
-    episode: list[int] = field(default_factory=list)
-    """Episode number."""
-    episode_step: list[int] = field(default_factory=list)
-    """Step number within its episode (1 for the first step)."""
-    step_seconds: list[float] = field(default_factory=list)
-    """Wall time of the step: act, env step, feedback and learning [s]."""
-    episode_ends: list[tuple[int, float, float, bool]] = field(default_factory=list)
-    """Per finished episode: (episode, session time at its end [s], its length [s], info['success'])."""
+    observation: np.ndarray
+    """The image s_t the action was chosen on, uint8 (H, W, C)."""
+    action: np.ndarray
+    """a_t = pi(s_t) (A,)."""
+    h: np.ndarray
+    """The teacher's correction of a_t (A,) in {-1, 0, 1} (zero while learning is off)."""
+    label: np.ndarray | None
+    """The label clip(a_t + e h_t) (A,), or None without a correction."""
+    agent_step: int
+    """The agent's step count before it learnt from this step (the step h was given at)."""
+    info: dict
+    """The env's info after the step (cost, teacher_action, ee_px, object_px...)."""
+    corrections: int
+    """Corrections so far in the session."""
+    agent: DCoachAgent
 
-    def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int) -> None:
-        """Append one step's entries (step_seconds is appended by whoever times the step)."""
-        self.time.append(time)
-        self.cost.append(cost)
-        self.corrected.append(corrected)
-        self.episode.append(episode)
-        self.episode_step.append(episode_step)
 
-    def end_episode(self, episode: int, length: float, success: bool) -> None:
-        """Note that `episode` ended after `length` [s], at the session time of the last step."""
-        self.episode_ends.append((episode, self.time[-1], length, success))
-
-    def window(self, seconds: float) -> np.ndarray:
-        """Indices of the steps in the last `seconds` of simulated time."""
-        times = np.asarray(self.time)
-        return np.flatnonzero(times > times[-1] - seconds)
+class StepObserver(Protocol):
+    def on_step(self, event: StepEvent) -> None: ...
 
 
 @dataclass
 class SessionResult:
     record: SessionRecord
     wall_seconds: float
-    """Wall time of the whole loop [s]."""
+    """Wall time of the session's loops, over every run of a resumed session [s]."""
     interrupted: bool = False
-    """Whether Ctrl-C stopped the session before its time was up (the record holds what was done)."""
+    """Whether the session stopped before its time was up (the record holds what was done)."""
+    stopped_by: str | None = None
+    """What stopped it early: 'SIGINT', 'SIGTERM' or 'teacher' (the quit key); None if it ran out."""
 
     @property
     def steps(self) -> int:
@@ -95,147 +92,221 @@ ProgressCallback = Callable[[float, SessionRecord, DCoachAgent, float], None]
 """Called with (simulated time [s], record so far, agent, wall seconds so far)."""
 
 
-@dataclass
-class StepEvent:
-    """One step of a session, as an observer (a recorder, a viewer) sees it."""
+class TeachingSession:
+    """A teaching session between two steps: the env, agent and teacher, and what was done so far.
 
-    step: int
-    """Session step number, from 0."""
-    time: float
-    """Simulated session time at the end of the step [s]."""
-    observation: np.ndarray
-    """The image s_t the action was chosen on, uint8 (H, W, C)."""
-    action: np.ndarray
-    """a_t = pi(s_t) (A,)."""
-    h: np.ndarray
-    """The teacher's correction of a_t (A,) in {-1, 0, 1}."""
-    label: np.ndarray | None
-    """The label clip(a_t + e h_t) (A,), or None without a correction."""
-    info: dict
-    """The env's info after the step (cost, teacher_action, ee_px, object_px...)."""
-    corrections: int
-    """Corrections so far in the session."""
-    agent: DCoachAgent
+    Episodes are reset with seeds from `episode_seed(seed, n)`. `env` must report the oracle's
+    action as info['teacher_action'] and the step's cost as info['cost'].
+    """
 
+    def __init__(self, env: gym.Env, agent: DCoachAgent, teacher: Teacher, seed: int):
+        self.env = env
+        self.agent = agent
+        self.teacher = teacher
+        self.seed = seed
+        self.period = 1.0 / env.unwrapped.config.control_hz
+        """Control period [s]."""
+        self.record = SessionRecord()
+        self.episode = 0
+        self.episode_step = 0
+        self.corrections = 0
+        self.learning = True
+        """False while the teacher tests the policy: corrections are then neither asked nor learnt."""
+        self.wall_seconds = 0.0
+        """Wall time spent in the loop by earlier runs of this session [s]."""
+        self.last_h: np.ndarray | None = None
+        self._episode_actions: list[np.ndarray] = []
+        self.observation, self.info = env.reset(seed=episode_seed(seed, 0))
 
-class StepObserver(Protocol):
-    def on_step(self, event: StepEvent) -> None: ...
+    @property
+    def steps(self) -> int:
+        return len(self.record.time)
+
+    def step(self) -> StepEvent:
+        """Act on the current image, take the teacher's correction, step the env and learn."""
+        observation, info, agent = self.observation, self.info, self.agent
+        action = agent.act(observation)
+        h = np.asarray(self.teacher.feedback(action, info["teacher_action"], agent.step), dtype=np.int8)
+        next_observation, _, terminated, truncated, next_info = self.env.step(action)
+        agent_step = agent.step
+        if self.learning:
+            stats = agent.learn(observation, action, h)
+            label, corrected = stats.label, stats.corrected
+        else:
+            h, label, corrected = np.zeros_like(h), None, False
+        self._episode_actions.append(np.array(action, dtype=np.float32))
+        self.episode_step += 1
+        self.record.add_step((self.steps + 1) * self.period, float(next_info["cost"]), corrected,
+                             self.episode, self.episode_step)
+        self.corrections += corrected
+        if corrected:
+            self.last_h = h
+        event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
+                          action=action, h=h, label=label, agent_step=agent_step, info=next_info,
+                          corrections=self.corrections, agent=agent)
+        self.observation, self.info = next_observation, next_info
+        if terminated or truncated:
+            self.end_episode(bool(next_info.get("success", False)))
+        return event
+
+    def end_episode(self, success: bool) -> None:
+        """Close the current episode (after at least one step) and reset the env for the next."""
+        if self.episode_step == 0:
+            return
+        self.record.end_episode(self.episode, self.episode_step * self.period, success)
+        self.episode, self.episode_step = self.episode + 1, 0
+        self._episode_actions = []
+        self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
+
+    # -- saving and restoring -------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Everything needed to continue exactly: agent, teacher, record, counters, and the
+        actions of the current episode (replayed on restore to rebuild the world's state)."""
+        teacher_state = getattr(self.teacher, "state_dict", None)
+        return {
+            "agent": self.agent.state_dict(),
+            "teacher": teacher_state() if teacher_state is not None else None,
+            "record": self.record.state_dict(),
+            "episode": self.episode,
+            "episode_step": self.episode_step,
+            "corrections": self.corrections,
+            "learning": self.learning,
+            "wall_seconds": self.wall_seconds,
+            "episode_actions": np.array(self._episode_actions, dtype=np.float32).reshape(
+                len(self._episode_actions), self.env.action_space.shape[0]),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Continue a session saved by `state_dict`: the current episode is reset with its seed
+        and its actions replayed, which rebuilds the simulated world exactly (the env is
+        deterministic given the seed and the actions)."""
+        self.agent.load_state_dict(state["agent"])
+        if state["teacher"] is not None and hasattr(self.teacher, "load_state_dict"):
+            self.teacher.load_state_dict(state["teacher"])
+        self.record = SessionRecord.from_state(state["record"])
+        self.episode = state["episode"]
+        self.corrections = state["corrections"]
+        self.learning = state["learning"]
+        self.wall_seconds = state["wall_seconds"]
+        actions = np.asarray(state["episode_actions"], dtype=np.float32)
+        if len(actions) != state["episode_step"]:
+            raise ValueError(f"saved episode has {state['episode_step']} steps but {len(actions)} actions")
+        self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
+        for action in actions:
+            self.observation, _, _, _, self.info = self.env.step(action)
+        self._episode_actions = list(actions)
+        self.episode_step = len(actions)
 
 
 @contextlib.contextmanager
-def stop_on_ctrl_c() -> Iterator[threading.Event]:
-    """Within the block, Ctrl-C (SIGINT) sets the yielded event instead of raising, so that a loop
-    can stop at the end of a step with its state whole. Elsewhere than on the main thread, a no-op."""
-    requested = threading.Event()
+def stop_on_signals() -> Iterator[dict[str, str]]:
+    """Within the block, Ctrl-C (SIGINT) and SIGTERM set the yielded dict's 'signal' entry instead
+    of ending the program, so that a loop can stop at the end of a step with its state whole.
+    Elsewhere than on the main thread, a no-op."""
+    caught: dict[str, str] = {}
     if threading.current_thread() is not threading.main_thread():
-        yield requested
+        yield caught
         return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: requested.set())
+    handled = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.getsignal(number) for number in handled}
+    for number in handled:
+        signal.signal(number, lambda signum, frame: caught.setdefault("signal", signal.Signals(signum).name))
     try:
-        yield requested
+        yield caught
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
-def run_session(env: gym.Env, agent: DCoachAgent, teacher: Teacher, config: SessionConfig,
-                on_progress: ProgressCallback | None = None,
-                observers: Sequence[StepObserver] = ()) -> SessionResult:
-    """Teach `agent` on `env` with `teacher` for config.minutes of simulated time.
+def _status(session: TeachingSession, total_seconds: float, paused: bool, message: str) -> LoopStatus:
+    recent = session.record.cost[-max(1, round(10.0 / session.period)):]
+    return LoopStatus(time=session.steps * session.period, total=total_seconds, paused=paused,
+                      learning=session.learning, corrections=session.corrections, episode=session.episode,
+                      cost=float(np.mean(recent)) if recent else None, overruns=len(session.record.overruns),
+                      h=session.last_h, message=message)
 
-    Episodes are reset with seeds from `episode_seed(config.seed, n)`. `env` must report the
-    oracle's action as info['teacher_action'] and the step's cost as info['cost']. Ctrl-C ends
-    the session early, at the end of the step it arrived in, with `interrupted` set.
+
+def run_session(session: TeachingSession, config: SessionConfig, on_progress: ProgressCallback | None = None,
+                observers: Sequence[StepObserver] = (), controls: Controls | None = None, pace: bool = False,
+                save: Callable[[TeachingSession], None] | None = None) -> SessionResult:
+    """Run `session` until it holds config.minutes of teacher time (a resumed session runs the rest).
+
+    pace: hold every step to the control period in wall time (a human teaches); each step that
+    overran it is reported on stderr and kept in the record. controls: the teacher's commands
+    (pause, reset, learning off, save, quit). save(session) is called every config.save_seconds
+    of wall time and at every exit: the end, the quit key, Ctrl-C or SIGTERM (which end the
+    session at the end of the step they arrive in), and an exception (which is then re-raised).
     """
-    period = 1.0 / env.unwrapped.config.control_hz
+    period = session.period
     total_steps = max(1, round(config.seconds / period))
     progress_steps = max(1, round(config.progress_seconds / period))
-    record = SessionRecord()
-    episode, episode_step = 0, 0
-    corrections = 0
-    observation, info = env.reset(seed=episode_seed(config.seed, episode))
     start = time.perf_counter()
-    interrupted = False
-    with stop_on_ctrl_c() as stop_requested:
-        for step in range(total_steps):
-            step_start = time.perf_counter()
-            action = agent.act(observation)
-            h = teacher.feedback(action, info["teacher_action"], agent.step)
-            next_observation, _, terminated, truncated, next_info = env.step(action)
-            stats = agent.learn(observation, action, h)
-            episode_step += 1
-            record.add_step((step + 1) * period, float(next_info["cost"]), stats.corrected, episode, episode_step)
-            corrections += stats.corrected
-            if observers:
-                event = StepEvent(step=step, time=record.time[-1], observation=observation, action=action, h=h,
-                                  label=stats.label, info=next_info, corrections=corrections,
-                                  agent=agent)
+    wall_before = session.wall_seconds
+    last_save = start
+    next_tick = start
+    paused, message, stopped_by = False, "", None
+
+    def save_now() -> None:
+        session.wall_seconds = wall_before + time.perf_counter() - start
+        if save is not None:
+            save(session)
+
+    completed = False
+    with stop_on_signals() as caught:
+        try:
+            while session.steps < total_steps:
+                for command in controls.poll() if controls is not None else ():
+                    if command is Command.PAUSE:
+                        paused = not paused
+                    elif command is Command.RESET:
+                        session.end_episode(success=False)
+                    elif command is Command.LEARNING:
+                        session.learning = not session.learning
+                    elif command is Command.SAVE:
+                        save_now()
+                        last_save, message = time.perf_counter(), f"saved at {session.steps * period / 60:.1f} min"
+                    elif command is Command.QUIT:
+                        stopped_by = "teacher"
+                if controls is not None:
+                    controls.show(_status(session, config.seconds, paused, message))
+                if "signal" in caught:
+                    stopped_by = caught["signal"]
+                if stopped_by is not None:
+                    break
+                if paused:
+                    time.sleep(period)
+                    next_tick = time.perf_counter()
+                    continue
+                step_start = time.perf_counter()
+                event = session.step()
                 for observer in observers:
                     observer.on_step(event)
-            observation, info = next_observation, next_info
-            if terminated or truncated:
-                record.end_episode(episode, episode_step * period, bool(next_info.get("success", False)))
-                episode, episode_step = episode + 1, 0
-                observation, info = env.reset(seed=episode_seed(config.seed, episode))
-            record.step_seconds.append(time.perf_counter() - step_start)
-            if on_progress is not None and ((step + 1) % progress_steps == 0 or step + 1 == total_steps):
-                on_progress(record.time[-1], record, agent, time.perf_counter() - start)
-            if stop_requested.is_set():
-                interrupted = True
-                break
-    wall_seconds = time.perf_counter() - start
-    return SessionResult(record=record, wall_seconds=wall_seconds, interrupted=interrupted)
-
-
-def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
-                     policy: Callable[[np.ndarray, dict], np.ndarray]) -> SessionRecord:
-    """What a session of `seconds` would record if `policy(observation, info) -> action` acted
-    alone, with no learning: the same seeded episodes as a teaching session of seed `seed`
-    (the teacher's and the home pose's levels, step by step)."""
-    period = 1.0 / env.unwrapped.config.control_hz
-    record = SessionRecord()
-    episode, episode_step = 0, 0
-    observation, info = env.reset(seed=episode_seed(seed, episode))
-    for step in range(max(1, round(seconds / period))):
-        observation, _, terminated, truncated, info = env.step(policy(observation, info))
-        episode_step += 1
-        record.add_step((step + 1) * period, float(info["cost"]), False, episode, episode_step)
-        if terminated or truncated:
-            record.end_episode(episode, episode_step * period, bool(info.get("success", False)))
-            episode, episode_step = episode + 1, 0
-            observation, info = env.reset(seed=episode_seed(seed, episode))
-    return record
-
-
-def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
-                    policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
-    """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
-    period = 1.0 / env.unwrapped.config.control_hz
-    outcomes = []
-    for episode in episodes:
-        observation, info = env.reset(seed=episode_seed(seed, episode))
-        steps, done = 0, False
-        while not done:
-            observation, _, terminated, truncated, info = env.step(policy(observation, info))
-            steps += 1
-            done = terminated or truncated
-        outcomes.append((bool(info.get("success", False)), steps * period))
-    return outcomes
-
-
-def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,
-                policy: Callable[[np.ndarray, dict], np.ndarray]) -> float:
-    """Mean cost of `policy(observation, info) -> action` over the same seeded episodes and steps
-    as the session steps `indices`: a paired reference for the session's costs there."""
-    wanted: dict[int, set[int]] = {}
-    for index in indices:
-        wanted.setdefault(record.episode[index], set()).add(record.episode_step[index])
-    costs = []
-    for episode, steps in sorted(wanted.items()):
-        observation, info = env.reset(seed=episode_seed(seed, episode))
-        for step in range(1, max(steps) + 1):
-            observation, _, terminated, truncated, info = env.step(policy(observation, info))
-            if step in steps:
-                costs.append(info["cost"])
-            if terminated or truncated:
-                break
-    return float(np.mean(costs))
+                step_seconds = time.perf_counter() - step_start
+                session.record.step_seconds.append(step_seconds)
+                if on_progress is not None and (session.steps % progress_steps == 0 or session.steps == total_steps):
+                    on_progress(session.record.time[-1], session.record, session.agent,
+                                wall_before + time.perf_counter() - start)
+                if save is not None and time.perf_counter() - last_save >= config.save_seconds:
+                    save_now()
+                    last_save = time.perf_counter()
+                if pace:
+                    next_tick += period
+                    delay = next_tick - time.perf_counter()
+                    if delay > 0:
+                        time.sleep(delay)
+                    else:
+                        session.record.overruns.append((event.step, step_seconds))
+                        print(f"\nstep {event.step} overran its {1e3 * period:.0f} ms period: "
+                              f"{1e3 * (period - delay):.0f} ms", file=sys.stderr)
+                        next_tick = time.perf_counter()
+            completed = True
+        finally:
+            if completed:
+                save_now()
+            else:  # an exception is ending the session: save what was done, without hiding it
+                try:
+                    save_now()
+                except Exception as error:
+                    print(f"could not save the session: {error}", file=sys.stderr)
+    return SessionResult(record=session.record, wall_seconds=session.wall_seconds,
+                         interrupted=stopped_by is not None, stopped_by=stopped_by)

@@ -4,28 +4,21 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 from typing import Any
 
-from dcoach.session.loop import SessionRecord
+from dcoach.atomic_files import write_atomically
+from dcoach.session.record import SessionRecord
 
 SUMMARY_FILE = "summary.json"
 COSTS_FILE = "costs.csv"
 POLICY_FILE = "policy.pt"
 
 
-def _replace_atomically(path: Path, write) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "w", newline="") as stream:
-        write(stream)
-    os.replace(temporary, path)
-
-
 def write_summary(directory: Path, summary: dict[str, Any]) -> Path:
     """DIR/summary.json."""
     path = Path(directory) / SUMMARY_FILE
-    _replace_atomically(path, lambda stream: json.dump(summary, stream, indent=2))
+    write_atomically(path, lambda stream: json.dump(summary, stream, indent=2))
     return path
 
 
@@ -39,5 +32,5 @@ def write_costs(directory: Path, record: SessionRecord) -> Path:
         for time_s, cost, corrected in zip(record.time, record.cost, record.corrected):
             writer.writerow([f"{time_s:.3f}", f"{cost:.6f}", int(corrected)])
 
-    _replace_atomically(path, write)
+    write_atomically(path, write)
     return path

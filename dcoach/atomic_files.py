@@ -1,0 +1,26 @@
+"""Files replaced atomically: a crash in the middle of a write leaves the previous file intact."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO
+
+
+def write_atomically(path: str | os.PathLike, write: Callable[[IO], None], binary: bool = False) -> Path:
+    """Call `write(stream)` on a temporary file beside `path`, flush it to disk, then rename it
+    over `path` (a rename within a folder is atomic on POSIX)."""
+    path = Path(path)
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "wb" if binary else "w", **({} if binary else {"newline": ""})) as stream:
+        write(stream)
+        stream.flush()
+        os.fsync(stream.fileno())
+    os.replace(temporary, path)
+    directory = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(directory)  # the rename itself survives a power cut
+    finally:
+        os.close(directory)
+    return path

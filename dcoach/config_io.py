@@ -1,0 +1,39 @@
+"""Configuration dataclasses to plain dicts (JSON-ready) and back, nested dataclasses included."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any
+
+from dcoach.errors import ConfigError
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """A dataclass instance as a dict of plain values (tuples become lists in JSON)."""
+    return dataclasses.asdict(config)
+
+
+def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
+    """An instance of dataclass `cls` from `config_to_dict`'s output.
+
+    Missing fields take their defaults; a field `cls` does not have raises ConfigError, naming it
+    and the fields allowed (a file written by another version of the class).
+    """
+    if not isinstance(values, dict):
+        raise ConfigError(f"{cls.__name__} settings must be a mapping, got {type(values).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = {field.name for field in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ConfigError(f"{cls.__name__} has no setting {', '.join(unknown)}; its settings are "
+                          f"{', '.join(sorted(names))}")
+    kwargs = {}
+    for name, value in values.items():
+        kind = hints[name]
+        if dataclasses.is_dataclass(kind):
+            value = config_from_dict(kind, value)
+        elif typing.get_origin(kind) is tuple:
+            value = tuple(value)
+        kwargs[name] = value
+    return cls(**kwargs)

@@ -1,0 +1,86 @@
+"""Fixed policies run through a session's seeded episodes: the teacher's and the home pose's levels."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from dcoach.session.record import SessionRecord, episode_seed
+
+
+def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
+                     policy: Callable[[np.ndarray, dict], np.ndarray]) -> SessionRecord:
+    """What a session of `seconds` would record if `policy(observation, info) -> action` acted
+    alone, with no learning: the same seeded episodes as a teaching session of seed `seed`
+    (the teacher's and the home pose's levels, step by step)."""
+    period = 1.0 / env.unwrapped.config.control_hz
+    record = SessionRecord()
+    episode, episode_step = 0, 0
+    observation, info = env.reset(seed=episode_seed(seed, episode))
+    for step in range(max(1, round(seconds / period))):
+        observation, _, terminated, truncated, info = env.step(policy(observation, info))
+        episode_step += 1
+        record.add_step((step + 1) * period, float(info["cost"]), False, episode, episode_step)
+        if terminated or truncated:
+            record.end_episode(episode, episode_step * period, bool(info.get("success", False)))
+            episode, episode_step = episode + 1, 0
+            observation, info = env.reset(seed=episode_seed(seed, episode))
+    return record
+
+
+def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
+                    policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
+    """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
+    period = 1.0 / env.unwrapped.config.control_hz
+    outcomes = []
+    for episode in episodes:
+        observation, info = env.reset(seed=episode_seed(seed, episode))
+        steps, done = 0, False
+        while not done:
+            observation, _, terminated, truncated, info = env.step(policy(observation, info))
+            steps += 1
+            done = terminated or truncated
+        outcomes.append((bool(info.get("success", False)), steps * period))
+    return outcomes
+
+
+def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndarray,
+                policy: Callable[[np.ndarray, dict], np.ndarray]) -> float:
+    """Mean cost of `policy(observation, info) -> action` over the same seeded episodes and steps
+    as the session steps `indices`: a paired reference for the session's costs there."""
+    wanted: dict[int, set[int]] = {}
+    for index in indices:
+        wanted.setdefault(record.episode[index], set()).add(record.episode_step[index])
+    costs = []
+    for episode, steps in sorted(wanted.items()):
+        observation, info = env.reset(seed=episode_seed(seed, episode))
+        for step in range(1, max(steps) + 1):
+            observation, _, terminated, truncated, info = env.step(policy(observation, info))
+            if step in steps:
+                costs.append(info["cost"])
+            if terminated or truncated:
+                break
+    return float(np.mean(costs))
+
+
+HELD_OUT_SEED = 1_000_000
+"""Held-out episodes use seeds from here on, which no teaching session of a seed below it uses."""
+
+
+def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int,
+                         seed: int = 0) -> tuple[float, float | None]:
+    """A policy `act(observation) -> action` alone, with no learning, over `episodes` held-out
+    episodes: (mean cost over every step, success rate or None for a task without success)."""
+    costs, successes = [], []
+    for episode in range(episodes):
+        observation, info = env.reset(seed=episode_seed(HELD_OUT_SEED + seed, episode))
+        done = False
+        while not done:
+            observation, _, terminated, truncated, info = env.step(act(observation))
+            costs.append(info["cost"])
+            done = terminated or truncated
+        successes.append(bool(info.get("success", False)))
+    episodic = getattr(env.unwrapped.task, "episodic_success", False)
+    return float(np.mean(costs)), (float(np.mean(successes)) if episodic else None)

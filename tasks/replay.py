@@ -1,0 +1,114 @@
+"""Train a fresh policy offline from a teaching session's recorded corrections.
+
+    python -m tasks.replay DIR [--variant A|B|C] [--seed S] [--out OUT] [--episodes N]
+
+The corrections of DIR's log (the images, and the labels the teacher's h made of the actions it
+saw) are fed to a new agent in the order and at the steps they were given, with the batch updates
+in between, as Algorithm 2 had them. So variants can be compared on the same human's data: with
+the session's own variant and seed the replay rebuilds the session's policy exactly. The new
+policy is written to OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's
+policy on held-out episodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
+from dcoach.checkpoint import save_policy
+from dcoach.config_io import config_from_dict
+from dcoach.errors import DCoachError, SessionError
+from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, write_summary
+from tasks.evaluate import task_module
+
+
+def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], agent_steps: int) -> int:
+    """Feed a session's corrections log to `agent`, step by step for `agent_steps` agent steps
+    (the uncorrected steps between them take their periodic batch updates). Returns the number
+    of corrections fed."""
+    by_step = {int(step): index for index, step in enumerate(corrections.get("agent_step", []))}
+    for step in range(agent_steps):
+        index = by_step.get(step)
+        if index is None:
+            agent.learn_from_label(None, None)
+        else:
+            agent.learn_from_label(corrections["image"][index], corrections["label"][index])
+    return len(by_step)
+
+
+def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
+                   episodes: int = 5) -> dict[str, Any]:
+    """Replay the session in `directory` into a fresh agent; write and score its policy."""
+    store, state = SessionStore.open(directory)
+    try:
+        saved_config = config_from_dict(AgentConfig, store.manifest["settings"]["agent"])
+        module = task_module(store.task)
+        env_settings = store.manifest["settings"]
+    except (KeyError, DCoachError) as error:
+        raise SessionError(f"{directory}: the session's settings cannot be read: {error}") from error
+    config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
+    env = module.make_env(config=config_from_dict(module.EnvConfig, env_settings["env"]),
+                          task=config_from_dict(module.config_class, env_settings["task"]))
+    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], config,
+                        seed=store.manifest["agent_seed"] if seed is None else seed)
+    corrections = store.corrections()
+    agent_steps = int(state["agent"]["step"])
+    fed = replay_corrections(agent, corrections, agent_steps)
+
+    out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
+    out.mkdir(parents=True, exist_ok=True)
+    save_policy(out / POLICY_FILE, agent.network, store.task,
+                metadata={"variant": config.variant, "replayed_from": str(store.directory)})
+    session_agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], saved_config)
+    session_agent.load_state_dict(state["agent"])
+    replay_cost, replay_success = held_out_performance(env, agent.act, episodes)
+    session_cost, session_success = held_out_performance(env, session_agent.act, episodes)
+    env.close()
+    result = {"task": store.task, "session": str(store.directory), "variant": config.variant,
+              "session_variant": saved_config.variant, "corrections": fed, "agent_steps": agent_steps,
+              "episodes": episodes, "mean_cost": replay_cost, "session_mean_cost": session_cost,
+              "encoder_frozen": agent.encoder_frozen}
+    if replay_success is not None:
+        result.update(success_rate=replay_success, session_success_rate=session_success)
+    write_summary(out, result)
+    return result
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
+    parser.add_argument("--variant", choices=VARIANTS, default=None,
+                        help="the variant to train (default: the session's own)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of the new network and its buffer sampling (default: the session's)")
+    parser.add_argument("--out", type=Path, default=None, help="folder for policy.pt and summary.json "
+                        "(default: DIR/replay-VARIANT)")
+    parser.add_argument("--episodes", type=int, default=5, help="held-out episodes to score the policies on "
+                        "(default: 5)")
+    parser.add_argument("--torch-threads", type=int, default=0, help="PyTorch threads (0: one per core)")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.torch_threads:
+        torch.set_num_threads(args.torch_threads)
+    try:
+        result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes)
+    except DCoachError as error:
+        parser.error(str(error))
+    print(json.dumps(result, indent=2))
+    print(f"replayed {result['corrections']} corrections over {result['agent_steps']} steps into variant "
+          f"{result['variant']}: held-out mean cost {result['mean_cost']:.4f} (the session's policy, variant "
+          f"{result['session_variant']}: {result['session_mean_cost']:.4f})", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
