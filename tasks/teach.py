@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -14,11 +15,13 @@ import torch
 
 from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
+from dcoach.networks import DCoachNetwork
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError, DCoachError, SessionError
 from dcoach.session import (POLICY_FILE, CorrectionLog, SessionConfig, SessionRecord, SessionResult, SessionStore,
                             TeachingSession, add_config_options, config_from_args, run_session, write_costs,
                             write_summary)
+from dcoach.session.background import BackgroundWriter
 from dcoach.session.keys import KeyboardTeacher, KeyMap
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
 from dcoach.viz import KEYBOARD_MODES, RERUN_TARGETS, open_front_end, open_recorder, parse_rerun_target
@@ -159,16 +162,38 @@ def make_teacher(args: argparse.Namespace, env, settings: SessionSettings):
     return KeyboardTeacher(key_map, open_front_end(args.keyboard, env.unwrapped, key_map))
 
 
-def _result(session: TeachingSession) -> SessionResult:
-    return SessionResult(record=session.record, wall_seconds=session.wall_seconds)
-
-
-def write_outputs(out: Path, task_name: str, summary: dict[str, Any], session: TeachingSession) -> None:
+def write_outputs(out: Path, task_name: str, summary: dict[str, Any], record: SessionRecord,
+                  network: DCoachNetwork, seed: int) -> None:
     """summary.json, costs.csv and policy.pt in `out`."""
     write_summary(out, summary)
-    write_costs(out, session.record)
-    save_policy(out / POLICY_FILE, session.agent.network, task_name,
-                metadata={"variant": session.agent.config.variant, "seed": session.seed})
+    write_costs(out, record)
+    save_policy(out / POLICY_FILE, network, task_name, metadata={"variant": summary["variant"], "seed": seed})
+
+
+def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
+                  config: SessionConfig) -> Callable[[TeachingSession, bool], None]:
+    """save(session, final) for run_session: a snapshot of the session is taken at once; its
+    files (state, new corrections, summary, costs, policy) are written in the background, or
+    before returning when final."""
+    writer = BackgroundWriter()
+
+    def save(session: TeachingSession, final: bool) -> None:
+        state = session.state_dict()  # a deep copy: the loop may go on while it is written
+        corrections = log.take()
+        record = SessionRecord.from_state(session.record.state_dict())
+        network = copy.deepcopy(session.agent.network)
+        result = SessionResult(record=record, wall_seconds=session.wall_seconds)
+        running = summarise(task_name, session.agent, config, session.env.unwrapped.config.control_hz, result,
+                            None, None)
+
+        def write() -> None:
+            store.save(state, corrections)
+            write_outputs(store.directory, task_name, running, record, network, session.seed)
+
+        writer.submit(write, on_error=lambda error: log.give_back(corrections))
+        if final:
+            writer.wait()
+    return save
 
 
 def finish_session(task_name: str, env, session: TeachingSession, config: SessionConfig, result: SessionResult,
@@ -185,11 +210,13 @@ def finish_session(task_name: str, env, session: TeachingSession, config: Sessio
     print(f"{label} done: final cost {summary['final_cost']:.4f}"
           f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
           f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
-    if "success_rate" in summary:
+    if summary.get("success_rate") is not None:
         print(f"{label} success rate {summary['success_rate']:.2f}"
               f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
+    elif "success_rate" in summary:
+        print(f"{label} no episode has ended yet: no success rate")
     for out in outs:
-        write_outputs(out, task_name, summary, session)
+        write_outputs(out, task_name, summary, result.record, agent.network, session.seed)
         print(f"wrote {out / 'summary.json'}, {out / 'costs.csv'}, {out / POLICY_FILE}")
     return summary
 
@@ -245,11 +272,8 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
     log = CorrectionLog()
     save = None
     if store is not None:
-        def save(session: TeachingSession) -> None:
-            store.save(session.state_dict(), log)
-            running = summarise(task_name, agent, config, settings.env.control_hz, _result(session), None, None)
-            write_outputs(store.directory, task_name, running, session)
-        save(session)  # the folder holds a resumable session from the first step on
+        save = session_saver(store, log, task_name, config)
+        save(session, True)  # the folder holds a resumable session from the first step on
 
     progress = None if config.quiet else _progress_printer(task_name, settings.agent.variant, config.seed,
                                                             config.minutes)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import gymnasium as gym
 import numpy as np
 
@@ -12,6 +14,7 @@ class SquareEnv(gym.Env):
 
     SIZE = 32
     SQUARE = 6
+    config = SimpleNamespace(control_hz=10.0)  # what the session loop reads of an arm env's config
 
     def __init__(self):
         self.observation_space = gym.spaces.Box(0, 255, (self.SIZE, self.SIZE, 3), np.uint8)

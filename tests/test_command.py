@@ -97,3 +97,20 @@ def test_pusher_command_reports_success_rates(tmp_path):
     assert summary["teacher_success_rate"] >= 0.9
     assert summary["teacher_mean_success_seconds"] > 0
     load_policy(out / "policy.pt", task="pusher")
+
+
+def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "keyboard", "--session",
+                             str(tmp_path / "s")], cwd=ROOT, env=dict(env, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)),
+                            stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 2
+    assert "needs a window" in result.stderr and "or a terminal" in result.stderr
+    assert not (tmp_path / "s").exists()  # nothing was created for a session that could not start
+
+
+def test_a_bad_key_map_is_refused(tmp_path):
+    bad = tmp_path / "keys.toml"
+    bad.write_text("[keys]\nleft = [1, 0, 0]\n")
+    result = run("--teacher", "keyboard", "--key-map", str(bad))
+    assert result.returncode == 2 and "corrects 3 action dimensions; this task has 2" in result.stderr

@@ -228,13 +228,14 @@ def _status(session: TeachingSession, total_seconds: float, paused: bool, messag
 
 def run_session(session: TeachingSession, config: SessionConfig, on_progress: ProgressCallback | None = None,
                 observers: Sequence[StepObserver] = (), controls: Controls | None = None, pace: bool = False,
-                save: Callable[[TeachingSession], None] | None = None) -> SessionResult:
+                save: Callable[[TeachingSession, bool], None] | None = None) -> SessionResult:
     """Run `session` until it holds config.minutes of teacher time (a resumed session runs the rest).
 
     pace: hold every step to the control period in wall time (a human teaches); each step that
     overran it is reported on stderr and kept in the record. controls: the teacher's commands
-    (pause, reset, learning off, save, quit). save(session) is called every config.save_seconds
-    of wall time and at every exit: the end, the quit key, Ctrl-C or SIGTERM (which end the
+    (pause, reset, learning off, save, quit). save(session, final) is called every
+    config.save_seconds of wall time (final False: it may write in the background) and, with
+    final True, at every exit: the end, the quit key, Ctrl-C or SIGTERM (which end the
     session at the end of the step they arrive in), and an exception (which is then re-raised).
     """
     period = session.period
@@ -246,10 +247,10 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
     next_tick = start
     paused, message, stopped_by = False, "", None
 
-    def save_now() -> None:
+    def save_now(final: bool = False) -> None:
         session.wall_seconds = wall_before + time.perf_counter() - start
         if save is not None:
-            save(session)
+            save(session, final)
 
     completed = False
     with stop_on_signals() as caught:
@@ -302,10 +303,10 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
             completed = True
         finally:
             if completed:
-                save_now()
+                save_now(final=True)
             else:  # an exception is ending the session: save what was done, without hiding it
                 try:
-                    save_now()
+                    save_now(final=True)
                 except Exception as error:
                     print(f"could not save the session: {error}", file=sys.stderr)
     return SessionResult(record=session.record, wall_seconds=session.wall_seconds,

@@ -52,10 +52,21 @@ class CorrectionLog:
                              "image": np.asarray(event.observation, dtype=np.uint8)})
 
     def take(self) -> dict[str, np.ndarray] | None:
-        """The pending corrections as arrays (one row each), or None if there are none."""
+        """The pending corrections as arrays (one row each), or None if there are none; they are
+        no longer pending after this (`give_back` returns them if their save failed)."""
         if not self.pending:
             return None
-        return {name: np.stack([entry[name] for entry in self.pending]) for name in self.pending[0]}
+        taken = {name: np.stack([entry[name] for entry in self.pending]) for name in self.pending[0]}
+        self.pending = []
+        return taken
+
+    def give_back(self, corrections: dict[str, np.ndarray] | None) -> None:
+        """Put corrections taken for a save that failed back in front of the pending ones."""
+        if corrections is None:
+            return
+        names = list(corrections)
+        rows = [{name: corrections[name][i] for name in names} for i in range(len(corrections[names[0]]))]
+        self.pending = rows + self.pending
 
 
 def _to_saveable(value: Any) -> Any:
@@ -155,9 +166,9 @@ class SessionStore:
     def _chunk_path(self, chunk: int) -> Path:
         return self.directory / LOG_DIR / f"{chunk:06d}.npz"
 
-    def save(self, state: dict[str, Any], log: CorrectionLog) -> None:
-        """Write the log's pending corrections as a new chunk, then `state` (the commit point)."""
-        corrections = log.take()
+    def save(self, state: dict[str, Any], corrections: dict[str, np.ndarray] | None) -> None:
+        """Write the corrections made since the last save (`CorrectionLog.take`) as a new chunk of
+        the log, then `state` (the commit point)."""
         chunks = self.log_chunks
         if corrections is not None:
             write_atomically(self._chunk_path(chunks), lambda stream: np.savez(stream, **corrections), binary=True)
@@ -166,7 +177,6 @@ class SessionStore:
                    "log_chunks": chunks, "state": _to_saveable(state)}
         write_atomically(self.directory / STATE_FILE, lambda stream: torch.save(payload, stream), binary=True)
         self.log_chunks = chunks
-        log.pending.clear()
 
     def corrections(self) -> dict[str, np.ndarray]:
         """The whole corrections log of the saved state, oldest first: step, agent_step, time (n,),

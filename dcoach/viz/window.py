@@ -66,7 +66,8 @@ class WindowFrontEnd:
             if event.type == pygame.QUIT:
                 events.append(KeyEvent("q", True, now))  # closing the window saves and quits
             elif event.type in (pygame.KEYDOWN, pygame.KEYUP):
-                events.append(KeyEvent(pygame.key.name(event.key), event.type == pygame.KEYDOWN, now))
+                name = pygame.key.name(event.key).strip("[]")  # the number pad's "[7]" is "7", as in a terminal
+                events.append(KeyEvent(name, event.type == pygame.KEYDOWN, now))
         return events
 
     def on_step(self, event: StepEvent) -> None:

@@ -1,0 +1,209 @@
+"""Sessions that survive: --session / --resume, exact continuation, atomic saves, refused folders."""
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from dcoach import load_policy
+from dcoach.errors import SessionError
+from dcoach.session import SessionStore
+from tasks import pusher, reacher
+from tasks.replay import replay_session
+from tasks.teach import run_teaching_command
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ["--teacher", "sim", "--torch-threads", "1", "--quiet"]
+
+
+def teach(*args: str) -> dict:
+    return run_teaching_command("reacher", reacher.make_env, reacher.EnvConfig, reacher.ReacherConfig,
+                                [*FAST, *args])
+
+
+def same_weights(a: Path, b: Path) -> bool:
+    first, _ = load_policy(a)
+    second, _ = load_policy(b)
+    return all(torch.equal(x, y) for x, y in zip(first.state_dict().values(), second.state_dict().values()))
+
+
+def folder_digest(directory: Path) -> dict[str, str]:
+    return {str(path.relative_to(directory)): hashlib.sha256(path.read_bytes()).hexdigest()
+            for path in sorted(directory.rglob("*")) if path.is_file()}
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> Path:
+    """A 0.25-minute session run without a stop (150 steps: the stops below fall mid-episode)."""
+    directory = tmp_path_factory.mktemp("whole") / "session"
+    teach("--minutes", "0.25", "--session", str(directory))
+    return directory
+
+
+def test_stop_and_resume_ends_exactly_as_the_uninterrupted_session(uninterrupted, tmp_path):
+    directory = tmp_path / "session"
+    teach("--minutes", "0.1", "--session", str(directory))
+    first = json.loads((directory / "summary.json").read_text())
+    assert first["steps"] == 60
+    summary = teach("--minutes", "0.25", "--resume", str(directory))
+    assert summary["steps"] == 150
+    assert (directory / "costs.csv").read_text() == (uninterrupted / "costs.csv").read_text()
+    assert same_weights(directory / "policy.pt", uninterrupted / "policy.pt")
+    whole = json.loads((uninterrupted / "summary.json").read_text())
+    for key in ("corrections", "final_cost", "teacher_cost", "home_cost", "ae_error"):
+        assert summary[key] == whole[key], key
+
+
+def test_the_corrections_log_holds_every_correction_with_its_image(uninterrupted):
+    store, state = SessionStore.open(uninterrupted, task="reacher")
+    log = store.corrections()
+    summary = json.loads((uninterrupted / "summary.json").read_text())
+    assert len(log["step"]) == summary["corrections"] == state["corrections"]
+    assert log["image"].shape == (summary["corrections"], 64, 64, 3) and log["image"].dtype == np.uint8
+    assert np.all(np.abs(log["h"]).sum(axis=1) > 0)
+    np.testing.assert_allclose(log["label"], np.clip(log["action"] + 0.3 * log["h"], -1, 1), atol=1e-6)
+    corrected = [int(row.split(",")[2]) for row in (uninterrupted / "costs.csv").read_text().splitlines()[1:]]
+    assert list(log["step"]) == [i for i, flag in enumerate(corrected) if flag]
+
+
+def test_replaying_the_log_with_the_same_variant_rebuilds_the_policy_and_others_differ(uninterrupted, tmp_path):
+    same = replay_session(uninterrupted, out=tmp_path / "A", episodes=1)
+    assert same["corrections"] == json.loads((uninterrupted / "summary.json").read_text())["corrections"]
+    assert same_weights(tmp_path / "A" / "policy.pt", uninterrupted / "policy.pt")
+    assert same["mean_cost"] == same["session_mean_cost"]
+    other = replay_session(uninterrupted, variant="C", out=tmp_path / "C", episodes=1)
+    assert other["variant"] == "C" and not same_weights(tmp_path / "C" / "policy.pt", uninterrupted / "policy.pt")
+
+
+def test_a_save_killed_halfway_leaves_the_last_save_loadable(tmp_path):
+    directory = tmp_path / "session"
+    teach("--minutes", "0.05", "--session", str(directory))
+    before = (directory / "state.pt").read_bytes()
+    # Another process saves again but dies halfway through writing the state.
+    script = f"""
+import os, torch
+from dcoach.session import SessionStore
+store, state = SessionStore.open({str(directory)!r})
+state["corrections"] = -1
+real_save = torch.save
+def dying_save(obj, stream):
+    real_save(obj, stream)
+    stream.truncate(stream.tell() // 2)
+    stream.flush()
+    os._exit(9)
+torch.save = dying_save
+store.save(state, None)
+"""
+    result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 9, result.stderr
+    assert (directory / "state.pt.tmp").exists()
+    assert (directory / "state.pt").read_bytes() == before
+    store, state = SessionStore.open(directory, task="reacher")
+    assert state["corrections"] > 0 and len(state["record"]["time"]) == 30
+    summary = teach("--minutes", "0.1", "--resume", str(directory))
+    assert summary["steps"] == 60
+
+
+def test_ctrl_c_during_a_session_leaves_a_resumable_folder(uninterrupted, tmp_path):
+    directory = tmp_path / "session"
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *FAST[:-1], "--minutes", "0.25",
+                                "--progress-seconds", "0.5", "--session", str(directory)],
+                               cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert "cost" in process.stdout.readline()  # the loop is running
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert f"--resume {directory}" in stderr
+    stopped = json.loads((directory / "summary.json").read_text())
+    assert stopped["interrupted"] and stopped["stopped_by"] == "SIGINT" and 0 < stopped["steps"] < 150
+    summary = teach("--minutes", "0.25", "--resume", str(directory))
+    assert summary["steps"] == 150 and not summary["interrupted"]
+    assert same_weights(directory / "policy.pt", uninterrupted / "policy.pt")
+
+
+def test_sigterm_saves_the_session_too(tmp_path):
+    directory = tmp_path / "session"
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *FAST[:-1], "--minutes", "30",
+                                "--progress-seconds", "0.5", "--session", str(directory)],
+                               cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert "cost" in process.stdout.readline()
+    time.sleep(0.3)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 143, stderr
+    _, state = SessionStore.open(directory, task="reacher")
+    assert len(state["record"]["time"]) == json.loads((directory / "summary.json").read_text())["steps"] > 0
+
+
+def test_an_exception_in_the_loop_still_saves_what_was_done(tmp_path, monkeypatch):
+    directory = tmp_path / "session"
+    real_step = reacher.ArmEnv.step
+    calls = {"n": 0}
+
+    def failing_step(self, action):
+        calls["n"] += 1
+        if calls["n"] == 45:
+            raise OSError("the device went away")
+        return real_step(self, action)
+
+    monkeypatch.setattr(reacher.ArmEnv, "step", failing_step)
+    with pytest.raises(OSError, match="went away"):
+        teach("--minutes", "1", "--session", str(directory))
+    _, state = SessionStore.open(directory, task="reacher")
+    assert len(state["record"]["time"]) == 44
+
+
+def refused(capsys, *args: str) -> str:
+    with pytest.raises(SystemExit) as exit_info:
+        teach(*args)
+    assert exit_info.value.code == 2
+    return capsys.readouterr().err
+
+
+def test_unusable_session_folders_are_refused_and_left_unchanged(uninterrupted, tmp_path, capsys):
+    unchanged = folder_digest(uninterrupted)
+    assert "already holds a teaching session" in refused(capsys, "--session", str(uninterrupted))
+    assert "differs from the session's A" in refused(capsys, "--resume", str(uninterrupted), "--variant", "B")
+    assert "holds no teaching session" in refused(capsys, "--resume", str(tmp_path / "nothing"))
+    assert folder_digest(uninterrupted) == unchanged
+
+    foreign = tmp_path / "pusher"
+    run_teaching_command("pusher", pusher.make_env, pusher.EnvConfig, pusher.PusherConfig,
+                                [*FAST, "--minutes", "0.02", "--session", str(foreign)])
+    digest = folder_digest(foreign)
+    assert "of the 'pusher' task, not 'reacher'" in refused(capsys, "--resume", str(foreign))
+    assert folder_digest(foreign) == digest
+
+    corrupt = tmp_path / "corrupt"
+    teach("--minutes", "0.02", "--session", str(corrupt))
+    state = corrupt / "state.pt"
+    state.write_bytes(state.read_bytes()[:1000])
+    digest = folder_digest(corrupt)
+    assert "state.pt is corrupt" in refused(capsys, "--resume", str(corrupt))
+    assert folder_digest(corrupt) == digest
+
+    manifest = json.loads((corrupt / "session.json").read_text())
+    (corrupt / "session.json").write_text(json.dumps({**manifest, "version": 99}))
+    digest = folder_digest(corrupt)
+    assert "format version 99" in refused(capsys, "--resume", str(corrupt))
+    assert folder_digest(corrupt) == digest
+
+
+def test_store_refuses_a_folder_with_a_missing_log_chunk(uninterrupted, tmp_path):
+    import shutil
+    copy = tmp_path / "copy"
+    shutil.copytree(uninterrupted, copy)
+    next(iter(sorted((copy / "corrections").glob("*.npz")))).unlink()
+    with pytest.raises(SessionError, match="chunk 000000.npz is missing"):
+        SessionStore.open(copy)
