@@ -21,3 +21,11 @@ class CheckpointError(DCoachError):
 
 class SessionError(DCoachError):
     """A session folder is missing, corrupt, from another task or version, or already in use."""
+
+
+class DeviceError(DCoachError):
+    """A device (servo bus, camera) failed: the port is gone, it stopped answering, or it faulted."""
+
+
+class ServoFault(DeviceError):
+    """A servo reported a hardware error (overload, overheating, voltage...); the arm was stopped."""

@@ -61,6 +61,10 @@ class PusherTask:
         self.config = config
         self.workspace: Workspace | None = None
 
+    def bind(self, workspace: Workspace) -> None:
+        """The workspace whose bottom edge the puck must cross (on a real arm, reset never runs)."""
+        self.workspace = workspace
+
     def _puck_xy(self, sim: SimBackend) -> np.ndarray:
         return sim.body_position(OBJECT_BODY)[:2]
 
@@ -131,10 +135,17 @@ class PusherTask:
         return {"progress": float(np.clip(progress, 0.0, 1.0)), "success": self._edge(sim) == "bottom"}
 
 
+def make_task(config: PusherConfig = PusherConfig()) -> PusherTask:
+    """The task alone (what the emulator runs its world with)."""
+    return PusherTask(config)
+
+
 def make_env(config: EnvConfig = EnvConfig(), task: PusherConfig = PusherConfig(),
-             render_mode: str | None = None) -> ArmEnv:
-    """The pusher environment (what gymnasium.make('dcoach/Pusher-v0') builds)."""
-    return ArmEnv(PusherTask(task), config, render_mode=render_mode)
+             render_mode: str | None = None, backend=None) -> ArmEnv:
+    """The pusher environment (what gymnasium.make('dcoach/Pusher-v0') builds).
+
+    backend: see ArmEnv (default: the simulation)."""
+    return ArmEnv(PusherTask(task), config, render_mode=render_mode, backend=backend)
 
 
 config_class = PusherConfig

@@ -72,10 +72,17 @@ class ReacherTask:
         return {}
 
 
+def make_task(config: ReacherConfig = ReacherConfig()) -> ReacherTask:
+    """The task alone (what the emulator runs its world with)."""
+    return ReacherTask(config)
+
+
 def make_env(config: EnvConfig = EnvConfig(), task: ReacherConfig = ReacherConfig(),
-             render_mode: str | None = None) -> ArmEnv:
-    """The reacher environment (what gymnasium.make('dcoach/Reacher-v0') builds)."""
-    return ArmEnv(ReacherTask(task), config, render_mode=render_mode)
+             render_mode: str | None = None, backend=None) -> ArmEnv:
+    """The reacher environment (what gymnasium.make('dcoach/Reacher-v0') builds).
+
+    backend: see ArmEnv (default: the simulation)."""
+    return ArmEnv(ReacherTask(task), config, render_mode=render_mode, backend=backend)
 
 
 config_class = ReacherConfig

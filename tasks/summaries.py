@@ -50,8 +50,9 @@ def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[
     succeed (None where no episode did)."""
     last = record.time[-1] - session.success_seconds
     ended = [end for end in record.episode_ends if end[1] > last] or record.episode_ends[-1:]
+    # A real world cannot replay the session's episodes for the teacher's reference.
     teacher = replay_episodes(env, session.seed, [end[0] for end in ended],
-                              lambda obs, info: info["teacher_action"])
+                              lambda obs, info: info["teacher_action"]) if env.unwrapped.replayable else []
 
     def mean_time(outcomes: list[tuple[bool, float]]) -> float | None:
         times = [seconds for success, seconds in outcomes if success]
@@ -67,9 +68,12 @@ def success_summary(env, session: SessionConfig, record: SessionRecord) -> dict[
     }
 
 
-def reference_costs(env, seed: int, record: SessionRecord, window: np.ndarray) -> tuple[float, float]:
+def reference_costs(env, seed: int, record: SessionRecord, window: np.ndarray) -> tuple[float | None, float | None]:
     """(teacher, home): the mean cost of the teacher acting itself and of the arm held at home,
-    over the same seeded episodes and steps as the session steps `window`."""
+    over the same seeded episodes and steps as the session steps `window`; (None, None) on a real
+    arm, whose world cannot replay them."""
+    if not env.unwrapped.replayable:
+        return None, None
     home = env.unwrapped.home_action
     teacher_cost = replay_cost(env, seed, record, window, lambda obs, info: info["teacher_action"])
     home_cost = replay_cost(env, seed, record, window, lambda obs, info: home)

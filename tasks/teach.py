@@ -17,7 +17,8 @@ from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
 from dcoach.networks import DCoachNetwork
 from dcoach.config_io import config_from_dict, config_to_dict
-from dcoach.errors import ConfigError, DCoachError, SessionError
+from dcoach.arm.calibration import EXAMPLE_CALIBRATION
+from dcoach.errors import ConfigError, DCoachError, DeviceError, SessionError
 from dcoach.session import (POLICY_FILE, CorrectionLog, SessionConfig, SessionRecord, SessionResult, SessionStore,
                             TeachingSession, add_config_options, config_from_args, run_session, write_costs,
                             write_summary)
@@ -28,6 +29,7 @@ from dcoach.viz import KEYBOARD_MODES, RERUN_TARGETS, open_front_end, open_recor
 from tasks.summaries import reference_costs, success_summary, summarise
 
 TEACHERS = ("sim", "keyboard")
+BACKENDS = ("sim", "real")
 """Teachers available from the command line."""
 
 RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
@@ -51,6 +53,18 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
                              "exit, so that --resume DIR can continue it; DIR also gets the --out files")
     folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
                         help="continue the session kept in DIR up to --minutes of teacher time in all")
+    real = parser.add_argument_group("real arm (--backend real)")
+    real.add_argument("--backend", choices=BACKENDS, default="sim",
+                      help="sim: the MuJoCo simulation; real: Dynamixel servos on --port and the camera "
+                           "--camera (try it on python -m tasks.emulate) (default: sim)")
+    real.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 or the emulator's pty "
+                      "(default: the calibration file's)")
+    real.add_argument("--camera", default=None, metavar="SOURCE",
+                      help="the overhead camera: a device index (0), a device path, a video file or a stream URL")
+    real.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
+                      help="the arm's calibration (TOML; write one with python -m tasks.calibrate) "
+                           f"(default: {EXAMPLE_CALIBRATION.relative_to(EXAMPLE_CALIBRATION.parents[1])}, "
+                           "which matches the emulator)")
     parser.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
                         help="--teacher keyboard: a window (needs a display), the terminal (keys read in raw "
                              "mode, a status line; watch the images with --rerun), or auto: a window if one "
@@ -151,6 +165,18 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
     return settings
 
 
+def real_backend(args: argparse.Namespace) -> Callable:
+    """The backend factory of --backend real (the calibration is read now, the devices opened
+    when the env is made)."""
+    from dcoach.arm.calibration import Calibration
+    from dcoach.arm.real import RealBackend
+    if args.camera is None:
+        raise ConfigError("--backend real needs --camera SOURCE (a device index, a device path, a video file "
+                          "or a stream URL; python -m tasks.emulate prints one)")
+    calibration = Calibration.load(args.calibration)
+    return lambda scene, ee_height: RealBackend(scene, calibration, ee_height, args.camera, args.port)
+
+
 def make_teacher(args: argparse.Namespace, env, settings: SessionSettings):
     """The simulated teacher, or a human at the keyboard (a window or the terminal)."""
     if args.teacher == "sim":
@@ -205,10 +231,12 @@ def finish_session(task_name: str, env, session: TeachingSession, config: Sessio
     summary = summarise(task_name, agent, config, env.unwrapped.config.control_hz, result, teacher_cost, home_cost)
     if getattr(env.unwrapped.task, "episodic_success", False):
         summary.update(success_summary(env, config, result.record))
+    if hasattr(env.unwrapped.sim, "report"):
+        summary["device"] = env.unwrapped.sim.report()
 
     label = f"[{task_name} {agent.config.variant} seed {config.seed}]"
-    print(f"{label} done: final cost {summary['final_cost']:.4f}"
-          f" (teacher {teacher_cost:.4f}, home {home_cost:.4f}), {summary['corrections']} corrections"
+    references = "" if teacher_cost is None else f" (teacher {teacher_cost:.4f}, home {home_cost:.4f})"
+    print(f"{label} done: final cost {summary['final_cost']:.4f}{references}, {summary['corrections']} corrections"
           f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
     if summary.get("success_rate") is not None:
         print(f"{label} success rate {summary['success_rate']:.2f}"
@@ -244,6 +272,7 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
         if args.key_map is not None:
             KeyMap.from_file(args.key_map)  # a bad file is refused before anything starts
+        backend = real_backend(args) if args.backend == "real" else None
         if args.session is not None:
             SessionStore.refuse_existing(args.session)
     except DCoachError as error:
@@ -253,7 +282,11 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
         args.out.mkdir(parents=True, exist_ok=True)
 
     torch.set_num_threads(config.threads)
-    env = make_env(config=settings.env, task=settings.task)
+    try:
+        env = make_env(config=settings.env, task=settings.task, backend=backend)
+    except DeviceError as error:
+        print(f"error: {error}", file=sys.stderr)
+        raise SystemExit(1)
     agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], settings.agent,
                         seed=settings.agent_seed)
     try:
@@ -320,6 +353,9 @@ def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Calla
         except KeyboardInterrupt:  # outside the session loop, e.g. while building the env
             print("interrupted", file=sys.stderr)
             raise SystemExit(130)
+        except DeviceError as error:  # the arm is stopped (torque off), the session saved if kept
+            print(f"\nerror: {error}", file=sys.stderr)
+            raise SystemExit(1)
         status = EXIT_STATUS[summary["stopped_by"]]
         if status:
             raise SystemExit(status)

@@ -60,3 +60,13 @@ class PinholeCamera:
         u = 0.5 * self.width + self.focal_px[0] * local[..., 0] / depth
         v = 0.5 * self.height - self.focal_px[1] * local[..., 1] / depth
         return np.stack([u, v], axis=-1)
+
+    def unproject(self, pixels: np.ndarray, height: float) -> np.ndarray:
+        """Pixel coordinates (..., 2) [px] -> the world points (..., 3) [m] they show on the
+        horizontal plane z = height (the inverse of `project` for points on that plane)."""
+        pixels = np.asarray(pixels, dtype=np.float64)
+        x = (pixels[..., 0] - 0.5 * self.width) / self.focal_px[0]
+        y = -(pixels[..., 1] - 0.5 * self.height) / self.focal_px[1]
+        rays = np.stack([x, y, -np.ones_like(x)], axis=-1) @ self.rotation.T  # (..., 3) world directions
+        scale = (height - self.position[2]) / rays[..., 2]
+        return self.position + rays * scale[..., None]

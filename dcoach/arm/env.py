@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -18,7 +19,7 @@ import numpy as np
 
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
-from dcoach.arm.model import EE_SITE, ArmScene, load_scene
+from dcoach.arm.model import EE_SITE, OBJECT_BODY, ArmScene, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError
@@ -84,8 +85,6 @@ class ArmTask(Protocol):
         """Task-specific entries for the step's info."""
 
 
-OBJECT_BODY = "object"
-
 
 class ArmEnv(gym.Env):
     """A 3-DoF arm seen from above, taught through normalised end-effector targets.
@@ -98,15 +97,21 @@ class ArmEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, task: ArmTask, config: EnvConfig = EnvConfig(), render_mode: str | None = None):
+    def __init__(self, task: ArmTask, config: EnvConfig = EnvConfig(), render_mode: str | None = None,
+                 backend: Callable[[ArmScene, float], Any] | None = None):
+        """backend(scene, ee_height) makes the backend (default: the MuJoCo simulation); a real
+        arm's (dcoach.arm.real.RealBackend) offers the same surface."""
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.task = task
         self.config = config
         self.render_mode = render_mode
         self.scene: ArmScene = load_scene(task.scene_file)
-        self.sim = SimBackend(self.scene)
+        self.sim = SimBackend(self.scene) if backend is None else backend(self.scene, task.ee_height)
+        """The backend: the simulation, or the real arm (then `sim.simulated` is False)."""
         self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
+        if hasattr(task, "bind"):
+            task.bind(self.workspace)
         self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
         self.observation_space = gym.spaces.Box(0, 255, (config.obs_height, config.obs_width, 3), np.uint8)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -124,7 +129,8 @@ class ArmEnv(gym.Env):
         super().reset(seed=seed)
         self.sim.reset(self.scene.home_q)
         self.ik.reset(self.sim.joint_positions())
-        self.task.reset(self.sim, self.workspace, self.np_random)
+        if self.sim.simulated:  # a real world's objects are where they are
+            self.task.reset(self.sim, self.workspace, self.np_random)
         self.steps = 0
         return self._observation(), self._info()
 
@@ -137,7 +143,8 @@ class ArmEnv(gym.Env):
         target = self.workspace.action_to_point(np.clip(action, -1.0, 1.0))
         q_target = self.ik.solve(self.scene.world_to_arm(target), self.config.period)
         self.sim.command(q_target)
-        self.task.before_physics(self.sim, self.config.period)
+        if self.sim.simulated:
+            self.task.before_physics(self.sim, self.config.period)
         self.sim.advance(self.config.period)
         self.steps += 1
         info = self._info()
@@ -154,8 +161,7 @@ class ArmEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         camera = self.sim.camera
-        ee_px = camera.project(self.sim.ee_position())
-        object_px = camera.project(self.sim.body_position(OBJECT_BODY))
+        ee_px, object_px = self.sim.ee_px(), self.sim.object_px()
         info = {
             "cost": image_distance_cost(ee_px, object_px, camera.width, camera.height),
             "teacher_action": self.workspace.point_to_action(self.task.teacher_target(self.sim)),
@@ -164,6 +170,11 @@ class ArmEnv(gym.Env):
         }
         info.update(self.task.info(self.sim))
         return info
+
+    @property
+    def replayable(self) -> bool:
+        """Whether an episode can be rebuilt by replaying its actions (in simulation only)."""
+        return self.sim.simulated
 
     def render(self) -> np.ndarray | None:
         """The overhead camera's full frame (480, 640, 3) uint8 with render_mode 'rgb_array'."""

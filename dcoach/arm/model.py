@@ -25,6 +25,8 @@ EE_SITE = "ee"
 """The end-effector site, at the centre of the tip's marker sphere."""
 MOUNT_FRAME = "arm_mount"
 CAMERA_NAME = "overhead"
+OBJECT_BODY = "object"
+"""The task's object (the reacher's disc, the pusher's puck) in every scene."""
 WORKSPACE_GEOM = "workspace"
 """A flat box geom on the table whose extent defines the reachable workspace."""
 

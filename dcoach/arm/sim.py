@@ -9,7 +9,7 @@ import numpy as np
 
 from dcoach.arm.camera import PinholeCamera
 from dcoach.arm.image import resize_area
-from dcoach.arm.model import ARM_PREFIX, CAMERA_NAME, EE_SITE, JOINT_NAMES, ArmScene
+from dcoach.arm.model import ARM_PREFIX, CAMERA_NAME, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmScene
 
 FULL_FRAME = (480, 640)
 """(height, width) of the overhead camera's full frame [px]."""
@@ -22,6 +22,9 @@ the CPU render time and makes no visible difference at 128 px."""
 
 class SimBackend:
     """The arm and its scene simulated in MuJoCo, seen through the overhead camera."""
+
+    simulated = True
+    """The world is simulated: tasks place and move its objects, and episodes can be replayed."""
 
     def __init__(self, scene: ArmScene):
         self.scene = scene
@@ -93,6 +96,14 @@ class SimBackend:
         renderer = self._renderer(height, width, coarse)
         renderer.update_scene(self.data, camera=CAMERA_NAME)
         return renderer.render()
+
+    def ee_px(self) -> np.ndarray:
+        """Where the end-effector marker's centre appears in the full frame (2,) [px], projected exactly."""
+        return self.camera.project(self.ee_position())
+
+    def object_px(self) -> np.ndarray:
+        """Where the object's centre appears in the full frame (2,) [px], projected exactly."""
+        return self.camera.project(self.body_position(OBJECT_BODY))
 
     def full_frame(self) -> np.ndarray:
         """The overhead camera's full frame, uint8 (480, 640, 3)."""

@@ -191,6 +191,15 @@ class TeachingSession:
         actions = np.asarray(state["episode_actions"], dtype=np.float32)
         if len(actions) != state["episode_step"]:
             raise ValueError(f"saved episode has {state['episode_step']} steps but {len(actions)} actions")
+        if not getattr(self.env.unwrapped, "replayable", True):
+            # A real world cannot be rewound: the interrupted episode ends where it stopped.
+            self.episode_step = len(actions)
+            if self.episode_step:
+                self.record.end_episode(self.episode, self.episode_step * self.period, False)
+                self.episode += 1
+            self.episode_step, self._episode_actions = 0, []
+            self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
+            return
         self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
         for action in actions:
             self.observation, _, _, _, self.info = self.env.step(action)

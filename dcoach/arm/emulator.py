@@ -1,0 +1,277 @@
+"""An emulated arm: a chain of Dynamixel servos on a pseudo-terminal that moves the MuJoCo arm,
+and the scene's overhead camera served as an MJPEG stream on a loopback port.
+
+It answers Protocol 2.0 packets as real servos would (ping, read, write, sync read, sync write,
+status packets with CRC and error bits), drives the simulated joints toward the goal positions it
+receives (in real time), and can inject faults: dropped replies, corrupt CRCs, late replies, a
+servo's hardware error bits, a port that hangs up. The task's world goes on by itself (the
+reacher's object keeps moving; a pushed-out puck is put back), as a real table's would.
+"""
+
+from __future__ import annotations
+
+import http.server
+import io
+import os
+import select
+import threading
+import time
+import tty
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import PIL.Image
+
+from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
+from dcoach.arm.dynamixel import control_table
+from dcoach.arm.dynamixel.protocol import CorruptPacket, StreamDecoder
+from dcoach.arm.dynamixel.servo_chain import Faults, ServoChain
+from dcoach.arm.env import ArmTask
+from dcoach.arm.model import JOINT_NAMES, OBJECT_BODY, load_scene
+from dcoach.arm.sim import SimBackend
+from dcoach.arm.workspace import Workspace
+
+
+
+@dataclass(frozen=True)
+class EmulatorConfig:
+    """How the emulator runs."""
+
+    fps: float = 20.0
+    """Camera frames per second served."""
+    physics_period: float = 0.005
+    """Wall seconds between physics updates (the simulation follows the wall clock)."""
+    jpeg_quality: int = 90
+    http_port: int = 0
+    """Loopback port of the MJPEG stream (0: any free port)."""
+    seed: int = 0
+
+
+class ArmEmulator:
+    """Servos on a pty plus an MJPEG camera, over a MuJoCo scene of `task`. Start with `start()`."""
+
+    def __init__(self, task: ArmTask, calibration: Calibration | None = None, faults: Faults | None = None,
+                 config: EmulatorConfig = EmulatorConfig()):
+        self.task = task
+        self.config = config
+        self.calibration = calibration or Calibration.load(EXAMPLE_CALIBRATION)
+        self.scene = load_scene(task.scene_file)
+        self.sim = SimBackend(self.scene)
+        self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
+        if hasattr(task, "bind"):
+            task.bind(self.workspace)
+        self.rng = np.random.default_rng(config.seed)
+        self.sim.reset(self.scene.home_q)
+        task.reset(self.sim, self.workspace, self.rng)
+        self.faults = faults or Faults()
+        self.chain = ServoChain([joint.id for joint in self.calibration.joints], self.faults,
+                                np.random.default_rng(config.seed + 1))
+        self.lock = threading.Lock()
+        self._held = np.full(len(JOINT_NAMES), np.nan)  # where each joint without torque is held [rad]
+        self._write_present()
+        for servo in self.chain.servos.values():  # at power-up a servo's goal is where it is
+            servo.set_u32(control_table.GOAL_POSITION, servo.u32(control_table.PRESENT_POSITION))
+        self.master, slave = os.openpty()
+        tty.setraw(slave)
+        self.port_path = os.ttyname(slave)
+        self._slave = slave  # kept open so the pty stays up between clients
+        self._stop = threading.Event()
+        self._frame: bytes | None = None
+        self._frame_ready = threading.Condition()
+        self.frames_served = 0
+        self.hung_up = False
+        self._threads: list[threading.Thread] = []
+        self._server: http.server.ThreadingHTTPServer | None = None
+        self.stream_url = ""
+
+    # -- the world ---------------------------------------------------------------------------------
+    def _write_present(self) -> None:
+        for servo, joint, q in zip(self.chain.servos.values(), self.calibration.joints, self.sim.joint_positions()):
+            servo.set_present(joint.to_ticks(q))
+
+    def _targets(self) -> np.ndarray:
+        """Joint targets [rad] from the servos' goals. A joint without torque stays where it was
+        when torque went off, or where a hand last put it (a person holds it: no sagging)."""
+        targets = self.sim.joint_positions()
+        for index, (servo, joint) in enumerate(zip(self.chain.servos.values(), self.calibration.joints)):
+            if servo.torque:
+                targets[index] = joint.to_angle(servo.goal)
+                self._held[index] = np.nan
+            else:
+                if np.isnan(self._held[index]):
+                    self._held[index] = targets[index]
+                targets[index] = self._held[index]
+        return targets
+
+    def move_by_hand(self, q: np.ndarray) -> None:
+        """Put the joints at q (3,) [rad], as a person moving the arm with torque off would."""
+        with self.lock:
+            self._held[:] = q
+            self.sim.data.qpos[self.sim.qpos_index] = q
+            self.sim.data.qvel[:] = 0
+            self.sim.command(q)
+            mujoco.mj_forward(self.sim.model, self.sim.data)
+            self._write_present()
+
+    def exact_pixels(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the marker and the object project in the full frame now: (ee_px, object_px)."""
+        with self.lock:
+            camera = self.sim.camera
+            return camera.project(self.sim.ee_position()), camera.project(self.sim.body_position(OBJECT_BODY))
+
+    def _world_loop(self) -> None:
+        try:
+            self._simulate()
+        finally:
+            self.sim.close()  # its renderer belongs to this thread
+
+    def _simulate(self) -> None:
+        config = self.config
+        last = time.perf_counter()
+        next_frame = last
+        timestep = self.scene.model.opt.timestep
+        owed = 0.0  # wall time not yet simulated [s]
+        out_since: float | None = None
+        while not self._stop.is_set():
+            time.sleep(config.physics_period)
+            now = time.perf_counter()
+            owed += min(now - last, 0.1)
+            last = now
+            steps = int(owed / timestep)
+            if steps == 0:
+                continue
+            owed -= steps * timestep
+            with self.lock:
+                self.sim.command(self._targets())
+                self.task.before_physics(self.sim, steps * timestep)
+                self.sim.advance(steps * timestep)
+                self._write_present()
+                if self.task.terminated(self.sim):  # the pushed-out puck is put back after a second
+                    out_since = out_since or now
+                    if now - out_since > 1.0:
+                        self.task.reset(self.sim, self.workspace, self.rng)
+                        out_since = None
+                frame = self.sim.full_frame() if now >= next_frame else None
+            if frame is not None:
+                next_frame = max(next_frame + 1.0 / config.fps, now)
+                stream = io.BytesIO()
+                PIL.Image.fromarray(frame).save(stream, format="JPEG", quality=config.jpeg_quality)
+                with self._frame_ready:
+                    self._frame = stream.getvalue()
+                    self._frame_ready.notify_all()
+
+    # -- the bus ------------------------------------------------------------------------------------
+    def _bus_loop(self) -> None:
+        decoder = StreamDecoder()
+        while not self._stop.is_set() and not self.hung_up:
+            try:
+                ready, _, _ = select.select([self.master], [], [], 0.05)
+            except (OSError, ValueError):  # the port was closed (hung up) meanwhile
+                return
+            if not ready:
+                continue
+            try:
+                data = os.read(self.master, 4096)
+            except OSError:
+                continue
+            for packet in decoder.feed(data):
+                if isinstance(packet, CorruptPacket):
+                    continue  # a servo ignores a packet whose CRC fails
+                with self.lock:
+                    replies = self.chain.handle(packet)
+                for reply in replies:
+                    if reply.delay:
+                        time.sleep(reply.delay)
+                    if not self.hung_up:
+                        os.write(self.master, reply.data)
+
+    def hang_up(self) -> None:
+        """The port goes away, as an unplugged USB adapter would: the client's reads fail."""
+        self.hung_up = True
+        os.close(self._slave)
+        os.close(self.master)
+
+    # -- the camera ---------------------------------------------------------------------------------
+    def latest_jpeg(self, timeout: float = 2.0) -> bytes | None:
+        with self._frame_ready:
+            if self._frame is None:
+                self._frame_ready.wait(timeout)
+            return self._frame
+
+    def _next_jpeg(self, previous: bytes | None) -> bytes | None:
+        with self._frame_ready:
+            self._frame_ready.wait_for(lambda: self._frame is not previous or self._stop.is_set(), timeout=2.0)
+            return self._frame
+
+    def _make_handler(self):
+        emulator = self
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def log_message(self, *args) -> None:
+                pass
+
+            def do_GET(self) -> None:
+                if self.path.startswith("/frame.jpg"):
+                    frame = emulator.latest_jpeg()
+                    self.send_response(200)
+                    self.send_header("Content-Type", "image/jpeg")
+                    self.send_header("Content-Length", str(len(frame)))
+                    self.end_headers()
+                    self.wfile.write(frame)
+                    return
+                if not self.path.startswith("/stream.mjpg"):
+                    self.send_error(404, "the stream is at /stream.mjpg, one frame at /frame.jpg")
+                    return
+                self.send_response(200)
+                self.send_header("Content-Type", "multipart/x-mixed-replace; boundary=frame")
+                self.send_header("Cache-Control", "no-cache")
+                self.end_headers()
+                frame = None
+                try:
+                    while not emulator._stop.is_set():
+                        frame = emulator._next_jpeg(frame)
+                        if frame is None:
+                            continue
+                        self.wfile.write(b"--frame\r\nContent-Type: image/jpeg\r\nContent-Length: "
+                                         + str(len(frame)).encode() + b"\r\n\r\n" + frame + b"\r\n")
+                        emulator.frames_served += 1
+                except (BrokenPipeError, ConnectionResetError):
+                    pass
+
+        return Handler
+
+    # -- running ------------------------------------------------------------------------------------
+    def start(self) -> "ArmEmulator":
+        self._server = http.server.ThreadingHTTPServer(("127.0.0.1", self.config.http_port), self._make_handler())
+        self._server.daemon_threads = True
+        self.stream_url = f"http://127.0.0.1:{self._server.server_address[1]}/stream.mjpg"
+        for target in (self._world_loop, self._bus_loop, self._server.serve_forever):
+            thread = threading.Thread(target=target, daemon=True)
+            thread.start()
+            self._threads.append(thread)
+        self.latest_jpeg()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        with self._frame_ready:
+            self._frame_ready.notify_all()
+        if self._server is not None:
+            self._server.shutdown()
+            self._server.server_close()
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+        if not self.hung_up:
+            self.hung_up = True
+            os.close(self.master)
+            os.close(self._slave)
+
+    def __enter__(self) -> "ArmEmulator":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+__all__ = ["ArmEmulator", "EmulatorConfig", "Faults", "JOINT_NAMES"]

@@ -1,0 +1,121 @@
+"""Write a calibration file for a real arm: servo ids, zero offsets and joint limits.
+
+    python -m tasks.calibrate --port /dev/ttyUSB0 [--baud 1000000] [--ids 1 2 3] [--out arm.toml]
+
+With torque off, you move each joint by hand through its whole range, then put the arm in its
+home pose (the model's `home` keyframe: base straight ahead, upper arm and forearm folded as in
+assets/arm3dof.xml); the file records each joint's zero offset (the ticks at the model's angle 0)
+and its limits (the range you showed, a little inside it, and within the model's). Directions and
+colours are taken from --like (default: the example calibration); check them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration, JointCalibration
+from dcoach.arm.dynamixel.driver import DynamixelArm
+from dcoach.arm.model import JOINT_NAMES, load_arm_model
+from dcoach.errors import ConfigError, DCoachError
+
+LIMIT_MARGIN = 0.05
+"""The limits are kept this far inside the range shown [rad]."""
+MIN_RANGE_TICKS = 100
+"""A joint moved less than this (about 9 degrees) was not moved through its range."""
+
+
+def raw_calibration(like: Calibration, port: str, baud: int, ids: list[int]) -> Calibration:
+    """A calibration that reads raw ticks (zero 0, direction +1) from servos `ids`."""
+    joints = tuple(JointCalibration(id=i, zero=0, direction=1, ticks_per_revolution=j.ticks_per_revolution,
+                                    min=-1e9, max=1e9) for i, j in zip(ids, like.joints))
+    return dataclasses.replace(like, port=port, baud=baud, joints=joints)
+
+
+def sample_until(arm: DynamixelArm, done: Callable[[], bool], period: float = 0.05) -> np.ndarray:
+    """Raw ticks (n, 3) read every `period` [s] until done()."""
+    samples = []
+    while not done():
+        samples.append(arm.read_ticks())
+        time.sleep(period)
+    samples.append(arm.read_ticks())
+    return np.array(samples)
+
+
+def calibrate(arm: DynamixelArm, like: Calibration, wait: Callable[[str], Callable[[], bool]],
+              say: Callable[[str], None]) -> Calibration:
+    """Walk the user through the ranges and the home pose; the new calibration.
+
+    wait(prompt) shows the prompt and returns done(): True once the user confirmed."""
+    arm.set_torque(False)
+    model = load_arm_model()
+    home_q = model.key("home").qpos
+    ranges = []
+    for index, name in enumerate(JOINT_NAMES):
+        ticks = sample_until(arm, wait(f"Move the {name} joint slowly through its whole range, then press Enter"))
+        ranges.append((int(ticks[:, index].min()), int(ticks[:, index].max())))
+        if ranges[-1][1] - ranges[-1][0] < MIN_RANGE_TICKS:
+            raise ConfigError(f"the {name} joint hardly moved (ticks {ranges[-1][0]} .. {ranges[-1][1]}): "
+                              "move it by hand through its whole range before pressing Enter")
+        say(f"  {name}: ticks {ranges[-1][0]} .. {ranges[-1][1]}")
+    home = sample_until(arm, wait("Put the arm in its home pose, then press Enter"))[-1]
+    joints = []
+    for index, (name, template) in enumerate(zip(JOINT_NAMES, like.joints)):
+        per_radian = template.ticks_per_revolution / (2 * math.pi)
+        zero = int(round(home[index] - template.direction * home_q[index] * per_radian))
+        joint = dataclasses.replace(template, id=arm.ids[index], zero=zero, min=-1e9, max=1e9)
+        shown = sorted(joint.to_angle(t) for t in ranges[index])
+        low, high = model.jnt_range[index]
+        joints.append(dataclasses.replace(joint, min=round(max(shown[0] + LIMIT_MARGIN, low), 4),
+                                          max=round(min(shown[1] - LIMIT_MARGIN, high), 4)))
+        say(f"  {name}: zero {zero} ticks, limits {joints[-1].min:+.3f} .. {joints[-1].max:+.3f} rad")
+    return dataclasses.replace(like, port=arm.port_name, baud=like.baud, joints=tuple(joints))
+
+
+def line_waiter(stream: TextIO, out: TextIO) -> Callable[[str], Callable[[], bool]]:
+    """wait(prompt) for `calibrate`: done once a line is read from `stream`."""
+    def wait(prompt: str) -> Callable[[], bool]:
+        print(prompt, file=out, flush=True)
+        entered = threading.Event()
+        threading.Thread(target=lambda: (stream.readline(), entered.set()), daemon=True).start()
+        return entered.is_set
+    return wait
+
+
+def main(argv: list[str] | None = None, stdin: TextIO | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m tasks.calibrate", description=__doc__.split("\n\n")[0],
+                                     epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--port", required=True, help="the servo bus (e.g. /dev/ttyUSB0)")
+    parser.add_argument("--baud", type=int, default=None, help="baud rate (default: --like's)")
+    parser.add_argument("--ids", type=int, nargs=3, default=None, metavar="ID",
+                        help=f"servo ids of {', '.join(JOINT_NAMES)} (default: --like's)")
+    parser.add_argument("--like", type=Path, default=EXAMPLE_CALIBRATION,
+                        help="take directions, ticks per revolution, safety and colours from this file")
+    parser.add_argument("--out", type=Path, default=Path("calibration.toml"), help="file to write")
+    args = parser.parse_args(argv)
+    try:
+        like = Calibration.load(args.like)
+        ids = args.ids or [joint.id for joint in like.joints]
+        arm = DynamixelArm(raw_calibration(like, args.port, args.baud or like.baud, ids), args.port, torque=False)
+    except DCoachError as error:
+        parser.error(str(error))
+    try:
+        calibration = calibrate(arm, dataclasses.replace(like, baud=args.baud or like.baud),
+                                line_waiter(stdin or sys.stdin, sys.stdout), print)
+    finally:
+        arm.close()
+    args.out.write_text(calibration.to_toml())
+    print(f"wrote {args.out}: check the directions (a joint's angle must grow as in the model) and the colours")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,111 @@
+"""An emulated arm to teach with --backend real when there is no hardware.
+
+    python -m tasks.emulate [--scene reacher|pusher] [--fps 20] [fault flags]
+
+Opens a pseudo-terminal that answers Dynamixel Protocol 2.0 packets as a chain of three servos
+would, moving the MuJoCo arm of the scene with the goal positions it receives, and serves the
+scene's overhead camera as an MJPEG stream on a loopback port. It prints what to pass to
+--port and --camera, and runs until Ctrl-C. Its servos are calibrated as
+assets/calibration.example.toml says.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+import time
+
+from dcoach.arm.dynamixel.protocol import HARDWARE_ERROR_BITS
+from dcoach.arm.dynamixel.servo_chain import Faults
+from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
+from dcoach.arm.model import JOINT_NAMES
+from tasks.evaluate import TASK_NAMES, task_module
+
+FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
+"""--servo-error fault names: input, overheating, motor, electrical, overload."""
+
+
+def parse_servo_error(text: str) -> tuple[str, int, float]:
+    """'JOINT:FAULT[@SECONDS]' -> (joint, Hardware Error Status bits, seconds after start)."""
+    try:
+        joint, rest = text.split(":", 1)
+        fault, _, after = rest.partition("@")
+        seconds = float(after) if after else 0.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--servo-error takes JOINT:FAULT[@SECONDS], got {text!r}") from None
+    if joint not in JOINT_NAMES:
+        raise argparse.ArgumentTypeError(f"unknown joint {joint!r}; joints: {', '.join(JOINT_NAMES)}")
+    if fault not in FAULT_NAMES:
+        raise argparse.ArgumentTypeError(f"unknown fault {fault!r}; faults: {', '.join(FAULT_NAMES)}")
+    return joint, 1 << FAULT_NAMES[fault], seconds
+
+
+def probability(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"a probability lies in [0, 1], got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m tasks.emulate", description=__doc__.split("\n\n")[0],
+                                     epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", choices=TASK_NAMES, default="reacher", help="the task's scene (default: reacher)")
+    parser.add_argument("--fps", type=float, default=20.0, help="camera frames per second (default: 20)")
+    parser.add_argument("--http-port", type=int, default=0, help="the stream's loopback port (default: any free one)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the object's motion and of the faults")
+    faults = parser.add_argument_group("fault injection")
+    faults.add_argument("--drop-replies", type=probability, default=0.0, metavar="P",
+                        help="drop each status packet with probability P")
+    faults.add_argument("--corrupt-replies", type=probability, default=0.0, metavar="P",
+                        help="send each status packet with a wrong CRC with probability P")
+    faults.add_argument("--late-replies", type=probability, default=0.0, metavar="P",
+                        help="answer late (--late-seconds) with probability P")
+    faults.add_argument("--late-seconds", type=float, default=0.1, help="how late a late reply is (default: 0.1)")
+    faults.add_argument("--servo-error", type=parse_servo_error, action="append", default=[],
+                        metavar="JOINT:FAULT[@SECONDS]",
+                        help=f"raise a hardware error on a joint's servo (faults: {', '.join(FAULT_NAMES)}), "
+                             "at once or SECONDS after the start")
+    faults.add_argument("--hang-up-after", type=float, default=None, metavar="SECONDS",
+                        help="close the port after SECONDS, as an unplugged adapter would")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = build_parser().parse_args(argv)
+    task = task_module(args.scene).make_task()
+    faults = Faults(drop_probability=args.drop_replies, corrupt_probability=args.corrupt_replies,
+                    late_probability=args.late_replies, late_seconds=args.late_seconds)
+    emulator = ArmEmulator(task, faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,
+                                                                      seed=args.seed)).start()
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    print(f"emulated arm ({args.scene}): servos on {emulator.port_path}, camera at {emulator.stream_url}\n"
+          f"  python -m tasks.{args.scene} --backend real --port {emulator.port_path} --camera {emulator.stream_url}"
+          " --teacher sim\nCtrl-C stops it.", flush=True)
+    start = time.monotonic()
+    pending = sorted(args.servo_error, key=lambda item: item[2])
+    try:
+        while not stop.is_set():
+            elapsed = time.monotonic() - start
+            while pending and pending[0][2] <= elapsed:
+                joint, bits, _ = pending.pop(0)
+                servo_id = emulator.calibration.joints[JOINT_NAMES.index(joint)].id
+                faults.hardware_errors[servo_id] = faults.hardware_errors.get(servo_id, 0) | bits
+                print(f"fault: the {joint} servo (id {servo_id}) now reports hardware error bits {bits:#04x}", flush=True)
+            if args.hang_up_after is not None and elapsed >= args.hang_up_after and not emulator.hung_up:
+                emulator.hang_up()
+                print("fault: the port hung up", flush=True)
+            stop.wait(0.05)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emulator.stop()
+    print(f"stopped after {time.monotonic() - start:.0f} s: {emulator.chain.packets_handled} packets answered, "
+          f"{emulator.frames_served} frames served", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
