@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 import typing
+from pathlib import Path
 from typing import Any
 
 from dcoach.errors import ConfigError
@@ -37,3 +39,15 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
             value = tuple(value)
         kwargs[name] = value
     return cls(**kwargs)
+
+
+def read_toml(path: str | Path, what: str, hint: str = "") -> dict[str, Any]:
+    """The tables of TOML file `path`; a missing or malformed file raises ConfigError naming
+    `what` it should have been (and `hint`, how to make one)."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{what} {path} does not exist{hint}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{what} {path} is not valid TOML: {error}") from None

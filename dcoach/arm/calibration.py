@@ -7,13 +7,13 @@ See assets/calibration.example.toml (which matches `python -m tasks.emulate`).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from dcoach.arm.model import ASSETS_DIR, JOINT_NAMES
+from dcoach.config_io import read_toml
 from dcoach.errors import ConfigError
 
 EXAMPLE_CALIBRATION = ASSETS_DIR / "calibration.example.toml"
@@ -103,12 +103,7 @@ class Calibration:
     @classmethod
     def load(cls, path: str | Path) -> "Calibration":
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"calibration file {path} does not exist (write one with python -m tasks.calibrate)") from None
-        except tomllib.TOMLDecodeError as error:
-            raise ConfigError(f"calibration file {path} is not valid TOML: {error}") from None
+        data = read_toml(path, "calibration file", " (write one with python -m tasks.calibrate)")
         try:
             joints = tuple(JointCalibration(**data["joints"][name]) for name in JOINT_NAMES)
             colours = data["colours"]

@@ -7,7 +7,6 @@ draws the status; `KeyboardTeacher` maps the events to corrections and commands.
 from __future__ import annotations
 
 import time
-import tomllib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from dcoach.config_io import read_toml
 from dcoach.errors import ConfigError
 from dcoach.session.controls import Command, LoopStatus
 from dcoach.session.loop import StepEvent
@@ -79,12 +79,7 @@ class KeyMap:
     def from_file(cls, path: str | Path) -> "KeyMap":
         """A key map from a TOML file with a [keys] table: `left = [-1, 0]`, `u = [-1, 1]`..."""
         path = Path(path)
-        try:
-            table = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"key map file {path} does not exist") from None
-        except tomllib.TOMLDecodeError as error:
-            raise ConfigError(f"key map file {path} is not valid TOML: {error}") from None
+        table = read_toml(path, "key map file")
         keys = table.get("keys")
         if not isinstance(keys, dict) or not all(isinstance(h, list) for h in keys.values()):
             raise ConfigError(f"key map file {path} needs a [keys] table of key = [h per dimension]")
