@@ -239,8 +239,9 @@ def finish_session(task_name: str, env, session: TeachingSession, config: Sessio
     print(f"{label} done: final cost {summary['final_cost']:.4f}{references}, {summary['corrections']} corrections"
           f" in {summary['steps']} steps, {summary['wall_s']:.1f} s wall, realtime x{summary['realtime_factor']:.1f}")
     if summary.get("success_rate") is not None:
-        print(f"{label} success rate {summary['success_rate']:.2f}"
-              f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
+        teacher_rate = summary["teacher_success_rate"]
+        print(f"{label} success rate {summary['success_rate']:.2f} over the last {summary['episodes_scored']} episodes"
+              + ("" if teacher_rate is None else f" (teacher {teacher_rate:.2f})"))
     elif "success_rate" in summary:
         print(f"{label} no episode has ended yet: no success rate")
     for out in outs:

@@ -24,7 +24,9 @@ from dcoach.errors import DeviceError, ServoFault
 from tasks import reacher
 
 ROOT = Path(__file__).resolve().parents[1]
-CALIBRATION = Calibration.load(EXAMPLE_CALIBRATION)
+# The emulator runs in the test's own process, sharing its GIL with the driver's busy wait for
+# replies: a longer reply timeout than a USB adapter needs keeps that from timing out on a loaded machine.
+CALIBRATION = dataclasses.replace(Calibration.load(EXAMPLE_CALIBRATION), reply_timeout=0.1)
 
 
 @pytest.fixture
@@ -68,7 +70,7 @@ def test_connect_round_trip_limits_and_torque_off_at_close(emulator):
 def test_flaky_replies_are_retried_and_counted(emulator, fault, counter):
     arm = DynamixelArm(CALIBRATION, emulator.port_path)
     setattr(emulator.faults, fault, 0.05)
-    emulator.faults.late_seconds = 0.05  # past the SDK's timeout of about 35 ms
+    emulator.faults.late_seconds = 0.15  # past the reply timeout
     for _ in range(40):
         arm.write_goal(np.array([0.0, 0.8, 1.8]))
         arm.read_positions()

@@ -83,14 +83,17 @@ class Calibration:
     """A timed-out or corrupt exchange is tried this many more times before the arm is stopped."""
     settle_seconds: float = 3.0
     """At a reset, the longest wait for the arm to reach home [s]."""
+    reply_timeout: float = 0.035
+    """How long to wait for a status packet [s] (dynamixel-sdk's default for a USB adapter: about
+    35 ms; an emulator on a loaded machine may need more)."""
 
     def __post_init__(self) -> None:
         if len(self.joints) != len(JOINT_NAMES):
             raise ConfigError(f"the calibration needs {len(JOINT_NAMES)} joints ({', '.join(JOINT_NAMES)})")
         if len({joint.id for joint in self.joints}) != len(self.joints):
             raise ConfigError(f"servo ids must differ, got {[joint.id for joint in self.joints]}")
-        if self.max_step <= 0 or self.retries < 0 or self.baud <= 0:
-            raise ConfigError("max_step and baud must be > 0 and retries >= 0")
+        if self.max_step <= 0 or self.retries < 0 or self.baud <= 0 or self.reply_timeout <= 0:
+            raise ConfigError("max_step, baud and reply_timeout must be > 0 and retries >= 0")
 
     @property
     def lower(self) -> np.ndarray:
@@ -119,7 +122,7 @@ class Calibration:
         lines = ["# Calibration of a 3-DoF Dynamixel arm (written by python -m tasks.calibrate).",
                  "[serial]", f'port = "{self.port}"', f"baud = {self.baud}", "",
                  "[safety]", f"max_step = {self.max_step}  # rad per control step", f"retries = {self.retries}",
-                 f"settle_seconds = {self.settle_seconds}", ""]
+                 f"settle_seconds = {self.settle_seconds}", f"reply_timeout = {self.reply_timeout}", ""]
         for name, joint in zip(JOINT_NAMES, self.joints):
             lines += [f"[joints.{name}]", f"id = {joint.id}", f"zero = {joint.zero}  # ticks at angle 0",
                       f"direction = {joint.direction}", f"ticks_per_revolution = {joint.ticks_per_revolution}",

@@ -120,6 +120,17 @@ class ArmEmulator:
             camera = self.sim.camera
             return camera.project(self.sim.ee_position()), camera.project(self.sim.body_position(OBJECT_BODY))
 
+    def _needs_putting_back(self) -> bool:
+        """The task's episode is over (the puck pushed out), or the object lies within 2 cm of
+        the workspace's edge where a camera could take it for out."""
+        if self.task.terminated(self.sim):
+            return True
+        if not getattr(self.task, "episodic_success", False):
+            return False
+        xy = self.sim.body_position(OBJECT_BODY)[:2]
+        inner = self.workspace.half_extent - 0.02
+        return bool(np.any(np.abs(xy - self.workspace.center) > inner))
+
     def _world_loop(self) -> None:
         try:
             self._simulate()
@@ -147,11 +158,13 @@ class ArmEmulator:
                 self.task.before_physics(self.sim, steps * timestep)
                 self.sim.advance(steps * timestep)
                 self._write_present()
-                if self.task.terminated(self.sim):  # the pushed-out puck is put back after a second
+                if self._needs_putting_back():  # as a person would, a second after
                     out_since = out_since or now
                     if now - out_since > 1.0:
                         self.task.reset(self.sim, self.workspace, self.rng)
                         out_since = None
+                else:
+                    out_since = None
                 frame = self.sim.full_frame() if now >= next_frame else None
             if frame is not None:
                 next_frame = max(next_frame + 1.0 / config.fps, now)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
+import time
 from dataclasses import dataclass, field
 from collections.abc import Callable
 from typing import Any, Protocol
@@ -22,7 +24,7 @@ from dcoach.arm.ik import ArmIK, IKConfig
 from dcoach.arm.model import EE_SITE, OBJECT_BODY, ArmScene, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
-from dcoach.errors import ActionError, ConfigError
+from dcoach.errors import ActionError, ConfigError, DeviceError
 
 
 @dataclass(frozen=True)
@@ -131,8 +133,24 @@ class ArmEnv(gym.Env):
         self.ik.reset(self.sim.joint_positions())
         if self.sim.simulated:  # a real world's objects are where they are
             self.task.reset(self.sim, self.workspace, self.np_random)
+        else:
+            self._wait_for_the_world()
         self.steps = 0
         return self._observation(), self._info()
+
+    def _wait_for_the_world(self, timeout: float = 60.0) -> None:
+        """A real arm's episode starts once the task's world is ready again (a pushed-out puck put
+        back on the table, by a person or the emulator)."""
+        deadline = time.monotonic() + timeout
+        told = False
+        while self.task.terminated(self.sim):
+            if not told:
+                print("waiting for the object to be put back in the workspace", file=sys.stderr, flush=True)
+                told = True
+            if time.monotonic() > deadline:
+                raise DeviceError(f"the object was not back in the workspace within {timeout:g} s")
+            time.sleep(0.1)
+            self.sim.sense()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         action = np.asarray(action, dtype=np.float64)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -34,6 +35,8 @@ class FrameSource:
         self._frame: np.ndarray | None = None
         self._frame_time = 0.0
         self._count = 0
+        self.reconnects = 0
+        """Times the stream or device dropped out and was opened again."""
         self._failed: str | None = None
         self._lock = threading.Condition()
         self._stop = threading.Event()
@@ -45,6 +48,8 @@ class FrameSource:
         while not self._stop.is_set():
             ok, bgr = self.capture.read()
             if not ok:
+                if self._reopen():
+                    continue
                 with self._lock:
                     self._failed = f"the camera {self.source!r} stopped giving frames"
                     self._lock.notify_all()
@@ -54,6 +59,22 @@ class FrameSource:
                 self._frame, self._frame_time = rgb, time.monotonic()
                 self._count += 1
                 self._lock.notify_all()
+
+    def _reopen(self, attempts: int = 5) -> bool:
+        """A stream or a device that dropped out is opened again (a video file that ended is not)."""
+        if Path(self.source).is_file():
+            return False
+        for _ in range(attempts):
+            if self._stop.wait(0.2):
+                return False
+            self.capture.release()
+            try:
+                self.capture = open_capture(self.source)
+            except DeviceError:
+                continue
+            self.reconnects += 1
+            return True
+        return False
 
     @property
     def frames_read(self) -> int:
@@ -66,8 +87,9 @@ class FrameSource:
                 self._lock.wait_for(lambda: self._frame is not None or self._failed is not None, self.timeout)
             if self._frame is None:
                 raise DeviceError(self._failed or f"no frame from the camera {self.source!r} in {self.timeout:g} s")
-            if self._failed is not None and time.monotonic() - self._frame_time > self.timeout:
-                raise DeviceError(self._failed)
+            if time.monotonic() - self._frame_time > self.timeout:
+                raise DeviceError(self._failed or f"no new frame from the camera {self.source!r} for "
+                                  f"{self.timeout:g} s")
             return self._frame
 
     def close(self) -> None:

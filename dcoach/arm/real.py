@@ -23,6 +23,13 @@ from dcoach.arm.model import ARM_PREFIX, CAMERA_NAME, EE_SITE, JOINT_NAMES, OBJE
 from dcoach.arm.vision import find_colour
 
 
+def visible_top(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> float:
+    """World z [m] of the highest face of `body`'s geoms (upright), at the model's initial pose."""
+    body_id = model.body(body).id
+    tops = [data.geom_xpos[g][2] + model.geom_aabb[g][5] for g in range(model.ngeom) if model.geom_bodyid[g] == body_id]
+    return float(max(tops))
+
+
 class RealBackend:
     """Servos on `port` and the camera `camera_source`, for the arm of `scene`."""
 
@@ -44,7 +51,8 @@ class RealBackend:
         self.data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, self.data)
         self.qpos_index = np.array([self.model.joint(ARM_PREFIX + n).qposadr[0] for n in JOINT_NAMES])
-        self.object_height = float(self.data.body(OBJECT_BODY).xpos[2])
+        self.object_height = visible_top(self.model, self.data, OBJECT_BODY)
+        """The camera sees the object's top face: its centre is what the colour blob's centre shows."""
         frame = self.camera_frames.latest()
         self.camera = PinholeCamera.from_model(self.model, self.data, CAMERA_NAME, width=frame.shape[1],
                                                height=frame.shape[0])
@@ -64,7 +72,7 @@ class RealBackend:
         """Bring the arm to q (3,) [rad] (the world itself is not reset: the object is where it is)."""
         self._q = self.arm.wait_until_reached(q, timeout=self.calibration.settle_seconds)
         self._deadline = None
-        self._sense()
+        self.sense()
 
     def forward(self) -> None:
         pass
@@ -87,10 +95,11 @@ class RealBackend:
         if delay > 0:
             time.sleep(delay)
         start = time.perf_counter()
-        self._sense()
+        self.sense()
         self.io_seconds.append(self._write_seconds + time.perf_counter() - start)
 
-    def _sense(self) -> None:
+    def sense(self) -> None:
+        """Read the joints and take the newest frame (and find the marker and the object in it)."""
         self._q = self.arm.read_positions()
         self._frame = self.camera_frames.latest()
         self.data.qpos[self.qpos_index] = self._q
@@ -136,7 +145,8 @@ class RealBackend:
         io_ms = 1e3 * np.asarray(self.io_seconds) if self.io_seconds else np.zeros(1)
         return {**self.arm.counters.as_dict(), "marker_missed": self.missed["marker"],
                 "object_missed": self.missed["object"], "io_ms_p50": float(np.percentile(io_ms, 50)),
-                "io_ms_p99": float(np.percentile(io_ms, 99)), "frames_read": self.camera_frames.frames_read}
+                "io_ms_p99": float(np.percentile(io_ms, 99)), "frames_read": self.camera_frames.frames_read,
+                "camera_reconnects": self.camera_frames.reconnects}
 
     def close(self) -> None:
         try:

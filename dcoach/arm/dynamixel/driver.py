@@ -11,6 +11,7 @@ themselves if the control loop stalls.
 from __future__ import annotations
 
 import atexit
+import select
 import termios
 import time
 from dataclasses import dataclass
@@ -47,6 +48,29 @@ class BusCounters:
         return {"bus_timeouts": self.timeouts, "bus_corrupt_packets": self.corrupt, "bus_retries": self.retries}
 
 
+class _PortHandler(sdk.PortHandler):
+    """dynamixel-sdk's port with the reply timeout of the calibration instead of its fixed latency."""
+
+    def __init__(self, port_name: str, reply_timeout: float):
+        super().__init__(port_name)
+        self.reply_timeout_ms = 1e3 * reply_timeout
+
+    def readPort(self, length: int) -> bytes:  # noqa: N802 (the SDK's name)
+        """As the SDK's, but when nothing has arrived it waits up to 1 ms for bytes (releasing the
+        GIL) instead of returning at once: the SDK polls in a tight loop while it waits for a reply,
+        which would otherwise take a whole core (and starve an emulator in the same process)."""
+        try:
+            if not self.ser.in_waiting:
+                select.select([self.ser.fileno()], [], [], 0.001)
+        except (ValueError, TypeError):
+            pass
+        return super().readPort(length)
+
+    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (the SDK's name)
+        self.packet_start_time = self.getCurrentTime()
+        self.packet_timeout = self.tx_time_per_byte * packet_length + self.reply_timeout_ms
+
+
 class DynamixelArm:
     """Three servos (base yaw, shoulder, elbow) on one Protocol 2.0 bus."""
 
@@ -55,7 +79,7 @@ class DynamixelArm:
         self.calibration = calibration
         self.port_name = port or calibration.port
         self.counters = BusCounters()
-        self.port = sdk.PortHandler(self.port_name)
+        self.port = _PortHandler(self.port_name, calibration.reply_timeout)
         self.packets = sdk.PacketHandler(2.0)
         self.ids = [joint.id for joint in calibration.joints]
         self.last_target: np.ndarray | None = None
