@@ -207,3 +207,10 @@ def test_store_refuses_a_folder_with_a_missing_log_chunk(uninterrupted, tmp_path
     next(iter(sorted((copy / "corrections").glob("*.npz")))).unlink()
     with pytest.raises(SessionError, match="chunk 000000.npz is missing"):
         SessionStore.open(copy)
+
+
+def test_the_replay_command_refuses_a_folder_without_a_session(tmp_path, capsys):
+    from tasks.replay import main
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path)])
+    assert exit_info.value.code == 2 and "holds no teaching session" in capsys.readouterr().err
