@@ -81,7 +81,9 @@ def main(argv: list[str] | None = None) -> None:
     emulator = ArmEmulator(task, faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,
                                                                       seed=args.seed)).start()
     stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    # Both stop it, even where the shell started it in the background with SIGINT ignored.
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda *_: stop.set())
     print(f"emulated arm ({args.scene}): servos on {emulator.port_path}, camera at {emulator.stream_url}\n"
           f"  python -m tasks.{args.scene} --backend real --port {emulator.port_path} --camera {emulator.stream_url}"
           " --teacher sim\nCtrl-C stops it.", flush=True)
@@ -99,8 +101,6 @@ def main(argv: list[str] | None = None) -> None:
                 emulator.hang_up()
                 print("fault: the port hung up", flush=True)
             stop.wait(0.05)
-    except KeyboardInterrupt:
-        pass
     finally:
         emulator.stop()
     print(f"stopped after {time.monotonic() - start:.0f} s: {emulator.chain.packets_handled} packets answered, "
