@@ -29,7 +29,8 @@ def save_policy(path: str | os.PathLike, network: DCoachNetwork, task: str,
         "obs_shape": list(network.obs_shape),
         "action_size": network.action_size,
         "network_config": {"conv_filters": list(network.config.conv_filters),
-                           "hidden_units": list(network.config.hidden_units)},
+                           "hidden_units": list(network.config.hidden_units),
+                           "negative_slope": network.config.negative_slope},
         "state_dict": network.state_dict(),
         "metadata": metadata or {},
     }
@@ -56,7 +57,9 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[DCoac
     if task is not None and payload["task"] != task:
         raise CheckpointError(f"{path} holds a policy for task {payload['task']!r}, not {task!r}")
     config = NetworkConfig(conv_filters=tuple(payload["network_config"]["conv_filters"]),
-                           hidden_units=tuple(payload["network_config"]["hidden_units"]))
+                           hidden_units=tuple(payload["network_config"]["hidden_units"]),
+                           # policies saved before the leaky encoder had plain ReLUs
+                           negative_slope=float(payload["network_config"].get("negative_slope", 0.0)))
     network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config)
     network.load_state_dict(payload["state_dict"])
     network.eval()

@@ -1,7 +1,8 @@
 """The networks of Enhanced D-COACH: a convolutional encoder shared by the policy head and a decoder.
 
 Architecture of the authors' reference implementation: three 3x3 convolutions of stride 2 with
-16, 8 and 4 filters (a 64x64 image becomes 8x8x4 = 256 latent values), a decoder mirroring them
+16, 8 and 4 filters (a 64x64 image becomes 8x8x4 = 256 latent values; leaky rectifiers here, so
+that no latent channel dies), a decoder mirroring them
 with transposed convolutions and a sigmoid output, and a head of two 300-unit tanh layers with a
 tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
 """
@@ -26,6 +27,10 @@ class NetworkConfig:
     """Filters of each stride-2 3x3 convolution of the encoder."""
     hidden_units: tuple[int, ...] = (300, 300)
     """Units of each tanh layer of the policy head."""
+    negative_slope: float = 0.1
+    """Slope of the encoder's leaky rectifiers below 0 (0: plain ReLU). With plain ReLUs whole
+    channels died during teaching (variant C seed 2: all 4 latent channels, a constant action; A
+    seed 5: 1 of 4); over 7 seeds of A, 0.1 gave a median final cost of 0.0171 against 0.0200."""
 
 
 def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -35,17 +40,18 @@ def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
 
 
 class Encoder(nn.Module):
-    """Stride-2 ReLU convolutions: (B, C, H, W) -> latent (B, F, H / 2^n, W / 2^n), >= 0."""
+    """Stride-2 convolutions with (leaky) rectifiers: (B, C, H, W) -> latent (B, F, H / 2^n, W / 2^n)."""
 
-    def __init__(self, channels: int, filters: Sequence[int]):
+    def __init__(self, channels: int, filters: Sequence[int], negative_slope: float = 0.0):
         super().__init__()
         layers: list[nn.Module] = []
         previous = channels
         for count in filters:
             layers.append(nn.Conv2d(previous, count, kernel_size=3, stride=2, padding=1))
-            # A ReLU latent too: in a supervised check on reacher images it regressed the target
-            # with a test MSE of 0.0047 against 0.0072 behind a sigmoid latent (3000 steps, AE on).
-            layers.append(nn.ReLU())
+            # A rectified latent too: in a supervised check on reacher images a ReLU latent regressed
+            # the target with a test MSE of 0.0047 against 0.0072 behind a sigmoid latent (3000
+            # steps, AE on). Leaky (see NetworkConfig.negative_slope) so that channels cannot die.
+            layers.append(nn.LeakyReLU(negative_slope) if negative_slope else nn.ReLU())
             previous = count
         self.layers = nn.Sequential(*layers)
 
@@ -104,7 +110,7 @@ class DCoachNetwork(nn.Module):
         self.obs_shape = tuple(obs_shape)
         self.action_size = action_size
         self.config = config
-        self.encoder = Encoder(channels, config.conv_filters)
+        self.encoder = Encoder(channels, config.conv_filters, config.negative_slope)
         self.decoder = Decoder(channels, config.conv_filters)
         with torch.no_grad():
             latent = self.encoder(torch.zeros(1, channels, height, width))

@@ -16,6 +16,23 @@ def test_policy_round_trips_exactly(tmp_path):
     np.testing.assert_array_equal(agent.act(image), network.act(image))
 
 
+def test_encoder_slope_round_trips_and_old_checkpoints_load_as_relu(tmp_path):
+    from dcoach.networks import NetworkConfig
+    for slope in (0.0, 0.1):
+        config = AgentConfig(network=NetworkConfig(negative_slope=slope))
+        agent = DCoachAgent((64, 64, 3), 2, config, seed=1)
+        save_policy(tmp_path / "policy.pt", agent.network, "reacher")
+        network, _ = load_policy(tmp_path / "policy.pt")
+        assert network.config.negative_slope == slope
+        image = np.random.default_rng(1).integers(0, 256, (64, 64, 3), dtype=np.uint8)
+        np.testing.assert_array_equal(agent.act(image), network.act(image))
+    payload = torch.load(tmp_path / "policy.pt", weights_only=True)
+    del payload["network_config"]["negative_slope"]  # as written before the slope was saved
+    torch.save(payload, tmp_path / "old.pt")
+    assert load_policy(tmp_path / "old.pt")[0].config.negative_slope == 0.0
+    assert AgentConfig.from_dict(config.to_dict()) == config
+
+
 def test_missing_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
     with pytest.raises(CheckpointError, match="does not exist"):
         load_policy(tmp_path / "none.pt")
