@@ -1,18 +1,23 @@
 """Enhanced D-COACH: learning image-based policies from corrective advice.
 
 The learner layer: it knows nothing of simulators, IK, viewers or devices. It sees arrays: an image
-observation (H, W, C) uint8, an action in [-1, 1]^A, and a correction h in {-1, 0, 1}^A.
+observation (H, W, C) uint8 (or a low-dimensional state (D,) float32), an action in [-1, 1]^A, and a correction h in {-1, 0, 1}^A.
 """
 
-from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent, LearnStats
+from dcoach.agent import (DCOACH_VARIANTS, STATE_VARIANTS, VARIANTS, AgentConfig, DCoachAgent, LearnStats,
+                          PretrainStats, check_variant_observation)
+from dcoach.coach import CoachAgent, CoachConfig, RBFPolicy
 from dcoach.buffer import CorrectionsBuffer
 from dcoach.checkpoint import load_policy, save_policy
 from dcoach.errors import ActionError, CheckpointError, ConfigError, DCoachError, SessionError
-from dcoach.networks import DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, images_to_tensor
+from dcoach.learners import Agent, make_agent
+from dcoach.networks import (DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, images_to_tensor,
+                             observations_to_tensor)
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
 
 __all__ = [
-    "VARIANTS", "AgentConfig", "DCoachAgent", "LearnStats", "CorrectionsBuffer", "load_policy",
+    "DCOACH_VARIANTS", "STATE_VARIANTS", "PretrainStats", "check_variant_observation", "CoachAgent", "CoachConfig",
+    "RBFPolicy", "Agent", "make_agent", "observations_to_tensor", "VARIANTS", "AgentConfig", "DCoachAgent", "LearnStats", "CorrectionsBuffer", "load_policy",
     "save_policy", "ActionError", "CheckpointError", "ConfigError", "DCoachError", "SessionError", "DCoachNetwork",
     "Decoder", "Encoder", "NetworkConfig", "PolicyHead", "images_to_tensor", "SimulatedTeacher",
     "TeacherConfig",

@@ -1,7 +1,12 @@
 """The Enhanced D-COACH agent: Algorithm 2 of Perez-Dattari et al. (ICRA 2019) and its ablations.
 
 Variant A: policy and autoencoder costs, the encoder frozen while the autoencoder reconstructs well
-(the full method). Variant B: both costs, never frozen. Variant C: the policy cost only.
+(the full method). Variant B: both costs, never frozen. Variant C: the policy cost only. Basic
+D-COACH: the autoencoder pre-trained on the images of a demonstration (`pretrain_autoencoder`),
+then the encoder frozen for good and the head alone learnt from corrections. The original COACH
+(RBF features, no network) is `dcoach.coach.CoachAgent`; `variant` "coach" selects it.
+
+On state observations (D,) the network is the head alone, so only variant C applies.
 """
 
 from __future__ import annotations
@@ -18,9 +23,25 @@ from torch import nn
 from dcoach.buffer import CorrectionsBuffer
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError
-from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor
+from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor
 
-VARIANTS = ("A", "B", "C")
+VARIANTS = ("A", "B", "C", "basic", "coach")
+"""Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, and COACH."""
+DCOACH_VARIANTS = ("A", "B", "C", "basic")
+"""The variants `DCoachAgent` learns (COACH is `dcoach.coach.CoachAgent`)."""
+STATE_VARIANTS = ("C", "coach")
+"""The variants that learn on state observations: the others train an image autoencoder."""
+
+
+def check_variant_observation(variant: str, observation: str) -> None:
+    """Raise ConfigError if `variant` cannot learn on `observation` ('image' or 'state')."""
+    if observation == "state" and variant not in STATE_VARIANTS:
+        raise ConfigError(f"variant {variant} trains an image autoencoder, which a state observation does not "
+                          f"have; on --obs state use one of {', '.join(STATE_VARIANTS)}")
+    if observation == "image" and variant == "coach":
+        raise ConfigError("COACH learns a linear policy over radial basis functions of a low-dimensional "
+                          "state, not of images: use --obs state with --variant coach, or a D-COACH variant "
+                          f"({', '.join(DCOACH_VARIANTS)}) on images")
 
 
 @dataclass(frozen=True)
@@ -28,7 +49,9 @@ class AgentConfig:
     """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
 
     variant: str = "A"
-    """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only."""
+    """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only;
+    basic: demonstration, autoencoder pre-trained on it, then the head alone; coach: the original
+    COACH (RBF features of the state, --obs state; its settings are the --coach-* options)."""
     error_magnitude: float = 0.3
     """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
     learning_rate: float = 1.5e-3
@@ -52,6 +75,18 @@ class AgentConfig:
     """Reconstruction errors averaged for the freezing decision (reference: 50)."""
     ae_check_interval: int = 40
     """Steps between freezing decisions (reference: 40)."""
+    demonstration_minutes: float = 2.0
+    """basic: teacher time of the demonstration that opens the session [simulated min], part of
+    --minutes (the teacher drives the arm; its images pre-train the autoencoder)."""
+    pretrain_batch_size: int = 32
+    """basic: images per autoencoder pre-training update."""
+    pretrain_window: int = 100
+    """basic: pre-training stops when the mean error of the last this many updates improved on
+    the window before by less than pretrain_tolerance (the error has settled)."""
+    pretrain_tolerance: float = 0.02
+    """basic: relative improvement between two windows under which the error counts as settled."""
+    pretrain_max_updates: int = 4000
+    """basic: pre-training stops after this many updates even if the error has not settled."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Sizes of the networks."""
 
@@ -61,12 +96,20 @@ class AgentConfig:
         positive = {"error_magnitude": self.error_magnitude, "learning_rate": self.learning_rate,
                     "buffer_capacity": self.buffer_capacity, "buffer_min_size": self.buffer_min_size,
                     "replay_interval": self.replay_interval, "batch_size": self.batch_size,
-                    "ae_window": self.ae_window, "ae_check_interval": self.ae_check_interval}
+                    "ae_window": self.ae_window, "ae_check_interval": self.ae_check_interval,
+                    "pretrain_batch_size": self.pretrain_batch_size, "pretrain_window": self.pretrain_window,
+                    "pretrain_max_updates": self.pretrain_max_updates}
         for name, value in positive.items():
             if not value > 0:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
         if self.ae_threshold < 0:
             raise ConfigError(f"agent ae_threshold must be >= 0, got {self.ae_threshold}")
+        if self.variant == "basic" and not (math.isfinite(self.demonstration_minutes)
+                                            and self.demonstration_minutes > 0):
+            raise ConfigError(f"basic D-COACH needs demonstration_minutes > 0, got {self.demonstration_minutes}")
+        if self.demonstration_minutes < 0 or self.pretrain_tolerance < 0:
+            raise ConfigError("agent demonstration_minutes and pretrain_tolerance must be >= 0, got "
+                              f"{self.demonstration_minutes}, {self.pretrain_tolerance}")
         if self.learning_rate_half_life < 0 or self.learning_rate_floor < 0:
             raise ConfigError("agent learning_rate_half_life and learning_rate_floor must be >= 0, got "
                               f"{self.learning_rate_half_life}, {self.learning_rate_floor}")
@@ -82,6 +125,11 @@ class AgentConfig:
     def uses_autoencoder(self) -> bool:
         """Whether the autoencoder cost is trained (variants A and B)."""
         return self.variant in ("A", "B")
+
+    @property
+    def demonstrates(self) -> bool:
+        """Whether a session opens with a demonstration (basic D-COACH)."""
+        return self.variant == "basic"
 
     @property
     def freezes_encoder(self) -> bool:
@@ -108,11 +156,33 @@ class LearnStats:
     """Optimiser steps taken."""
 
 
-class DCoachAgent:
-    """A D-COACH learner for image observations (H, W, C) uint8 and actions in [-1, 1]^A."""
+@dataclass
+class PretrainStats:
+    """What `DCoachAgent.pretrain_autoencoder` did."""
 
-    def __init__(self, obs_shape: tuple[int, int, int], action_size: int,
+    images: int
+    """Images it was trained on."""
+    updates: int
+    """Autoencoder updates taken."""
+    ae_error: float
+    """Mean reconstruction error (MSE per pixel, [0, 1] units) over the last pretrain_window updates."""
+    settled: bool
+    """Whether it stopped because the error settled (False: pretrain_max_updates was reached)."""
+
+    def to_dict(self) -> dict:
+        return {"images": self.images, "updates": self.updates, "ae_error": self.ae_error, "settled": self.settled}
+
+
+class DCoachAgent:
+    """A D-COACH learner for image observations (H, W, C) uint8, or states (D,) float32 (variant C
+    only), and actions in [-1, 1]^A."""
+
+    def __init__(self, obs_shape: tuple[int, ...], action_size: int,
                  config: AgentConfig = AgentConfig(), seed: int = 0):
+        if config.variant not in DCOACH_VARIANTS:
+            raise ConfigError(f"DCoachAgent learns variants {', '.join(DCOACH_VARIANTS)}, not {config.variant!r}; "
+                              "COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
+        check_variant_observation(config.variant, "state" if len(obs_shape) == 1 else "image")
         self.config = config
         self.obs_shape = tuple(int(v) for v in obs_shape)
         self.action_size = int(action_size)
@@ -121,16 +191,24 @@ class DCoachAgent:
             self.network = DCoachNetwork(self.obs_shape, self.action_size, config.network)
         # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
         self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
-        self.buffer = CorrectionsBuffer(config.buffer_capacity, self.obs_shape, self.action_size)
+        self.buffer = CorrectionsBuffer(config.buffer_capacity, self.obs_shape, self.action_size,
+                                        dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
         self.rng = np.random.default_rng(seed)
         self.step = 0
         self.encoder_frozen = False
         self.ae_errors: deque[float] = deque(maxlen=config.ae_window)
         self.updates = 0
+        self.pretrained: PretrainStats | None = None
+        """basic: what the autoencoder's pre-training did, once it has been done."""
+
+    @property
+    def policy(self) -> DCoachNetwork:
+        """What a policy checkpoint holds (`dcoach.save_policy`)."""
+        return self.network
 
     # -- acting -------------------------------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """The policy's action (A,) float32 in [-1, 1] for one image (H, W, C) uint8."""
+        """The policy's action (A,) float32 in [-1, 1] for one image (H, W, C) uint8 or state (D,)."""
         return self.network.act(observation)
 
     def reconstruct(self, observation: np.ndarray) -> np.ndarray:
@@ -190,8 +268,8 @@ class DCoachAgent:
         self._update(images, labels, with_autoencoder=self.config.uses_autoencoder and measure)
 
     def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
-        """One Adam step of the policy cost (and the autoencoder cost) on images (B, H, W, C)."""
-        x = images_to_tensor(images)
+        """One Adam step of the policy cost (and the autoencoder cost) on observations (B, ...)."""
+        x = observations_to_tensor(images)
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
@@ -210,6 +288,40 @@ class DCoachAgent:
         loss.backward()
         self.optimizer.step()
         self.updates += 1
+
+    # -- basic D-COACH: pre-training ------------------------------------------------------------
+    def pretrain_autoencoder(self, images: np.ndarray) -> PretrainStats:
+        """Basic D-COACH's step 2: train the autoencoder alone on a demonstration's images
+        (n, H, W, C) uint8 until its error settles, then freeze the encoder for good (step 3 learns
+        the head alone). Batches are drawn with the agent's generator, so this is reproducible."""
+        if not self.network.has_autoencoder:
+            raise ConfigError("pre-training needs image observations (the network has no autoencoder)")
+        if len(images) == 0:
+            raise ConfigError("cannot pre-train the autoencoder on an empty demonstration")
+        config = self.config
+        window = config.pretrain_window
+        parameters = list(self.network.encoder.parameters()) + list(self.network.decoder.parameters())
+        optimizer = torch.optim.Adam(parameters, lr=config.learning_rate, fused=True)
+        errors: list[float] = []
+        settled = False
+        while len(errors) < config.pretrain_max_updates:
+            index = self.rng.integers(0, len(images), size=config.pretrain_batch_size)
+            x = images_to_tensor(images[index])
+            loss = nn.functional.mse_loss(self.network.reconstruct(x), x)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            errors.append(float(loss.detach()))
+            if len(errors) >= 2 * window and len(errors) % window == 0:
+                recent, before = np.mean(errors[-window:]), np.mean(errors[-2 * window:-window])
+                if before - recent < config.pretrain_tolerance * before:
+                    settled = True
+                    break
+        self.encoder_frozen = True
+        self.ae_errors = deque(errors[-config.ae_window:], maxlen=config.ae_window)
+        self.pretrained = PretrainStats(images=len(images), updates=len(errors),
+                                        ae_error=float(np.mean(errors[-window:])), settled=settled)
+        return self.pretrained
 
     # -- state ----------------------------------------------------------------------------------
     def state_dict(self) -> dict:
@@ -230,6 +342,7 @@ class DCoachAgent:
             "updates": self.updates,
             "encoder_frozen": self.encoder_frozen,
             "ae_errors": list(self.ae_errors),
+            "pretrained": self.pretrained.to_dict() if self.pretrained is not None else None,
         })
 
     def load_state_dict(self, state: dict) -> None:
@@ -242,3 +355,5 @@ class DCoachAgent:
         self.updates = state["updates"]
         self.encoder_frozen = state["encoder_frozen"]
         self.ae_errors = deque(state["ae_errors"], maxlen=self.config.ae_window)
+        pretrained = state.get("pretrained")
+        self.pretrained = PretrainStats(**pretrained) if pretrained is not None else None

@@ -1,4 +1,4 @@
-"""The corrections buffer B of Algorithm 2: (image, label) pairs, first in first out."""
+"""The corrections buffer B of Algorithm 2: (observation, label) pairs, first in first out."""
 
 from __future__ import annotations
 
@@ -8,17 +8,18 @@ from dcoach.errors import ConfigError
 
 
 class CorrectionsBuffer:
-    """At most `capacity` pairs of a uint8 image (H, W, C) and a float label (A,).
+    """At most `capacity` pairs of an observation and a float label (A,).
 
-    Images are kept as uint8 (a 64x64x3 image takes 12 KiB, so K = 1000 takes 12 MiB); when full,
-    the oldest pair is overwritten.
+    Images (H, W, C) are kept as uint8 (a 64x64x3 image takes 12 KiB, so K = 1000 takes 12 MiB),
+    states (D,) as float32 (`dtype`); when full, the oldest pair is overwritten.
     """
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], action_size: int):
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], action_size: int,
+                 dtype: np.dtype | type = np.uint8):
         if capacity < 1:
             raise ConfigError(f"buffer capacity must be at least 1, got {capacity}")
         self.capacity = capacity
-        self.images = np.zeros((capacity, *obs_shape), dtype=np.uint8)
+        self.images = np.zeros((capacity, *obs_shape), dtype=dtype)
         self.labels = np.zeros((capacity, action_size), dtype=np.float32)
         self.size = 0
         self.next_index = 0  # where the next pair goes: the oldest pair once full

@@ -1,4 +1,8 @@
-"""Policy checkpoints: a trained network with what it was made for, saved and loaded exactly."""
+"""Policy checkpoints: a trained policy with what it was made for, saved and loaded exactly.
+
+A checkpoint records its kind: "dcoach-network" (a `DCoachNetwork`, for images or states) or
+"coach-rbf" (COACH's `RBFPolicy`). Checkpoints written before kinds existed are networks.
+"""
 
 from __future__ import annotations
 
@@ -8,19 +12,28 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from dcoach.atomic_files import write_atomically
 from dcoach.errors import CheckpointError
+from dcoach.coach import RBFPolicy
 from dcoach.networks import DCoachNetwork, NetworkConfig
 
 POLICY_FORMAT = "dcoach-policy"
 POLICY_VERSION = 1
+NETWORK_KIND = "dcoach-network"
+RBF_KIND = "coach-rbf"
+POLICY_KINDS = (NETWORK_KIND, RBF_KIND)
+
+Policy = DCoachNetwork | RBFPolicy
+"""A loaded policy: `act(observation) -> action`, with `obs_shape` and `action_size`."""
 
 
-def save_policy(path: str | os.PathLike, network: DCoachNetwork, task: str,
+def save_policy(path: str | os.PathLike, network: Policy, task: str,
                 metadata: dict[str, Any] | None = None) -> None:
-    """Write `network` to `path` atomically, tagged with the task it was taught on."""
+    """Write the policy `network` (a DCoachNetwork or COACH's RBFPolicy) to `path` atomically,
+    tagged with its kind and the task it was taught on."""
     path = Path(path)
     payload = {
         "format": POLICY_FORMAT,
@@ -28,18 +41,25 @@ def save_policy(path: str | os.PathLike, network: DCoachNetwork, task: str,
         "task": task,
         "obs_shape": list(network.obs_shape),
         "action_size": network.action_size,
-        "network_config": {"conv_filters": list(network.config.conv_filters),
-                           "hidden_units": list(network.config.hidden_units)},
-        "state_dict": network.state_dict(),
         "metadata": metadata or {},
     }
+    if isinstance(network, RBFPolicy):
+        payload["kind"] = RBF_KIND
+        payload["rbf"] = {name: torch.from_numpy(value) if isinstance(value, np.ndarray) else value
+                          for name, value in network.to_payload().items()}
+    else:
+        payload["kind"] = NETWORK_KIND
+        payload["network_config"] = {"conv_filters": list(network.config.conv_filters),
+                                     "hidden_units": list(network.config.hidden_units)}
+        payload["state_dict"] = network.state_dict()
     write_atomically(path, lambda stream: torch.save(payload, stream), binary=True)
 
 
-def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[DCoachNetwork, dict[str, Any]]:
+def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Policy, dict[str, Any]]:
     """Load a policy saved by `save_policy`; with `task`, refuse one made for another task.
 
-    Returns the network (in eval mode) and the checkpoint's metadata.
+    Returns the policy (a DCoachNetwork in eval mode, or an RBFPolicy) and the checkpoint's
+    metadata, with its kind.
     """
     path = Path(path)
     if not path.is_file():
@@ -55,9 +75,17 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[DCoac
                               f"this testbed reads version {POLICY_VERSION}")
     if task is not None and payload["task"] != task:
         raise CheckpointError(f"{path} holds a policy for task {payload['task']!r}, not {task!r}")
+    kind = payload.get("kind", NETWORK_KIND)
+    if kind not in POLICY_KINDS:
+        raise CheckpointError(f"{path} holds a policy of kind {kind!r}; this testbed loads {', '.join(POLICY_KINDS)}")
+    metadata = {"task": payload["task"], "kind": kind, **payload["metadata"]}
+    if kind == RBF_KIND:
+        rbf = {name: value.numpy() if isinstance(value, torch.Tensor) else value
+               for name, value in payload["rbf"].items()}
+        return RBFPolicy.from_payload(rbf), metadata
     config = NetworkConfig(conv_filters=tuple(payload["network_config"]["conv_filters"]),
                            hidden_units=tuple(payload["network_config"]["hidden_units"]))
     network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config)
     network.load_state_dict(payload["state_dict"])
     network.eval()
-    return network, {"task": payload["task"], **payload["metadata"]}
+    return network, metadata

@@ -4,6 +4,8 @@ Architecture of the authors' reference implementation: three 3x3 convolutions of
 16, 8 and 4 filters (a 64x64 image becomes 8x8x4 = 256 latent values), a decoder mirroring them
 with transposed convolutions and a sigmoid output, and a head of two 300-unit tanh layers with a
 tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
+A 1-D observation shape (a low-dimensional state) makes a network of the head alone: no encoder
+(an identity) and no decoder.
 """
 
 from __future__ import annotations
@@ -32,6 +34,14 @@ def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
     """uint8 images (B, H, W, C) in [0, 255] -> float tensor (B, C, H, W) in [0, 1]."""
     tensor = torch.as_tensor(images)
     return tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0)
+
+
+def observations_to_tensor(observations: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """A batch of observations as the network's input: uint8 images (B, H, W, C) as
+    `images_to_tensor` makes them, float states (B, D) as float32 (B, D) unchanged."""
+    if observations.ndim == 4:
+        return images_to_tensor(observations)
+    return torch.as_tensor(np.asarray(observations, dtype=np.float32))
 
 
 class Encoder(nn.Module):
@@ -90,20 +100,30 @@ class PolicyHead(nn.Module):
 
 
 class DCoachNetwork(nn.Module):
-    """Encoder, decoder and policy head for images of shape (H, W, C) and actions of size A."""
+    """Encoder, decoder and policy head for images of shape (H, W, C) and actions of size A; for
+    states of shape (D,), the head alone (`encoder` is an identity, `decoder` is None)."""
 
-    def __init__(self, obs_shape: tuple[int, int, int], action_size: int,
+    def __init__(self, obs_shape: tuple[int, ...], action_size: int,
                  config: NetworkConfig = NetworkConfig()):
         super().__init__()
+        self.obs_shape = tuple(obs_shape)
+        self.action_size = action_size
+        self.config = config
+        if len(self.obs_shape) == 1:
+            self.encoder: nn.Module = nn.Identity()
+            self.decoder: nn.Module | None = None
+            self.latent_size = self.obs_shape[0]
+            self.head = PolicyHead(self.latent_size, action_size, config.hidden_units)
+            return
+        if len(self.obs_shape) != 3:
+            raise ConfigError(f"observation shape must be (H, W, C) for images or (D,) for states, "
+                              f"got {self.obs_shape}")
         height, width, channels = obs_shape
         factor = 2 ** len(config.conv_filters)
         if height % factor or width % factor:
             raise ConfigError(
                 f"image size {height}x{width} must be divisible by {factor} "
                 f"(one halving per convolution of {config.conv_filters}); 64x64 is the default")
-        self.obs_shape = tuple(obs_shape)
-        self.action_size = action_size
-        self.config = config
         self.encoder = Encoder(channels, config.conv_filters)
         self.decoder = Decoder(channels, config.conv_filters)
         with torch.no_grad():
@@ -111,15 +131,22 @@ class DCoachNetwork(nn.Module):
         self.latent_size = int(latent.numel())
         self.head = PolicyHead(self.latent_size, action_size, config.hidden_units)
 
+    @property
+    def has_autoencoder(self) -> bool:
+        """Whether the network has an encoder and a decoder (image observations)."""
+        return self.decoder is not None
+
     def policy(self, x: torch.Tensor) -> torch.Tensor:
-        """Images (B, C, H, W) in [0, 1] -> actions (B, A) in [-1, 1]."""
+        """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) in [-1, 1]."""
         return self.head(self.encoder(x).flatten(1))
 
     def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1] -> reconstructions of the same shape."""
+        if self.decoder is None:
+            raise ConfigError("a network for state observations has no autoencoder to reconstruct with")
         return self.decoder(self.encoder(x))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """The action (A,) float32 in [-1, 1] for one uint8 image (H, W, C)."""
+        """The action (A,) float32 in [-1, 1] for one uint8 image (H, W, C) or one state (D,)."""
         with torch.no_grad():
-            return self.policy(images_to_tensor(observation[None]))[0].numpy()
+            return self.policy(observations_to_tensor(np.asarray(observation)[None]))[0].numpy()

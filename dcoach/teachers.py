@@ -58,6 +58,10 @@ class SimulatedTeacher:
         h[flips] *= -1.0
         return h.astype(np.int8)
 
+    def demonstrate(self, previous_action: np.ndarray, teacher_action: np.ndarray) -> np.ndarray:
+        """Basic D-COACH's demonstration: the teacher drives the arm with its own action (A,)."""
+        return np.asarray(teacher_action, dtype=np.float32)
+
     def state_dict(self) -> dict:
         """The random generator's state, so that a resumed session draws what it would have drawn."""
         return {"rng": self.rng.bit_generator.state}

@@ -22,12 +22,16 @@ from typing import Any
 import numpy as np
 import torch
 
-from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
+from dcoach.agent import AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, write_summary
 from tasks.evaluate import task_module
+
+
+REPLAYABLE = ("A", "B", "C")
+"""Variants a corrections log can be replayed into (and sessions of which it can be replayed from)."""
 
 
 def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], agent_steps: int) -> int:
@@ -54,6 +58,10 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
         env_settings = store.manifest["settings"]
     except (KeyError, DCoachError) as error:
         raise SessionError(f"{directory}: the session's settings cannot be read: {error}") from error
+    if saved_config.variant not in REPLAYABLE or (variant is not None and variant not in REPLAYABLE):
+        raise SessionError(f"{directory}: replay trains variants {', '.join(REPLAYABLE)} from a session of one of "
+                           f"them; {variant or saved_config.variant} is not replayable (basic needs its "
+                           "demonstration, COACH learns from h, not labels)")
     config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
     env = module.make_env(config=config_from_dict(module.EnvConfig, env_settings["env"]),
                           task=config_from_dict(module.config_class, env_settings["task"]))
@@ -86,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
-    parser.add_argument("--variant", choices=VARIANTS, default=None,
+    parser.add_argument("--variant", choices=REPLAYABLE, default=None,
                         help="the variant to train (default: the session's own)")
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of the new network and its buffer sampling (default: the session's)")

@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from dcoach.agent import DCoachAgent
+from dcoach.learners import Agent
 from dcoach.session import (SessionConfig, SessionRecord, SessionResult, replay_cost, replay_episodes, write_costs,
                             write_summary)
 
 
-def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, control_hz: float,
+def summarise(task_name: str, agent: Agent, session: SessionConfig, control_hz: float,
               result: SessionResult, teacher_cost: float | None, home_cost: float | None) -> dict[str, Any]:
     """The figures of a session, as written to summary.json (the references are None in the
     summaries a session keeps current while it runs; they are measured when it ends)."""
@@ -22,11 +22,14 @@ def summarise(task_name: str, agent: DCoachAgent, session: SessionConfig, contro
     return {
         "task": task_name,
         "variant": agent.config.variant,
+        "obs": "state" if len(agent.obs_shape) == 1 else "image",
         "seed": session.seed,
         "minutes": session.minutes,
         "hz": control_hz,
         "steps": result.steps,
         "corrections": result.corrections,
+        "demonstration_minutes": result.record.demonstration_seconds / 60.0,
+        "pretraining": agent.pretrained.to_dict() if getattr(agent, "pretrained", None) is not None else None,
         "final_cost": float(np.mean(np.asarray(result.record.cost)[window])) if result.steps else None,
         "teacher_cost": teacher_cost,
         "home_cost": home_cost,

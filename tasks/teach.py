@@ -13,9 +13,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from dcoach.agent import VARIANTS, AgentConfig, DCoachAgent
-from dcoach.checkpoint import save_policy
-from dcoach.networks import DCoachNetwork
+from dcoach.agent import VARIANTS, AgentConfig, PretrainStats, check_variant_observation
+from dcoach.checkpoint import Policy, save_policy
+from dcoach.coach import CoachConfig
+from dcoach.learners import Agent, make_agent
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError, DCoachError, SessionError
 from dcoach.session import (POLICY_FILE, CorrectionLog, SessionConfig, SessionRecord, SessionResult, SessionStore,
@@ -36,7 +37,10 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 """Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
-def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) -> argparse.ArgumentParser:
+def build_parser(task_name: str, env_config_cls: type, task_config_cls: type,
+                 defaults: dict[str, Any] | None = None) -> argparse.ArgumentParser:
+    """The task's command line; `defaults` overrides option defaults by destination
+    ('CoachConfig.rbf_dimensions': '3,4,5,6')."""
     parser = argparse.ArgumentParser(
         prog=f"python -m tasks.{task_name}",
         description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.")
@@ -67,8 +71,12 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type) ->
     add_config_options(parser, SessionConfig, "session")
     add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
     add_config_options(parser, TeacherConfig, "simulated teacher")
-    add_config_options(parser, env_config_cls, "environment")
+    add_config_options(parser, CoachConfig, "COACH (--variant coach, with --obs state)")
+    add_config_options(parser, env_config_cls, "environment",
+                       choices={"obs": ("image", "state")} if hasattr(env_config_cls, "obs") else None)
     add_config_options(parser, task_config_cls, task_name)
+    if defaults:
+        parser.set_defaults(**defaults)
     return parser
 
 
@@ -86,9 +94,15 @@ def explicit_options(parser: argparse.ArgumentParser, argv: Sequence[str] | None
 
 
 def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
-    def report(sim_seconds: float, record: SessionRecord, agent: DCoachAgent, wall_seconds: float) -> None:
+    def report(sim_seconds: float, record: SessionRecord, agent: Agent, wall_seconds: float) -> None:
         recent = record.cost[-600:]
+        if record.demonstration and record.demonstration[-1]:
+            print(f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min  demonstrating"
+                  f"  cost {np.mean(recent):.4f}  realtime x{sim_seconds / max(wall_seconds, 1e-9):.1f}", flush=True)
+            return
         frozen = "frozen" if agent.encoder_frozen else "training"
+        if not getattr(getattr(agent, "network", None), "has_autoencoder", False):
+            frozen = "-"  # COACH, or D-COACH on states: no encoder
         ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
         print(f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min"
               f"  cost {np.mean(recent):.4f}  corrections {int(np.sum(record.corrected)):5d}"
@@ -108,11 +122,21 @@ class SessionSettings:
     task: Any
     agent_seed: int
     teacher_seed: int
+    coach: CoachConfig = CoachConfig()
 
     def manifest(self) -> dict[str, Any]:
         return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,
                 "settings": {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
-                             "env": config_to_dict(self.env), "task": config_to_dict(self.task)}}
+                             "env": config_to_dict(self.env), "task": config_to_dict(self.task),
+                             "coach": config_to_dict(self.coach)}}
+
+    def check(self) -> None:
+        """Raise ConfigError for settings that make no sense together."""
+        check_variant_observation(self.agent.variant, getattr(self.env, "obs", "image"))
+        if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
+            raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
+                              f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "
+                              "that corrections follow it")
 
 
 def settings_from_args(args: argparse.Namespace, env_config_cls: type, task_config_cls: type) -> SessionSettings:
@@ -121,7 +145,8 @@ def settings_from_args(args: argparse.Namespace, env_config_cls: type, task_conf
     return SessionSettings(session=session, agent=config_from_args(AgentConfig, args),
                            teacher=config_from_args(TeacherConfig, args),
                            env=config_from_args(env_config_cls, args), task=config_from_args(task_config_cls, args),
-                           agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)))
+                           agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)),
+                           coach=config_from_args(CoachConfig, args))
 
 
 def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dict[str, Any],
@@ -135,10 +160,12 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
             agent=config_from_dict(AgentConfig, saved["agent"]),
             teacher=config_from_dict(TeacherConfig, saved["teacher"]),
             env=config_from_dict(env_config_cls, saved["env"]), task=config_from_dict(task_config_cls, saved["task"]),
-            agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"])
+            agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"],
+            coach=config_from_dict(CoachConfig, saved.get("coach", {})))
     except (KeyError, TypeError, ConfigError) as error:
         raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
     configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent, "TeacherConfig": settings.teacher,
+               "CoachConfig": settings.coach,
                env_config_cls.__name__: settings.env, task_config_cls.__name__: settings.task}
     for dest in sorted(given):
         if "." not in dest or dest in RESUMABLE_OPTIONS:
@@ -163,7 +190,7 @@ def make_teacher(args: argparse.Namespace, env, settings: SessionSettings):
 
 
 def write_outputs(out: Path, task_name: str, summary: dict[str, Any], record: SessionRecord,
-                  network: DCoachNetwork, seed: int) -> None:
+                  network: Policy, seed: int) -> None:
     """summary.json, costs.csv and policy.pt in `out`."""
     write_summary(out, summary)
     write_costs(out, record)
@@ -181,7 +208,7 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
         state = session.state_dict()  # a deep copy: the loop may go on while it is written
         corrections = log.take()
         record = SessionRecord.from_state(session.record.state_dict())
-        network = copy.deepcopy(session.agent.network)
+        network = copy.deepcopy(session.agent.policy)
         result = SessionResult(record=record, wall_seconds=session.wall_seconds)
         running = summarise(task_name, session.agent, config, session.env.unwrapped.config.control_hz, result,
                             None, None)
@@ -215,21 +242,39 @@ def finish_session(task_name: str, env, session: TeachingSession, config: Sessio
               f" over the last {summary['episodes_scored']} episodes (teacher {summary['teacher_success_rate']:.2f})")
     elif "success_rate" in summary:
         print(f"{label} no episode has ended yet: no success rate")
+    if summary.get("pretraining") is not None:
+        print(f"{label} {pretraining_line(summary['demonstration_minutes'], PretrainStats(**summary['pretraining']))}")
     for out in outs:
-        write_outputs(out, task_name, summary, result.record, agent.network, session.seed)
+        write_outputs(out, task_name, summary, result.record, agent.policy, session.seed)
         print(f"wrote {out / 'summary.json'}, {out / 'costs.csv'}, {out / POLICY_FILE}")
     return summary
 
 
+def pretraining_line(demonstration_minutes: float, stats: PretrainStats) -> str:
+    """One line on basic D-COACH's autoencoder pre-training."""
+    how = "settled" if stats.settled else "not settled, stopped at the update limit"
+    return (f"autoencoder pre-trained on the {demonstration_minutes:g}-min demonstration ({stats.images} images): "
+            f"reconstruction error {stats.ae_error:.5f} after {stats.updates} updates ({how}); encoder frozen, "
+            "the head learns from corrections")
+
+
+COACH_DEFAULTS = {"CoachConfig.rbf_dimensions": "3,4,5,6"}
+"""The arm tasks' COACH grid: over the four positions of the state (end effector and object x,
+y), not the joint angles, so that 5 centres a dimension make 625 features."""
+
+
 def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
-                         task_config_cls: type, argv: Sequence[str] | None = None) -> dict[str, Any]:
+                         task_config_cls: type, argv: Sequence[str] | None = None,
+                         defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     """Parse `argv`, teach a policy on the task, print progress and a summary, write the output
     files; with --session or --resume keep the session's folder saved throughout.
 
+    `defaults` overrides option defaults (by destination; the arm tasks: COACH_DEFAULTS).
     Bad options, and a session folder that cannot be used, exit with status 2 and a message
     naming what is wrong and what is allowed; nothing in the folder is changed then.
     """
-    parser = build_parser(task_name, env_config_cls, task_config_cls)
+    parser = build_parser(task_name, env_config_cls, task_config_cls,
+                          COACH_DEFAULTS if defaults is None else defaults)
     args = parser.parse_args(argv)
     store, saved_state = None, None
     try:
@@ -239,6 +284,7 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
                                            env_config_cls, task_config_cls)
         else:
             settings = settings_from_args(args, env_config_cls, task_config_cls)
+        settings.check()
         rerun_target = parse_rerun_target(args.rerun) if args.rerun is not None else None
         if args.rerun_frame_every < 1:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
@@ -254,16 +300,21 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
 
     torch.set_num_threads(config.threads)
     env = make_env(config=settings.env, task=settings.task)
-    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], settings.agent,
-                        seed=settings.agent_seed)
     try:
+        agent = make_agent(env.observation_space, env.action_space.shape[0], settings.agent, settings.coach,
+                           seed=settings.agent_seed)
         teacher = make_teacher(args, env, settings)
     except DCoachError as error:
         env.close()
         parser.error(str(error))
     if args.session is not None:
         store = SessionStore.create(args.session, task_name, settings.manifest())
-    session = TeachingSession(env, agent, teacher, config.seed)
+    on_pretrained = None
+    if not config.quiet:
+        def on_pretrained(stats: PretrainStats) -> None:
+            print(f"[{task_name} basic seed {config.seed}] {pretraining_line(settings.agent.demonstration_minutes, stats)}",
+                  flush=True)
+    session = TeachingSession(env, agent, teacher, config.seed, on_pretrained=on_pretrained)
     if saved_state is not None:
         session.load_state_dict(saved_state)
         print(f"[{task_name}] resumed {store.directory} at {session.steps * session.period / 60:.2f} of "

@@ -49,3 +49,30 @@ class SquareEnv(gym.Env):
         next_info = self._info()
         next_info["cost"] = info["cost"]
         return self._observation(), -info["cost"], False, False, next_info
+
+
+class PointEnv(gym.Env):
+    """A low-dimensional state env: the state (4,) float32 is a random point p in [-1, 1]^2 and a
+    distractor q; the oracle's action is p. A new random state every step."""
+
+    config = SimpleNamespace(control_hz=10.0)
+
+    def __init__(self):
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.state = np.zeros(4, dtype=np.float32)
+
+    def _info(self) -> dict:
+        return {"teacher_action": self.state[:2].copy(), "cost": 0.0}
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.state = self.np_random.uniform(-1, 1, size=4).astype(np.float32)
+        return self.state.copy(), self._info()
+
+    def step(self, action):
+        cost = float(np.linalg.norm(np.asarray(action) - self.state[:2]))
+        self.state = self.np_random.uniform(-1, 1, size=4).astype(np.float32)
+        info = self._info()
+        info["cost"] = cost
+        return self.state.copy(), -cost, False, False, info

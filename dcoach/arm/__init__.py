@@ -11,7 +11,7 @@ os.environ.setdefault("LP_NUM_THREADS", "0")
 
 from dcoach.arm.camera import PinholeCamera
 from dcoach.arm.cost import image_distance_cost
-from dcoach.arm.env import OBJECT_BODY, ArmEnv, ArmTask, EnvConfig
+from dcoach.arm.env import OBJECT_BODY, OBSERVATIONS, ArmEnv, ArmTask, EnvConfig
 from dcoach.arm.ik import ArmIK, IKConfig
 from dcoach.arm.image import resize_area
 from dcoach.arm.model import ARM_PREFIX, ASSETS_DIR, JOINT_NAMES, ArmScene, load_arm_model, load_scene
@@ -20,7 +20,7 @@ from dcoach.arm.sim import FULL_FRAME, SimBackend
 from dcoach.arm.workspace import Workspace
 
 __all__ = [
-    "PinholeCamera", "image_distance_cost", "OBJECT_BODY", "ArmEnv", "ArmTask", "EnvConfig", "ArmIK",
+    "PinholeCamera", "image_distance_cost", "OBJECT_BODY", "OBSERVATIONS", "ArmEnv", "ArmTask", "EnvConfig", "ArmIK",
     "IKConfig", "resize_area", "ARM_PREFIX", "ASSETS_DIR", "JOINT_NAMES", "ArmScene", "load_arm_model",
     "load_scene", "SmoothRandomPath", "FULL_FRAME", "SimBackend", "Workspace",
 ]

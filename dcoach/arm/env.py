@@ -18,16 +18,26 @@ import numpy as np
 
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
-from dcoach.arm.model import EE_SITE, ArmScene, load_scene
+from dcoach.arm.model import ARM_PREFIX, EE_SITE, JOINT_NAMES, ArmScene, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError
+
+
+OBSERVATIONS = ("image", "state")
+"""Observation kinds: the overhead image, or the low-dimensional state (see `ArmEnv`)."""
+STATE_POSITION_BOUND = 1.5
+"""The state's positions (normalised workspace axes, unclipped) are bounded by +-this in the
+observation space: the arm cannot reach farther than half a workspace beyond its edges."""
 
 
 @dataclass(frozen=True)
 class EnvConfig:
     """Settings shared by every arm task."""
 
+    obs: str = "image"
+    """The policy's observation: image (the overhead camera, uint8 H x W x 3) or state (float32:
+    3 joint angles [rad], end effector x, y and object x, y in normalised image axes)."""
     obs_height: int = 64
     """Height of the policy's image [px]."""
     obs_width: int = 64
@@ -40,6 +50,8 @@ class EnvConfig:
     """The differential IK's settings."""
 
     def __post_init__(self) -> None:
+        if self.obs not in OBSERVATIONS:
+            raise ConfigError(f"unknown observation {self.obs!r}; allowed: {', '.join(OBSERVATIONS)}")
         if self.obs_height < 8 or self.obs_width < 8:
             raise ConfigError(f"observation size must be at least 8x8 px, got {self.obs_height}x{self.obs_width}")
         if not (math.isfinite(self.control_hz) and self.control_hz > 0):
@@ -90,7 +102,10 @@ OBJECT_BODY = "object"
 class ArmEnv(gym.Env):
     """A 3-DoF arm seen from above, taught through normalised end-effector targets.
 
-    Observation: the overhead image, uint8 (obs_height, obs_width, 3).
+    Observation: the overhead image, uint8 (obs_height, obs_width, 3); or with config.obs 'state'
+    a float32 vector (7,): the joint angles base_yaw, shoulder, elbow [rad], then the end effector's
+    x, y and the object's x, y as (xy - workspace.center) / workspace.half_extent (image axes as the
+    action, not clipped), bounded by the joint limits and +-STATE_POSITION_BOUND.
     Action: Box(-1, 1, (2,)), the end-effector target in image axes (+x right, +y up), mapped onto
     the workspace; values outside [-1, 1] are clipped, NaN or infinite values raise ActionError.
     Reward: minus the cost. info: cost, teacher_action (2,), ee_px and object_px (2,) [full-frame px].
@@ -108,7 +123,14 @@ class ArmEnv(gym.Env):
         self.sim = SimBackend(self.scene)
         self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
         self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
-        self.observation_space = gym.spaces.Box(0, 255, (config.obs_height, config.obs_width, 3), np.uint8)
+        if config.obs == "state":
+            limits = np.array([self.scene.model.joint(ARM_PREFIX + name).range for name in JOINT_NAMES])
+            bound = np.full(4, STATE_POSITION_BOUND)
+            self.observation_space = gym.spaces.Box(np.concatenate([limits[:, 0], -bound]).astype(np.float32),
+                                                    np.concatenate([limits[:, 1], bound]).astype(np.float32),
+                                                    (len(JOINT_NAMES) + 4,), np.float32)
+        else:
+            self.observation_space = gym.spaces.Box(0, 255, (config.obs_height, config.obs_width, 3), np.uint8)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.steps = 0
 
@@ -150,7 +172,18 @@ class ArmEnv(gym.Env):
         return self.sim.camera.project(self.workspace.action_to_point(np.clip(action, -1.0, 1.0)))
 
     def _observation(self) -> np.ndarray:
+        if self.config.obs == "state":
+            return self.state()
         return self.sim.observation(self.config.obs_height, self.config.obs_width)
+
+    def state(self) -> np.ndarray:
+        """The low-dimensional observation (7,) float32 (see the class docstring), clipped to the
+        observation space (a joint may overshoot its limit by a hair in the physics)."""
+        workspace = self.workspace
+        ee = (self.sim.ee_position()[:2] - workspace.center) / workspace.half_extent
+        target = (self.sim.body_position(OBJECT_BODY)[:2] - workspace.center) / workspace.half_extent
+        state = np.concatenate([self.sim.joint_positions(), ee, target]).astype(np.float32)
+        return np.clip(state, self.observation_space.low, self.observation_space.high)
 
     def _info(self) -> dict[str, Any]:
         camera = self.sim.camera

@@ -24,6 +24,10 @@ COMMAND_KEYS: dict[str, Command] = {
 }
 """Keys of the loop's commands (the same in every front end)."""
 
+DEMONSTRATION_STEP = 0.05
+"""Action units a held key moves the target per control step while demonstrating (0.5 a second
+at 10 Hz: the workspace's half width in two seconds)."""
+
 COMMAND_HELP = "space pause/resume   r reset episode   t learning on/off (test)   s save   q save and quit"
 
 
@@ -155,7 +159,10 @@ class KeyboardTeacher:
     """A human at the keyboard: a Teacher (h from the held keys), the loop's Controls (commands
     from the other keys) and a StepObserver (its front end shows the steps)."""
 
-    def __init__(self, key_map: KeyMap, front_end: FrontEnd, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, key_map: KeyMap, front_end: FrontEnd, clock: Callable[[], float] = time.monotonic,
+                 demonstration_step: float = DEMONSTRATION_STEP):
+        self.demonstration_step = demonstration_step
+        """How far the held keys move the target per control step while demonstrating (action units)."""
         self.key_map = key_map
         self.front_end = front_end
         self.clock = clock
@@ -174,6 +181,12 @@ class KeyboardTeacher:
     def feedback(self, agent_action: np.ndarray, teacher_action: np.ndarray, step: int) -> np.ndarray:
         """h (A,) from the correction keys held now (the oracle's action is not used)."""
         return self.key_map.correction(self.held.held(self.clock()))
+
+    def demonstrate(self, previous_action: np.ndarray, teacher_action: np.ndarray) -> np.ndarray:
+        """Basic D-COACH's demonstration: the keys held move the previous target by
+        demonstration_step per dimension of their h (the oracle's action is not used)."""
+        h = self.key_map.correction(self.held.held(self.clock()))
+        return np.clip(np.asarray(previous_action, dtype=np.float32) + self.demonstration_step * h, -1.0, 1.0)
 
     def show(self, status: LoopStatus) -> None:
         self.front_end.show(status)

@@ -19,16 +19,21 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import DCoachAgent
+from dcoach.agent import PretrainStats
+from dcoach.learners import Agent
 from dcoach.session.config import SessionConfig
 from dcoach.session.controls import Command, Controls, LoopStatus
 from dcoach.session.record import SessionRecord, episode_seed
 
 
 class Teacher(Protocol):
-    """Anything that corrects actions: returns h in {-1, 0, 1}^A for the agent's action."""
+    """Anything that corrects actions: returns h in {-1, 0, 1}^A for the agent's action; and, for
+    basic D-COACH's demonstration, drives the arm itself."""
 
     def feedback(self, agent_action: np.ndarray, teacher_action: np.ndarray, step: int) -> np.ndarray: ...
+
+    def demonstrate(self, previous_action: np.ndarray, teacher_action: np.ndarray) -> np.ndarray:
+        """The action (A,) the teacher takes itself, given the previous action executed."""
 
 
 @dataclass
@@ -53,7 +58,9 @@ class StepEvent:
     """The env's info after the step (cost, teacher_action, ee_px, object_px...)."""
     corrections: int
     """Corrections so far in the session."""
-    agent: DCoachAgent
+    agent: Agent
+    demonstration: bool = False
+    """Whether the step was part of basic D-COACH's demonstration (the teacher acted; no learning)."""
 
 
 class StepObserver(Protocol):
@@ -88,7 +95,7 @@ class SessionResult:
         return self.simulated_seconds / self.wall_seconds if self.wall_seconds > 0 else float("inf")
 
 
-ProgressCallback = Callable[[float, SessionRecord, DCoachAgent, float], None]
+ProgressCallback = Callable[[float, SessionRecord, Agent, float], None]
 """Called with (simulated time [s], record so far, agent, wall seconds so far)."""
 
 
@@ -97,9 +104,15 @@ class TeachingSession:
 
     Episodes are reset with seeds from `episode_seed(seed, n)`. `env` must report the oracle's
     action as info['teacher_action'] and the step's cost as info['cost'].
+
+    Basic D-COACH (an agent whose config `demonstrates`): the first demonstration_minutes of the
+    session's teacher time are a demonstration, in which the teacher's own actions drive the arm
+    and the images are kept; right after its last step the agent pre-trains its autoencoder on
+    them (`on_pretrained` is then called with the result) and learns from corrections from then on.
     """
 
-    def __init__(self, env: gym.Env, agent: DCoachAgent, teacher: Teacher, seed: int):
+    def __init__(self, env: gym.Env, agent: Agent, teacher: Teacher, seed: int,
+                 on_pretrained: Callable[[PretrainStats], None] | None = None):
         self.env = env
         self.agent = agent
         self.teacher = teacher
@@ -116,14 +129,30 @@ class TeachingSession:
         """Wall time spent in the loop by earlier runs of this session [s]."""
         self.last_h: np.ndarray | None = None
         self._episode_actions: list[np.ndarray] = []
+        self.on_pretrained = on_pretrained
+        demonstrates = getattr(agent.config, "demonstrates", False)
+        self.demonstration_steps = round(60.0 * agent.config.demonstration_minutes / self.period) if demonstrates else 0
+        """Steps of the demonstration that opens the session (0: none)."""
+        self.demonstration: list[np.ndarray] = []
+        """The demonstration's images so far (emptied once the autoencoder is pre-trained on them)."""
         self.observation, self.info = env.reset(seed=episode_seed(seed, 0))
+        self._home_action = np.asarray(getattr(env.unwrapped, "home_action", np.zeros(env.action_space.shape)),
+                                       dtype=np.float32)
+
+    @property
+    def demonstrating(self) -> bool:
+        """Whether the next step is a demonstration step."""
+        return self.steps < self.demonstration_steps
 
     @property
     def steps(self) -> int:
         return len(self.record.time)
 
     def step(self) -> StepEvent:
-        """Act on the current image, take the teacher's correction, step the env and learn."""
+        """Act on the current image, take the teacher's correction, step the env and learn (or,
+        while demonstrating, let the teacher act and keep the image)."""
+        if self.demonstrating:
+            return self._demonstration_step()
         observation, info, agent = self.observation, self.info, self.agent
         action = agent.act(observation)
         h = np.asarray(self.teacher.feedback(action, info["teacher_action"], agent.step), dtype=np.int8)
@@ -145,6 +174,30 @@ class TeachingSession:
                           action=action, h=h, label=label, agent_step=agent_step, info=next_info,
                           corrections=self.corrections, agent=agent)
         self.observation, self.info = next_observation, next_info
+        if terminated or truncated:
+            self.end_episode(bool(next_info.get("success", False)))
+        return event
+
+    def _demonstration_step(self) -> StepEvent:
+        observation, info = self.observation, self.info
+        previous = self._episode_actions[-1] if self._episode_actions else self._home_action
+        action = np.clip(np.asarray(self.teacher.demonstrate(previous, info["teacher_action"]), dtype=np.float32),
+                         -1.0, 1.0)
+        next_observation, _, terminated, truncated, next_info = self.env.step(action)
+        self.demonstration.append(np.array(observation))
+        self._episode_actions.append(action)
+        self.episode_step += 1
+        self.record.add_step((self.steps + 1) * self.period, float(next_info["cost"]), False, self.episode,
+                             self.episode_step, demonstration=True)
+        event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation, action=action,
+                          h=np.zeros(action.shape, dtype=np.int8), label=None, agent_step=self.agent.step,
+                          info=next_info, corrections=self.corrections, agent=self.agent, demonstration=True)
+        self.observation, self.info = next_observation, next_info
+        if not self.demonstrating:
+            stats = self.agent.pretrain_autoencoder(np.stack(self.demonstration))
+            self.demonstration = []
+            if self.on_pretrained is not None:
+                self.on_pretrained(stats)
         if terminated or truncated:
             self.end_episode(bool(next_info.get("success", False)))
         return event
@@ -174,6 +227,8 @@ class TeachingSession:
             "wall_seconds": self.wall_seconds,
             "episode_actions": np.array(self._episode_actions, dtype=np.float32).reshape(
                 len(self._episode_actions), self.env.action_space.shape[0]),
+            "demonstration": np.array(self.demonstration).reshape(len(self.demonstration),
+                                                                  *self.env.observation_space.shape),
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -196,6 +251,7 @@ class TeachingSession:
             self.observation, _, _, _, self.info = self.env.step(action)
         self._episode_actions = list(actions)
         self.episode_step = len(actions)
+        self.demonstration = list(np.asarray(state.get("demonstration", ())))
 
 
 @contextlib.contextmanager

@@ -23,14 +23,16 @@ def write_summary(directory: Path, summary: dict[str, Any]) -> Path:
 
 
 def write_costs(directory: Path, record: SessionRecord) -> Path:
-    """DIR/costs.csv: one row a step with the simulated time [s], the cost and whether it was corrected."""
+    """DIR/costs.csv: one row a step with the simulated time [s], the cost, whether it was corrected,
+    and whether it was a demonstration step (basic D-COACH's opening, where the teacher acted)."""
     path = Path(directory) / COSTS_FILE
 
     def write(stream) -> None:
         writer = csv.writer(stream)
-        writer.writerow(["time_s", "cost", "corrected"])
-        for time_s, cost, corrected in zip(record.time, record.cost, record.corrected):
-            writer.writerow([f"{time_s:.3f}", f"{cost:.6f}", int(corrected)])
+        writer.writerow(["time_s", "cost", "corrected", "demonstration"])
+        for time_s, cost, corrected, demonstration in zip(record.time, record.cost, record.corrected,
+                                                          record.demonstration):
+            writer.writerow([f"{time_s:.3f}", f"{cost:.6f}", int(corrected), int(demonstration)])
 
     write_atomically(path, write)
     return path

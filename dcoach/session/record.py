@@ -32,9 +32,13 @@ class SessionRecord:
     """Per finished episode: (episode, session time at its end [s], its length [s], info['success'])."""
     overruns: list[tuple[int, float]] = field(default_factory=list)
     """Paced sessions: (step, its wall time [s]) of every step that overran its control period."""
+    demonstration: list[bool] = field(default_factory=list)
+    """Whether the step was part of basic D-COACH's demonstration (the teacher acting itself)."""
 
-    def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int) -> None:
+    def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int,
+                 demonstration: bool = False) -> None:
         """Append one step's entries (step_seconds is appended by whoever times the step)."""
+        self.demonstration.append(demonstration)
         self.time.append(time)
         self.cost.append(cost)
         self.corrected.append(corrected)
@@ -61,4 +65,12 @@ class SessionRecord:
         record = cls(**{name: list(values) for name, values in state.items()})
         record.episode_ends = [tuple(end) for end in record.episode_ends]
         record.overruns = [tuple(overrun) for overrun in record.overruns]
+        if len(record.demonstration) != len(record.time):  # saved before demonstrations existed
+            record.demonstration = [False] * len(record.time)
         return record
+
+    @property
+    def demonstration_seconds(self) -> float:
+        """Teacher time spent demonstrating [s] (basic D-COACH; 0 otherwise)."""
+        steps = int(np.sum(self.demonstration))
+        return self.time[steps - 1] if steps else 0.0

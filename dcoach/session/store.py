@@ -49,7 +49,7 @@ class CorrectionLog:
                              "h": np.asarray(event.h, dtype=np.int8),
                              "label": np.asarray(event.label, dtype=np.float32),
                              "action": np.asarray(event.action, dtype=np.float32),
-                             "image": np.asarray(event.observation, dtype=np.uint8)})
+                             "image": np.array(event.observation)})  # uint8 images, float32 states
 
     def take(self) -> dict[str, np.ndarray] | None:
         """The pending corrections as arrays (one row each), or None if there are none; they are

@@ -152,7 +152,8 @@ class SessionRecorder:
         add = self.series.add
         step, time = event.step, event.time
         # Raw: 12 KiB a step, cheaper to log than to compress, and exactly what the policy saw.
-        add("image", "policy/input", step, time, event.observation)
+        if event.observation.ndim == 3:  # an image; a state observation is in the 3D scene already
+            add("image", "policy/input", step, time, event.observation)
         if step % config.frame_every == 0:
             self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002,
                                                        colors=[[40, 90, 255]]))
