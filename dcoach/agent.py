@@ -75,6 +75,11 @@ class AgentConfig:
     """Reconstruction errors averaged for the freezing decision (reference: 50)."""
     ae_check_interval: int = 40
     """Steps between freezing decisions (reference: 40)."""
+    basic_learning_rate: float = 5e-4
+    """basic: the head's Adam learning rate at step 0 of the interactive phase (same half-life and
+    floor as learning_rate). The pre-trained latent is larger than a fresh encoder's: on the
+    reacher (4 min, 1 of them demonstrating) the head diverged at 1.5e-3 and 3e-3 (cost 0.25
+    against home 0.15) and learnt at 5e-4 (0.056)."""
     demonstration_minutes: float = 2.0
     """basic: teacher time of the demonstration that opens the session [simulated min], part of
     --minutes (the teacher drives the arm; its images pre-train the autoencoder)."""
@@ -94,6 +99,7 @@ class AgentConfig:
         if self.variant not in VARIANTS:
             raise ConfigError(f"unknown variant {self.variant!r}; allowed: {', '.join(VARIANTS)}")
         positive = {"error_magnitude": self.error_magnitude, "learning_rate": self.learning_rate,
+                    "basic_learning_rate": self.basic_learning_rate,
                     "buffer_capacity": self.buffer_capacity, "buffer_min_size": self.buffer_min_size,
                     "replay_interval": self.replay_interval, "batch_size": self.batch_size,
                     "ae_window": self.ae_window, "ae_check_interval": self.ae_check_interval,
@@ -116,9 +122,10 @@ class AgentConfig:
 
     def learning_rate_at(self, step: int) -> float:
         """The learning rate at agent step `step`."""
+        base = self.basic_learning_rate if self.variant == "basic" else self.learning_rate
         if self.learning_rate_half_life == 0:
-            return self.learning_rate
-        decayed = self.learning_rate * 0.5 ** (step / self.learning_rate_half_life)
+            return base
+        decayed = base * 0.5 ** (step / self.learning_rate_half_life)
         return max(self.learning_rate_floor, decayed)
 
     @property

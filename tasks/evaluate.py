@@ -1,14 +1,19 @@
 """Measure learning the way the paper did: several teaching sessions per variant, cost against
 teacher time, against the teacher's and the home pose's levels.
 
-    python -m tasks.evaluate --task reacher|pusher --variants A B C --sessions 7 --minutes 15 --out DIR
-                             [--workers W] [--seed S]
+    python -m tasks.evaluate --task reacher|pusher --variants A B C basic coach --sessions 7 --minutes 15
+                             --out DIR [--workers W] [--seed S] [--demonstration-minutes M]
     python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
 
 Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second),
 DIR/summary.json (per variant: median final cost with the interval holding the central 60% of
-sessions, simulated minutes to reach 95% of the final improvement over the home cost, corrections,
-success rate for the pusher; the teacher's and home references) and DIR/curves.png.
+sessions, simulated minutes to reach 95% of the final improvement over the home cost, the
+teacher minutes to reach 3x, 2x and 1.5x the teacher's cost (the paper's human effort), corrections,
+success rate for the pusher; the teacher's and home references) and DIR/curves.png (the cost
+curves, and a bar chart of the teacher minutes to those levels).
+
+Teacher time is the session's whole simulated time: basic D-COACH's demonstration counts in it
+(its curve starts after the demonstration); COACH runs on the state observation (--obs state).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import contextlib
 import csv
 import io
 import json
+import math
 import multiprocessing
 import os
 import sys
@@ -28,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from dcoach.agent import VARIANTS
+from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
 
 TASK_NAMES = ("reacher", "pusher")
@@ -63,10 +69,14 @@ def run_reference_job(task: str, module, variant: str, seed: int, minutes: float
     return summary
 
 
-def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
+VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
+"""Options a variant's sessions take beside the shared ones: COACH learns on the state."""
+
+
+def run_session_job(job: tuple[str, str, int, float, Path, float]) -> dict[str, Any]:
     """One teaching session in a worker process; returns its summary."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    task, variant, seed, minutes, out = job
+    task, variant, seed, minutes, out, demonstration_minutes = job
     from tasks.teach import run_teaching_command
     module = task_module(task)
     if variant in BASELINES:
@@ -78,7 +88,9 @@ def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
         summary["session_dir"] = str(out)
         return summary
     argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
-            "--minutes", str(minutes), "--out", str(out)]
+            "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
+    if variant == "basic":
+        argv += ["--demonstration-minutes", str(demonstration_minutes)]
     with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
         summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
     summary["session_dir"] = str(out)
@@ -86,9 +98,10 @@ def run_session_job(job: tuple[str, str, int, float, Path]) -> dict[str, Any]:
 
 
 def per_second(costs_csv: Path) -> tuple[np.ndarray, np.ndarray]:
-    """A session's costs.csv -> (second s (n,), mean cost over [s - 1, s) (n,))."""
+    """A session's costs.csv -> (second s (n,), mean cost over [s - 1, s) (n,)), in teacher time;
+    the steps of a demonstration (basic D-COACH) are left out, so its curve starts after it."""
     with open(costs_csv) as stream:
-        rows = list(csv.DictReader(stream))
+        rows = [row for row in csv.DictReader(stream) if row.get("demonstration", "0") != "1"]
     times = np.array([float(r["time_s"]) for r in rows])
     costs = np.array([float(r["cost"]) for r in rows])
     seconds = np.ceil(times - 1e-9).astype(int)
@@ -121,6 +134,36 @@ def minutes_to_95(seconds: np.ndarray, costs: np.ndarray, home: float, final: fl
     return float(seconds[reached[0] + offset]) / 60.0 if len(reached) else None
 
 
+COST_LEVELS = (3.0, 2.0, 1.5)
+"""Multiples of the teacher's cost whose teacher time to reach is reported (the human effort)."""
+
+
+def minutes_to_level(seconds: np.ndarray, costs: np.ndarray, level: float) -> float | None:
+    """Teacher minutes until the running mean of the cost over SMOOTHING_SECONDS first is at or
+    below `level` (the first full window; a curve shorter than a window counts as one window);
+    None if it never is."""
+    if len(costs) == 0:
+        return None
+    window = min(SMOOTHING_SECONDS, len(costs))
+    smooth = trailing_mean(costs, window)[window - 1:]
+    reached = np.flatnonzero(smooth <= level)
+    return float(seconds[reached[0] + window - 1]) / 60.0 if len(reached) else None
+
+
+def effort_figures(minutes: list[float | None]) -> dict[str, Any]:
+    """Median and 20th-80th percentiles of the minutes to a level over sessions, a session that
+    never reached it counting as infinitely slow (so a figure is None when too few reached it)."""
+    array = np.array([math.inf if m is None else m for m in minutes], dtype=float)
+
+    with np.errstate(invalid="ignore"):
+        median, low, high = np.median(array), np.percentile(array, 20), np.percentile(array, 80)
+
+    def figure(value: float) -> float | None:
+        return float(value) if math.isfinite(value) else None
+    return {"median": figure(median), "low": figure(low), "high": figure(high),
+            "sessions_reaching": int(np.sum(np.isfinite(array)))}
+
+
 def central(values: list[float]) -> dict[str, float]:
     """Median and the interval holding the central 60% (20th to 80th percentiles)."""
     array = np.asarray(values, dtype=float)
@@ -141,6 +184,11 @@ def summarise_variants(summaries: list[dict], curves: dict[tuple[str, int], tupl
             "minutes_to_95_percent": central([m for m in speeds if m is not None]) if any(
                 m is not None for m in speeds) else None,
             "sessions_without_improvement": sum(m is None for m in speeds),
+            "teacher_minutes_to": {
+                f"{factor:g}x_teacher": effort_figures([minutes_to_level(*curves[(variant, s["seed"])],
+                                                                         factor * s["teacher_cost"]) for s in rows])
+                for factor in COST_LEVELS},
+            "demonstration_minutes": central([s.get("demonstration_minutes", 0.0) for s in rows]),
             "corrections": central([s["corrections"] for s in rows]),
             "realtime_factor": central([s["realtime_factor"] for s in rows]),
         }
@@ -156,23 +204,49 @@ def summarise_variants(summaries: list[dict], curves: dict[tuple[str, int], tupl
 
 
 def plot_curves(path: Path, task: str, curves: dict, summary: dict) -> None:
+    """The cost curves (left) and the teacher minutes to reach the COST_LEVELS (right)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, axis = plt.subplots(figsize=(8, 5))
+    figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5), gridspec_kw={"width_ratios": [3, 2]})
     for variant in summary["variants"]:
-        series = [costs for (v, _), (_, costs) in sorted(curves.items()) if v == variant]
-        length = min(len(c) for c in series)
-        stack = np.stack([trailing_mean(c[:length], SMOOTHING_SECONDS) for c in series])
-        minutes = np.arange(1, length + 1) / 60.0
+        series = [(seconds, costs) for (v, _), (seconds, costs) in sorted(curves.items()) if v == variant]
+        # Sessions of a variant share their time axis (a demonstration of the same length).
+        common = series[0][0]
+        for seconds, _ in series[1:]:
+            common = np.intersect1d(common, seconds)
+        stack = np.stack([trailing_mean(costs[np.isin(seconds, common)], SMOOTHING_SECONDS)
+                          for seconds, costs in series])
+        minutes = common / 60.0
         axis.plot(minutes, stack.mean(axis=0), label=f"{variant} (mean of {len(series)})")
         axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
     axis.axhline(summary["teacher_cost"]["median"], color="k", linestyle="--", label="teacher")
     axis.axhline(summary["home_cost"]["median"], color="grey", linestyle=":", label="home")
-    axis.set_xlabel("teacher time [simulated min]")
+    axis.set_xlabel("teacher time [simulated min] (basic: after its demonstration)")
     axis.set_ylabel("cost (image distance / diagonal)")
-    axis.set_title(f"{task}: cost while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60% of sessions)")
+    axis.set_title(f"{task}: cost while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60%)",
+                   fontsize=10)
     axis.legend()
+
+    taught = [v for v, entry in summary["variants"].items() if v not in BASELINES]
+    width = 0.8 / max(1, len(taught))
+    levels = [f"{factor:g}x_teacher" for factor in COST_LEVELS]
+    top = summary.get("minutes") or 1.0
+    for index, variant in enumerate(taught):
+        figures = [summary["variants"][variant]["teacher_minutes_to"][level] for level in levels]
+        heights = [f["median"] if f["median"] is not None else top for f in figures]
+        x = np.arange(len(levels)) + (index - (len(taught) - 1) / 2) * width
+        drawn = bars.bar(x, heights, width, label=variant)
+        for rect, f in zip(drawn, figures):
+            if f["median"] is None:
+                rect.set_hatch("//")
+                rect.set_alpha(0.4)
+                bars.text(rect.get_x() + rect.get_width() / 2, top, "not\nreached", ha="center", va="bottom",
+                          fontsize=7)
+    bars.set_xticks(np.arange(len(levels)), [f"{factor:g}x teacher cost" for factor in COST_LEVELS])
+    bars.set_ylabel("teacher minutes to reach (median of sessions)")
+    bars.set_title("human effort: teacher time to reach a cost level", fontsize=10)
+    bars.legend()
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
@@ -187,8 +261,8 @@ def progress_bar(done: int, total: int, start: float) -> None:
 
 def evaluate_sessions(args: argparse.Namespace) -> dict:
     out: Path = args.out
-    jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}")
-            for variant in args.variants for index in range(args.sessions)]
+    jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
+             args.demonstration_minutes) for variant in args.variants for index in range(args.sessions)]
     start = time.perf_counter()
     summaries = []
     progress_bar(0, len(jobs), start)
@@ -218,7 +292,8 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
     from dcoach.session import held_out_performance
     module = task_module(args.task)
     network, metadata = load_policy(args.policy, task=args.task)
-    env = module.make_env()
+    # A policy of a state (D,) acts on the state observation.
+    env = module.make_env(config=module.EnvConfig(obs="state" if len(network.obs_shape) == 1 else "image"))
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):
         raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
                               f"gives {env.observation_space.shape}")
@@ -242,6 +317,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, help="folder for curves.csv, summary.json, curves.png")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="sessions run in parallel")
     parser.add_argument("--seed", type=int, default=0, help="session i of every variant uses seed S + i")
+    parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
+                        help="basic: the demonstration's share of --minutes (default: "
+                             f"{AgentConfig.demonstration_minutes:g})")
     parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy")
     args = parser.parse_args(argv)
@@ -252,6 +330,9 @@ def main(argv: list[str] | None = None) -> None:
             raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
         if args.sessions < 1 or args.workers < 1 or args.episodes < 1 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers, --episodes and --minutes must be positive")
+        if "basic" in args.variants and not 0 < args.demonstration_minutes < args.minutes:
+            raise ConfigError(f"--demonstration-minutes {args.demonstration_minutes:g} must lie between 0 and "
+                              f"--minutes {args.minutes:g}: basic's demonstration is part of its teacher time")
         if args.policy is not None:
             print(json.dumps(evaluate_policy(args), indent=2))
             return

@@ -152,3 +152,27 @@ def test_teacher_action_tracks_the_object_and_beats_home(reacher_env):
             costs[name].append(info["cost"])
     assert np.mean(costs["teacher"]) < 0.02
     assert np.mean(costs["teacher"]) < 0.2 * np.mean(costs["home"])
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_state_observation_matches_the_simulator_read_by_name(task):
+    from dcoach.arm import EnvConfig
+    environment = TASKS[task](EnvConfig(obs="state"))
+    check_env(environment, skip_render_check=True)
+    space = environment.observation_space
+    assert space.shape == (7,) and space.dtype == np.float32
+    assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+    data, model, workspace = environment.sim.data, environment.sim.model, environment.workspace
+    np.testing.assert_allclose(space.low[:3], [model.joint(f"arm/{n}").range[0] for n in ("base_yaw", "shoulder", "elbow")])
+    observation, info = environment.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for step in range(30):
+        joints = [data.joint(f"arm/{n}").qpos[0] for n in ("base_yaw", "shoulder", "elbow")]
+        ee = (data.site("arm/ee").xpos[:2] - workspace.center) / workspace.half_extent
+        obj = (data.body("object").xpos[:2] - workspace.center) / workspace.half_extent
+        np.testing.assert_allclose(observation, np.concatenate([joints, ee, obj]), rtol=1e-5, atol=1e-6)
+        assert observation.dtype == np.float32 and space.contains(observation)
+        observation, _, terminated, truncated, info = environment.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        if terminated or truncated:
+            observation, info = environment.reset(seed=step)
+    environment.close()
