@@ -1,6 +1,6 @@
 """Pusher: a puck rests on the table; the arm must push it out across the bottom edge of the image.
 
-    python -m tasks.pusher --teacher sim [--variant A|B|C] [--minutes M] [--seed S] [--hz HZ] [--out DIR]
+    python -m tasks.pusher --teacher sim [--variant A|B|C|basic|coach] [--obs image|state] [--minutes M] [--seed S] [--hz HZ] [--out DIR]
 
 The scene is assets/pusher.xml; the environment is registered as `dcoach/Pusher-v0`. An episode
 ends with success when the puck's centre crosses the workspace's bottom edge, with failure when it

@@ -1,6 +1,6 @@
 """Reacher: an object moves over the table; the end effector must stay over it.
 
-    python -m tasks.reacher --teacher sim [--variant A|B|C] [--minutes M] [--seed S] [--hz HZ] [--out DIR]
+    python -m tasks.reacher --teacher sim [--variant A|B|C|basic|coach] [--obs image|state] [--minutes M] [--seed S] [--hz HZ] [--out DIR]
 
 The scene is assets/reacher.xml; the environment is registered as `dcoach/Reacher-v0`.
 """

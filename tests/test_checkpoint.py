@@ -9,7 +9,7 @@ def test_policy_round_trips_exactly(tmp_path):
     agent = DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=4)
     save_policy(tmp_path / "policy.pt", agent.network, "reacher", metadata={"variant": "A"})
     network, metadata = load_policy(tmp_path / "policy.pt", task="reacher")
-    assert metadata == {"task": "reacher", "variant": "A"}
+    assert metadata == {"task": "reacher", "kind": "dcoach-network", "variant": "A"}
     for (name, a), (_, b) in zip(agent.network.state_dict().items(), network.state_dict().items()):
         assert torch.equal(a, b), name
     image = np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8)

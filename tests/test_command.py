@@ -31,14 +31,14 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
     assert summary["task"] == "reacher" and summary["variant"] == "A" and summary["steps"] == 60
     assert 0 < summary["teacher_cost"] < summary["home_cost"] <= 1
     rows = (out / "costs.csv").read_text().splitlines()
-    assert rows[0] == "time_s,cost,corrected" and len(rows) == 61
+    assert rows[0] == "time_s,cost,corrected,demonstration" and len(rows) == 61
     assert sum(int(row.split(",")[2]) for row in rows[1:]) == summary["corrections"]
     network, metadata = load_policy(out / "policy.pt", task="reacher")
     assert metadata["variant"] == "A" and network.obs_shape == (64, 64, 3)
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C')"),
+    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C', 'basic', 'coach')"),
     (["--minutes", "0"], "minutes must be a positive number"),
     (["--hz", "-5"], "control_hz must be a positive number"),
     (["--minutes", "abc"], "invalid float value"),

@@ -21,7 +21,7 @@ def evaluate(*args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def evaluation(tmp_path_factory):
     out = tmp_path_factory.mktemp("evaluation")
-    result = evaluate("--task", "reacher", "--variants", "A", "C", "ddpg", "teacher", "home", "--sessions", "2",
+    result = evaluate("--task", "reacher", "--variants", "A", "C", "coach", "ddpg", "teacher", "home", "--sessions", "2",
                       "--minutes", "0.25",
                       "--workers", "2", "--out", str(out))
     assert result.returncode == 0, result.stderr
@@ -30,15 +30,22 @@ def evaluation(tmp_path_factory):
 
 def test_writes_curves_summary_and_plot(evaluation):
     out, result = evaluation
-    assert "10/10 sessions" in result.stdout
+    assert "12/12 sessions" in result.stdout
     with open(out / "curves.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert set(rows[0]) == {"variant", "session", "time_s", "cost"}
     sessions = {(r["variant"], r["session"]) for r in rows}
-    assert sessions == {(v, i) for v in ("A", "C", "ddpg", "teacher", "home") for i in ("0", "1")}
+    assert sessions == {(v, i) for v in ("A", "C", "coach", "ddpg", "teacher", "home") for i in ("0", "1")}
     assert sum(1 for r in rows if (r["variant"], r["session"]) == ("A", "0")) == 15  # one row a second
     summary = json.loads((out / "summary.json").read_text())
-    assert list(summary["variants"]) == ["A", "C", "ddpg", "teacher", "home"]
+    assert list(summary["variants"]) == ["A", "C", "coach", "ddpg", "teacher", "home"]
+    effort = summary["variants"]["teacher"]["teacher_minutes_to"]
+    assert set(effort) == {"3x_teacher", "2x_teacher", "1.5x_teacher"}
+    assert effort["2x_teacher"]["sessions_reaching"] == 2  # the teacher itself is at 1x from the start
+    coach0 = json.loads((out / "sessions" / "coach-0" / "summary.json").read_text())
+    a0 = json.loads((out / "sessions" / "A-0" / "summary.json").read_text())
+    assert coach0["obs"] == "state" and a0["obs"] == "image"
+    assert coach0["teacher_cost"] == pytest.approx(a0["teacher_cost"])  # the same episodes, seen otherwise
     # The reference variants reproduce the sessions' own teacher and home levels.
     assert summary["variants"]["teacher"]["final_cost"]["median"] == pytest.approx(summary["teacher_cost"]["median"])
     assert summary["variants"]["home"]["final_cost"]["median"] == pytest.approx(summary["home_cost"]["median"])
@@ -63,10 +70,21 @@ def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
     assert report["episodes"] == 1 and 0 < report["mean_cost"] < 1 and report["variant"] == "A"
 
 
+def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
+    out, _ = evaluation
+    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
+                      "--episodes", "1")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["kind"] == "coach-rbf" and report["variant"] == "coach" and 0 < report["mean_cost"] < 1
+
+
 @pytest.mark.parametrize("args, message", [
     (["--task", "stacker", "--out", "x"], "unknown task 'stacker'; allowed: reacher, pusher"),
-    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, ddpg, teacher, home"),
+    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, basic, coach, ddpg, teacher, home"),
     (["--task", "reacher", "--policy", "missing.pt"], "does not exist"),
+    (["--task", "reacher", "--variants", "basic", "--minutes", "2", "--demonstration-minutes", "2", "--out", "x"],
+     "must lie between 0 and --minutes 2"),
 ])
 def test_bad_input_exits_2_with_a_clear_message(args, message):
     result = evaluate(*args)
@@ -93,3 +111,22 @@ def test_trailing_mean_and_minutes_to_95_percent():
     # The 30-s running mean passes 95% of the improvement 29 s after the drop.
     assert minutes_to_95(seconds, costs, home=0.2, final=0.02) == pytest.approx((120 + 28) / 60)
     assert minutes_to_95(seconds, costs, home=0.01, final=0.02) is None
+
+
+def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp_path):
+    import numpy as np
+
+    from tasks.evaluate import effort_figures, minutes_to_level, per_second
+    seconds = np.arange(1, 601)
+    costs = np.where(seconds < 240, 0.1, 0.01)
+    # The 30-s running mean is at or below 0.02 once 27 of its 30 seconds are after the drop.
+    assert minutes_to_level(seconds, costs, 0.02) == pytest.approx((240 + 26) / 60)
+    assert minutes_to_level(seconds, costs, 0.001) is None
+    figures = effort_figures([1.0, 2.0, None])
+    assert figures["median"] == 2.0 and figures["high"] is None and figures["sessions_reaching"] == 2
+    assert effort_figures([None, None, 1.0])["median"] is None
+    csv_file = tmp_path / "costs.csv"
+    rows = ["time_s,cost,corrected,demonstration"] + [f"{0.5 * (i + 1):.3f},{i},0,{int(i < 4)}" for i in range(8)]
+    csv_file.write_text("\n".join(rows) + "\n")
+    seconds, means = per_second(csv_file)
+    assert seconds.tolist() == [3, 4] and means.tolist() == [4.5, 6.5]  # teacher time kept, demonstration left out

@@ -227,3 +227,17 @@ def test_the_window_opens_on_a_virtual_x_server(tmp_path):
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+def test_the_keyboard_teacher_demonstrates_by_moving_the_previous_target_with_the_held_keys():
+    front = ScriptedFrontEnd([KeyEvent("right", True), KeyEvent("down", True)])
+    teacher = KeyboardTeacher(KeyMap.arrows(), front, demonstration_step=0.05)
+    teacher.poll()
+    oracle = np.array([0.9, 0.9], np.float32)  # not used: the human drives
+    np.testing.assert_allclose(teacher.demonstrate(np.array([0.2, -0.3]), oracle), [0.25, -0.35])
+    front.events = [KeyEvent("right", False), KeyEvent("down", False)]
+    teacher.poll()
+    np.testing.assert_allclose(teacher.demonstrate(np.array([0.2, -0.3]), oracle), [0.2, -0.3])
+    front.events = [KeyEvent("right", True)]
+    teacher.poll()
+    np.testing.assert_allclose(teacher.demonstrate(np.array([0.98, 0.0]), oracle), [1.0, 0.0])  # clipped

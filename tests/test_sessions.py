@@ -207,3 +207,18 @@ def test_store_refuses_a_folder_with_a_missing_log_chunk(uninterrupted, tmp_path
     next(iter(sorted((copy / "corrections").glob("*.npz")))).unlink()
     with pytest.raises(SessionError, match="chunk 000000.npz is missing"):
         SessionStore.open(copy)
+
+
+def test_a_coach_session_on_states_resumes_exactly(tmp_path):
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    coach = ["--variant", "coach", "--obs", "state"]
+    teach(*coach, "--minutes", "0.25", "--session", str(whole))
+    teach(*coach, "--minutes", "0.1", "--session", str(part))
+    summary = teach("--minutes", "0.25", "--resume", str(part))
+    assert summary["variant"] == "coach" and summary["obs"] == "state" and summary["steps"] == 150
+    assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
+    first, metadata = load_policy(part / "policy.pt")
+    second, _ = load_policy(whole / "policy.pt")
+    assert metadata["kind"] == "coach-rbf" and np.array_equal(first.weights, second.weights)
+    log = SessionStore.open(part)[0].corrections()
+    assert log["image"].dtype == np.float32 and log["image"].shape[1:] == (7,)  # the states, unrounded
