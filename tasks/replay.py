@@ -58,10 +58,11 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
         env_settings = store.manifest["settings"]
     except (KeyError, DCoachError) as error:
         raise SessionError(f"{directory}: the session's settings cannot be read: {error}") from error
-    if saved_config.variant not in REPLAYABLE or (variant is not None and variant not in REPLAYABLE):
-        raise SessionError(f"{directory}: replay trains variants {', '.join(REPLAYABLE)} from a session of one of "
-                           f"them; {variant or saved_config.variant} is not replayable (basic needs its "
-                           "demonstration, COACH learns from h, not labels)")
+    for which, name in (("the session's variant", saved_config.variant), ("--variant", variant)):
+        if name is not None and name not in REPLAYABLE:
+            raise SessionError(f"{directory}: {which} is {name}; replay trains variants {', '.join(REPLAYABLE)} from "
+                               "a session of one of them (basic needs its demonstration, COACH learns from h, "
+                               "not labels)")
     config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
     env = module.make_env(config=config_from_dict(module.EnvConfig, env_settings["env"]),
                           task=config_from_dict(module.config_class, env_settings["task"]))
