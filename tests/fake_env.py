@@ -76,3 +76,21 @@ class PointEnv(gym.Env):
         info = self._info()
         info["cost"] = cost
         return self.state.copy(), -cost, False, False, info
+
+
+def teach(agent, env: gym.Env | None = None, steps: int = 100, seed: int = 0) -> list[float]:
+    """Algorithm 2's loop with a teacher who always answers (on SquareEnv unless `env` is given):
+    the distance to the oracle's action, per step."""
+    from dcoach import SimulatedTeacher, TeacherConfig
+    env = env if env is not None else SquareEnv()
+    teacher = SimulatedTeacher(TeacherConfig(alpha=1.0, tau=0.0), np.random.default_rng(seed))
+    observation, info = env.reset(seed=seed)
+    errors = []
+    for _ in range(steps):
+        action = agent.act(observation)
+        h = teacher.feedback(action, info["teacher_action"], agent.step)
+        next_observation, _, _, _, next_info = env.step(action)
+        agent.learn(observation, action, h)
+        errors.append(next_info["cost"])
+        observation, info = next_observation, next_info
+    return errors

@@ -4,24 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from dcoach import AgentConfig, ConfigError, DCoachAgent, SimulatedTeacher, TeacherConfig
-from fake_env import SquareEnv
-
-
-def teach(agent: DCoachAgent, steps: int, seed: int = 0) -> list[float]:
-    """Algorithm 2 on the square env; returns the distance to the oracle's action per step."""
-    env = SquareEnv()
-    teacher = SimulatedTeacher(TeacherConfig(alpha=1.0, tau=0.0), np.random.default_rng(seed))
-    observation, info = env.reset(seed=seed)
-    errors = []
-    for _ in range(steps):
-        action = agent.act(observation)
-        h = teacher.feedback(action, info["teacher_action"], agent.step)
-        next_observation, _, _, _, next_info = env.step(action)
-        agent.learn(observation, action, h)
-        errors.append(next_info["cost"])
-        observation, info = next_observation, next_info
-    return errors
+from dcoach import AgentConfig, ConfigError, DCoachAgent
+from fake_env import SquareEnv, teach
 
 
 def encoder_weights(agent: DCoachAgent) -> list[torch.Tensor]:
@@ -31,14 +15,14 @@ def encoder_weights(agent: DCoachAgent) -> list[torch.Tensor]:
 @pytest.mark.parametrize("variant", ["A", "B", "C"])
 def test_every_variant_learns_on_the_fake_env(variant):
     agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant=variant), seed=0)
-    errors = teach(agent, 1500)
+    errors = teach(agent, steps=1500)
     first, last = np.mean(errors[:100]), np.mean(errors[-200:])
     assert last < 0.5 * first, (first, last)
 
 
 def test_frozen_updates_leave_the_encoder_untouched_and_unfrozen_ones_change_it():
     agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A"), seed=0)
-    teach(agent, 100)
+    teach(agent, steps=100)
     assert len(agent.buffer) >= agent.config.buffer_min_size
     images, labels = agent.buffer.sample(8, agent.rng)
 
@@ -60,17 +44,17 @@ def test_frozen_updates_leave_the_encoder_untouched_and_unfrozen_ones_change_it(
 def test_variant_a_freezes_once_reconstruction_is_good_and_b_never_does():
     config = dict(ae_threshold=1.0, ae_window=5, ae_check_interval=10)  # any error is "good"
     frozen_a = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A", **config), seed=0)
-    teach(frozen_a, 200)
+    teach(frozen_a, steps=200)
     assert frozen_a.encoder_frozen
     never = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B", **config), seed=0)
-    teach(never, 200)
+    teach(never, steps=200)
     assert not never.encoder_frozen
 
 
 def test_variant_c_trains_no_autoencoder():
     agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="C"), seed=0)
     decoder_before = [p.detach().clone() for p in agent.network.decoder.parameters()]
-    teach(agent, 200)
+    teach(agent, steps=200)
     assert np.isnan(agent.ae_error)
     assert all(torch.equal(a, b) for a, b in zip(decoder_before, agent.network.decoder.parameters()))
 
@@ -87,16 +71,16 @@ def test_label_is_the_action_moved_by_e_times_h_and_clipped():
 
 
 def test_same_seed_same_learning():
-    runs = [teach(DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=3), 150, seed=1) for _ in range(2)]
+    runs = [teach(DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=3), steps=150, seed=1) for _ in range(2)]
     assert runs[0] == runs[1]
 
 
 def test_state_dict_continues_exactly():
     reference = DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=0)
-    teach(reference, 120)
+    teach(reference, steps=120)
     copy = DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=99)
     copy.load_state_dict(reference.state_dict())
-    assert teach(reference, 60, seed=5) == teach(copy, 60, seed=5)
+    assert teach(reference, steps=60, seed=5) == teach(copy, steps=60, seed=5)
 
 
 def test_network_size_follows_the_observation_shape():
@@ -118,5 +102,5 @@ def test_learning_rate_halves_every_half_life_down_to_the_floor():
     assert config.learning_rate_at(10_000) == pytest.approx(2e-4)
     assert AgentConfig(learning_rate_half_life=0).learning_rate_at(10_000) == AgentConfig().learning_rate
     agent = DCoachAgent((32, 32, 3), 2, config, seed=0)
-    teach(agent, 150)
+    teach(agent, steps=150)
     assert agent.optimizer.param_groups[0]["lr"] == pytest.approx(config.learning_rate_at(agent.step - 1), rel=0.02)

@@ -6,24 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from dcoach import (AgentConfig, CoachAgent, CoachConfig, ConfigError, DCoachAgent, RBFPolicy, SimulatedTeacher,
-                    TeacherConfig, load_policy, make_agent, save_policy)
-from fake_env import PointEnv, SquareEnv
-
-
-def teach(agent, env, steps: int, seed: int = 0) -> list[float]:
-    """Corrections of a teacher who always answers; the distance to the oracle's action per step."""
-    teacher = SimulatedTeacher(TeacherConfig(alpha=1.0, tau=0.0), np.random.default_rng(seed))
-    observation, info = env.reset(seed=seed)
-    errors = []
-    for _ in range(steps):
-        action = agent.act(observation)
-        h = teacher.feedback(action, info["teacher_action"], agent.step)
-        next_observation, _, _, _, next_info = env.step(action)
-        agent.learn(observation, action, h)
-        errors.append(next_info["cost"])
-        observation, info = next_observation, next_info
-    return errors
+from dcoach import (AgentConfig, CoachAgent, CoachConfig, ConfigError, DCoachAgent, RBFPolicy, load_policy,
+                    make_agent, save_policy)
+from fake_env import PointEnv, SquareEnv, teach
 
 
 def test_coach_update_matches_algorithm_1_by_hand():
