@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from dcoach.atomic_files import write_atomically
-from dcoach.errors import CheckpointError
+from dcoach.errors import CheckpointError, DCoachError
 from dcoach.coach import RBFPolicy
 from dcoach.networks import DCoachNetwork, NetworkConfig
 
@@ -28,6 +28,15 @@ POLICY_KINDS = (NETWORK_KIND, RBF_KIND)
 
 Policy = DCoachNetwork | RBFPolicy
 """A loaded policy: `act(observation) -> action`, with `obs_shape` and `action_size`."""
+
+
+def read_torch_file(path: Path, error: type[DCoachError], what: str) -> Any:
+    """torch.load of a file of tensors and plain values (no pickled code); a file that cannot be
+    read so raises `error` with `what` and the reason."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as reason:
+        raise error(f"{what}: {reason}") from reason
 
 
 def save_policy(path: str | os.PathLike, network: Policy, task: str,
@@ -65,10 +74,7 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"policy checkpoint {path} does not exist")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as error:
-        raise CheckpointError(f"policy checkpoint {path} is corrupt or not a checkpoint: {error}") from error
+    payload = read_torch_file(path, CheckpointError, f"policy checkpoint {path} is corrupt or not a checkpoint")
     if not isinstance(payload, dict) or payload.get("format") != POLICY_FORMAT:
         raise CheckpointError(f"{path} is not a D-COACH policy checkpoint")
     if payload.get("version") != POLICY_VERSION:

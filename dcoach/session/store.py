@@ -12,7 +12,6 @@ by a save that was killed before its state.pt landed is ignored (and rewritten b
 from __future__ import annotations
 
 import json
-import pickle
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 import torch
 
 from dcoach.atomic_files import write_atomically
+from dcoach.checkpoint import read_torch_file
 from dcoach.errors import SessionError
 from dcoach.session.loop import StepEvent
 
@@ -150,10 +150,7 @@ class SessionStore:
         state_path = directory / STATE_FILE
         if not state_path.is_file():
             raise SessionError(f"{directory} has no saved state ({STATE_FILE} is missing)")
-        try:
-            payload = torch.load(state_path, map_location="cpu", weights_only=True)
-        except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as error:
-            raise SessionError(f"{state_path} is corrupt: {error}") from error
+        payload = read_torch_file(state_path, SessionError, f"{state_path} is corrupt")
         if not isinstance(payload, dict) or payload.get("format") != SESSION_FORMAT \
                 or payload.get("task") != manifest["task"]:
             raise SessionError(f"{state_path} is not the state of this session")
