@@ -364,14 +364,15 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
                                                             config.minutes)
     recorder = (open_recorder(rerun_target, env.unwrapped, frame_every=args.rerun_frame_every)
                 if rerun_target is not None else None)
-    observers = [log] + ([recorder] if recorder else []) + ([teacher] if isinstance(teacher, KeyboardTeacher) else [])
+    # A person at the keyboard is also shown the steps, gives commands, and is paced in real time.
+    human = teacher if isinstance(teacher, KeyboardTeacher) else None
+    observers = [log] + ([recorder] if recorder else []) + ([human] if human else [])
     completed = False
     try:
-        result = run_session(session, config, progress, observers=observers,
-                             controls=teacher if isinstance(teacher, KeyboardTeacher) else None,
-                             pace=isinstance(teacher, KeyboardTeacher), save=save)
-        if isinstance(teacher, KeyboardTeacher):
-            teacher.close()  # the terminal back to normal before the summary is printed
+        result = run_session(session, config, progress, observers=observers, controls=human,
+                             pace=human is not None, save=save)
+        if human is not None:
+            human.close()  # the terminal back to normal before the summary is printed
         if result.steps == 0:
             print(f"[{task_name}] stopped before the first step: nothing to write", file=sys.stderr)
             raise SystemExit(130)
@@ -385,8 +386,8 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
         summary = finish_session(task_name, env, session, config, result, outs)
         completed = True
     finally:
-        if isinstance(teacher, KeyboardTeacher):
-            teacher.close()
+        if human is not None:
+            human.close()  # again after an exception (closing twice is harmless)
         env.close()
         if recorder is not None:
             recorder.close(keep_serving=completed)  # a served recording stays up until Ctrl-C

@@ -287,4 +287,4 @@ class ArmEmulator:
         self.stop()
 
 
-__all__ = ["ArmEmulator", "EmulatorConfig", "Faults", "JOINT_NAMES"]
+__all__ = ["ArmEmulator", "EmulatorConfig"]

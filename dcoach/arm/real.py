@@ -74,9 +74,6 @@ class RealBackend:
         self._deadline = None
         self.sense()
 
-    def forward(self) -> None:
-        pass
-
     def joint_positions(self) -> np.ndarray:
         return self._q.copy()
 
