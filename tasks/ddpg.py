@@ -53,6 +53,7 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
     import torch
     from stable_baselines3 import DDPG
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.noise import NormalActionNoise
 
     torch.set_num_threads(1)
@@ -82,6 +83,8 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
                  replay_buffer_kwargs={"handle_timeout_termination": False},
                  action_noise=NormalActionNoise(np.zeros(2), config.action_noise * np.ones(2)),
                  seed=seed, device="cpu", verbose=0)
+    # Without a logger of its own, SB3 makes a folder /tmp/SB3-<date> per run and leaves it there.
+    model.set_logger(Logger(folder=None, output_formats=[]))
     start = time.perf_counter()
     model.learn(total_timesteps=steps, callback=RecordCosts())
     wall = time.perf_counter() - start

@@ -3,6 +3,7 @@ teacher time, against the teacher's and the home pose's levels.
 
     python -m tasks.evaluate --task reacher|pusher --variants A B C basic coach --sessions 7 --minutes 15
                              --out DIR [--workers W] [--seed S] [--demonstration-minutes M]
+                             [-- SESSION OPTIONS]
     python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
 
 Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second),
@@ -11,6 +12,10 @@ sessions, simulated minutes to reach 95% of the final improvement over the home 
 teacher minutes to reach 3x, 2x and 1.5x the teacher's cost (the paper's human effort), corrections,
 success rate for the pusher; the teacher's and home references) and DIR/curves.png (the cost
 curves, and a bar chart of the teacher minutes to those levels).
+
+Options after `--` go to every teaching session (not to the ddpg, teacher and home baselines), as
+`python -m tasks.TASK` takes them: `-- --error-magnitude 0.4 --dead-zone 0.02` evaluates those
+settings; summary.json keeps them. The options this script sets itself are refused there.
 
 Teacher time is the session's whole simulated time: basic D-COACH's demonstration counts in it
 (its curve starts after the demonstration); COACH runs on the state observation (--obs state).
@@ -73,10 +78,50 @@ VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
 """Options a variant's sessions take beside the shared ones: COACH learns on the state."""
 
 
-def run_session_job(job: tuple[str, str, int, float, Path, float]) -> dict[str, Any]:
+EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--session", "--resume",
+                      "--torch-threads", "--quiet", "--demonstration-minutes", "--backend", "--keyboard")
+"""Session options this script sets itself (or that a batch of simulated sessions cannot take)."""
+
+
+def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
+    """The command line -> (this script's options, the options after '--' for every session)."""
+    if "--" not in argv:
+        return argv, []
+    index = argv.index("--")
+    return argv[:index], argv[index + 1:]
+
+
+def check_session_options(task: str, variants: list[str], options: list[str]) -> None:
+    """Raise ConfigError unless `options` are valid options of `python -m tasks.TASK` for every
+    taught variant, and leave alone what this script sets itself."""
+    refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
+    if refused:
+        raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
+                          "give only the settings to evaluate (for example --error-magnitude 0.4)")
+    from dcoach.errors import DCoachError
+    from tasks.teach import COACH_DEFAULTS, build_parser, settings_from_args
+    module = task_module(task)
+    parser = build_parser(task, module.EnvConfig, module.config_class, COACH_DEFAULTS)
+    for variant in (v for v in variants if v not in BASELINES):
+        errors = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(errors):
+                args = parser.parse_args(["--teacher", "sim", "--variant", variant,
+                                          *VARIANT_OPTIONS.get(variant, []), *options])
+            settings_from_args(args, module.EnvConfig, module.config_class).check()
+        except SystemExit:
+            lines = errors.getvalue().strip().splitlines()
+            raise ConfigError(f"bad session options after '--' ({' '.join(options)}): "
+                              f"{lines[-1] if lines else 'invalid'}") from None
+        except DCoachError as error:
+            raise ConfigError(f"session options after '--' ({' '.join(options)}) are not valid for variant "
+                              f"{variant}: {error}") from None
+
+
+def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...]]) -> dict[str, Any]:
     """One teaching session in a worker process; returns its summary."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    task, variant, seed, minutes, out, demonstration_minutes = job
+    task, variant, seed, minutes, out, demonstration_minutes, session_options = job
     from tasks.teach import run_teaching_command
     module = task_module(task)
     if variant in BASELINES:
@@ -91,8 +136,12 @@ def run_session_job(job: tuple[str, str, int, float, Path, float]) -> dict[str, 
             "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
     if variant == "basic":
         argv += ["--demonstration-minutes", str(demonstration_minutes)]
-    with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
-        summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
+    argv += list(session_options)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
+            summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
+    except SystemExit as exit:  # a worker that exits would hang the pool: fail the evaluation instead
+        raise RuntimeError(f"the {variant} session of seed {seed} exited with status {exit.code}") from None
     summary["session_dir"] = str(out)
     return summary
 
@@ -262,7 +311,8 @@ def progress_bar(done: int, total: int, start: float) -> None:
 def evaluate_sessions(args: argparse.Namespace) -> dict:
     out: Path = args.out
     jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
-             args.demonstration_minutes) for variant in args.variants for index in range(args.sessions)]
+             args.demonstration_minutes, tuple(args.session_options))
+            for variant in args.variants for index in range(args.sessions)]
     start = time.perf_counter()
     summaries = []
     progress_bar(0, len(jobs), start)
@@ -280,7 +330,7 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
                 writer.writerow([s["variant"], s["seed"] - args.seed, int(second), f"{cost:.6f}"])
     summary = summarise_variants(summaries, curves, args.variants)
     summary.update(task=args.task, sessions=args.sessions, minutes=args.minutes, seed=args.seed,
-                   wall_s=time.perf_counter() - start)
+                   session_options=list(args.session_options), wall_s=time.perf_counter() - start)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     plot_curves(out / "curves.png", args.task, curves, summary)
     return summary
@@ -322,7 +372,9 @@ def main(argv: list[str] | None = None) -> None:
                              f"{AgentConfig.demonstration_minutes:g})")
     parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy")
-    args = parser.parse_args(argv)
+    own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
+    args = parser.parse_args(own)
+    args.session_options = session_options
     try:
         task_module(args.task)
         unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
@@ -333,6 +385,7 @@ def main(argv: list[str] | None = None) -> None:
         if "basic" in args.variants and not 0 < args.demonstration_minutes < args.minutes:
             raise ConfigError(f"--demonstration-minutes {args.demonstration_minutes:g} must lie between 0 and "
                               f"--minutes {args.minutes:g}: basic's demonstration is part of its teacher time")
+        check_session_options(args.task, args.variants, session_options)
         if args.policy is not None:
             print(json.dumps(evaluate_policy(args), indent=2))
             return

@@ -23,7 +23,7 @@ def evaluation(tmp_path_factory):
     out = tmp_path_factory.mktemp("evaluation")
     result = evaluate("--task", "reacher", "--variants", "A", "C", "coach", "ddpg", "teacher", "home", "--sessions", "2",
                       "--minutes", "0.25",
-                      "--workers", "2", "--out", str(out))
+                      "--workers", "2", "--out", str(out), "--", "--error-magnitude", "0.4")
     assert result.returncode == 0, result.stderr
     return out, result
 
@@ -59,6 +59,9 @@ def test_writes_curves_summary_and_plot(evaluation):
     c0 = json.loads((out / "sessions" / "C-0" / "summary.json").read_text())
     d0 = json.loads((out / "sessions" / "ddpg-0" / "summary.json").read_text())
     assert a0["teacher_cost"] == c0["teacher_cost"] == d0["teacher_cost"] and a0["seed"] == d0["seed"] == 0
+    # The options after '--' reached every taught session, and the summary says what was evaluated.
+    assert a0["agent_config"]["error_magnitude"] == c0["agent_config"]["error_magnitude"] == 0.4
+    assert summary["session_options"] == ["--error-magnitude", "0.4"]
 
 
 def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
@@ -85,6 +88,11 @@ def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
     (["--task", "reacher", "--policy", "missing.pt"], "does not exist"),
     (["--task", "reacher", "--variants", "basic", "--minutes", "2", "--demonstration-minutes", "2", "--out", "x"],
      "must lie between 0 and --minutes 2"),
+    (["--task", "reacher", "--out", "x", "--", "--seed", "3"], "--seed are set by the evaluation itself"),
+    (["--task", "reacher", "--out", "x", "--", "--bogus"], "unrecognized arguments: --bogus"),
+    (["--task", "reacher", "--out", "x", "--", "--error-magnitude", "0"], "error_magnitude must be > 0"),
+    (["--task", "reacher", "--variants", "A", "--out", "x", "--", "--obs", "state"],
+     "not valid for variant A: variant A trains an image autoencoder"),
 ])
 def test_bad_input_exits_2_with_a_clear_message(args, message):
     result = evaluate(*args)
