@@ -99,9 +99,9 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
                           "give only the settings to evaluate (for example --error-magnitude 0.4)")
     from dcoach.errors import DCoachError
-    from tasks.teach import COACH_DEFAULTS, build_parser, settings_from_args
+    from tasks.teach import build_parser, option_defaults, settings_from_args
     module = task_module(task)
-    parser = build_parser(task, module.EnvConfig, module.config_class, COACH_DEFAULTS)
+    parser = build_parser(task, module.EnvConfig, module.config_class, option_defaults(module.TEACHING_DEFAULTS))
     for variant in (v for v in variants if v not in BASELINES):
         errors = io.StringIO()
         try:
@@ -122,7 +122,7 @@ def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...
     """One teaching session in a worker process; returns its summary."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     task, variant, seed, minutes, out, demonstration_minutes, session_options = job
-    from tasks.teach import run_teaching_command
+    from tasks.teach import option_defaults, run_teaching_command
     module = task_module(task)
     if variant in BASELINES:
         if variant == "ddpg":
@@ -139,7 +139,8 @@ def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...
     argv += list(session_options)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
-            summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv)
+            summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv,
+                                           option_defaults(module.TEACHING_DEFAULTS))
     except SystemExit as exit:  # a worker that exits would hang the pool: fail the evaluation instead
         raise RuntimeError(f"the {variant} session of seed {seed} exited with status {exit.code}") from None
     summary["session_dir"] = str(out)

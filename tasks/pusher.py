@@ -151,7 +151,12 @@ def make_env(config: EnvConfig = EnvConfig(), task: PusherConfig = PusherConfig(
 config_class = PusherConfig
 """The task's configuration dataclass (for scripts that drive every task alike)."""
 
-main = main_for("pusher", make_env, EnvConfig, PusherConfig)
+TEACHING_DEFAULTS = {"AgentConfig.error_magnitude": 0.1}
+"""The pusher's own option defaults (by destination). e = 0.1: the expert's targets lie within
+1.5 cm of the tip, and the reacher's e = 0.3 labels overshoot them; over 7 sessions x 15 min of
+A, success over the last 3 minutes was 0.70 at e = 0.3, 0.77 at 0.15 and 0.85 at 0.1."""
+
+main = main_for("pusher", make_env, EnvConfig, PusherConfig, TEACHING_DEFAULTS)
 
 if __name__ == "__main__":
     main()

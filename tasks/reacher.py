@@ -88,7 +88,10 @@ def make_env(config: EnvConfig = EnvConfig(), task: ReacherConfig = ReacherConfi
 config_class = ReacherConfig
 """The task's configuration dataclass (for scripts that drive every task alike)."""
 
-main = main_for("reacher", make_env, EnvConfig, ReacherConfig)
+TEACHING_DEFAULTS: dict = {}
+"""The reacher's own option defaults (by destination): none, the dataclasses' are tuned for it."""
+
+main = main_for("reacher", make_env, EnvConfig, ReacherConfig, TEACHING_DEFAULTS)
 
 if __name__ == "__main__":
     main()

@@ -292,13 +292,19 @@ COACH_DEFAULTS = {"CoachConfig.rbf_dimensions": "3,4,5,6"}
 y), not the joint angles, so that 5 centres a dimension make 625 features."""
 
 
+def option_defaults(task_defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The option defaults of an arm task's command, by destination: COACH_DEFAULTS and the
+    task's own (a task module's TEACHING_DEFAULTS) on top."""
+    return {**COACH_DEFAULTS, **(task_defaults or {})}
+
+
 def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_config_cls: type,
                          task_config_cls: type, argv: Sequence[str] | None = None,
                          defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     """Parse `argv`, teach a policy on the task, print progress and a summary, write the output
     files; with --session or --resume keep the session's folder saved throughout.
 
-    `defaults` overrides option defaults (by destination; the arm tasks: COACH_DEFAULTS).
+    `defaults` overrides option defaults (by destination; the arm tasks: `option_defaults`).
     Bad options, and a session folder that cannot be used, exit with status 2 and a message
     naming what is wrong and what is allowed; nothing in the folder is changed then.
     """
@@ -398,11 +404,13 @@ EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}
 """Exit status by what ended the session."""
 
 
-def main_for(task_name: str, make_env, env_config_cls, task_config_cls) -> Callable[[], None]:
-    """A `main()` for a task module."""
+def main_for(task_name: str, make_env, env_config_cls, task_config_cls,
+             task_defaults: dict[str, Any] | None = None) -> Callable[[], None]:
+    """A `main()` for a task module; `task_defaults`: its TEACHING_DEFAULTS (see option_defaults)."""
     def main(argv: Sequence[str] | None = None) -> None:
         try:
-            summary = run_teaching_command(task_name, make_env, env_config_cls, task_config_cls, argv)
+            summary = run_teaching_command(task_name, make_env, env_config_cls, task_config_cls, argv,
+                                           option_defaults(task_defaults))
         except KeyboardInterrupt:  # outside the session loop, e.g. while building the env
             print("interrupted", file=sys.stderr)
             raise SystemExit(130)

@@ -96,7 +96,19 @@ def test_pusher_command_reports_success_rates(tmp_path):
     assert 0.0 <= summary["success_rate"] <= 1.0
     assert summary["teacher_success_rate"] >= 0.9
     assert summary["teacher_mean_success_seconds"] > 0
+    assert summary["agent_config"]["error_magnitude"] == 0.1  # the pusher's own default (its expert's steps are short)
     load_policy(out / "policy.pt", task="pusher")
+
+
+def test_help_shows_the_defaults_in_force_for_each_task():
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    helps = {task: subprocess.run([sys.executable, "-m", f"tasks.{task}", "--help"], cwd=ROOT, env=env,
+                                  capture_output=True, text=True, timeout=120).stdout
+             for task in ("reacher", "pusher")}
+    def magnitude_help(text: str) -> str:
+        return " ".join(text.split("--error-magnitude ERROR_MAGNITUDE")[2].split("--learning-rate ")[0].split())
+    assert magnitude_help(helps["reacher"]).endswith("(default: 0.3)")
+    assert magnitude_help(helps["pusher"]).endswith("(default: 0.1)")
 
 
 def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path):

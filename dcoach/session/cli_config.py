@@ -45,7 +45,8 @@ def add_config_options(parser: argparse.ArgumentParser, cls: type, title: str,
         if field.name in skip:
             continue
         default = field.default
-        help_text = f"{docs.get(field.name, '')} (default: {default})"
+        # %(default)s: argparse shows the default in force (a task may override the class's).
+        help_text = docs.get(field.name, "").replace("%", "%%") + " (default: %(default)s)"
         if kind is bool:
             group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
                                action=argparse.BooleanOptionalAction, default=default, help=help_text)
