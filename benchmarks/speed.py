@@ -9,8 +9,11 @@ least 20 for variant A at 10 Hz (30 is the aim).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import os
 import time
+from collections.abc import Iterator
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -33,6 +36,49 @@ def timed(fn, repeats: int) -> np.ndarray:
 def report(name: str, times_ms: np.ndarray) -> None:
     print(f"  {name:<42} mean {times_ms.mean():6.3f} ms   p50 {np.percentile(times_ms, 50):6.3f}"
           f"   p99 {np.percentile(times_ms, 99):6.3f}")
+
+
+@contextlib.contextmanager
+def time_session_parts(parts: dict[str, tuple[type, str]]) -> Iterator[dict[str, float]]:
+    """Within the block, total the wall time [s] of each method `parts[label] = (class, name)`
+    spent inside `TeachingSession.step` (so the reference runs after a session do not count);
+    the yielded dict maps labels to totals, and 'steps' to the session steps taken."""
+    from dcoach.session.loop import TeachingSession
+    totals = {label: 0.0 for label in parts} | {"steps": 0}
+    inside = [False]
+    originals = {label: getattr(cls, name) for label, (cls, name) in parts.items()}
+
+    def timing(label: str, method):
+        @functools.wraps(method)
+        def wrapper(*args, **kwargs):
+            if not inside[0]:
+                return method(*args, **kwargs)
+            start = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                totals[label] += time.perf_counter() - start
+        return wrapper
+
+    session_step = TeachingSession.step
+
+    def counted_step(self):
+        inside[0] = True
+        try:
+            return session_step(self)
+        finally:
+            inside[0] = False
+            totals["steps"] += 1
+
+    for label, (cls, name) in parts.items():
+        setattr(cls, name, timing(label, originals[label]))
+    TeachingSession.step = counted_step
+    try:
+        yield totals
+    finally:
+        TeachingSession.step = session_step
+        for label, (cls, name) in parts.items():
+            setattr(cls, name, originals[label])
 
 
 def main() -> None:
@@ -81,9 +127,19 @@ def main() -> None:
     env.close()
 
     print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes, PyTorch on every core):")
-    summary = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
-                                   ["--teacher", "sim", "--quiet", "--variant", args.variant,
-                                    "--minutes", str(args.minutes)])
+    from dcoach.arm.env import ArmEnv
+    from dcoach.teachers import SimulatedTeacher
+    parts = {"agent.learn": (DCoachAgent, "learn"), "env.step": (ArmEnv, "step"), "agent.act": (DCoachAgent, "act"),
+             "teacher.feedback": (SimulatedTeacher, "feedback")}
+    with time_session_parts(parts) as totals:
+        summary = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
+                                       ["--teacher", "sim", "--quiet", "--variant", args.variant,
+                                        "--minutes", str(args.minutes)])
+    steps = max(1, totals["steps"])
+    for label in parts:
+        print(f"  {label:<18} {1e3 * totals[label] / steps:6.3f} ms a session step")
+    learner_ms = 1e3 * (totals["agent.learn"] + totals["agent.act"]) / steps
+    print(f"  the learner alone (act + learn) allows at most x{100.0 / learner_ms:.1f} at 10 Hz")
     print(f"  full step with learning: p50 {summary['step_ms_p50']:.2f} ms, p99 {summary['step_ms_p99']:.2f} ms")
     print(f"  realtime factor x{summary['realtime_factor']:.1f} (target >= 20, aim 30); "
           f"encoder frozen at the end: {summary['encoder_frozen']}")
