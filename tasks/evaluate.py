@@ -93,7 +93,7 @@ def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
 
 def check_session_options(task: str, variants: list[str], options: list[str]) -> None:
     """Raise ConfigError unless `options` are valid options of `python -m tasks.TASK` for every
-    taught variant, and leave alone what this script sets itself."""
+    taught variant and none of them is one this script sets itself."""
     refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
     if refused:
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
@@ -141,8 +141,8 @@ def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...
         with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
             summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv,
                                            option_defaults(module.TEACHING_DEFAULTS))
-    except SystemExit as exit:  # a worker that exits would hang the pool: fail the evaluation instead
-        raise RuntimeError(f"the {variant} session of seed {seed} exited with status {exit.code}") from None
+    except SystemExit as stop:  # a worker that exits would hang the pool: fail the evaluation instead
+        raise RuntimeError(f"the {variant} session of seed {seed} exited with status {stop.code}") from None
     summary["session_dir"] = str(out)
     return summary
 
