@@ -140,7 +140,7 @@ def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp
     assert seconds.tolist() == [3, 4] and means.tolist() == [4.5, 6.5]  # teacher time kept, demonstration left out
 
 
-def test_a_session_that_exits_in_a_worker_fails_the_job_instead_of_hanging_the_pool(tmp_path, capsys):
+def test_a_session_that_exits_in_a_worker_fails_the_job_instead_of_hanging_the_pool(tmp_path):
     from tasks.evaluate import run_session_job
     with pytest.raises(RuntimeError, match="the A session of seed 3 exited with status 2"):
         run_session_job(("reacher", "A", 3, 0.01, tmp_path / "A-0", 2.0, ("--bogus",)))
