@@ -16,7 +16,8 @@ import numpy as np
 import torch
 
 from dcoach.atomic_files import write_atomically
-from dcoach.errors import CheckpointError, DCoachError
+from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.errors import CheckpointError, ConfigError, DCoachError
 from dcoach.coach import RBFPolicy
 from dcoach.networks import DCoachNetwork, NetworkConfig
 
@@ -58,9 +59,7 @@ def save_policy(path: str | os.PathLike, network: Policy, task: str,
                           for name, value in network.to_payload().items()}
     else:
         payload["kind"] = NETWORK_KIND
-        payload["network_config"] = {"conv_filters": list(network.config.conv_filters),
-                                     "hidden_units": list(network.config.hidden_units),
-                                     "negative_slope": network.config.negative_slope}
+        payload["network_config"] = config_to_dict(network.config)
         payload["state_dict"] = network.state_dict()
     write_atomically(path, lambda stream: torch.save(payload, stream), binary=True)
 
@@ -90,10 +89,11 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
         rbf = {name: value.numpy() if isinstance(value, torch.Tensor) else value
                for name, value in payload["rbf"].items()}
         return RBFPolicy.from_payload(rbf), metadata
-    config = NetworkConfig(conv_filters=tuple(payload["network_config"]["conv_filters"]),
-                           hidden_units=tuple(payload["network_config"]["hidden_units"]),
-                           # policies saved before the leaky encoder had plain ReLUs
-                           negative_slope=float(payload["network_config"].get("negative_slope", 0.0)))
+    # a setting an older policy lacks takes what policies had then (NetworkConfig.LEGACY_DEFAULTS)
+    try:
+        config = config_from_dict(NetworkConfig, payload["network_config"])
+    except ConfigError as error:
+        raise CheckpointError(f"{path} was written by another version of the testbed: {error}") from None
     network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config)
     network.load_state_dict(payload["state_dict"])
     network.eval()

@@ -19,8 +19,9 @@ def config_to_dict(config: Any) -> dict[str, Any]:
 def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     """An instance of dataclass `cls` from `config_to_dict`'s output.
 
-    Missing fields take their defaults; a field `cls` does not have raises ConfigError, naming it
-    and the fields allowed (a file written by another version of the class).
+    Missing fields take the value `cls.LEGACY_DEFAULTS` names for them (what files written before
+    the field existed had), else their defaults; a field `cls` does not have raises ConfigError,
+    naming it and the fields allowed (a file written by another version of the class).
     """
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__} settings must be a mapping, got {type(values).__name__}")
@@ -30,7 +31,7 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     if unknown:
         raise ConfigError(f"{cls.__name__} has no setting {', '.join(unknown)}; its settings are "
                           f"{', '.join(sorted(names))}")
-    kwargs = {}
+    kwargs = {name: value for name, value in getattr(cls, "LEGACY_DEFAULTS", {}).items() if name not in values}
     for name, value in values.items():
         kind = hints[name]
         if dataclasses.is_dataclass(kind):

@@ -2,7 +2,7 @@
 
 Architecture of the authors' reference implementation: three 3x3 convolutions of stride 2 with
 16, 8 and 4 filters (a 64x64 image becomes 8x8x4 = 256 latent values; leaky rectifiers here, so
-that no latent channel dies), a decoder mirroring them
+that no latent channel dies, and pixels centred on 0 at the encoder's input), a decoder mirroring them
 with transposed convolutions and a sigmoid output, and a head of two 300-unit tanh layers with a
 tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
 A 1-D observation shape (a low-dimensional state) makes a network of the head alone: no encoder
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -33,6 +34,14 @@ class NetworkConfig:
     """Slope of the encoder's leaky rectifiers below 0 (0: plain ReLU). With plain ReLUs whole
     channels died during teaching (variant C seed 2: all 4 latent channels, a constant action; A
     seed 5: 1 of 4); over 7 seeds of A, 0.1 gave a median final cost of 0.0171 against 0.0200."""
+    centred_input: bool = True
+    """The encoder sees an image's pixels as 2 p - 1 in [-1, 1] (True) or as p in [0, 1] (False, the
+    reference's); the decoder reconstructs p either way. Centred, the reacher (A, 7 seeds x 15 min)
+    reached 95% of its improvement in 7.2 teacher minutes against 8.5, final cost 0.0122 against
+    0.0125 (README, session 4)."""
+
+    LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False}
+    """What a stored network made before a setting existed had instead of today's default."""
 
 
 def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -50,10 +59,12 @@ def observations_to_tensor(observations: np.ndarray | torch.Tensor) -> torch.Ten
 
 
 class Encoder(nn.Module):
-    """Stride-2 convolutions with (leaky) rectifiers: (B, C, H, W) -> latent (B, F, H / 2^n, W / 2^n)."""
+    """Stride-2 convolutions with (leaky) rectifiers: images (B, C, H, W) in [0, 1] -> latent
+    (B, F, H / 2^n, W / 2^n); `centred` maps the pixels to [-1, 1] first."""
 
-    def __init__(self, channels: int, filters: Sequence[int], negative_slope: float = 0.0):
+    def __init__(self, channels: int, filters: Sequence[int], negative_slope: float = 0.0, centred: bool = False):
         super().__init__()
+        self.centred = centred
         layers: list[nn.Module] = []
         previous = channels
         for count in filters:
@@ -66,7 +77,9 @@ class Encoder(nn.Module):
         self.layers = nn.Sequential(*layers)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.layers(x)
+        # Centred inputs condition the first convolution's steps better: all-positive pixels move
+        # every weight of a filter the same way.
+        return self.layers(x * 2.0 - 1.0 if self.centred else x)
 
 
 class Decoder(nn.Module):
@@ -130,7 +143,7 @@ class DCoachNetwork(nn.Module):
             raise ConfigError(
                 f"image size {height}x{width} must be divisible by {factor} "
                 f"(one halving per convolution of {config.conv_filters}); 64x64 is the default")
-        self.encoder = Encoder(channels, config.conv_filters, config.negative_slope)
+        self.encoder = Encoder(channels, config.conv_filters, config.negative_slope, config.centred_input)
         self.decoder = Decoder(channels, config.conv_filters)
         with torch.no_grad():
             latent = self.encoder(torch.zeros(1, channels, height, width))
