@@ -15,6 +15,7 @@ import copy
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -48,18 +49,26 @@ def check_variant_observation(variant: str, observation: str) -> None:
 class AgentConfig:
     """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
 
+    LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0}
+    """What a session saved before a setting existed had instead of today's default."""
+
     variant: str = "A"
     """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only;
     basic: demonstration, autoencoder pre-trained on it, then the head alone; coach: the original
     COACH (RBF features of the state, --obs state; its settings are the --coach-* options)."""
     error_magnitude: float = 0.3
     """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
-    learning_rate: float = 1.5e-3
-    """Adam learning rate at step 0 (the reference's 3e-3 did not learn here; see README)."""
-    learning_rate_half_life: float = 2000.0
-    """Steps over which the learning rate halves (0: constant); late corrections then jitter the
-    policy less (over 7 seeds: median final cost 0.0200 against 0.0229 at a constant 1e-3)."""
-    learning_rate_floor: float = 1e-4
+    learning_rate: float = 2.5e-3
+    """Adam learning rate at step 0 (the reference's 3e-3 did not learn here with [0, 1] pixels; see README)."""
+    learning_rate_hold: float = 1200.0
+    """Steps at the initial learning rate before it starts halving (1200: 2 minutes at 10 Hz)."""
+    learning_rate_half_life: float = 400.0
+    """Steps over which the learning rate halves once the hold is over (0: constant). The policy's
+    last improvements come as the rate falls (late corrections jitter it less), so the sooner it
+    falls after the hold the sooner learning settles: on the reacher (A, 7 x 15 min) 95% of the
+    improvement came after 5.2 teacher minutes, against 7.2 halving every 2000 steps from 1.5e-3
+    with no hold (README, session 4)."""
+    learning_rate_floor: float = 5e-5
     """The learning rate never decays below this, so that a long session keeps learning."""
     buffer_capacity: int = 1000
     """K: the most (image, label) pairs the buffer keeps (paper: 1000)."""
@@ -116,16 +125,17 @@ class AgentConfig:
         if self.demonstration_minutes < 0 or self.pretrain_tolerance < 0:
             raise ConfigError("agent demonstration_minutes and pretrain_tolerance must be >= 0, got "
                               f"{self.demonstration_minutes}, {self.pretrain_tolerance}")
-        if self.learning_rate_half_life < 0 or self.learning_rate_floor < 0:
-            raise ConfigError("agent learning_rate_half_life and learning_rate_floor must be >= 0, got "
-                              f"{self.learning_rate_half_life}, {self.learning_rate_floor}")
+        if min(self.learning_rate_hold, self.learning_rate_half_life, self.learning_rate_floor) < 0:
+            raise ConfigError("agent learning_rate_hold, learning_rate_half_life and learning_rate_floor must be "
+                              f">= 0, got {self.learning_rate_hold}, {self.learning_rate_half_life}, "
+                              f"{self.learning_rate_floor}")
 
     def learning_rate_at(self, step: int) -> float:
         """The learning rate at agent step `step`."""
         base = self.basic_learning_rate if self.variant == "basic" else self.learning_rate
         if self.learning_rate_half_life == 0:
             return base
-        decayed = base * 0.5 ** (step / self.learning_rate_half_life)
+        decayed = base * 0.5 ** (max(0.0, step - self.learning_rate_hold) / self.learning_rate_half_life)
         return max(self.learning_rate_floor, decayed)
 
     @property

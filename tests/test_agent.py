@@ -96,11 +96,19 @@ def test_unknown_variant_is_refused_with_the_allowed_ones():
 
 
 def test_learning_rate_halves_every_half_life_down_to_the_floor():
-    config = AgentConfig(learning_rate=1e-3, learning_rate_half_life=100, learning_rate_floor=2e-4)
+    config = AgentConfig(learning_rate=1e-3, learning_rate_hold=0, learning_rate_half_life=100, learning_rate_floor=2e-4)
     assert config.learning_rate_at(0) == pytest.approx(1e-3)
     assert config.learning_rate_at(100) == pytest.approx(5e-4)
     assert config.learning_rate_at(10_000) == pytest.approx(2e-4)
     assert AgentConfig(learning_rate_half_life=0).learning_rate_at(10_000) == AgentConfig().learning_rate
+    held = AgentConfig(learning_rate=1e-3, learning_rate_hold=300, learning_rate_half_life=100, learning_rate_floor=2e-4)
+    assert held.learning_rate_at(300) == pytest.approx(1e-3)
+    assert held.learning_rate_at(400) == pytest.approx(5e-4)
+    with pytest.raises(ConfigError, match="learning_rate_hold"):
+        AgentConfig(learning_rate_hold=-1)
+    stored = AgentConfig().to_dict()
+    del stored["learning_rate_hold"]  # a session saved before the hold existed decayed from step 0
+    assert AgentConfig.from_dict(stored).learning_rate_hold == 0.0
     agent = DCoachAgent((32, 32, 3), 2, config, seed=0)
     teach(agent, steps=150)
     assert agent.optimizer.param_groups[0]["lr"] == pytest.approx(config.learning_rate_at(agent.step - 1), rel=0.02)
