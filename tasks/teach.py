@@ -17,6 +17,7 @@ from dcoach.agent import VARIANTS, AgentConfig, PretrainStats, check_variant_obs
 from dcoach.checkpoint import Policy, save_policy
 from dcoach.coach import CoachConfig
 from dcoach.learners import Agent, make_agent
+from dcoach.networks import NetworkConfig
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION
 from dcoach.errors import ConfigError, DCoachError, DeviceError, SessionError
@@ -84,6 +85,7 @@ def build_parser(task_name: str, env_config_cls: type, task_config_cls: type,
                              "(default: 10)")
     add_config_options(parser, SessionConfig, "session")
     add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
+    add_config_options(parser, NetworkConfig, "network (D-COACH's encoder)")
     add_config_options(parser, TeacherConfig, "simulated teacher")
     add_config_options(parser, CoachConfig, "COACH (--variant coach, with --obs state)")
     add_config_options(parser, env_config_cls, "environment",
@@ -156,7 +158,8 @@ class SessionSettings:
 def settings_from_args(args: argparse.Namespace, env_config_cls: type, task_config_cls: type) -> SessionSettings:
     session = config_from_args(SessionConfig, args)
     rng = np.random.default_rng(session.seed)
-    return SessionSettings(session=session, agent=config_from_args(AgentConfig, args),
+    agent = config_from_args(AgentConfig, args, network=config_from_args(NetworkConfig, args))
+    return SessionSettings(session=session, agent=agent,
                            teacher=config_from_args(TeacherConfig, args),
                            env=config_from_args(env_config_cls, args), task=config_from_args(task_config_cls, args),
                            agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)),
@@ -178,7 +181,8 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
             coach=config_from_dict(CoachConfig, saved.get("coach", {})))
     except (KeyError, TypeError, ConfigError) as error:
         raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
-    configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent, "TeacherConfig": settings.teacher,
+    configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent,
+               "NetworkConfig": settings.agent.network, "TeacherConfig": settings.teacher,
                "CoachConfig": settings.coach,
                env_config_cls.__name__: settings.env, task_config_cls.__name__: settings.task}
     for dest in sorted(given):

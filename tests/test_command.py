@@ -97,7 +97,9 @@ def test_pusher_command_reports_success_rates(tmp_path):
     assert summary["teacher_success_rate"] >= 0.9
     assert summary["teacher_mean_success_seconds"] > 0
     assert summary["agent_config"]["error_magnitude"] == 0.1  # the pusher's own default (its expert's steps are short)
-    load_policy(out / "policy.pt", task="pusher")
+    assert summary["agent_config"]["network"]["centred_input"] is False  # and its own input (0.85 against 0.79)
+    network, _ = load_policy(out / "policy.pt", task="pusher")
+    assert network.config.centred_input is False
 
 
 def test_help_shows_the_defaults_in_force_for_each_task():
@@ -109,6 +111,10 @@ def test_help_shows_the_defaults_in_force_for_each_task():
         return " ".join(text.split("--error-magnitude ERROR_MAGNITUDE")[2].split("--learning-rate ")[0].split())
     assert magnitude_help(helps["reacher"]).endswith("(default: 0.3)")
     assert magnitude_help(helps["pusher"]).endswith("(default: 0.1)")
+    def input_help(text: str) -> str:
+        return " ".join(text.split("--centred-input, --no-centred-input")[1].split("simulated teacher:")[0].split())
+    assert input_help(helps["reacher"]).endswith("(default: True)")
+    assert input_help(helps["pusher"]).endswith("(default: False)")
 
 
 def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path):

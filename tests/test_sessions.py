@@ -175,6 +175,8 @@ def test_unusable_session_folders_are_refused_and_left_unchanged(uninterrupted, 
     unchanged = folder_digest(uninterrupted)
     assert "already holds a teaching session" in refused(capsys, "--session", str(uninterrupted))
     assert "differs from the session's A" in refused(capsys, "--resume", str(uninterrupted), "--variant", "B")
+    assert "--centred-input False differs from the session's True" in refused(
+        capsys, "--resume", str(uninterrupted), "--no-centred-input")
     assert "holds no teaching session" in refused(capsys, "--resume", str(tmp_path / "nothing"))
     assert folder_digest(uninterrupted) == unchanged
 
