@@ -31,6 +31,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from importlib import import_module
@@ -309,7 +310,44 @@ def progress_bar(done: int, total: int, start: float) -> None:
           end="" if done < total else "\n", flush=True)
 
 
+class EvaluationStopped(Exception):
+    """SIGINT or SIGTERM stopped an evaluation; `signal_name` says which, `done` how many sessions
+    had finished."""
+
+    def __init__(self, signal_name: str, done: int):
+        super().__init__(f"stopped by {signal_name} after {done} sessions")
+        self.signal_name, self.done = signal_name, done
+
+
+class _Terminated(Exception):
+    """SIGTERM arrived in the main process."""
+
+
+@contextlib.contextmanager
+def sigterm_raises() -> Any:
+    """Within the block SIGTERM raises _Terminated in the main process, as Ctrl-C raises
+    KeyboardInterrupt, so that the workers are stopped on the way out."""
+    def handler(signum, frame):
+        raise _Terminated()
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def kill_workers() -> None:
+    """Kill the pool's worker processes. Pool.terminate alone would hang: the session in a worker
+    treats the SIGTERM it sends as "stop and save", and the worker then waits for another job."""
+    for child in multiprocessing.active_children():
+        child.kill()
+    for child in multiprocessing.active_children():
+        child.join()
+
+
 def evaluate_sessions(args: argparse.Namespace) -> dict:
+    """Run every session of every variant in a pool of workers; write curves.csv, summary.json
+    and curves.png. Ctrl-C or SIGTERM stops all sessions and raises EvaluationStopped."""
     out: Path = args.out
     jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
              args.demonstration_minutes, tuple(args.session_options))
@@ -317,10 +355,17 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     summaries = []
     progress_bar(0, len(jobs), start)
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        for summary in pool.imap_unordered(run_session_job, jobs):
-            summaries.append(summary)
-            progress_bar(len(summaries), len(jobs), start)
+    with sigterm_raises(), multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        try:
+            for summary in pool.imap_unordered(run_session_job, jobs):
+                if summary.get("stopped_by") in ("SIGINT", "SIGTERM"):  # sent to the workers alone
+                    raise KeyboardInterrupt if summary["stopped_by"] == "SIGINT" else _Terminated
+                summaries.append(summary)
+                progress_bar(len(summaries), len(jobs), start)
+        except (KeyboardInterrupt, _Terminated) as stop:
+            kill_workers()  # before the pool's own exit, which would wait for them
+            name = "SIGINT" if isinstance(stop, KeyboardInterrupt) else "SIGTERM"
+            raise EvaluationStopped(name, len(summaries)) from None
     summaries.sort(key=lambda s: (args.variants.index(s["variant"]), s["seed"]))
     curves = {(s["variant"], s["seed"]): per_second(Path(s["session_dir"]) / "costs.csv") for s in summaries}
     with open(out / "curves.csv", "w", newline="") as stream:
@@ -396,7 +441,13 @@ def main(argv: list[str] | None = None) -> None:
     except (ConfigError, CheckpointError) as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         raise SystemExit(2)
-    summary = evaluate_sessions(args)
+    try:
+        summary = evaluate_sessions(args)
+    except EvaluationStopped as stop:
+        print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} of "
+              f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "
+              f"files are in {args.out / SESSION_FOLDER}", file=sys.stderr)
+        raise SystemExit(130 if stop.signal_name == "SIGINT" else 143)
     print(json.dumps(summary, indent=2))
     print(f"wrote {args.out / 'curves.csv'}, {args.out / 'summary.json'}, {args.out / 'curves.png'}")
 

@@ -3,8 +3,10 @@
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -144,3 +146,46 @@ def test_a_session_that_exits_in_a_worker_fails_the_job_instead_of_hanging_the_p
     from tasks.evaluate import run_session_job
     with pytest.raises(RuntimeError, match="the A session of seed 3 exited with status 2"):
         run_session_job(("reacher", "A", 3, 0.01, tmp_path / "A-0", 2.0, ("--bogus",)))
+
+
+def live_children(pid: int) -> list[int]:
+    """The processes `pid` has started that are still running (zombies count as ended)."""
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(child) for child in path.read_text().split()] if path.exists() else []
+
+
+def running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads the process tree from /proc")
+@pytest.mark.parametrize("name, to_group, status", [("SIGTERM", False, 143), ("SIGINT", True, 130)])
+def test_a_signal_stops_the_evaluation_and_its_workers(tmp_path, name, to_group, status):
+    """SIGTERM to the script alone (a job scheduler), Ctrl-C to its process group (a terminal)."""
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-m", "tasks.evaluate", "--task", "reacher", "--variants", "A",
+                                "--sessions", "2", "--minutes", "10", "--workers", "2", "--out", str(tmp_path)],
+                               cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    workers: list[int] = []
+    deadline = time.monotonic() + 120
+    while len(workers) < 2 and time.monotonic() < deadline:  # the workers, and spawn's resource tracker
+        time.sleep(0.5)
+        workers = [child for child in live_children(process.pid)
+                   if "multiprocessing.spawn" in Path(f"/proc/{child}/cmdline").read_text()]
+    assert len(workers) == 2, "the pool's workers did not start"
+    time.sleep(8)  # into the sessions: a session's own SIGTERM handler is in force
+    number = signal.Signals[name]
+    os.killpg(process.pid, number) if to_group else process.send_signal(number)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == status, stderr
+    assert f"stopped ({name}) after 0 of 2 sessions" in stderr
+    deadline = time.monotonic() + 10
+    while any(running(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(running(pid) for pid in workers), "a worker outlived the evaluation"
+    assert not (tmp_path / "summary.json").exists()
