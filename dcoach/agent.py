@@ -74,8 +74,11 @@ class AgentConfig:
     """K: the most (image, label) pairs the buffer keeps (paper: 1000)."""
     buffer_min_size: int = 20
     """k: batch updates start once the buffer holds this many pairs (paper: 20)."""
-    replay_interval: int = 10
-    """b: a batch update every this many steps, corrected or not (paper: 10)."""
+    replay_interval: int = 5
+    """b: a batch update every this many steps, corrected or not (paper: 10). On the reacher (A,
+    7 x 15 min, two sets of 7 seeds) 5 reached 95% of the improvement in 4.5 and 4.6 teacher
+    minutes against 5.2 and 5.0 at 10, final cost 1.38x and 1.36x the teacher's against 1.32x and
+    1.50x; it adds one batch update in ten steps to the ~1.2 a step that corrections take."""
     batch_size: int = 8
     """N: pairs sampled per batch update (paper: 8)."""
     ae_threshold: float = 0.005
