@@ -98,6 +98,7 @@ def test_pusher_command_reports_success_rates(tmp_path):
     assert summary["teacher_mean_success_seconds"] > 0
     assert summary["agent_config"]["error_magnitude"] == 0.1  # the pusher's own default (its expert's steps are short)
     assert summary["agent_config"]["network"]["centred_input"] is False  # and its own input (0.85 against 0.79)
+    assert summary["agent_config"]["replay_interval"] == 10  # and the paper's b (0.85 against 0.80 at 5)
     network, _ = load_policy(out / "policy.pt", task="pusher")
     assert network.config.centred_input is False
 
