@@ -34,6 +34,7 @@ import os
 import signal
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -319,26 +320,31 @@ class EvaluationStopped(Exception):
         self.signal_name, self.done = signal_name, done
 
 
-class _Terminated(Exception):
-    """SIGTERM arrived in the main process."""
+class _Signalled(Exception):
+    """SIGINT or SIGTERM arrived in the main process while sessions ran."""
+
+    def __init__(self, signal_name: str):
+        super().__init__(signal_name)
+        self.signal_name = signal_name
 
 
 @contextlib.contextmanager
-def sigterm_raises() -> Any:
-    """Within the block SIGTERM raises _Terminated in the main process, as Ctrl-C raises
-    KeyboardInterrupt, so that the workers are stopped on the way out."""
+def signals_raise() -> Any:
+    """Within the block SIGINT and SIGTERM raise _Signalled in the main process."""
     def handler(signum, frame):
-        raise _Terminated()
-    previous = signal.signal(signal.SIGTERM, handler)
+        raise _Signalled(signal.Signals(signum).name)
+    handled = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.signal(number, handler) for number in handled}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for number, old in previous.items():
+            signal.signal(number, old)
 
 
 def kill_workers() -> None:
-    """Kill the pool's worker processes. Pool.terminate alone would hang: the session in a worker
-    treats the SIGTERM it sends as "stop and save", and the worker then waits for another job."""
+    """Kill the worker processes. Asking them to stop would not do: the session in a worker treats
+    SIGTERM as "stop and save", and the worker then takes the next job."""
     for child in multiprocessing.active_children():
         child.kill()
     for child in multiprocessing.active_children():
@@ -347,7 +353,8 @@ def kill_workers() -> None:
 
 def evaluate_sessions(args: argparse.Namespace) -> dict:
     """Run every session of every variant in a pool of workers; write curves.csv, summary.json
-    and curves.png. Ctrl-C or SIGTERM stops all sessions and raises EvaluationStopped."""
+    and curves.png. Ctrl-C or SIGTERM stops all sessions and raises EvaluationStopped; a session
+    that fails stops the others too (its error is raised)."""
     out: Path = args.out
     jobs = [(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
              args.demonstration_minutes, tuple(args.session_options))
@@ -355,17 +362,24 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     summaries = []
     progress_bar(0, len(jobs), start)
-    with sigterm_raises(), multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        try:
-            for summary in pool.imap_unordered(run_session_job, jobs):
+    # concurrent.futures, not multiprocessing.Pool: a Pool whose worker was killed while it waited
+    # for a job can hang for ever on shutdown (the queue's lock dies with it).
+    executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        with signals_raise():
+            for future in as_completed([executor.submit(run_session_job, job) for job in jobs]):
+                summary = future.result()
                 if summary.get("stopped_by") in ("SIGINT", "SIGTERM"):  # sent to the workers alone
-                    raise KeyboardInterrupt if summary["stopped_by"] == "SIGINT" else _Terminated
+                    raise _Signalled(summary["stopped_by"])
                 summaries.append(summary)
                 progress_bar(len(summaries), len(jobs), start)
-        except (KeyboardInterrupt, _Terminated) as stop:
-            kill_workers()  # before the pool's own exit, which would wait for them
-            name = "SIGINT" if isinstance(stop, KeyboardInterrupt) else "SIGTERM"
-            raise EvaluationStopped(name, len(summaries)) from None
+    except BaseException as error:
+        kill_workers()
+        executor.shutdown(wait=True, cancel_futures=True)
+        if isinstance(error, _Signalled):
+            raise EvaluationStopped(error.signal_name, len(summaries)) from None
+        raise
+    executor.shutdown()
     summaries.sort(key=lambda s: (args.variants.index(s["variant"]), s["seed"]))
     curves = {(s["variant"], s["seed"]): per_second(Path(s["session_dir"]) / "costs.csv") for s in summaries}
     with open(out / "curves.csv", "w", newline="") as stream:

@@ -165,25 +165,25 @@ def running(pid: int) -> bool:
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads the process tree from /proc")
 @pytest.mark.parametrize("name, to_group, status", [("SIGTERM", False, 143), ("SIGINT", True, 130)])
 def test_a_signal_stops_the_evaluation_and_its_workers(tmp_path, name, to_group, status):
-    """SIGTERM to the script alone (a job scheduler), Ctrl-C to its process group (a terminal)."""
+    """SIGTERM to the script alone (a job scheduler), Ctrl-C to its process group (a terminal),
+    while one worker runs a session and the other, its job done, waits for another."""
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    process = subprocess.Popen([sys.executable, "-m", "tasks.evaluate", "--task", "reacher", "--variants", "A",
-                                "--sessions", "2", "--minutes", "10", "--workers", "2", "--out", str(tmp_path)],
+    process = subprocess.Popen([sys.executable, "-m", "tasks.evaluate", "--task", "reacher", "--variants", "home", "A",
+                                "--sessions", "1", "--minutes", "6", "--workers", "2", "--out", str(tmp_path)],
                                cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
-    workers: list[int] = []
     deadline = time.monotonic() + 120
-    while len(workers) < 2 and time.monotonic() < deadline:  # the workers, and spawn's resource tracker
-        time.sleep(0.5)
-        workers = [child for child in live_children(process.pid)
-                   if "multiprocessing.spawn" in Path(f"/proc/{child}/cmdline").read_text()]
+    while not (tmp_path / "sessions" / "home-0" / "summary.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    workers = [child for child in live_children(process.pid)  # not spawn's resource tracker
+               if "multiprocessing.spawn" in Path(f"/proc/{child}/cmdline").read_text()]
     assert len(workers) == 2, "the pool's workers did not start"
-    time.sleep(8)  # into the sessions: a session's own SIGTERM handler is in force
+    time.sleep(1)  # the home job's result is in; A's session, with its own signal handlers, runs
     number = signal.Signals[name]
     os.killpg(process.pid, number) if to_group else process.send_signal(number)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == status, stderr
-    assert f"stopped ({name}) after 0 of 2 sessions" in stderr
+    assert f"stopped ({name}) after 1 of 2 sessions" in stderr
     deadline = time.monotonic() + 10
     while any(running(pid) for pid in workers) and time.monotonic() < deadline:
         time.sleep(0.2)
