@@ -31,7 +31,6 @@ import json
 import math
 import multiprocessing
 import os
-import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -43,6 +42,7 @@ import numpy as np
 
 from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
+from dcoach.session.loop import on_stop_signals
 
 TASK_NAMES = ("reacher", "pusher")
 BASELINES = ("ddpg", "teacher", "home")
@@ -328,18 +328,8 @@ class _Signalled(Exception):
         self.signal_name = signal_name
 
 
-@contextlib.contextmanager
-def signals_raise() -> Any:
-    """Within the block SIGINT and SIGTERM raise _Signalled in the main process."""
-    def handler(signum, frame):
-        raise _Signalled(signal.Signals(signum).name)
-    handled = (signal.SIGINT, signal.SIGTERM)
-    previous = {number: signal.signal(number, handler) for number in handled}
-    try:
-        yield
-    finally:
-        for number, old in previous.items():
-            signal.signal(number, old)
+def _raise_signalled(signal_name: str) -> None:
+    raise _Signalled(signal_name)
 
 
 def kill_workers() -> None:
@@ -366,7 +356,7 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     # for a job can hang for ever on shutdown (the queue's lock dies with it).
     executor = ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn"))
     try:
-        with signals_raise():
+        with on_stop_signals(_raise_signalled):
             for future in as_completed([executor.submit(run_session_job, job) for job in jobs]):
                 summary = future.result()
                 if summary.get("stopped_by") in ("SIGINT", "SIGTERM"):  # sent to the workers alone

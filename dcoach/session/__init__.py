@@ -3,8 +3,8 @@
 from dcoach.session.cli_config import add_config_options, config_from_args
 from dcoach.session.config import SessionConfig
 from dcoach.session.controls import Command, Controls, LoopStatus
-from dcoach.session.loop import (SessionResult, StepEvent, StepObserver, Teacher, TeachingSession, run_session,
-                                 stop_on_signals)
+from dcoach.session.loop import (SessionResult, StepEvent, StepObserver, Teacher, TeachingSession, on_stop_signals,
+                                 run_session, stop_on_signals)
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, SUMMARY_FILE, write_costs, write_summary
 from dcoach.session.record import SessionRecord, episode_seed
 from dcoach.session.replays import held_out_performance, replay_cost, replay_episodes, run_fixed_policy
@@ -12,6 +12,6 @@ from dcoach.session.store import CorrectionLog, SessionStore
 
 __all__ = ["add_config_options", "config_from_args", "SessionConfig", "Command", "Controls", "LoopStatus",
            "SessionResult", "StepEvent", "StepObserver", "Teacher", "TeachingSession", "run_session",
-           "stop_on_signals", "COSTS_FILE", "POLICY_FILE", "SUMMARY_FILE", "write_costs", "write_summary",
+           "on_stop_signals", "stop_on_signals", "COSTS_FILE", "POLICY_FILE", "SUMMARY_FILE", "write_costs", "write_summary",
            "SessionRecord", "episode_seed", "held_out_performance", "replay_cost", "replay_episodes", "run_fixed_policy",
            "CorrectionLog", "SessionStore"]

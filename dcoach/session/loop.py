@@ -263,6 +263,24 @@ class TeachingSession:
         self.demonstration = list(np.asarray(state.get("demonstration", ())))
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""Ctrl-C, and what a job scheduler or `kill` sends: both stop a session with its state kept."""
+
+
+@contextlib.contextmanager
+def on_stop_signals(react: Callable[[str], None]) -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM call react('SIGINT' or 'SIGTERM') instead of their
+    usual handlers (which are restored after it); on the main thread only."""
+    previous = {number: signal.getsignal(number) for number in STOP_SIGNALS}
+    for number in STOP_SIGNALS:
+        signal.signal(number, lambda signum, frame: react(signal.Signals(signum).name))
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 @contextlib.contextmanager
 def stop_on_signals() -> Iterator[dict[str, str]]:
     """Within the block, Ctrl-C (SIGINT) and SIGTERM set the yielded dict's 'signal' entry instead
@@ -272,15 +290,8 @@ def stop_on_signals() -> Iterator[dict[str, str]]:
     if threading.current_thread() is not threading.main_thread():
         yield caught
         return
-    handled = (signal.SIGINT, signal.SIGTERM)
-    previous = {number: signal.getsignal(number) for number in handled}
-    for number in handled:
-        signal.signal(number, lambda signum, frame: caught.setdefault("signal", signal.Signals(signum).name))
-    try:
+    with on_stop_signals(lambda name: caught.setdefault("signal", name)):
         yield caught
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
 
 
 def _status(session: TeachingSession, total_seconds: float, paused: bool, message: str) -> LoopStatus:
