@@ -2,6 +2,7 @@
 the camera stream, colour detection, the real backend's env, calibration and the commands."""
 
 import dataclasses
+import ipaddress
 import json
 import os
 import signal
@@ -21,6 +22,7 @@ from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
+from sockets import listening_addresses
 from tasks import reacher
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -150,6 +152,9 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
                        emulator.port_path, torque=False)
     shown = [(-1.5, 1.2), (-1.0, 1.3), (-2.0, 2.2)]
     home = emulator.scene.home_q
+    # A person moves a joint with the others where nothing touches the table: folded as at home,
+    # the shoulder's forward range would push the tip through it, and the table pushes back.
+    clear = [home, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0])]
     steps = iter(range(4))
 
     def wait(prompt):
@@ -157,7 +162,7 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
         step = next(steps)
         poses = []
         for fraction in np.linspace(0, 1, 6) if step < 3 else []:
-            q = home.copy()
+            q = clear[step].copy()
             q[step] = shown[step][0] + fraction * (shown[step][1] - shown[step][0])
             poses.append(q)
         poses = iter(poses + [home])
@@ -190,6 +195,8 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         banner = emulate.stdout.readline()
         port, camera = banner.split("servos on ")[1].split(", camera at ")
         camera = camera.strip()
+        listening = listening_addresses(emulate.pid)  # the camera stream, on loopback only
+        assert listening and all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
         out = tmp_path / "real"
         result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--port", port,
                                  "--camera", camera, "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
@@ -199,6 +206,9 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         summary = json.loads((out / "summary.json").read_text())
         assert summary["steps"] == 30 and summary["teacher_cost"] is None and summary["device"]["frames_read"] > 0
         assert summary["realtime_factor"] < 1.1  # the real world runs in real time, never faster
+        pacing = summary["pacing"]  # held to the period by the arm's own pacer, which says how it went
+        assert pacing["steps"] == 30 and pacing["period_ms"] == 100 and pacing["overruns"] == summary["overruns"]
+        assert "real time:" in result.stdout and "steps overran the 100 ms period" in result.stdout
         missing = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--teacher", "sim"],
                                  cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
         assert missing.returncode == 2 and "--backend real needs --camera" in missing.stderr
@@ -206,3 +216,19 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         emulate.send_signal(signal.SIGINT)
         emulate.wait(timeout=30)
     assert emulate.returncode == 0
+
+
+def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulator, capsys):
+    env = reacher.make_env(backend=lambda scene, height: RealBackend(scene, CALIBRATION, height, emulator.stream_url,
+                                                                     emulator.port_path))
+    assert env.unwrapped.paces_itself
+    env.reset(seed=0)
+    action = np.array([0.0, 0.0], dtype=np.float32)
+    env.step(action)
+    time.sleep(0.3)  # the control loop stalls for three periods
+    env.step(action)
+    report = env.unwrapped.pacer.report()
+    env.close()
+    assert report.steps == 2 and report.overruns >= 1 and report.behind_s >= 0.19
+    assert "falling behind real time" in capsys.readouterr().err
+
