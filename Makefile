@@ -1,17 +1,24 @@
-# Set-up and entry points. Every target creates the virtual environment when it is missing.
+# Set-up and entry points. Every target creates the virtual environment when it is missing, from
+# requirements.lock: the exact set of packages the suite last passed on.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LOCK := requirements.lock
+# torch goes first, alone and pinned, so that pip takes the CPU build that lies on these machines
+# (a torch requirement that pip resolves together with the others can pull a CUDA build of several GB).
+TORCH := torch==2.13.0
 
-.PHONY: reacher test benchmark clean
+.PHONY: install reacher test benchmark lock clean
 
-$(STAMP): pyproject.toml
+install: $(STAMP)
+
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	# torch first, alone and pinned, so that pip takes the CPU build on disk (no CUDA download).
-	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m pip install --quiet $(TORCH)
+	$(BIN)/python -m pip install --quiet -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	$(BIN)/python -m pip check
 	touch $(STAMP)
 
 reacher: $(STAMP)
@@ -24,5 +31,20 @@ benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.speed
 	$(BIN)/python -m benchmarks.reacher_learning
 
+# Refresh the lock: install the newest releases that pyproject.toml allows into a scratch
+# environment, run the suite on them, and only if it passes write them to $(LOCK).
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet $(TORCH)
+	.venv-lock/bin/python -m pip install --quiet --upgrade -e ".[dev]"
+	.venv-lock/bin/python -m pip check
+	.venv-lock/bin/python -m pytest -q
+	{ echo "# The packages the suite passed on: written by 'make lock' on $$(date -u +%Y-%m-%d), installed by 'make'."; \
+	  echo "# pyproject.toml keeps the ranges for installing the package into an environment of your own."; \
+	  .venv-lock/bin/python -m pip freeze --exclude-editable | sed 's/+cpu$$//'; } > $(LOCK)
+	rm -rf .venv-lock
+	@echo "$(LOCK) updated: review 'git diff $(LOCK)', then 'make clean test' installs it afresh"
+
 clean:
-	rm -rf $(VENV)
+	rm -rf $(VENV) .venv-lock
