@@ -39,6 +39,7 @@ def summarise(task_name: str, agent: Agent, session: SessionConfig, control_hz: 
         "step_ms_p99": float(np.percentile(step_ms, 99)) if len(step_ms) else None,
         "overruns": len(overrun_ms),
         "overrun_ms_max": max(overrun_ms, default=None),
+        "pacing": result.pacing,
         "ae_error": None if np.isnan(agent.ae_error) else agent.ae_error,
         "encoder_frozen": agent.encoder_frozen,
         "interrupted": result.interrupted,

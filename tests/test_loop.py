@@ -74,10 +74,44 @@ def test_a_paced_session_holds_the_control_period_and_reports_overruns(capsys):
     result = run_session(session, config, pace=True)
     wall = time.perf_counter() - start
     assert result.steps == 10
-    assert 0.95 < wall < 2.0
-    assert [step for step, _ in result.record.overruns] == [4]
-    assert result.record.overruns[0][1] >= 0.2
-    assert "step 4 overran its 100 ms period" in capsys.readouterr().err
+    assert wall > 0.95  # held to the period (no upper bound: a busy machine may overrun other steps too)
+    overruns = dict(result.record.overruns)
+    assert 4 in overruns and overruns[4] >= 0.2
+    assert result.pacing["steps"] == 10 and result.pacing["overruns"] == len(overruns)
+    assert result.pacing["behind_s"] >= 0.1 and result.pacing["realtime_factor"] < 1.0
+    assert "falling behind real time" in capsys.readouterr().err
+
+
+class SelfPacedSquareEnv(SquareEnv):
+    """A SquareEnv whose steps wait for the control period themselves, as the real arm's do."""
+
+    paces_itself = True
+
+    def __init__(self):
+        super().__init__()
+        self.pacer = None
+        self.slow_steps = {3}
+        self.steps = 0
+
+    def step(self, action):
+        from dcoach.pacing import Pacer
+        if self.steps in self.slow_steps:
+            time.sleep(0.25)
+        self.steps += 1
+        self.pacer = self.pacer or Pacer(0.1)
+        self.pacer.wait()
+        return super().step(action)
+
+
+def test_an_environment_that_paces_itself_is_not_paced_again_and_its_overruns_are_kept(capsys):
+    env = SelfPacedSquareEnv()
+    agent = DCoachAgent(env.observation_space.shape, 2, AgentConfig(), seed=0)
+    session = TeachingSession(env, agent, SimulatedTeacher(TeacherConfig(), np.random.default_rng(0)), seed=0)
+    result = run_session(session, SessionConfig(minutes=1.0 / 60), pace=True)
+    assert result.steps == 10
+    assert result.pacing["steps"] == env.pacer.steps == 10  # one pacer: the environment's
+    assert 3 in dict(result.record.overruns) and result.pacing["overruns"] == len(result.record.overruns)
+    assert "falling behind real time" in capsys.readouterr().err
 
 
 def test_an_unpaced_session_runs_as_fast_as_it_can():

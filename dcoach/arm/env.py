@@ -25,6 +25,7 @@ from dcoach.arm.model import ARM_PREFIX, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmS
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError, DeviceError
+from dcoach.pacing import Pacer
 
 
 OBSERVATIONS = ("image", "state")
@@ -221,6 +222,16 @@ class ArmEnv(gym.Env):
         }
         info.update(self.task.info(self.sim))
         return info
+
+    @property
+    def paces_itself(self) -> bool:
+        """Whether a step takes the control period of real time (the real arm; see dcoach.pacing.SelfPaced)."""
+        return self.sim.paces_itself
+
+    @property
+    def pacer(self) -> Pacer | None:
+        """The real arm's pacer (None in simulation, and before the first step)."""
+        return self.sim.pacer
 
     @property
     def replayable(self) -> bool:

@@ -21,6 +21,7 @@ from dcoach.arm.frames import FrameSource
 from dcoach.arm.image import resize_area
 from dcoach.arm.model import ARM_PREFIX, CAMERA_NAME, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmScene
 from dcoach.arm.vision import find_colour
+from dcoach.pacing import Pacer
 
 
 def visible_top(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> float:
@@ -60,7 +61,8 @@ class RealBackend:
         self._frame = frame
         self._ee_px = self.camera.project(self.data.site(ARM_PREFIX + EE_SITE).xpos)
         self._object_px = np.array([0.5 * frame.shape[1], 0.5 * frame.shape[0]])
-        self._deadline: float | None = None
+        self.pacer: Pacer | None = None
+        """Holds the steps to the control period (made at the first step, with its duration)."""
         self.io_seconds: list[float] = []
         """Per control step: wall time of the sync write, the sync read and the frame grab [s]."""
         self.missed = {"marker": 0, "object": 0}
@@ -71,7 +73,8 @@ class RealBackend:
     def reset(self, q: np.ndarray) -> None:
         """Bring the arm to q (3,) [rad] (the world itself is not reset: the object is where it is)."""
         self._q = self.arm.wait_until_reached(q, timeout=self.calibration.settle_seconds)
-        self._deadline = None
+        if self.pacer is not None:
+            self.pacer.restart()  # the time the arm took to get home is no lateness
         self.sense()
 
     def joint_positions(self) -> np.ndarray:
@@ -85,12 +88,9 @@ class RealBackend:
     def advance(self, duration: float) -> None:
         """Let `duration` [s] pass since the last step (the world moves by itself), then read the
         joints and take the newest frame."""
-        now = time.monotonic()
-        self._deadline = now + duration if self._deadline is None or self._deadline < now - duration \
-            else self._deadline + duration
-        delay = self._deadline - time.monotonic()
-        if delay > 0:
-            time.sleep(delay)
+        if self.pacer is None or self.pacer.period != duration:
+            self.pacer = Pacer(duration)
+        self.pacer.wait()
         start = time.perf_counter()
         self.sense()
         self.io_seconds.append(self._write_seconds + time.perf_counter() - start)
@@ -144,6 +144,10 @@ class RealBackend:
                 "object_missed": self.missed["object"], "io_ms_p50": float(np.percentile(io_ms, 50)),
                 "io_ms_p99": float(np.percentile(io_ms, 99)), "frames_read": self.camera_frames.frames_read,
                 "camera_reconnects": self.camera_frames.reconnects}
+
+    @property
+    def paces_itself(self) -> bool:
+        return True
 
     def close(self) -> None:
         try:

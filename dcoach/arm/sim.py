@@ -25,6 +25,9 @@ class SimBackend:
 
     simulated = True
     """The world is simulated: tasks place and move its objects, and episodes can be replayed."""
+    paces_itself = False
+    """Simulated time passes as fast as the machine computes it."""
+    pacer = None
 
     def __init__(self, scene: ArmScene):
         self.scene = scene

@@ -21,6 +21,7 @@ import numpy as np
 
 from dcoach.agent import PretrainStats
 from dcoach.learners import Agent
+from dcoach.pacing import Pacer, SelfPaced
 from dcoach.session.config import SessionConfig
 from dcoach.session.controls import Command, Controls, LoopStatus
 from dcoach.session.record import SessionRecord, episode_seed
@@ -76,6 +77,8 @@ class SessionResult:
     """Whether the session stopped before its time was up (the record holds what was done)."""
     stopped_by: str | None = None
     """What stopped it early: 'SIGINT', 'SIGTERM' or 'teacher' (the quit key); None if it ran out."""
+    pacing: dict | None = None
+    """How a real-time session kept its period in this run (`PacingReport.to_dict()`); None unpaced."""
 
     @property
     def steps(self) -> int:
@@ -307,8 +310,10 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                 save: Callable[[TeachingSession, bool], None] | None = None) -> SessionResult:
     """Run `session` until it holds config.minutes of teacher time (a resumed session runs the rest).
 
-    pace: hold every step to the control period in wall time (a human teaches); each step that
-    overran it is reported on stderr and kept in the record. controls: the teacher's commands
+    pace: hold every step to the control period in wall time (a human teaches). An environment
+    that paces itself (the real arm, `SelfPaced`) is not paced again. Either way each step that
+    overran its period is kept in the record, the pacer warns on stderr while the loop falls
+    behind, and the result's `pacing` says how far behind it ran. controls: the teacher's commands
     (pause, reset, learning off, save, quit). save(session, final) is called every
     config.save_seconds of wall time (final False: it may write in the background) and, with
     final True, at every exit: the end, the quit key, Ctrl-C or SIGTERM (which end the
@@ -320,8 +325,13 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
     start = time.perf_counter()
     wall_before = session.wall_seconds
     last_save = start
-    next_tick = start
     paused, message, stopped_by = False, "", None
+    world = session.env.unwrapped
+    self_paced = isinstance(world, SelfPaced) and world.paces_itself
+    own_pacer = Pacer(period) if pace and not self_paced else None
+
+    def pacer() -> Pacer | None:
+        return world.pacer if self_paced else own_pacer
 
     def save_now(final: bool = False) -> None:
         session.wall_seconds = wall_before + time.perf_counter() - start
@@ -352,9 +362,11 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                     break
                 if paused:
                     time.sleep(period)
-                    next_tick = time.perf_counter()
+                    if pacer() is not None:
+                        pacer().restart()  # a pause is not lateness
                     continue
                 step_start = time.perf_counter()
+                overruns_before = pacer().overruns if pacer() is not None else 0
                 event = session.step()
                 for observer in observers:
                     observer.on_step(event)
@@ -366,16 +378,10 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                 if save is not None and time.perf_counter() - last_save >= config.save_seconds:
                     save_now()
                     last_save = time.perf_counter()
-                if pace:
-                    next_tick += period
-                    delay = next_tick - time.perf_counter()
-                    if delay > 0:
-                        time.sleep(delay)
-                    else:
-                        session.record.overruns.append((event.step, step_seconds))
-                        print(f"\nstep {event.step} overran its {1e3 * period:.0f} ms period: "
-                              f"{1e3 * (period - delay):.0f} ms", file=sys.stderr)
-                        next_tick = time.perf_counter()
+                if own_pacer is not None:
+                    own_pacer.wait()
+                if pacer() is not None and pacer().overruns > overruns_before:
+                    session.record.overruns.append((event.step, step_seconds))
             completed = True
         finally:
             if completed:
@@ -386,4 +392,5 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                 except Exception as error:
                     print(f"could not save the session: {error}", file=sys.stderr)
     return SessionResult(record=session.record, wall_seconds=session.wall_seconds,
-                         interrupted=stopped_by is not None, stopped_by=stopped_by)
+                         interrupted=stopped_by is not None, stopped_by=stopped_by,
+                         pacing=pacer().report().to_dict() if pacer() is not None else None)
