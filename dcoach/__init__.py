@@ -4,6 +4,10 @@ The learner layer: it knows nothing of simulators, IK, viewers or devices. It se
 observation (H, W, C) uint8 (or a low-dimensional state (D,) float32), an action in [-1, 1]^A, and a correction h in {-1, 0, 1}^A.
 """
 
+from dcoach.runtime import set_environment_defaults
+
+set_environment_defaults()  # before the imports below load torch (and, through them, nothing of MuJoCo)
+
 from dcoach.agent import (DCOACH_VARIANTS, STATE_VARIANTS, VARIANTS, AgentConfig, DCoachAgent, LearnStats,
                           PretrainStats, check_variant_observation)
 from dcoach.coach import CoachAgent, CoachConfig, RBFPolicy

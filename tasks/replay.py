@@ -13,6 +13,7 @@ policy on held-out episodes.
 from __future__ import annotations
 
 import argparse
+import os
 import dataclasses
 import json
 import sys
@@ -103,12 +104,13 @@ def main(argv: list[str] | None = None) -> None:
                         "(default: DIR/replay-VARIANT)")
     parser.add_argument("--episodes", type=int, default=5, help="held-out episodes to score the policies on "
                         "(default: 5)")
-    parser.add_argument("--torch-threads", type=int, default=0, help="PyTorch threads (0: one per core)")
+    parser.add_argument("--torch-threads", type=int, default=1, help="PyTorch threads, 0: one per core (default: 1)")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    if args.torch_threads:
-        torch.set_num_threads(args.torch_threads)
+    if args.torch_threads < 0:
+        parser.error(f"--torch-threads must be >= 0 (0: one per core), got {args.torch_threads}")
+    torch.set_num_threads(args.torch_threads or os.cpu_count() or 1)
     try:
         result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes)
     except DCoachError as error:

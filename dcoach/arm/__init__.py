@@ -1,13 +1,6 @@
 """The arm: its MJCF model, the overhead camera, mink IK, the simulation backend and the gymnasium env."""
 
-import os
-
-# Offscreen rendering without a display (EGL on Mesa); must be set before mujoco is imported.
-os.environ.setdefault("MUJOCO_GL", "egl")
-# Mesa's software rasteriser renders on the calling thread: its worker threads would compete with
-# PyTorch's for the cores between frames (measured: a 64x64 reconstruction right after a
-# 640x480 render took 3.0 ms with them, 0.8 ms without; small renders are faster too).
-os.environ.setdefault("LP_NUM_THREADS", "0")
+import dcoach  # noqa: F401  (sets MUJOCO_GL and the other process defaults before mujoco is imported)
 
 from dcoach.arm.camera import PinholeCamera
 from dcoach.arm.cost import image_distance_cost

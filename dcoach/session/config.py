@@ -23,8 +23,9 @@ class SessionConfig:
     """The final cost is the mean cost over this last stretch of simulated time [s]."""
     success_seconds: float = 180.0
     """Tasks with a success: the success rate is over the episodes that ended in this last stretch [s]."""
-    torch_threads: int = 0
-    """CPU threads for PyTorch; 0: one per core (sessions run side by side should take 1 each)."""
+    torch_threads: int = 1
+    """CPU threads for PyTorch (0: one per core). One is as fast on a quiet machine and keeps its
+    speed beside other busy processes (docs/results.md, "Sessions under load")."""
     save_seconds: float = 30.0
     """With --session: wall seconds between saves of the session (it is saved at every exit too)."""
     quiet: bool = False
