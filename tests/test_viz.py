@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sockets import listening_addresses
+
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = 120  # 0.2 simulated minutes at 10 Hz
 
@@ -105,3 +107,38 @@ def test_body_poses_follow_the_arm(recorded):
     assert len(translations) == STEPS
     assert all(0.05 < t[0][2] < 0.3 for t in translations)
     assert all(abs(np.linalg.norm(q[0]) - 1) < 1e-6 for q in quaternions)
+
+
+def test_a_served_session_listens_on_loopback_only_and_its_viewer_answers():
+    import ipaddress
+    import signal
+    import urllib.request
+    session = subprocess.Popen([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--minutes", "0.1",
+                                "--quiet", "--torch-threads", "1", "--rerun", "serve"], cwd=ROOT, text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)))
+    try:
+        lines = []
+        for line in session.stdout:  # the session runs, then keeps serving until Ctrl-C
+            lines.append(line)
+            if "still serving the recording" in line:
+                break
+        url = next(line.split("web viewer at ")[1].split()[0] for line in lines if "web viewer at" in line)
+        assert url.startswith("http://127.0.0.1:") and "renderer=webgl" in url
+        listening = listening_addresses(session.pid)
+        assert len(listening) >= 2, listening  # the gRPC proxy and the web viewer
+        assert all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
+        with urllib.request.urlopen(url, timeout=30) as page:
+            assert page.status == 200 and b"<html" in page.read(4096).lower()
+    finally:
+        session.send_signal(signal.SIGINT)
+        session.wait(timeout=60)
+    assert session.returncode == 0, session.stderr.read()
+
+
+def test_a_bind_address_that_is_not_an_ip_is_refused():
+    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--rerun", "serve",
+                             "--rerun-bind", "everywhere"], cwd=ROOT, capture_output=True, text=True,
+                            env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
+    assert result.returncode == 2 and "--rerun-bind must be an IP address" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 2  # one usage line and the error

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from dcoach.viz.target import RERUN_TARGETS, RerunTarget, parse_rerun_target
+from dcoach.viz.target import LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
 
 if TYPE_CHECKING:
     from dcoach.session.keys import FrontEnd, KeyMap
@@ -49,5 +49,5 @@ def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     return TerminalFrontEnd(key_map)
 
 
-__all__ = ["RERUN_TARGETS", "RerunTarget", "parse_rerun_target", "open_recorder", "KEYBOARD_MODES",
+__all__ = ["LOOPBACK", "RERUN_TARGETS", "RerunTarget", "parse_rerun_target", "open_recorder", "KEYBOARD_MODES",
            "open_front_end"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import ipaddress
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ import rerun.blueprint as rrb
 from dcoach.arm.env import ArmEnv
 from dcoach.session.loop import StepEvent
 from dcoach.viz.scene3d import SceneGeometry
+from dcoach.viz.server import ViewerServer
 from dcoach.viz.target import RerunTarget
 
 
@@ -39,8 +41,16 @@ def jpeg(image: np.ndarray, quality: int) -> rr.EncodedImage:
     return rr.EncodedImage(contents=stream.getvalue(), media_type="image/jpeg")
 
 
+X_COLOUR, Y_COLOUR = [31, 119, 180], [255, 127, 14]
+"""The action's x and y series (and their labels and corrections) in every panel."""
+CORRECTION_RATE_SECONDS = 1.0
+"""feedback/rate counts the corrections over this much simulated time [s]."""
+
+
 def default_blueprint() -> rrb.Blueprint:
-    """Camera, policy input and reconstruction on the left; 3D scene and time series on the right."""
+    """Camera, policy input and reconstruction on the left; a tall 3D scene and one plot per
+    quantity on the right, so that each reads at a glance."""
+    legend = rrb.PlotLegend(corner=rrb.components.Corner2D.LeftTop, visible=True)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -54,11 +64,16 @@ def default_blueprint() -> rrb.Blueprint:
                                   eye_controls=rrb.EyeControls3D(position=(0.0, -0.45, 0.40),
                                                                  look_target=(0.0, 0.05, 0.05),
                                                                  eye_up=(0.0, 0.0, 1.0))),
-                rrb.TimeSeriesView(contents=["metrics/cost", "metrics/ae_error"], name="cost and AE error"),
-                rrb.TimeSeriesView(contents=["metrics/corrections", "metrics/encoder_frozen"],
-                                   name="corrections and freezing"),
-                rrb.TimeSeriesView(contents=["action/**", "feedback/h"], name="actions and corrections"),
-                rrb.TextLogView(origin="feedback/events", name="corrections")),
+                rrb.TimeSeriesView(contents=["metrics/cost", "metrics/ae_error"], name="cost and AE error",
+                                   plot_legend=legend),
+                rrb.TimeSeriesView(contents=["action/**"], name="actions (lines) and labels (dots)",
+                                   plot_legend=legend, axis_y=rrb.ScalarAxis(range=(-1.1, 1.1))),
+                rrb.TimeSeriesView(contents=["feedback/h", "feedback/rate"],
+                                   name="corrections: h (dots) and per second", plot_legend=legend),
+                rrb.TimeSeriesView(contents=["metrics/encoder_frozen"], name="encoder frozen (1) or training (0)",
+                                   plot_legend=rrb.PlotLegend(visible=False), axis_y=rrb.ScalarAxis(range=(-0.1, 1.1))),
+                rrb.TextLogView(origin="feedback/events", name="corrections"),
+                row_shares=[4, 1.5, 1.5, 1.5, 0.8, 1]),
             column_shares=[1, 1]),
         collapse_panels=True)
 
@@ -118,6 +133,7 @@ class SessionRecorder:
         self.env = env
         self.target = target
         self.recording = rr.RecordingStream(application_id)
+        self.server: ViewerServer | None = None
         blueprint = default_blueprint()
         if target.kind == "save":
             target.path.parent.mkdir(parents=True, exist_ok=True)
@@ -125,13 +141,17 @@ class SessionRecorder:
         elif target.kind == "spawn":
             self.recording.spawn(default_blueprint=blueprint)
         else:
-            url = self.recording.serve_grpc(default_blueprint=blueprint)
-            rr.serve_web_viewer(connect_to=url, open_browser=False)
-            print(f"rerun: open the web viewer at http://localhost:9090/?url={url}", flush=True)
+            self.server = ViewerServer(target.bind)
+            self.recording.connect_grpc(self.server.grpc_url, default_blueprint=blueprint)
+            print(f"rerun: open the web viewer at {self.server.viewer_url}"
+                  + ("" if ipaddress.ip_address(target.bind).is_loopback else
+                     f" (listening on {target.bind}: anyone who reaches this machine can watch)"), flush=True)
         self.scene = SceneGeometry.from_model(env.sim.model)
         self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
         self.ee_path: deque[np.ndarray] = deque([env.sim.ee_position()], maxlen=config.path_length)
         self.series = SeriesBuffer(self.recording)
+        self.corrected_at: deque[bool] = deque(maxlen=max(1, round(CORRECTION_RATE_SECONDS * env.config.control_hz)))
+        """Whether each of the last CORRECTION_RATE_SECONDS' steps was corrected."""
         self._log_static()
 
     def _log(self, path: str, archetype, static: bool = False) -> None:
@@ -140,8 +160,17 @@ class SessionRecorder:
     def _log_static(self) -> None:
         self.scene.log_static(self.recording, "world/scene")
         self._log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        self._log("action", rr.SeriesLines(names=["x", "y"]), static=True)
-        self._log("feedback/h", rr.SeriesLines(names=["h_x", "h_y"]), static=True)
+        self._log("action/x", rr.SeriesLines(names=["x"], colors=[X_COLOUR]), static=True)
+        self._log("action/y", rr.SeriesLines(names=["y"], colors=[Y_COLOUR]), static=True)
+        self._log("action/label_x", rr.SeriesPoints(names=["label x"], colors=[X_COLOUR], marker_sizes=[2.0]),
+                  static=True)
+        self._log("action/label_y", rr.SeriesPoints(names=["label y"], colors=[Y_COLOUR], marker_sizes=[2.0]),
+                  static=True)
+        self._log("feedback/h", rr.SeriesPoints(names=["h x", "h y"], colors=[X_COLOUR, Y_COLOUR],
+                                                marker_sizes=[2.0, 2.0]), static=True)
+        self._log("feedback/rate", rr.SeriesLines(names=["corrections per second"], colors=[[44, 160, 44]]),
+                  static=True)
+        self._log("metrics/encoder_frozen", rr.SeriesLines(names=["frozen"], colors=[[148, 103, 189]]), static=True)
         self._log("world/target", rr.Points3D.from_fields(radii=0.006, colors=[[255, 200, 0]]), static=True)
 
     def on_step(self, event: StepEvent) -> None:
@@ -170,8 +199,10 @@ class SessionRecorder:
 
         add("scalars", "action/x", step, time, float(event.action[0]))
         add("scalars", "action/y", step, time, float(event.action[1]))
-        add("scalars", "feedback/h", step, time, event.h.astype(np.float64))
+        self.corrected_at.append(event.label is not None)
+        add("scalars", "feedback/rate", step, time, sum(self.corrected_at) / CORRECTION_RATE_SECONDS)
         if event.label is not None:
+            add("scalars", "feedback/h", step, time, event.h.astype(np.float64))
             add("scalars", "action/label_x", step, time, float(event.label[0]))
             add("scalars", "action/label_y", step, time, float(event.label[1]))
             add("text", "feedback/events", step, time,
@@ -198,3 +229,5 @@ class SessionRecorder:
             except KeyboardInterrupt:
                 pass
         self.recording.disconnect()
+        if self.server is not None:
+            self.server.close()

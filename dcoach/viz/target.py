@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import ipaddress
 from dataclasses import dataclass
 from pathlib import Path
 
 from dcoach.errors import ConfigError
 
 RERUN_TARGETS = ("save:PATH.rrd", "spawn", "serve")
+LOOPBACK = "127.0.0.1"
+"""Where a served viewer listens unless the user asks for another address."""
 
 
 @dataclass(frozen=True)
@@ -18,12 +21,20 @@ class RerunTarget:
     """'save', 'spawn' or 'serve'."""
     path: Path | None = None
     """The .rrd file, for 'save'."""
+    bind: str = LOOPBACK
+    """For 'serve': the IP address the viewer's servers listen on."""
 
 
-def parse_rerun_target(text: str) -> RerunTarget:
-    """'save:PATH.rrd' | 'spawn' | 'serve' -> a RerunTarget; anything else raises ConfigError."""
+def parse_rerun_target(text: str, bind: str = LOOPBACK) -> RerunTarget:
+    """'save:PATH.rrd' | 'spawn' | 'serve' -> a RerunTarget; anything else, or a `bind` that is not
+    an IP address, raises ConfigError."""
+    try:
+        ipaddress.ip_address(bind)
+    except ValueError:
+        raise ConfigError(f"--rerun-bind must be an IP address such as {LOOPBACK} (this machine only) or 0.0.0.0 "
+                          f"(every network interface), got {bind!r}") from None
     if text in ("spawn", "serve"):
-        return RerunTarget(kind=text)
+        return RerunTarget(kind=text, bind=bind)
     if text.startswith("save:") and len(text) > len("save:"):
         path = Path(text[len("save:"):])
         if path.suffix != ".rrd":
