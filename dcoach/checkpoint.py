@@ -33,11 +33,18 @@ Policy = DCoachNetwork | RBFPolicy
 
 def read_torch_file(path: Path, error: type[DCoachError], what: str) -> Any:
     """torch.load of a file of tensors and plain values (no pickled code); a file that cannot be
-    read so raises `error` with `what` and the reason."""
+    read so raises `error` with `what` and a short reason (PyTorch's own message would advise
+    loading it with weights_only=False, which is wrong for a file that is not ours)."""
     try:
         return torch.load(path, map_location="cpu", weights_only=True)
     except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as reason:
-        raise error(f"{what}: {reason}") from reason
+        if isinstance(reason, EOFError) or "failed finding central directory" in str(reason):
+            cause = "it is truncated or not a PyTorch file"
+        elif isinstance(reason, pickle.UnpicklingError):
+            cause = "it holds objects other than tensors and plain values"
+        else:
+            cause = "it is not a PyTorch file this testbed wrote"
+        raise error(f"{what}: {cause}") from None
 
 
 def save_policy(path: str | os.PathLike, network: Policy, task: str,
@@ -73,7 +80,9 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"policy checkpoint {path} does not exist")
-    payload = read_torch_file(path, CheckpointError, f"policy checkpoint {path} is corrupt or not a checkpoint")
+    payload = read_torch_file(path, CheckpointError,
+                              f"policy checkpoint {path} is corrupt or not a checkpoint (a checkpoint is the "
+                              f"policy.pt that a teaching session writes with --out or --session, or save_policy)")
     if not isinstance(payload, dict) or payload.get("format") != POLICY_FORMAT:
         raise CheckpointError(f"{path} is not a D-COACH policy checkpoint")
     if payload.get("version") != POLICY_VERSION:

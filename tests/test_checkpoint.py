@@ -57,8 +57,16 @@ def test_missing_corrupt_and_foreign_checkpoints_are_refused(tmp_path):
     with pytest.raises(CheckpointError, match="does not exist"):
         load_policy(tmp_path / "none.pt")
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
-    with pytest.raises(CheckpointError, match="corrupt"):
+    with pytest.raises(CheckpointError, match="corrupt") as refused:
         load_policy(tmp_path / "junk.pt")
+    message = str(refused.value)
+    assert "junk.pt" in message and "policy.pt that a teaching session writes" in message
+    assert "weights_only" not in message and "issue" not in message  # not PyTorch's advice
+    saved = tmp_path / "cut.pt"
+    save_policy(saved, DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=0).network, "reacher")
+    saved.write_bytes(saved.read_bytes()[:1000])  # a copy cut short
+    with pytest.raises(CheckpointError, match="truncated or not a PyTorch file"):
+        load_policy(saved)
     agent = DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=0)
     save_policy(tmp_path / "policy.pt", agent.network, "pusher")
     with pytest.raises(CheckpointError, match="'pusher', not 'reacher'"):
