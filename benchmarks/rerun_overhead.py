@@ -2,7 +2,7 @@
 
     python -m benchmarks.rerun_overhead [--minutes 10] [--frame-every 5]
 
-Target (issue 4): with recording, at least 80% of the real-time factor without it; a 10-minute
+Target: with recording, at least 80% of the real-time factor without it; a 10-minute
 reacher recording under 200 MB.
 """
 

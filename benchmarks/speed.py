@@ -2,7 +2,7 @@
 
     python -m benchmarks.speed [--minutes 10] [--variant A]
 
-Targets (issue 2): an environment step (IK, physics, render) under 1.5 ms; a real-time factor of at
+Targets: an environment step (IK, physics, render) under 1.5 ms; a real-time factor of at
 least 20 for variant A at 10 Hz (30 is the aim).
 """
 

@@ -53,21 +53,18 @@ class AgentConfig:
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
-    """A: policy + AE costs with encoder freezing; B: both costs, never frozen; C: policy cost only;
-    basic: demonstration, autoencoder pre-trained on it, then the head alone; coach: the original
-    COACH (RBF features of the state, --obs state; its settings are the --coach-* options)."""
+    """The method: A, B or C (the paper's ablation), basic (basic D-COACH) or coach (the original
+    COACH, with --obs state). A: policy + AE costs with encoder freezing; B: both costs, never
+    frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
+    alone; coach: RBF features of the state (its settings are the --coach-* options)."""
     error_magnitude: float = 0.3
     """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
     learning_rate: float = 2.5e-3
-    """Adam learning rate at step 0 (the reference's 3e-3 did not learn here with [0, 1] pixels; see README)."""
+    """Adam learning rate at step 0 (why not the reference's 3e-3: docs/hyperparameters.md)."""
     learning_rate_hold: float = 1200.0
     """Steps at the initial learning rate before it starts halving (1200: 2 minutes at 10 Hz)."""
     learning_rate_half_life: float = 400.0
-    """Steps over which the learning rate halves once the hold is over (0: constant). The policy's
-    last improvements come as the rate falls (late corrections jitter it less), so the sooner it
-    falls after the hold the sooner learning settles: on the reacher (A, 7 x 15 min) 95% of the
-    improvement came after 5.2 teacher minutes, against 7.2 halving every 2000 steps from 1.5e-3
-    with no hold (README, session 4)."""
+    """Steps over which the learning rate halves once the hold is over (0: constant)."""
     learning_rate_floor: float = 5e-5
     """The learning rate never decays below this, so that a long session keeps learning."""
     buffer_capacity: int = 1000
@@ -75,10 +72,7 @@ class AgentConfig:
     buffer_min_size: int = 20
     """k: batch updates start once the buffer holds this many pairs (paper: 20)."""
     replay_interval: int = 5
-    """b: a batch update every this many steps, corrected or not (paper: 10). On the reacher (A,
-    7 x 15 min, two sets of 7 seeds) 5 reached 95% of the improvement in 4.5 and 4.6 teacher
-    minutes against 5.2 and 5.0 at 10, final cost 1.38x and 1.36x the teacher's against 1.32x and
-    1.50x; it adds one batch update in ten steps to the ~1.2 a step that corrections take."""
+    """b: a batch update every this many steps, corrected or not (paper: 10)."""
     batch_size: int = 8
     """N: pairs sampled per batch update (paper: 8)."""
     ae_threshold: float = 0.005
@@ -89,9 +83,7 @@ class AgentConfig:
     """Steps between freezing decisions (reference: 40)."""
     basic_learning_rate: float = 5e-4
     """basic: the head's Adam learning rate at step 0 of the interactive phase (same half-life and
-    floor as learning_rate). The pre-trained latent is larger than a fresh encoder's: on the
-    reacher (4 min, 1 of them demonstrating) the head diverged at 1.5e-3 and 3e-3 (cost 0.25
-    against home 0.15) and learnt at 5e-4 (0.056)."""
+    floor as learning_rate)."""
     demonstration_minutes: float = 2.0
     """basic: teacher time of the demonstration that opens the session [simulated min], part of
     --minutes (the teacher drives the arm; its images pre-train the autoencoder)."""

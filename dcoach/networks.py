@@ -31,14 +31,11 @@ class NetworkConfig:
     hidden_units: tuple[int, ...] = (300, 300)
     """Units of each tanh layer of the policy head."""
     negative_slope: float = 0.1
-    """Slope of the encoder's leaky rectifiers below 0 (0: plain ReLU). With plain ReLUs whole
-    channels died during teaching (variant C seed 2: all 4 latent channels, a constant action; A
-    seed 5: 1 of 4); over 7 seeds of A, 0.1 gave a median final cost of 0.0171 against 0.0200."""
+    """Slope of the encoder's leaky rectifiers below 0 (0: plain ReLU, whose channels can die while
+    teaching: docs/hyperparameters.md)."""
     centred_input: bool = True
     """The encoder sees an image's pixels as 2 p - 1 in [-1, 1] (True) or as p in [0, 1] (False, the
-    reference's); the decoder reconstructs p either way. Centred, the reacher (A, 7 seeds x 15 min)
-    reached 95% of its improvement in 7.2 teacher minutes against 8.5, final cost 0.0122 against
-    0.0125 (README, session 4)."""
+    reference's); the decoder reconstructs p either way."""
 
     LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False}
     """What a stored network made before a setting existed had instead of today's default."""

@@ -42,6 +42,7 @@ import numpy as np
 
 from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
+from dcoach.session.cli_config import CommandParser
 from dcoach.session.loop import on_stop_signals
 
 TASK_NAMES = ("reacher", "pusher")
@@ -256,11 +257,13 @@ def summarise_variants(summaries: list[dict], curves: dict[tuple[str, int], tupl
 
 
 def plot_curves(path: Path, task: str, curves: dict, summary: dict) -> None:
-    """The cost curves (left) and the teacher minutes to reach the COST_LEVELS (right)."""
+    """The cost curves (left: the median over sessions, as the summary's figures, with the central
+    60% as a band) and the teacher minutes to reach the COST_LEVELS (right; a level that the median
+    session never reached gets no bar but a mark saying so)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5), gridspec_kw={"width_ratios": [3, 2]})
+    figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
     for variant in summary["variants"]:
         series = [(seconds, costs) for (v, _), (seconds, costs) in sorted(curves.items()) if v == variant]
         # Sessions of a variant share their time axis (a demonstration of the same length).
@@ -270,38 +273,61 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict) -> None:
         stack = np.stack([trailing_mean(costs[np.isin(seconds, common)], SMOOTHING_SECONDS)
                           for seconds, costs in series])
         minutes = common / 60.0
-        axis.plot(minutes, stack.mean(axis=0), label=f"{variant} (mean of {len(series)})")
+        axis.plot(minutes, np.median(stack, axis=0), label=f"{variant} (median of {len(series)})")
         axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
     axis.axhline(summary["teacher_cost"]["median"], color="k", linestyle="--", label="teacher")
-    axis.axhline(summary["home_cost"]["median"], color="grey", linestyle=":", label="home")
-    axis.set_xlabel("teacher time [simulated min] (basic: after its demonstration)")
-    axis.set_ylabel("cost (image distance / diagonal)")
+    axis.axhline(summary["home_cost"]["median"], color="grey", linestyle=":", label="home pose")
+    axis.set_yscale("log")
+    after = " (basic: after its demonstration)" if "basic" in summary["variants"] else ""
+    axis.set_xlabel(f"teacher time [simulated min]{after}")
+    axis.set_ylabel("cost (image distance / diagonal), log scale")
     axis.set_title(f"{task}: cost while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60%)",
                    fontsize=10)
-    axis.legend()
+    # Below the plot, so that it covers no curve and no reference line.
+    axis.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8, frameon=False)
 
-    taught = [v for v, entry in summary["variants"].items() if v not in BASELINES]
+    taught = [v for v in summary["variants"] if v not in BASELINES]
     width = 0.8 / max(1, len(taught))
     levels = [f"{factor:g}x_teacher" for factor in COST_LEVELS]
-    top = summary.get("minutes") or 1.0
     for index, variant in enumerate(taught):
         figures = [summary["variants"][variant]["teacher_minutes_to"][level] for level in levels]
-        heights = [f["median"] if f["median"] is not None else top for f in figures]
         x = np.arange(len(levels)) + (index - (len(taught) - 1) / 2) * width
+        heights = [f["median"] if f["median"] is not None else 0.0 for f in figures]
         drawn = bars.bar(x, heights, width, label=variant)
-        for rect, f in zip(drawn, figures):
+        for position, f in zip(x, figures):
             if f["median"] is None:
-                rect.set_hatch("//")
-                rect.set_alpha(0.4)
-                bars.text(rect.get_x() + rect.get_width() / 2, top, "not\nreached", ha="center", va="bottom",
-                          fontsize=7)
+                bars.plot(position, 0, marker="x", color=drawn.patches[0].get_facecolor(), markersize=8)
+                bars.text(position, 0, f"not reached\n({f['sessions_reaching']} of {summary['sessions']})",
+                          ha="center", va="bottom", fontsize=7, rotation=90)
     bars.set_xticks(np.arange(len(levels)), [f"{factor:g}x teacher cost" for factor in COST_LEVELS])
     bars.set_ylabel("teacher minutes to reach (median of sessions)")
+    bars.set_ylim(0, max(1.0, float(summary.get("minutes") or 1.0)))
     bars.set_title("human effort: teacher time to reach a cost level", fontsize=10)
-    bars.legend()
+    if taught:
+        bars.legend(loc="upper left", fontsize=8)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
+
+
+def summary_table(summary: dict) -> str:
+    """The evaluation's figures as a short table for the terminal (summary.json has them all)."""
+    has_success = any("success_rate" in entry for entry in summary["variants"].values())
+    header = f"{'variant':<9}{'final cost':>11}  {'central 60%':<17}{'min to 95%':>11}" + (
+        f"{'success':>9}" if has_success else "")
+    lines = [header]
+    for variant, entry in summary["variants"].items():
+        final, speed = entry["final_cost"], entry["minutes_to_95_percent"]
+        line = (f"{variant:<9}{final['median']:>11.4f}  {final['low']:.4f}-{final['high']:<10.4f}"
+                f"{'-' if speed is None else format(speed['median'], '.1f'):>11}")
+        if has_success:
+            rate = entry.get("success_rate")
+            line += f"{'-' if rate is None else format(rate['median'], '.2f'):>9}"
+        lines.append(line)
+    lines.append(f"references: teacher {summary['teacher_cost']['median']:.4f}, home pose "
+                 f"{summary['home_cost']['median']:.4f}; {summary['sessions']} sessions a variant of "
+                 f"{summary['minutes']:g} min, {summary['wall_s']:.0f} s wall")
+    return "\n".join(lines)
 
 
 def progress_bar(done: int, total: int, start: float) -> None:
@@ -407,21 +433,27 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m tasks.evaluate", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = CommandParser(prog="python -m tasks.evaluate", description=__doc__,
+                           short_usage="--task TASK (--out DIR [--variants V ...] | --policy PATH) [options] "
+                                       "[-- SESSION OPTIONS]",
+                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           epilog="The figures and how they are measured: docs/evaluation.md.")
     parser.add_argument("--task", required=True, help=f"one of {', '.join(TASK_NAMES)}")
     parser.add_argument("--variants", nargs="+", default=["A", "B", "C"],
-                        help=f"of {', '.join(VARIANTS + BASELINES)}")
-    parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant")
-    parser.add_argument("--minutes", type=float, default=15.0, help="simulated teacher minutes per session")
-    parser.add_argument("--out", type=Path, help="folder for curves.csv, summary.json, curves.png")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="sessions run in parallel")
-    parser.add_argument("--seed", type=int, default=0, help="session i of every variant uses seed S + i")
+                        help=f"of {', '.join(VARIANTS + BASELINES)} (default: A B C)")
+    parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant (default: %(default)s)")
+    parser.add_argument("--minutes", type=float, default=15.0,
+                        help="simulated teacher minutes per session (default: %(default)s)")
+    parser.add_argument("--out", type=Path, help="folder for summary.json, curves.csv, curves.png and the sessions")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="sessions run in parallel, one PyTorch thread each (default: one per core, %(default)s)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="session i of every variant uses seed S + i (default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
-                        help="basic: the demonstration's share of --minutes (default: "
-                             f"{AgentConfig.demonstration_minutes:g})")
+                        help="basic: the demonstration's share of --minutes (default: %(default)s)")
     parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
-    parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy")
+    parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy (default: %(default)s)")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
     args.session_options = session_options
@@ -437,7 +469,13 @@ def main(argv: list[str] | None = None) -> None:
                               f"--minutes {args.minutes:g}: basic's demonstration is part of its teacher time")
         check_session_options(args.task, args.variants, session_options)
         if args.policy is not None:
-            print(json.dumps(evaluate_policy(args), indent=2))
+            result = evaluate_policy(args)
+            if args.json:
+                print(json.dumps(result, indent=2))
+                return
+            success = "" if "success_rate" not in result else f", success rate {result['success_rate']:.2f}"
+            print(f"{args.policy}: mean cost {result['mean_cost']:.4f} over {result['episodes']} held-out episodes"
+                  f"{success} ({result['kind']}, variant {result.get('variant', '?')})")
             return
         if args.out is None:
             raise ConfigError("--out DIR is needed to evaluate teaching sessions")
@@ -452,8 +490,9 @@ def main(argv: list[str] | None = None) -> None:
               f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "
               f"files are in {args.out / SESSION_FOLDER}", file=sys.stderr)
         raise SystemExit(130 if stop.signal_name == "SIGINT" else 143)
-    print(json.dumps(summary, indent=2))
-    print(f"wrote {args.out / 'curves.csv'}, {args.out / 'summary.json'}, {args.out / 'curves.png'}")
+    print(json.dumps(summary, indent=2) if args.json else summary_table(summary))
+    print(f"wrote {args.out / 'summary.json'} (every figure), {args.out / 'curves.csv'}, {args.out / 'curves.png'}; "
+          f"each session's files in {args.out / SESSION_FOLDER}")
 
 
 if __name__ == "__main__":

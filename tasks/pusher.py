@@ -155,13 +155,9 @@ TEACHING_DEFAULTS = {"AgentConfig.error_magnitude": 0.1, "AgentConfig.learning_r
                      "AgentConfig.learning_rate_hold": 0.0, "AgentConfig.learning_rate_half_life": 2000.0,
                      "AgentConfig.learning_rate_floor": 1e-4, "AgentConfig.replay_interval": 10,
                      "NetworkConfig.centred_input": False}
-"""The pusher's own option defaults (by destination). e = 0.1: the expert's targets lie within
-1.5 cm of the tip, and the reacher's e = 0.3 labels overshoot them; over 7 sessions x 15 min of
-A, success over the last 3 minutes was 0.70 at e = 0.3, 0.77 at 0.15 and 0.85 at 0.1. The
-learning rate keeps the schedule of sessions 2-3 (1.5e-3 halving every 2000 steps from step 0):
-the reacher's held-then-falling rate gave a success of 0.69 (session 4). The encoder sees pixels
-in [0, 1], as in sessions 2-3: centred in [-1, 1] (the reacher's default) the success was 0.79.
-A batch update every 10 steps, the paper's b: at the reacher's 5 the success was 0.80 (session 5)."""
+"""The pusher's own option defaults (by destination): e = 0.1 (the expert's targets lie within
+1.5 cm of the tip), the learning rate halving every 2000 steps from step 0, pixels in [0, 1] and
+the paper's b = 10. Each was measured against the reacher's value: docs/hyperparameters.md."""
 
 main = main_for("pusher", make_env, EnvConfig, PusherConfig, TEACHING_DEFAULTS)
 

@@ -27,7 +27,8 @@ from dcoach.session import (POLICY_FILE, CorrectionLog, SessionConfig, SessionRe
 from dcoach.session.background import BackgroundWriter
 from dcoach.session.keys import KeyboardTeacher, KeyMap
 from dcoach.teachers import SimulatedTeacher, TeacherConfig
-from dcoach.viz import KEYBOARD_MODES, RERUN_TARGETS, open_front_end, open_recorder, parse_rerun_target
+from dcoach.session.cli_config import CommandParser
+from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, open_front_end, open_recorder, parse_rerun_target
 from tasks.summaries import reference_costs, success_summary, summarise
 
 TEACHERS = ("sim", "keyboard")
@@ -42,55 +43,54 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 
 def build_parser(task_name: str, env_config_cls: type, task_config_cls: type,
                  defaults: dict[str, Any] | None = None) -> argparse.ArgumentParser:
-    """The task's command line; `defaults` overrides option defaults by destination
-    ('CoachConfig.rbf_dimensions': '3,4,5,6')."""
-    parser = argparse.ArgumentParser(
-        prog=f"python -m tasks.{task_name}",
-        description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.")
-    parser.add_argument("--teacher", required=True, choices=TEACHERS,
-                        help="who corrects the policy: sim = the simulated teacher, keyboard = you, with "
-                             "the arrow keys (the session then runs at the real control rate)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="write summary.json, costs.csv and policy.pt to this folder")
-    folder = parser.add_mutually_exclusive_group()
+    """The task's command line, its options grouped by what they set; `defaults` overrides option
+    defaults by destination ('CoachConfig.rbf_dimensions': '3,4,5,6')."""
+    parser = CommandParser(
+        prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
+        description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.",
+        epilog="Every option in full: docs/options.md. Teaching by hand, sessions and resuming: docs/teaching.md; "
+               "the real arm and its emulator: docs/real-arm.md.")
+    session = parser.add_argument_group("session")
+    session.add_argument("--teacher", required=True, choices=TEACHERS,
+                         help="who corrects the policy: sim (the simulated teacher) or keyboard (you, in real time)")
+    session.add_argument("--out", type=Path, default=None, metavar="DIR",
+                         help="write summary.json, costs.csv and policy.pt to DIR")
+    folder = session.add_mutually_exclusive_group()
     folder.add_argument("--session", type=Path, default=None, metavar="DIR",
-                        help="keep the whole teaching state in DIR, saved every --save-seconds and at every "
-                             "exit, so that --resume DIR can continue it; DIR also gets the --out files")
+                        help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
     folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
                         help="continue the session kept in DIR up to --minutes of teacher time in all")
-    real = parser.add_argument_group("real arm (--backend real)")
-    real.add_argument("--backend", choices=BACKENDS, default="sim",
-                      help="sim: the MuJoCo simulation; real: Dynamixel servos on --port and the camera "
-                           "--camera (try it on python -m tasks.emulate) (default: sim)")
-    real.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 or the emulator's pty "
-                      "(default: the calibration file's)")
-    real.add_argument("--camera", default=None, metavar="SOURCE",
-                      help="the overhead camera: a device index (0), a device path, a video file or a stream URL")
-    real.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
-                      help="the arm's calibration (TOML; write one with python -m tasks.calibrate) "
-                           f"(default: {EXAMPLE_CALIBRATION.relative_to(EXAMPLE_CALIBRATION.parents[1])}, "
-                           "which matches the emulator)")
-    parser.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
-                        help="--teacher keyboard: a window (needs a display), the terminal (keys read in raw "
-                             "mode, a status line; watch the images with --rerun), or auto: a window if one "
-                             "can open, else the terminal (default: auto)")
-    parser.add_argument("--key-map", type=Path, default=None, metavar="FILE",
-                        help="--teacher keyboard: a TOML file with a [keys] table, key = [h per action "
-                             "dimension] (default: the arrow keys in image axes; see assets/keymaps/)")
-    parser.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
-                        help="record the session with rerun: save:PATH.rrd writes a file, spawn starts "
-                             "a local viewer, serve serves a web viewer (for a remote machine)")
-    parser.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
-                        help="log the full camera frame and the reconstruction every this many steps "
-                             "(default: 10)")
-    add_config_options(parser, SessionConfig, "session")
-    add_config_options(parser, AgentConfig, "agent", choices={"variant": VARIANTS})
-    add_config_options(parser, NetworkConfig, "network (D-COACH's encoder)")
-    add_config_options(parser, TeacherConfig, "simulated teacher")
-    add_config_options(parser, CoachConfig, "COACH (--variant coach, with --obs state)")
+    add_config_options(session, SessionConfig)
+    agent = parser.add_argument_group("agent")
+    add_config_options(agent, AgentConfig, choices={"variant": VARIANTS})
+    add_config_options(agent, NetworkConfig)
+    add_config_options(agent, CoachConfig)
+    teacher = parser.add_argument_group("teacher")
+    add_config_options(teacher, TeacherConfig)
+    teacher.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
+                         help="--teacher keyboard: a window, the terminal, or auto (a window if one opens) "
+                              "(default: auto)")
+    teacher.add_argument("--key-map", type=Path, default=None, metavar="FILE",
+                         help="--teacher keyboard: a TOML key map (default: the arrow keys in image axes)")
     add_config_options(parser, env_config_cls, "environment",
                        choices={"obs": ("image", "state")} if hasattr(env_config_cls, "obs") else None)
-    add_config_options(parser, task_config_cls, task_name)
+    add_config_options(parser, task_config_cls, f"task ({task_name})")
+    device = parser.add_argument_group("device (--backend real)")
+    device.add_argument("--backend", choices=BACKENDS, default="sim",
+                        help="sim: the MuJoCo simulation; real: servos on --port, the camera --camera (default: sim)")
+    device.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 (default: the calibration's)")
+    device.add_argument("--camera", default=None, metavar="SOURCE",
+                        help="the overhead camera: a device index, a device path, a video file or a stream URL")
+    device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
+                        help="the arm's calibration, TOML (default: the example, which matches the emulator)")
+    recording = parser.add_argument_group("recording")
+    recording.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
+                           help="record with rerun: save:PATH.rrd, spawn a viewer, or serve a web viewer")
+    recording.add_argument("--rerun-bind", default=LOOPBACK, metavar="ADDRESS",
+                           help="--rerun serve: the address to listen on; another than 127.0.0.1 opens the viewer "
+                                "and the camera images to the network, unauthenticated (default: %(default)s)")
+    recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
+                           help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
     if defaults:
         parser.set_defaults(**defaults)
     return parser
@@ -110,11 +110,24 @@ def explicit_options(parser: argparse.ArgumentParser, argv: Sequence[str] | None
 
 
 def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
+    previous = {"sim": None, "wall": None}
+
+    def speed(sim_seconds: float, wall_seconds: float) -> str:
+        """The real-time factor since the last line (which shows a slowdown), and over the whole run."""
+        overall = sim_seconds / max(wall_seconds, 1e-9)
+        if previous["sim"] is None or wall_seconds <= previous["wall"]:
+            text = f"realtime x{overall:.1f}"
+        else:
+            recent = (sim_seconds - previous["sim"]) / (wall_seconds - previous["wall"])
+            text = f"realtime x{recent:.1f} recently, x{overall:.1f} overall"
+        previous["sim"], previous["wall"] = sim_seconds, wall_seconds
+        return text
+
     def report(sim_seconds: float, record: SessionRecord, agent: Agent, wall_seconds: float) -> None:
         recent = record.cost[-600:]
         if record.demonstration and record.demonstration[-1]:
             print(f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min  demonstrating"
-                  f"  cost {np.mean(recent):.4f}  realtime x{sim_seconds / max(wall_seconds, 1e-9):.1f}", flush=True)
+                  f"  cost {np.mean(recent):.4f}  {speed(sim_seconds, wall_seconds)}", flush=True)
             return
         frozen = "frozen" if agent.encoder_frozen else "training"
         if not getattr(getattr(agent, "network", None), "has_autoencoder", False):
@@ -122,8 +135,7 @@ def _progress_printer(task_name: str, variant: str, seed: int, minutes: float):
         ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
         print(f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min"
               f"  cost {np.mean(recent):.4f}  corrections {int(np.sum(record.corrected)):5d}"
-              f"{ae}  encoder {frozen}  realtime x{sim_seconds / max(wall_seconds, 1e-9):.1f}",
-              flush=True)
+              f"{ae}  encoder {frozen}  {speed(sim_seconds, wall_seconds)}", flush=True)
     return report
 
 
@@ -277,9 +289,18 @@ def finish_session(task_name: str, env, session: TeachingSession, config: Sessio
         print(f"{label} no episode has ended yet: no success rate")
     if summary.get("pretraining") is not None:
         print(f"{label} {pretraining_line(summary['demonstration_minutes'], PretrainStats(**summary['pretraining']))}")
+    if result.pacing is not None:
+        pacing = result.pacing
+        print(f"{label} real time: {pacing['overruns']} of {pacing['steps']} steps overran the "
+              f"{pacing['period_ms']:.0f} ms period (longest {pacing['worst_step_ms']:.0f} ms); ran at "
+              f"x{pacing['realtime_factor']:.2f} real time, {pacing['behind_s']:.1f} s behind in all")
     for out in outs:
         write_outputs(out, task_name, summary, result.record, agent.policy, session.seed)
-        print(f"wrote {out / 'summary.json'}, {out / 'costs.csv'}, {out / POLICY_FILE}")
+    if outs:
+        print(" and ".join(f"wrote {out}/ (summary.json, costs.csv, {POLICY_FILE})" for out in outs), flush=True)
+    else:
+        print(f"nothing was saved: add --out DIR to keep summary.json, costs.csv and {POLICY_FILE}, or --session DIR "
+              "to keep the whole session (resumable with --resume DIR)", flush=True)
     return summary
 
 
@@ -324,7 +345,7 @@ def run_teaching_command(task_name: str, make_env: Callable[..., Any], env_confi
         else:
             settings = settings_from_args(args, env_config_cls, task_config_cls)
         settings.check()
-        rerun_target = parse_rerun_target(args.rerun) if args.rerun is not None else None
+        rerun_target = parse_rerun_target(args.rerun, args.rerun_bind) if args.rerun is not None else None
         if args.rerun_frame_every < 1:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
         if args.key_map is not None:

@@ -103,19 +103,58 @@ def test_pusher_command_reports_success_rates(tmp_path):
     assert network.config.centred_input is False
 
 
+def option_help(text: str, option: str) -> str:
+    """The help of `option` in a --help text (its line and continuation lines), whitespace folded."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip().startswith(option + " ")
+                 or line.strip() == option or line.strip().startswith(option + ","))
+    block = [lines[start]]
+    for line in lines[start + 1:]:
+        if line.strip().startswith("-") or not line.startswith(" " * 10):
+            break
+        block.append(line)
+    return " ".join(" ".join(block).split())
+
+
 def test_help_shows_the_defaults_in_force_for_each_task():
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     helps = {task: subprocess.run([sys.executable, "-m", f"tasks.{task}", "--help"], cwd=ROOT, env=env,
                                   capture_output=True, text=True, timeout=120).stdout
              for task in ("reacher", "pusher")}
-    def magnitude_help(text: str) -> str:
-        return " ".join(text.split("--error-magnitude ERROR_MAGNITUDE")[2].split("--learning-rate ")[0].split())
-    assert magnitude_help(helps["reacher"]).endswith("(default: 0.3)")
-    assert magnitude_help(helps["pusher"]).endswith("(default: 0.1)")
-    def input_help(text: str) -> str:
-        return " ".join(text.split("--centred-input, --no-centred-input")[1].split("simulated teacher:")[0].split())
-    assert input_help(helps["reacher"]).endswith("(default: True)")
-    assert input_help(helps["pusher"]).endswith("(default: False)")
+    assert option_help(helps["reacher"], "--error-magnitude").endswith("(default: 0.3)")
+    assert option_help(helps["pusher"], "--error-magnitude").endswith("(default: 0.1)")
+    assert option_help(helps["reacher"], "--centred-input").endswith("(default: True)")
+    assert option_help(helps["pusher"], "--centred-input").endswith("(default: False)")
+    # A short usage line, the options grouped by what they set, and where to read them in full.
+    text = helps["reacher"]
+    assert text.startswith("usage: python -m tasks.reacher --teacher sim|keyboard [options]\n")
+    titles = [line[:-1] for line in text.splitlines() if line and not line.startswith(" ") and line.endswith(":")]
+    assert titles[1:] == ["session", "agent", "teacher", "environment", "task (reacher)", "device (--backend real)",
+                          "recording"]
+    assert "docs/options.md" in text and len(text.splitlines()) < 140
+    assert all(len(option_help(text, option)) < 220 for option in ("--learning-rate", "--replay-interval", "--variant"))
+
+
+def test_an_option_error_prints_one_usage_line_and_the_error():
+    result = run("--teacher", "sim", "--bogus")
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [
+        "usage: python -m tasks.reacher --teacher sim|keyboard [options]   (--help lists the options)",
+        "python -m tasks.reacher: error: unrecognized arguments: --bogus"]
+
+
+def test_docs_options_md_is_current():
+    from tasks.options import options_markdown
+    assert (ROOT / "docs" / "options.md").read_text() == options_markdown(), \
+        "docs/options.md is stale: python -m tasks.options > docs/options.md"
+
+
+def test_a_session_without_out_says_how_to_keep_its_files_and_one_with_out_where_they_are(tmp_path):
+    result = run("--teacher", "sim", "--minutes", "0.02", "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1].startswith("nothing was saved: add --out DIR")
+    result = run("--teacher", "sim", "--minutes", "0.02", "--quiet", "--out", str(tmp_path / "kept"))
+    assert result.stdout.strip().splitlines()[-1] == f"wrote {tmp_path / 'kept'}/ (summary.json, costs.csv, policy.pt)"
 
 
 def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path):

@@ -33,6 +33,11 @@ def evaluation(tmp_path_factory):
 def test_writes_curves_summary_and_plot(evaluation):
     out, result = evaluation
     assert "12/12 sessions" in result.stdout
+    # A short table for a person, then where the files are; the figures in full are in summary.json.
+    table = result.stdout.split("12/12 sessions")[1].split("\n", 1)[1].strip().splitlines()
+    assert table[0].split()[:4] == ["variant", "final", "cost", "central"] and len(table) <= 10
+    assert [line.split()[0] for line in table[1:7]] == ["A", "C", "coach", "ddpg", "teacher", "home"]
+    assert table[-1].startswith(f"wrote {out / 'summary.json'}")
     with open(out / "curves.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert set(rows[0]) == {"variant", "session", "time_s", "cost"}
@@ -69,7 +74,7 @@ def test_writes_curves_summary_and_plot(evaluation):
 def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
     out, _ = evaluation
     result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
-                      "--episodes", "1")
+                      "--episodes", "1", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["episodes"] == 1 and 0 < report["mean_cost"] < 1 and report["variant"] == "A"
@@ -79,6 +84,10 @@ def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
     out, _ = evaluation
     result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
                       "--episodes", "1")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith(f"{out / 'sessions' / 'coach-0' / 'policy.pt'}: mean cost ")
+    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
+                      "--episodes", "1", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["kind"] == "coach-rbf" and report["variant"] == "coach" and 0 < report["mean_cost"] < 1

@@ -6,6 +6,7 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import shutil
 import textwrap
 import typing
 from functools import lru_cache
@@ -36,25 +37,61 @@ def option_name(field: dataclasses.Field) -> str:
     return field.metadata.get("flag", "--" + field.name.replace("_", "-"))
 
 
-def add_config_options(parser: argparse.ArgumentParser, cls: type, title: str,
+def first_sentence(text: str) -> str:
+    """The first sentence of a field's docstring: what `--help` shows (the rest is in docs/options.md)."""
+    for end in (". ", "; "):
+        if end in text:
+            text = text.split(end, 1)[0]
+    return text.rstrip(".")
+
+
+METAVARS = {int: "N", float: "X", str: "TEXT"}
+"""The placeholder of a generated option's value in --help, by the field's type."""
+
+
+class CompactHelpFormatter(argparse.HelpFormatter):
+    """--help with each option and its one-line help side by side."""
+
+    def __init__(self, prog: str):
+        super().__init__(prog, max_help_position=36, width=max(100, min(shutil.get_terminal_size().columns, 150)))
+
+
+class CommandParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage is one line, in --help and before an error (not every option).
+
+    short_usage: the usage line's arguments after the program's name (default: "[options]")."""
+
+    def __init__(self, *args: Any, short_usage: str = "[options]", **kwargs: Any):
+        kwargs.setdefault("formatter_class", CompactHelpFormatter)
+        super().__init__(*args, usage=f"%(prog)s {short_usage}", **kwargs)
+        self.short_usage = short_usage
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"usage: {self.prog} {self.short_usage}   (--help lists the options)\n"
+                     f"{self.prog}: error: {message}\n")
+
+
+def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup, cls: type, title: str | None = None,
                        skip: tuple[str, ...] = (), choices: dict[str, tuple] | None = None) -> None:
-    """Add one option per scalar field of dataclass `cls` (defaults and help from the class)."""
-    group = parser.add_argument_group(title)
+    """Add one option per scalar field of dataclass `cls` (defaults and help from the class), in a
+    new group `title`, or in `parser` itself when it is a group already and title is None."""
+    group = parser.add_argument_group(title) if title is not None else parser
     docs = field_docs(cls)
     for field, kind in _scalar_fields(cls):
         if field.name in skip:
             continue
         default = field.default
         # %(default)s: argparse shows the default in force (a task may override the class's).
-        help_text = docs.get(field.name, "").replace("%", "%%") + " (default: %(default)s)"
+        help_text = first_sentence(docs.get(field.name, "")).replace("%", "%%") + " (default: %(default)s)"
         if kind is bool:
-            group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
-                               action=argparse.BooleanOptionalAction, default=default, help=help_text)
+            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
+                                        action=argparse.BooleanOptionalAction, default=default, help=help_text)
         else:
-            group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}", type=kind,
-                               default=default, help=help_text,
-                               choices=(choices or {}).get(field.name),
-                               metavar=None if field.name in (choices or {}) else field.name.upper())
+            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}", type=kind,
+                                        default=default, help=help_text,
+                                        choices=(choices or {}).get(field.name),
+                                        metavar=None if field.name in (choices or {}) else METAVARS[kind])
+        action.full_help = docs.get(field.name, "")  # for docs/options.md (tasks.options)
 
 
 def config_from_args(cls: type, args: argparse.Namespace, **overrides: Any) -> Any:
