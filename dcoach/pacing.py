@@ -94,9 +94,10 @@ class Pacer:
         if late > 0:
             self.overruns += 1
             self.behind_seconds += late
-            self._report(now, now - self._last)
+            step_seconds = now - self._last
             self._deadline = now + self.period
             self._last = now
+            self._report(now, step_seconds)
             return late
         self.sleep(-late)
         self._last = self._deadline
@@ -111,7 +112,7 @@ class Pacer:
         factor = self.report().realtime_factor
         self.warn(f"falling behind real time: {self._unwarned} step(s) overran the {1e3 * self.period:.0f} ms period "
                   f"(longest {1e3 * self._unwarned_worst:.0f} ms), {self.overruns} in all; running at "
-                  f"x{factor:.2f} real time. Other work on the machine slows it: close it, or keep --torch-threads 1.")
+                  f"x{factor:.2f} real time. Other work on the machine slows it (so do --torch-threads above 1).")
         self._last_warning = now
         self._unwarned, self._unwarned_worst = 0, 0.0
 

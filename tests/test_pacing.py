@@ -53,6 +53,7 @@ def test_a_late_step_is_counted_warned_about_and_not_made_up_by_hurrying_the_nex
     assert report.worst_step_ms == pytest.approx(250)
     assert report.realtime_factor == pytest.approx(0.2 / 0.35)
     assert len(warnings) == 1 and "250 ms" in warnings[0] and "100 ms period" in warnings[0]
+    assert "running at x0.40 real time" in warnings[0]  # as of the late step: 0.1 s of schedule in 0.25 s
 
 
 def test_warnings_come_at_most_every_few_seconds_with_the_count_since_the_last():
