@@ -14,10 +14,10 @@ ENVIRONMENT_DEFAULTS = {
     # with PyTorch's for the cores between frames (a 64x64 reconstruction right after a 640x480
     # render took 3.0 ms with them, 0.8 ms without).
     "LP_NUM_THREADS": "0",
-    # OpenMP workers that wait by sleeping, not spinning: spinning workers beside other busy
-    # processes took 80% of a session's time (docs/results.md, "Sessions under load").
-    "OMP_WAIT_POLICY": "PASSIVE",
 }
+# OpenMP's wait policy is left to libgomp: PyTorch runs one thread per session by default
+# (SessionConfig.torch_threads), where it does not matter, and with 2 threads a passive wait made
+# a quiet session 43% slower (docs/results.md, "Sessions under load").
 
 
 def set_environment_defaults() -> None:
