@@ -31,7 +31,7 @@ def test_arrows_correct_in_image_axes_and_opposite_keys_cancel():
 
 
 def test_a_coupled_key_map_from_a_file_corrects_several_dimensions(tmp_path):
-    keys = KeyMap.from_file(ROOT / "assets" / "keymaps" / "diagonals.toml")
+    keys = KeyMap.from_file("diagonals")
     assert keys.correction({"7"}).tolist() == [-1, 1]
     assert keys.correction({"3"}).tolist() == [1, -1]
     assert keys.correction({"7", "right"}).tolist() == [0, 1]
@@ -165,7 +165,7 @@ def test_the_terminal_teacher_through_a_pty(tmp_path):
 @pytest.fixture
 def window_env(monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    from tasks.reacher import make_env
+    from dcoach.arm.tasks.reacher import make_env
     env = make_env()
     yield env
     env.close()
@@ -215,7 +215,7 @@ def test_the_window_opens_on_a_virtual_x_server(tmp_path):
                               stderr=subprocess.DEVNULL)
     try:
         time.sleep(1.0)
-        code = ("from tasks.reacher import make_env; from dcoach.session.keys import KeyMap; "
+        code = ("from dcoach.arm.tasks.reacher import make_env; from dcoach.session.keys import KeyMap; "
                 "from dcoach.viz.window import WindowFrontEnd; import pygame; env = make_env(); "
                 "w = WindowFrontEnd(env, KeyMap.arrows()); print(pygame.display.get_driver(), "
                 "w.screen.get_size()); w.close(); env.close()")

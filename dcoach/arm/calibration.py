@@ -1,7 +1,7 @@
 """A real arm's calibration file (TOML): the serial bus, each joint's servo, the safety limits,
 and the colours by which the camera finds the object and the end-effector marker.
 
-See assets/calibration.example.toml (which matches `python -m tasks.emulate`).
+See dcoach/arm/assets/calibration.example.toml (which matches `python -m tasks.emulate`).
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ class Calibration:
                        object_colour=_colour(colours["object"]), marker_colour=_colour(colours["marker"]),
                        **data.get("safety", {}))
         except KeyError as error:
-            raise ConfigError(f"calibration file {path} lacks {error}; see assets/calibration.example.toml") from None
+            raise ConfigError(f"calibration file {path} lacks {error}; see dcoach/arm/assets/calibration.example.toml") from None
         except TypeError as error:
             raise ConfigError(f"calibration file {path}: {error}") from None
 

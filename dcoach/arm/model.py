@@ -1,7 +1,7 @@
 """The arm's MJCF model and the scenes composed from it with MjSpec.
 
 The arm is defined once in assets/arm3dof.xml; a scene file (table, objects, the overhead camera
-and a frame named "arm_mount") gets the arm attached at that frame, its names prefixed "arm/".
+and a site named "arm_mount") gets the arm attached at that site, its names prefixed "arm/".
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import numpy as np
 
 from dcoach.errors import ConfigError
 
-ASSETS_DIR = Path(__file__).resolve().parents[2] / "assets"
-"""Where the MJCF files live (the repository's assets/ folder)."""
+ASSETS_DIR = Path(__file__).resolve().parent / "assets"
+"""Where the MJCF files and the example calibration live (package data of dcoach.arm)."""
 ARM_FILE = ASSETS_DIR / "arm3dof.xml"
 ARM_PREFIX = "arm/"
 """Prefix of the arm's element names inside a scene."""
@@ -23,7 +23,8 @@ JOINT_NAMES = ("base_yaw", "shoulder", "elbow")
 """The arm's joints (and their position actuators), base to tip."""
 EE_SITE = "ee"
 """The end-effector site, at the centre of the tip's marker sphere."""
-MOUNT_FRAME = "arm_mount"
+MOUNT_SITE = "arm_mount"
+"""The site of a scene where the arm is attached (with MjSpec here, or with dm_control's PyMJCF)."""
 CAMERA_NAME = "overhead"
 OBJECT_BODY = "object"
 """The task's object (the reacher's disc, the pusher's puck) in every scene."""
@@ -61,7 +62,7 @@ def load_arm_model() -> mujoco.MjModel:
 
 
 def load_scene(scene_file: str | Path) -> ArmScene:
-    """Compile `scene_file` (a path, or a name in assets/) with the arm attached at its mount frame."""
+    """Compile `scene_file` (a path, or a name in ASSETS_DIR) with the arm attached at its mount site."""
     path = Path(scene_file)
     if not path.is_absolute() and not path.exists():
         path = ASSETS_DIR / path
@@ -69,10 +70,10 @@ def load_scene(scene_file: str | Path) -> ArmScene:
         raise ConfigError(f"scene file {scene_file} not found (looked in {ASSETS_DIR})")
     scene_spec = mujoco.MjSpec.from_file(str(path))
     arm_spec = mujoco.MjSpec.from_file(str(ARM_FILE))
-    mount = scene_spec.frame(MOUNT_FRAME)
+    mount = scene_spec.site(MOUNT_SITE)
     if mount is None:
-        raise ConfigError(f"scene {path.name} has no frame named {MOUNT_FRAME!r} to attach the arm to")
-    scene_spec.attach(arm_spec, prefix=ARM_PREFIX, frame=mount)
+        raise ConfigError(f"scene {path.name} has no site named {MOUNT_SITE!r} to attach the arm to")
+    scene_spec.attach(arm_spec, prefix=ARM_PREFIX, site=mount)
     model = scene_spec.compile()
 
     arm_model = load_arm_model()

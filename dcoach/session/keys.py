@@ -28,6 +28,9 @@ DEMONSTRATION_STEP = 0.05
 """Action units a held key moves the target per control step while demonstrating (0.5 a second
 at 10 Hz: the workspace's half width in two seconds)."""
 
+KEYMAPS_DIR = Path(__file__).resolve().parent / "keymaps"
+"""The key maps that ship with the testbed (package data); --key-map takes their names."""
+
 COMMAND_HELP = "space pause/resume   r reset episode   t learning on/off (test)   s save   q save and quit"
 
 
@@ -81,8 +84,11 @@ class KeyMap:
 
     @classmethod
     def from_file(cls, path: str | Path) -> "KeyMap":
-        """A key map from a TOML file with a [keys] table: `left = [-1, 0]`, `u = [-1, 1]`..."""
+        """A key map from a TOML file with a [keys] table: `left = [-1, 0]`, `u = [-1, 1]`..., or
+        the name of one that ships with the testbed (`diagonals`: KEYMAPS_DIR/diagonals.toml)."""
         path = Path(path)
+        if not path.exists() and (KEYMAPS_DIR / f"{path}.toml").is_file():
+            path = KEYMAPS_DIR / f"{path}.toml"
         table = read_toml(path, "key map file")
         keys = table.get("keys")
         if not isinstance(keys, dict) or not all(isinstance(h, list) for h in keys.values()):
@@ -188,6 +194,19 @@ class KeyboardTeacher:
 
     def on_step(self, event: StepEvent) -> None:
         self.front_end.on_step(event)
+
+    def state_dict(self) -> None:
+        """A person keeps no state a resumed session could restore."""
+        return None
+
+    def load_state_dict(self, state: dict) -> None:
+        pass
+
+    def __enter__(self) -> "KeyboardTeacher":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def close(self) -> None:
         self.front_end.close()

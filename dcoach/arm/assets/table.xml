@@ -1,5 +1,5 @@
 <!-- The workbench shared by every arm scene: a table, the workspace the end effector is taught
-     over, lights, the overhead camera, and the frame "arm_mount" where dcoach.arm.model attaches
+     over, lights, the overhead camera, and the site "arm_mount" where dcoach.arm.model attaches
      the arm (names prefixed "arm/"). World frame: origin at the workspace centre on the table top,
      +x to the image's right, +y to the image's top. Scenes include this file and add objects. -->
 <mujoco model="table">
@@ -38,6 +38,8 @@
          real camera frame is. -->
     <camera name="overhead" pos="0 0 0.6" xyaxes="1 0 0 0 1 0" resolution="640 480"
             sensorsize="0.0048 0.0036" focal="0.008326 0.008326"/>
-    <frame name="arm_mount" pos="0 0.21 0" euler="0 0 -1.5707963"/>
+    <!-- Where the arm is attached: a site rather than a frame, so that dm_control's PyMJCF, which
+         attaches models at sites, loads the scenes too. -->
+    <site name="arm_mount" pos="0 0.21 0" euler="0 0 -1.5707963" size="0.005" group="5" rgba="0 0 0 0"/>
   </worldbody>
 </mujoco>
