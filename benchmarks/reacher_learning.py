@@ -20,9 +20,8 @@ import numpy as np
 
 def run_one(argv: list[str]) -> dict:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from tasks.reacher import EnvConfig, ReacherConfig, make_env
     from tasks.teach import run_teaching_command
-    return run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig, argv)
+    return run_teaching_command("reacher", argv)
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -35,15 +35,15 @@ def agreement(poses: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     from dcoach.arm.emulator import ArmEmulator
     from dcoach.arm.real import RealBackend
     from dcoach.arm.vision import colour_mask
-    from tasks import reacher
+    from dcoach.arm.tasks import reacher
     calibration = Calibration.load(EXAMPLE_CALIBRATION)
     rng = np.random.default_rng(seed)
     errors, areas = [], []
-    with ArmEmulator(reacher.make_task(reacher.ReacherConfig(object_speed=0.0))) as emulator:
+    with ArmEmulator(reacher.ReacherTask(reacher.ReacherConfig(object_speed=0.0))) as emulator:
         env = reacher.make_env(backend=lambda scene, height: RealBackend(
             scene, calibration, height, emulator.stream_url, emulator.port_path))
         env.reset(seed=seed)
-        diagonal = np.hypot(*env.unwrapped.sim.full_frame().shape[:2])
+        diagonal = np.hypot(*env.unwrapped.backend.full_frame().shape[:2])
         for _ in range(poses):
             action = rng.uniform(-0.9, 0.9, size=2).astype(np.float32)
             for _ in range(12):
@@ -52,7 +52,7 @@ def agreement(poses: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
             _, _, _, _, info = env.step(action)
             ee_px, object_px = emulator.exact_pixels()
             errors.append(abs(info["cost"] * diagonal - np.linalg.norm(ee_px - object_px)))
-            frame = env.unwrapped.sim.full_frame()
+            frame = env.unwrapped.backend.full_frame()
             areas.append((colour_mask(frame, calibration.object_colour).sum(),
                           colour_mask(frame, calibration.marker_colour).sum()))
         env.close()

@@ -21,15 +21,13 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--frame-every", type=int, default=10)
     args = parser.parse_args()
-    from tasks.reacher import EnvConfig, ReacherConfig, make_env
     from tasks.teach import run_teaching_command
 
     common = ["--teacher", "sim", "--quiet", "--minutes", str(args.minutes)]
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "session.rrd"
-        plain = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig, common)
-        recorded = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
-                                        common + ["--rerun", f"save:{path}",
+        plain = run_teaching_command("reacher", common)
+        recorded = run_teaching_command("reacher", common + ["--rerun", f"save:{path}",
                                                   "--rerun-frame-every", str(args.frame_every)])
         size_mb = path.stat().st_size / 1e6
     ratio = recorded["realtime_factor"] / plain["realtime_factor"]

@@ -89,8 +89,8 @@ def main() -> None:
     torch.set_num_threads(1)
 
     from dcoach import AgentConfig, DCoachAgent
+    from dcoach.arm.tasks.reacher import make_env
     from tasks.teach import run_teaching_command
-    from tasks.reacher import EnvConfig, ReacherConfig, make_env
 
     env = make_env()
     env.reset(seed=0)
@@ -106,9 +106,9 @@ def main() -> None:
     report("env.step (IK + physics + render + cost)", timed(env_step, 3000))
     target = env.scene.world_to_arm(env.workspace.action_to_point(np.array([0.3, -0.2])))
     report("  mink IK (3 iterations)", timed(lambda: env.ik.solve(target, 0.1), 2000))
-    report("  physics (50 steps of 2 ms)", timed(lambda: env.sim.advance(0.1), 2000))
-    report("  render 128x128 + area average to 64x64", timed(lambda: env.sim.observation(64, 64), 2000))
-    report("  full frame 640x480 (viewing only)", timed(env.sim.full_frame, 200))
+    report("  physics (50 steps of 2 ms)", timed(lambda: env.backend.advance(0.1), 2000))
+    report("  render 128x128 + area average to 64x64", timed(lambda: env.backend.observation(64, 64), 2000))
+    report("  full frame 640x480 (viewing only)", timed(env.backend.full_frame, 200))
 
     print("learner (64x64x3, batch 8, 1 thread):")
     agent = DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=0)
@@ -132,8 +132,7 @@ def main() -> None:
     parts = {"agent.learn": (DCoachAgent, "learn"), "env.step": (ArmEnv, "step"), "agent.act": (DCoachAgent, "act"),
              "teacher.feedback": (SimulatedTeacher, "feedback")}
     with time_session_parts(parts) as totals:
-        summary = run_teaching_command("reacher", make_env, EnvConfig, ReacherConfig,
-                                       ["--teacher", "sim", "--quiet", "--variant", args.variant,
+        summary = run_teaching_command("reacher", ["--teacher", "sim", "--quiet", "--variant", args.variant,
                                         "--minutes", str(args.minutes)])
     steps = max(1, totals["steps"])
     for label in parts:

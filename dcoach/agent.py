@@ -218,6 +218,11 @@ class DCoachAgent:
         """What a policy checkpoint holds (`dcoach.save_policy`)."""
         return self.network
 
+    @property
+    def has_autoencoder(self) -> bool:
+        """Whether the network has an encoder and decoder (images; not D-COACH on states)."""
+        return self.network.has_autoencoder
+
     # -- acting -------------------------------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The policy's action (A,) float32 in [-1, 1] for one image (H, W, C) uint8 or state (D,)."""

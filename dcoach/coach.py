@@ -80,6 +80,13 @@ class CoachConfig:
     def uses_autoencoder(self) -> bool:
         return False
 
+    @property
+    def demonstrates(self) -> bool:
+        """COACH opens no session with a demonstration (basic D-COACH does)."""
+        return False
+
+    demonstration_minutes = 0.0
+
     def to_dict(self) -> dict:
         return {"variant": "coach", **config_to_dict(self)}
 
@@ -177,6 +184,8 @@ class CoachAgent:
         self.updates = 0
         self.encoder_frozen = False
         self.ae_error = math.nan
+        self.has_autoencoder = False
+        self.pretrained = None
 
     @classmethod
     def for_space(cls, observation_space, action_size: int, config: CoachConfig = CoachConfig(),

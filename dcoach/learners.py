@@ -2,13 +2,67 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
+from typing import Protocol
 
-from dcoach.agent import AgentConfig, DCoachAgent, check_variant_observation
+import gymnasium as gym
+import numpy as np
+
+from dcoach.agent import AgentConfig, DCoachAgent, LearnStats, PretrainStats, check_variant_observation  # noqa: F401
+from dcoach.checkpoint import Policy
 from dcoach.coach import CoachAgent, CoachConfig
 
-Agent = DCoachAgent | CoachAgent
-"""Either learner: both act, learn(observation, action, h), and save and restore their state."""
+class LearnerConfig(Protocol):
+    """What the session and the summaries read of a learner's settings (AgentConfig, CoachConfig)."""
+
+    @property
+    def variant(self) -> str: ...
+
+    @property
+    def uses_autoencoder(self) -> bool: ...
+
+    @property
+    def demonstrates(self) -> bool:
+        """Whether the session opens with a demonstration (basic D-COACH)."""
+
+    @property
+    def demonstration_minutes(self) -> float: ...
+
+    def to_dict(self) -> dict: ...
+
+
+class Agent(Protocol):
+    """A learner a session teaches: D-COACH (`DCoachAgent`, variants A, B, C, basic) and COACH
+    (`CoachAgent`) both are one. DCoachAgent adds what only an autoencoder has (`reconstruct`,
+    and basic's `pretrain_autoencoder`), called where `config.uses_autoencoder` or
+    `config.demonstrates` says so."""
+
+    config: LearnerConfig
+    obs_shape: tuple[int, ...]
+    step: int
+    """Agent steps so far (the feedback schedule and freezing follow it)."""
+    encoder_frozen: bool
+    pretrained: PretrainStats | None
+    """basic D-COACH: what the autoencoder's pre-training did (None before it, and for the others)."""
+
+    @property
+    def ae_error(self) -> float:
+        """Recent reconstruction error, NaN without an autoencoder."""
+
+    @property
+    def has_autoencoder(self) -> bool: ...
+
+    @property
+    def policy(self) -> Policy:
+        """What a policy checkpoint holds."""
+
+    def act(self, observation: np.ndarray) -> np.ndarray: ...
+
+    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
+        """One step of the learner's algorithm on the correction h (A,) of `action` at `observation`."""
+
+    def state_dict(self) -> dict: ...
+
+    def load_state_dict(self, state: dict) -> None: ...
 
 
 def make_agent(observation_space: gym.spaces.Box, action_size: int, config: AgentConfig,

@@ -15,7 +15,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from dcoach.session import SessionConfig, SessionRecord, episode_seed
+from dcoach.session import SessionConfig
+from dcoach.session.episodes import SessionEpisodes
 from tasks.summaries import baseline_summary
 
 
@@ -33,50 +34,18 @@ class DDPGConfig:
     """Standard deviation of the Gaussian exploration noise, in action units."""
 
 
-class SeededEpisodes(gym.Wrapper):
-    """Resets episode n with episode_seed(seed, n), as teaching sessions do, so the teacher's and
-    home references replay the very same episodes."""
-
-    def __init__(self, env: gym.Env, seed: int):
-        super().__init__(env)
-        self.session_seed = seed
-        self.episode = -1
-
-    def reset(self, *, seed=None, options=None):
-        self.episode += 1
-        return self.env.reset(seed=episode_seed(self.session_seed, self.episode), options=options)
-
-
 def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
              config: DDPGConfig = DDPGConfig()) -> dict[str, Any]:
     """Train DDPG for `minutes` of simulated time; write and return a session-like summary."""
     import torch
     from stable_baselines3 import DDPG
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.noise import NormalActionNoise
 
     torch.set_num_threads(1)
     base = make_env()
-    env = SeededEpisodes(base, seed)
-    period = 1.0 / base.config.control_hz
-    steps = max(1, round(60.0 * minutes / period))
-    record = SessionRecord()
-
-    class RecordCosts(BaseCallback):
-        def __init__(self):
-            super().__init__()
-            self.episode_step = 0
-
-        def _on_step(self) -> bool:
-            info = self.locals["infos"][0]
-            self.episode_step += 1
-            record.add_step((len(record.time) + 1) * period, float(info["cost"]), False, env.episode,
-                            self.episode_step)
-            if self.locals["dones"][0]:
-                record.end_episode(env.episode, self.episode_step * period, bool(info.get("success", False)))
-                self.episode_step = 0
-            return True
+    env = SessionEpisodes(base, seed)  # the session's seeded episodes, recorded as DDPG steps them
+    steps = max(1, round(60.0 * minutes / env.period))
 
     model = DDPG("CnnPolicy", env, buffer_size=config.buffer_size, batch_size=config.batch_size,
                  learning_starts=config.learning_starts, optimize_memory_usage=True,
@@ -86,9 +55,9 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
     # Without a logger of its own, SB3 makes a folder /tmp/SB3-<date> per run and leaves it there.
     model.set_logger(Logger(folder=None, output_formats=[]))
     start = time.perf_counter()
-    model.learn(total_timesteps=steps, callback=RecordCosts())
+    model.learn(total_timesteps=steps)
     wall = time.perf_counter() - start
 
-    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), record, wall, out)
+    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), env.record, wall, out)
     base.close()
     return summary

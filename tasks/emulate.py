@@ -6,7 +6,7 @@ Opens a pseudo-terminal that answers Dynamixel Protocol 2.0 packets as a chain o
 would, moving the MuJoCo arm of the scene with the goal positions it receives, and serves the
 scene's overhead camera as an MJPEG stream on a loopback port. It prints what to pass to
 --port and --camera, and runs until Ctrl-C. Its servos are calibrated as
-assets/calibration.example.toml says.
+dcoach/arm/assets/calibration.example.toml says.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dcoach.arm.dynamixel.protocol import HARDWARE_ERROR_BITS
 from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.model import JOINT_NAMES
-from tasks.evaluate import TASK_NAMES, task_module
+from dcoach.tasks import TASKS, task_spec
 
 FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
 """--servo-error fault names: input, overheating, motor, electrical, overload."""
@@ -52,7 +52,8 @@ def probability(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m tasks.emulate", description=__doc__.split("\n\n")[0],
                                      epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scene", choices=TASK_NAMES, default="reacher", help="the task's scene (default: reacher)")
+    parser.add_argument("--scene", choices=[name for name, spec in TASKS.items() if spec.make_task is not None],
+                        default="reacher", help="the task's scene (default: reacher)")
     parser.add_argument("--fps", type=float, default=20.0, help="camera frames per second (default: 20)")
     parser.add_argument("--http-port", type=int, default=0, help="the stream's loopback port (default: any free one)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the object's motion and of the faults")
@@ -75,7 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
-    task = task_module(args.scene).make_task()
+    spec = task_spec(args.scene)
+    task = spec.make_task(spec.task_config())
     faults = Faults(drop_probability=args.drop_replies, corrupt_probability=args.corrupt_replies,
                     late_probability=args.late_replies, late_seconds=args.late_seconds)
     emulator = ArmEmulator(task, faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,

@@ -34,7 +34,6 @@ import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from importlib import import_module
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +43,8 @@ from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.loop import on_stop_signals
+from dcoach.tasks import TASKS, task_spec
 
-TASK_NAMES = ("reacher", "pusher")
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
 and the reference levels: the teacher acting itself, and the arm held at home."""
@@ -54,17 +53,11 @@ and the reference levels: the teacher acting itself, and the arm held at home.""
 SESSION_FOLDER = "sessions"
 
 
-def task_module(name: str):
-    if name not in TASK_NAMES:
-        raise ConfigError(f"unknown task {name!r}; allowed: {', '.join(TASK_NAMES)}")
-    return import_module(f"tasks.{name}")
-
-
-def run_reference_job(task: str, module, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
+def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: Path) -> dict[str, Any]:
     """The teacher's or the home pose's session: the same seeded episodes, no learning."""
     from dcoach.session import SessionConfig, run_fixed_policy
     from tasks.summaries import baseline_summary
-    env = module.make_env()
+    env = task_spec(task).make_env()
     home = env.home_action
     policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
     session = SessionConfig(minutes=minutes, seed=seed)
@@ -102,16 +95,16 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
                           "give only the settings to evaluate (for example --error-magnitude 0.4)")
     from dcoach.errors import DCoachError
-    from tasks.teach import build_parser, option_defaults, settings_from_args
-    module = task_module(task)
-    parser = build_parser(task, module.EnvConfig, module.config_class, option_defaults(module.TEACHING_DEFAULTS))
+    from tasks.settings import build_parser, settings_from_args
+    spec = task_spec(task)
+    parser = build_parser(spec)
     for variant in (v for v in variants if v not in BASELINES):
         errors = io.StringIO()
         try:
             with contextlib.redirect_stderr(errors):
                 args = parser.parse_args(["--teacher", "sim", "--variant", variant,
                                           *VARIANT_OPTIONS.get(variant, []), *options])
-            settings_from_args(args, module.EnvConfig, module.config_class).check()
+            settings_from_args(args, spec).check()
         except SystemExit:
             lines = errors.getvalue().strip().splitlines()
             raise ConfigError(f"bad session options after '--' ({' '.join(options)}): "
@@ -125,14 +118,13 @@ def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...
     """One teaching session in a worker process; returns its summary."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     task, variant, seed, minutes, out, demonstration_minutes, session_options = job
-    from tasks.teach import option_defaults, run_teaching_command
-    module = task_module(task)
+    from tasks.teach import run_teaching_command
     if variant in BASELINES:
         if variant == "ddpg":
             from tasks.ddpg import run_ddpg
-            summary = run_ddpg(task, module.make_env, seed, minutes, out)
+            summary = run_ddpg(task, task_spec(task).make_env, seed, minutes, out)
         else:
-            summary = run_reference_job(task, module, variant, seed, minutes, out)
+            summary = run_reference_job(task, variant, seed, minutes, out)
         summary["session_dir"] = str(out)
         return summary
     argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
@@ -142,8 +134,7 @@ def run_session_job(job: tuple[str, str, int, float, Path, float, tuple[str, ...
     argv += list(session_options)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
-            summary = run_teaching_command(task, module.make_env, module.EnvConfig, module.config_class, argv,
-                                           option_defaults(module.TEACHING_DEFAULTS))
+            summary = run_teaching_command(task, argv)
     except SystemExit as stop:  # a worker that exits would hang the pool: fail the evaluation instead
         raise RuntimeError(f"the {variant} session of seed {seed} exited with status {stop.code}") from None
     summary["session_dir"] = str(out)
@@ -416,10 +407,10 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
     """A saved policy acting alone (no learning) over held-out episodes."""
     from dcoach import load_policy
     from dcoach.session import held_out_performance
-    module = task_module(args.task)
+    spec = task_spec(args.task)
     network, metadata = load_policy(args.policy, task=args.task)
     # A policy of a state (D,) acts on the state observation.
-    env = module.make_env(config=module.EnvConfig(obs="state" if len(network.obs_shape) == 1 else "image"))
+    env = spec.make_env(config=spec.env_config(obs="state" if len(network.obs_shape) == 1 else "image"))
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):
         raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
                               f"gives {env.observation_space.shape}")
@@ -438,7 +429,7 @@ def main(argv: list[str] | None = None) -> None:
                                        "[-- SESSION OPTIONS]",
                            formatter_class=argparse.RawDescriptionHelpFormatter,
                            epilog="The figures and how they are measured: docs/evaluation.md.")
-    parser.add_argument("--task", required=True, help=f"one of {', '.join(TASK_NAMES)}")
+    parser.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
     parser.add_argument("--variants", nargs="+", default=["A", "B", "C"],
                         help=f"of {', '.join(VARIANTS + BASELINES)} (default: A B C)")
     parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant (default: %(default)s)")
@@ -458,7 +449,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(own)
     args.session_options = session_options
     try:
-        task_module(args.task)
+        task_spec(args.task)
         unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
         if unknown:
             raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")

@@ -9,17 +9,14 @@ default. The suite checks that docs/options.md is current.
 from __future__ import annotations
 
 import argparse
-from importlib import import_module
 from pathlib import Path
 
-from tasks.teach import build_parser, option_defaults
-
-TASKS = ("reacher", "pusher")
+from dcoach.tasks import TASKS, task_spec
+from tasks.settings import build_parser
 
 
 def parser_of(task: str) -> argparse.ArgumentParser:
-    module = import_module(f"tasks.{task}")
-    return build_parser(task, module.EnvConfig, module.config_class, option_defaults(module.TEACHING_DEFAULTS))
+    return build_parser(task_spec(task))
 
 
 def options_markdown() -> str:
@@ -27,7 +24,7 @@ def options_markdown() -> str:
     lines = ["# Options of the teaching commands", "",
              "`python -m tasks.reacher` and `python -m tasks.pusher` take these options; `--help` shows the first",
              "sentence of each. Written by `python -m tasks.options > docs/options.md`.", ""]
-    first = parsers[TASKS[0]]
+    first = parsers[next(iter(TASKS))]
     for group in first._action_groups:
         actions = [a for a in group._group_actions if a.help != argparse.SUPPRESS and a.dest != "help"]
         if not actions:

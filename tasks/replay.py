@@ -28,7 +28,7 @@ from dcoach.checkpoint import save_policy
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, write_summary
-from tasks.evaluate import task_module
+from dcoach.tasks import task_spec
 
 
 REPLAYABLE = ("A", "B", "C")
@@ -55,7 +55,7 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     store, state = SessionStore.open(directory)
     try:
         saved_config = config_from_dict(AgentConfig, store.manifest["settings"]["agent"])
-        module = task_module(store.task)
+        spec = task_spec(store.task)
         env_settings = store.manifest["settings"]
     except (KeyError, DCoachError) as error:
         raise SessionError(f"{directory}: the session's settings cannot be read: {error}") from error
@@ -65,8 +65,8 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
                                "a session of one of them (basic needs its demonstration, COACH learns from h, "
                                "not labels)")
     config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
-    env = module.make_env(config=config_from_dict(module.EnvConfig, env_settings["env"]),
-                          task=config_from_dict(module.config_class, env_settings["task"]))
+    env = spec.make_env(config=config_from_dict(spec.env_config, env_settings["env"]),
+                        task=config_from_dict(spec.task_config, env_settings["task"]))
     agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], config,
                         seed=store.manifest["agent_seed"] if seed is None else seed)
     corrections = store.corrections()

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import gymnasium as gym
 import numpy as np
 
@@ -14,7 +12,14 @@ class SquareEnv(gym.Env):
 
     SIZE = 32
     SQUARE = 6
-    config = SimpleNamespace(control_hz=10.0)  # what the session loop reads of an arm env's config
+    # What a session needs of an environment beyond gymnasium's API (dcoach.session.TeachableEnv).
+    control_period = 0.1
+    home_action = np.zeros(2, dtype=np.float32)
+    replayable = True
+    episodic_success = False
+
+    def device_report(self) -> None:
+        return None
 
     def __init__(self):
         self.observation_space = gym.spaces.Box(0, 255, (self.SIZE, self.SIZE, 3), np.uint8)
@@ -55,7 +60,13 @@ class PointEnv(gym.Env):
     """A low-dimensional state env: the state (4,) float32 is a random point p in [-1, 1]^2 and a
     distractor q; the oracle's action is p. A new random state every step."""
 
-    config = SimpleNamespace(control_hz=10.0)
+    control_period = SquareEnv.control_period
+    home_action = SquareEnv.home_action
+    replayable = True
+    episodic_success = False
+
+    def device_report(self) -> None:
+        return None
 
     def __init__(self):
         self.observation_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)

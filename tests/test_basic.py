@@ -12,7 +12,7 @@ import torch
 from dcoach import AgentConfig, ConfigError, DCoachAgent, SimulatedTeacher, TeacherConfig, load_policy
 from dcoach.session import TeachingSession
 from fake_env import SquareEnv
-from tasks import reacher
+
 from tasks.teach import run_teaching_command
 
 DEMONSTRATION_STEPS = 200
@@ -87,8 +87,7 @@ def test_basic_needs_a_demonstration_shorter_than_the_session(capsys):
     with pytest.raises(ConfigError, match="demonstration_minutes > 0"):
         AgentConfig(variant="basic", demonstration_minutes=0)
     with pytest.raises(SystemExit) as exit_info:
-        run_teaching_command("reacher", reacher.make_env, reacher.EnvConfig, reacher.ReacherConfig,
-                             ["--teacher", "sim", "--variant", "basic", "--minutes", "1", "--demonstration-minutes", "1"])
+        run_teaching_command("reacher", ["--teacher", "sim", "--variant", "basic", "--minutes", "1", "--demonstration-minutes", "1"])
     assert exit_info.value.code == 2
     assert "must be shorter than it" in capsys.readouterr().err
 
@@ -96,9 +95,7 @@ def test_basic_needs_a_demonstration_shorter_than_the_session(capsys):
 def test_the_reacher_command_runs_basic_and_counts_the_demonstration_as_teacher_time(tmp_path):
     out = tmp_path / "basic"
     with contextlib.redirect_stdout(io.StringIO()) as printed:
-        summary = run_teaching_command(
-            "reacher", reacher.make_env, reacher.EnvConfig, reacher.ReacherConfig,
-            ["--teacher", "sim", "--torch-threads", "1", "--variant", "basic", "--minutes", "0.2",
+        summary = run_teaching_command("reacher", ["--teacher", "sim", "--torch-threads", "1", "--variant", "basic", "--minutes", "0.2",
              "--demonstration-minutes", "0.1", "--pretrain-max-updates", "60", "--progress-seconds", "6",
              "--out", str(out)])
     assert "autoencoder pre-trained on the 0.1-min demonstration (60 images)" in printed.getvalue()

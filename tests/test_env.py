@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import tasks  # noqa: F401  (registers the envs)
 from dcoach import ActionError
-from tasks import pusher, reacher
+from dcoach.arm.tasks import pusher, reacher
 
 TASKS = {"reacher": reacher.make_env, "pusher": pusher.make_env}
 
@@ -75,7 +75,7 @@ def test_episodes_last_30_simulated_seconds_at_10_hz(reacher_env):
         _, _, _, truncated, _ = env.step(np.zeros(2, np.float32))
         steps += 1
     assert steps == 300
-    assert env.sim.time == pytest.approx(30.0)
+    assert env.backend.time == pytest.approx(30.0)
 
 
 @pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf], [0.1, 0.2, 0.3]])
@@ -90,11 +90,11 @@ def test_out_of_range_actions_are_clipped(reacher_env):
     env.reset(seed=0)
     for _ in range(30):
         env.step(np.array([5.0, -5.0], np.float32))
-    clipped_ee = env.sim.ee_position()
+    clipped_ee = env.backend.ee_position()
     env.reset(seed=0)
     for _ in range(30):
         env.step(np.array([1.0, -1.0], np.float32))
-    np.testing.assert_allclose(clipped_ee, env.sim.ee_position(), atol=1e-9)
+    np.testing.assert_allclose(clipped_ee, env.backend.ee_position(), atol=1e-9)
 
 
 def _centroid(mask: np.ndarray) -> np.ndarray:
@@ -162,7 +162,7 @@ def test_state_observation_matches_the_simulator_read_by_name(task):
     space = environment.observation_space
     assert space.shape == (7,) and space.dtype == np.float32
     assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
-    data, model, workspace = environment.sim.data, environment.sim.model, environment.workspace
+    data, model, workspace = environment.backend.data, environment.backend.model, environment.workspace
     np.testing.assert_allclose(space.low[:3], [model.joint(f"arm/{n}").range[0] for n in ("base_yaw", "shoulder", "elbow")])
     observation, info = environment.reset(seed=3)
     rng = np.random.default_rng(3)

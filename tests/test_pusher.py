@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tasks.pusher import PusherConfig, make_env
+from dcoach.arm.tasks.pusher import PusherConfig, make_env
 
 
 @pytest.fixture(scope="module")
@@ -37,19 +37,19 @@ def test_the_scripted_expert_pushes_the_puck_out_across_the_bottom(env):
 def test_the_puck_starts_in_the_upper_part_away_from_the_arm(env):
     for seed in range(10):
         _, info = env.reset(seed=seed)
-        puck = env.sim.body_position("object")
+        puck = env.backend.body_position("object")
         assert 0.0 <= puck[1] <= 0.4 * 0.09 + 1e-9 and abs(puck[0]) <= 0.6 * 0.12 + 1e-9
-        assert np.linalg.norm(puck[:2] - env.sim.ee_position()[:2]) > 0.04
+        assert np.linalg.norm(puck[:2] - env.backend.ee_position()[:2]) > 0.04
         assert info["success"] is False and info["progress"] < 0.5
 
 
 def test_holding_still_never_succeeds_and_the_puck_rests(env):
     _, info = env.reset(seed=3)
-    start = env.sim.body_position("object")
+    start = env.backend.body_position("object")
     for _ in range(50):
         _, _, terminated, _, info = env.step(env.home_action)
     assert not terminated and not info["success"]
-    np.testing.assert_allclose(env.sim.body_position("object"), start, atol=1e-3)
+    np.testing.assert_allclose(env.backend.body_position("object"), start, atol=1e-3)
 
 
 def test_bad_start_region_is_refused():

@@ -23,7 +23,7 @@ from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
 from sockets import listening_addresses
-from tasks import reacher
+from dcoach.arm.tasks import reacher
 
 ROOT = Path(__file__).resolve().parents[1]
 # The emulator runs in the test's own process, sharing its GIL with the driver's busy wait for
@@ -33,7 +33,7 @@ CALIBRATION = dataclasses.replace(Calibration.load(EXAMPLE_CALIBRATION), reply_t
 
 @pytest.fixture
 def emulator():
-    still = reacher.make_task(reacher.ReacherConfig(object_speed=0.0))  # a still object: no motion blur of time
+    still = reacher.ReacherTask(reacher.ReacherConfig(object_speed=0.0))  # a still object: no motion blur of time
     with ArmEmulator(still, faults=Faults(), config=EmulatorConfig(fps=30)) as emulated:
         yield emulated
 
@@ -118,8 +118,8 @@ def test_colour_detection_finds_the_marker_and_object_where_they_project():
         away = np.array([-np.sign(info["teacher_action"][0]) * 0.7, -0.6], dtype=np.float32)  # the arm off the disc
         for _ in range(15):
             env.step(away)
-        ee, obj = env.sim.ee_px(), env.sim.object_px()
-        frame = env.sim.full_frame()
+        ee, obj = env.backend.ee_px(), env.backend.object_px()
+        frame = env.backend.full_frame()
         assert np.linalg.norm(find_colour(frame, CALIBRATION.object_colour) - obj) < 2.0
         assert np.linalg.norm(find_colour(frame, CALIBRATION.marker_colour) - ee) < 4.0  # the tip hides a bit of it
     env.close()
@@ -140,8 +140,8 @@ def test_the_real_backend_env_sees_what_the_emulator_holds(emulator):
     # The vision teacher: go to where the object is seen.
     object_xy = emulator.sim.body_position("object")[:2]
     np.testing.assert_allclose(info["teacher_action"], env.unwrapped.workspace.point_to_action(object_xy), atol=0.02)
-    report = env.unwrapped.sim.report()
-    assert len(env.unwrapped.sim.io_seconds) == 16 and report["frames_read"] > 0
+    report = env.unwrapped.backend.report()
+    assert len(env.unwrapped.backend.io_seconds) == 16 and report["frames_read"] > 0
     env.close()
     assert not any(servo.torque for servo in emulator.chain.servos.values())
 

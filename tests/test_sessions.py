@@ -16,7 +16,7 @@ import torch
 from dcoach import load_policy
 from dcoach.errors import SessionError
 from dcoach.session import SessionStore
-from tasks import pusher, reacher
+from dcoach.arm.env import ArmEnv
 from tasks.replay import replay_session
 from tasks.teach import run_teaching_command
 
@@ -25,8 +25,7 @@ FAST = ["--teacher", "sim", "--torch-threads", "1", "--quiet"]
 
 
 def teach(*args: str) -> dict:
-    return run_teaching_command("reacher", reacher.make_env, reacher.EnvConfig, reacher.ReacherConfig,
-                                [*FAST, *args])
+    return run_teaching_command("reacher", [*FAST, *args])
 
 
 def same_weights(a: Path, b: Path) -> bool:
@@ -148,7 +147,7 @@ def test_sigterm_saves_the_session_too(tmp_path):
 
 def test_an_exception_in_the_loop_still_saves_what_was_done(tmp_path, monkeypatch):
     directory = tmp_path / "session"
-    real_step = reacher.ArmEnv.step
+    real_step = ArmEnv.step
     calls = {"n": 0}
 
     def failing_step(self, action):
@@ -157,7 +156,7 @@ def test_an_exception_in_the_loop_still_saves_what_was_done(tmp_path, monkeypatc
             raise OSError("the device went away")
         return real_step(self, action)
 
-    monkeypatch.setattr(reacher.ArmEnv, "step", failing_step)
+    monkeypatch.setattr(ArmEnv, "step", failing_step)
     with pytest.raises(OSError, match="went away"):
         teach("--minutes", "1", "--session", str(directory))
     _, state = SessionStore.open(directory, task="reacher")
@@ -181,8 +180,7 @@ def test_unusable_session_folders_are_refused_and_left_unchanged(uninterrupted, 
     assert folder_digest(uninterrupted) == unchanged
 
     foreign = tmp_path / "pusher"
-    run_teaching_command("pusher", pusher.make_env, pusher.EnvConfig, pusher.PusherConfig,
-                                [*FAST, "--minutes", "0.02", "--session", str(foreign)])
+    run_teaching_command("pusher", [*FAST, "--minutes", "0.02", "--session", str(foreign)])
     digest = folder_digest(foreign)
     assert "of the 'pusher' task, not 'reacher'" in refused(capsys, "--resume", str(foreign))
     assert folder_digest(foreign) == digest

@@ -27,7 +27,7 @@ from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
 from dcoach.arm.dynamixel import control_table
 from dcoach.arm.dynamixel.protocol import CorruptPacket, StreamDecoder
 from dcoach.arm.dynamixel.servo_chain import Faults, ServoChain
-from dcoach.arm.env import ArmTask
+from dcoach.arm.tasks.base import ArmTask
 from dcoach.arm.model import JOINT_NAMES, OBJECT_BODY, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
@@ -59,8 +59,7 @@ class ArmEmulator:
         self.scene = load_scene(task.scene_file)
         self.sim = SimBackend(self.scene)
         self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
-        if hasattr(task, "bind"):
-            task.bind(self.workspace)
+        task.bind(self.scene, self.workspace)
         self.rng = np.random.default_rng(config.seed)
         self.sim.reset(self.scene.home_q)
         task.reset(self.sim, self.workspace, self.rng)
@@ -125,7 +124,7 @@ class ArmEmulator:
         the workspace's edge where a camera could take it for out."""
         if self.task.terminated(self.sim):
             return True
-        if not getattr(self.task, "episodic_success", False):
+        if not self.task.episodic_success:
             return False
         xy = self.sim.body_position(OBJECT_BODY)[:2]
         inner = self.workspace.half_extent - 0.02

@@ -13,12 +13,13 @@ import sys
 import time
 from dataclasses import dataclass, field
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
+from dcoach.arm.backend import Backend
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
 from dcoach.arm.model import ARM_PREFIX, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmScene, load_scene
@@ -26,6 +27,9 @@ from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError, DeviceError
 from dcoach.pacing import Pacer
+
+if TYPE_CHECKING:
+    from dcoach.arm.tasks.base import ArmTask
 
 
 OBSERVATIONS = ("image", "state")
@@ -74,33 +78,6 @@ class EnvConfig:
         return max(1, round(self.episode_seconds * self.control_hz))
 
 
-class ArmTask(Protocol):
-    """What a task adds to the arm: its scene, its objects' behaviour and its oracle."""
-
-    name: str
-    """Short name, e.g. 'reacher' (checkpoints and summaries carry it)."""
-    scene_file: str
-    """MJCF scene in assets/ with a mount frame, the overhead camera and a body named 'object'."""
-    ee_height: float
-    """World z of the end-effector target above the table [m]."""
-
-    def reset(self, sim: SimBackend, workspace: Workspace, rng: np.random.Generator) -> None:
-        """Place the objects for a new episode."""
-
-    def before_physics(self, sim: SimBackend, period: float) -> None:
-        """Move scripted objects over the coming control period [s]."""
-
-    def teacher_target(self, sim: SimBackend) -> np.ndarray:
-        """Where the oracle wants the end effector, world x, y (2,) [m]."""
-
-    def terminated(self, sim: SimBackend) -> bool:
-        """Whether the episode ended by the task's own rule (not by time)."""
-
-    def info(self, sim: SimBackend) -> dict[str, Any]:
-        """Task-specific entries for the step's info."""
-
-
-
 class ArmEnv(gym.Env):
     """A 3-DoF arm seen from above, taught through normalised end-effector targets.
 
@@ -113,23 +90,27 @@ class ArmEnv(gym.Env):
     Reward: minus the cost. info: cost, teacher_action (2,), ee_px and object_px (2,) [full-frame px].
     """
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": EnvConfig.control_hz}
+    """gymnasium's render metadata: with it, gymnasium.make adds its own wrappers for render_mode
+    'human' (a window) and 'rgb_array_list' (frames collected); render_fps is the control rate."""
 
-    def __init__(self, task: ArmTask, config: EnvConfig = EnvConfig(), render_mode: str | None = None,
+    def __init__(self, task: "ArmTask", config: EnvConfig = EnvConfig(), render_mode: str | None = None,
                  backend: Callable[[ArmScene, float], Any] | None = None):
         """backend(scene, ee_height) makes the backend (default: the MuJoCo simulation); a real
         arm's (dcoach.arm.real.RealBackend) offers the same surface."""
         if render_mode not in (None, "rgb_array"):
-            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}; for 'human' (a window) "
+                              "or 'rgb_array_list', make the env with gymnasium.make(..., render_mode=...), which "
+                              "adds gymnasium's wrapper for it")
         self.task = task
         self.config = config
         self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": config.control_hz}
         self.scene: ArmScene = load_scene(task.scene_file)
-        self.sim = SimBackend(self.scene) if backend is None else backend(self.scene, task.ee_height)
-        """The backend: the simulation, or the real arm (then `sim.simulated` is False)."""
+        self.backend: Backend = SimBackend(self.scene) if backend is None else backend(self.scene, task.ee_height)
+        """The simulation, or the real arm (then `backend.simulated` is False)."""
         self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
-        if hasattr(task, "bind"):
-            task.bind(self.workspace)
+        task.bind(self.scene, self.workspace)
         self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
         if config.obs == "state":
             limits = np.array([self.scene.model.joint(ARM_PREFIX + name).range for name in JOINT_NAMES])
@@ -152,10 +133,10 @@ class ArmEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self.sim.reset(self.scene.home_q)
-        self.ik.reset(self.sim.joint_positions())
-        if self.sim.simulated:  # a real world's objects are where they are
-            self.task.reset(self.sim, self.workspace, self.np_random)
+        self.backend.reset(self.scene.home_q)
+        self.ik.reset(self.backend.joint_positions())
+        if self.backend.simulated:  # a real world's objects are where they are
+            self.task.reset(self.backend, self.workspace, self.np_random)
         else:
             self._wait_for_the_world()
         self.steps = 0
@@ -166,14 +147,14 @@ class ArmEnv(gym.Env):
         back on the table, by a person or the emulator)."""
         deadline = time.monotonic() + timeout
         told = False
-        while self.task.terminated(self.sim):
+        while self.task.terminated(self.backend):
             if not told:
                 print("waiting for the object to be put back in the workspace", file=sys.stderr, flush=True)
                 told = True
             if time.monotonic() > deadline:
                 raise DeviceError(f"the object was not back in the workspace within {timeout:g} s")
             time.sleep(0.1)
-            self.sim.sense()
+            self.backend.sense()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         action = np.asarray(action, dtype=np.float64)
@@ -183,66 +164,80 @@ class ArmEnv(gym.Env):
             raise ActionError(f"action must be finite numbers in [-1, 1], got {action.tolist()}")
         target = self.workspace.action_to_point(np.clip(action, -1.0, 1.0))
         q_target = self.ik.solve(self.scene.world_to_arm(target), self.config.period)
-        self.sim.command(q_target)
-        if self.sim.simulated:
-            self.task.before_physics(self.sim, self.config.period)
-        self.sim.advance(self.config.period)
+        self.backend.command(q_target)
+        if self.backend.simulated:
+            self.task.before_physics(self.backend, self.config.period)
+        self.backend.advance(self.config.period)
         self.steps += 1
         info = self._info()
-        terminated = bool(self.task.terminated(self.sim))
+        terminated = bool(self.task.terminated(self.backend))
         truncated = self.steps >= self.config.episode_steps
         return self._observation(), -info["cost"], terminated, truncated, info
 
     def target_px(self, action: np.ndarray) -> np.ndarray:
         """Where the end-effector target that `action` (2,) sets appears in the full frame (2,) [px]."""
-        return self.sim.camera.project(self.workspace.action_to_point(np.clip(action, -1.0, 1.0)))
+        return self.backend.camera.project(self.workspace.action_to_point(np.clip(action, -1.0, 1.0)))
 
     def _observation(self) -> np.ndarray:
         if self.config.obs == "state":
             return self.state()
-        return self.sim.observation(self.config.obs_height, self.config.obs_width)
+        return self.backend.observation(self.config.obs_height, self.config.obs_width)
 
     def state(self) -> np.ndarray:
         """The low-dimensional observation (7,) float32 (see the class docstring), clipped to the
         observation space (a joint may overshoot its limit by a hair in the physics)."""
         workspace = self.workspace
-        ee = (self.sim.ee_position()[:2] - workspace.center) / workspace.half_extent
-        target = (self.sim.body_position(OBJECT_BODY)[:2] - workspace.center) / workspace.half_extent
-        state = np.concatenate([self.sim.joint_positions(), ee, target]).astype(np.float32)
+        ee = (self.backend.ee_position()[:2] - workspace.center) / workspace.half_extent
+        target = (self.backend.body_position(OBJECT_BODY)[:2] - workspace.center) / workspace.half_extent
+        state = np.concatenate([self.backend.joint_positions(), ee, target]).astype(np.float32)
         return np.clip(state, self.observation_space.low, self.observation_space.high)
 
     def _info(self) -> dict[str, Any]:
-        camera = self.sim.camera
-        ee_px, object_px = self.sim.ee_px(), self.sim.object_px()
+        camera = self.backend.camera
+        ee_px, object_px = self.backend.ee_px(), self.backend.object_px()
         info = {
             "cost": image_distance_cost(ee_px, object_px, camera.width, camera.height),
-            "teacher_action": self.workspace.point_to_action(self.task.teacher_target(self.sim)),
+            "teacher_action": self.workspace.point_to_action(self.task.teacher_target(self.backend)),
             "ee_px": ee_px,
             "object_px": object_px,
         }
-        info.update(self.task.info(self.sim))
+        info.update(self.task.info(self.backend))
         return info
+
+    @property
+    def control_period(self) -> float:
+        """Time between two actions [s] (dcoach.session.contract.TeachableEnv)."""
+        return self.config.period
+
+    @property
+    def episodic_success(self) -> bool:
+        """Whether the task's episodes can end in success (info['success'])."""
+        return self.task.episodic_success
+
+    def device_report(self) -> dict | None:
+        """The real arm's bus, camera and I/O figures; None in simulation."""
+        return self.backend.report()
 
     @property
     def paces_itself(self) -> bool:
         """Whether a step takes the control period of real time (the real arm; see dcoach.pacing.SelfPaced)."""
-        return self.sim.paces_itself
+        return self.backend.paces_itself
 
     @property
     def pacer(self) -> Pacer | None:
         """The real arm's pacer (None in simulation, and before the first step)."""
-        return self.sim.pacer
+        return self.backend.pacer
 
     @property
     def replayable(self) -> bool:
         """Whether an episode can be rebuilt by replaying its actions (in simulation only)."""
-        return self.sim.simulated
+        return self.backend.simulated
 
     def render(self) -> np.ndarray | None:
         """The overhead camera's full frame (480, 640, 3) uint8 with render_mode 'rgb_array'."""
         if self.render_mode != "rgb_array":
             return None
-        return self.sim.full_frame()
+        return self.backend.full_frame()
 
     def close(self) -> None:
-        self.sim.close()
+        self.backend.close()

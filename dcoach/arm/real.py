@@ -137,6 +137,9 @@ class RealBackend:
     def full_frame(self) -> np.ndarray:
         return self._frame
 
+    def forward(self) -> None:
+        """Nothing to recompute: the real world's positions are what the camera sees."""
+
     def report(self) -> dict:
         """Device figures for the session summary: bus faults, detection misses, step I/O times."""
         io_ms = 1e3 * np.asarray(self.io_seconds) if self.io_seconds else np.zeros(1)

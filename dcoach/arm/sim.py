@@ -52,6 +52,13 @@ class SimBackend:
         """Recompute positions after the state was set by hand (e.g. a moved mocap body)."""
         mujoco.mj_forward(self.model, self.data)
 
+    def sense(self) -> None:
+        """Nothing to read: the simulation is always current."""
+
+    def report(self) -> None:
+        """No device figures in simulation."""
+        return None
+
     def joint_positions(self) -> np.ndarray:
         """Measured joint angles (3,) [rad]."""
         return self.data.qpos[self.qpos_index].copy()

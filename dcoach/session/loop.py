@@ -23,8 +23,10 @@ from dcoach.agent import PretrainStats
 from dcoach.learners import Agent
 from dcoach.pacing import Pacer, SelfPaced
 from dcoach.session.config import SessionConfig
+from dcoach.session.contract import teachable
 from dcoach.session.controls import Command, Controls, LoopStatus
-from dcoach.session.record import SessionRecord, episode_seed
+from dcoach.session.episodes import SessionEpisodes
+from dcoach.session.record import SessionRecord
 
 
 class Teacher(Protocol):
@@ -35,6 +37,11 @@ class Teacher(Protocol):
 
     def demonstrate(self, previous_action: np.ndarray, teacher_action: np.ndarray) -> np.ndarray:
         """The action (A,) the teacher takes itself, given the previous action executed."""
+
+    def state_dict(self) -> dict | None:
+        """What a resumed session needs to continue the teacher exactly (None: nothing, e.g. a person)."""
+
+    def load_state_dict(self, state: dict) -> None: ...
 
 
 @dataclass
@@ -120,11 +127,11 @@ class TeachingSession:
         self.agent = agent
         self.teacher = teacher
         self.seed = seed
-        self.period = 1.0 / env.unwrapped.config.control_hz
+        self.world = teachable(env)
+        self.period = self.world.control_period
         """Control period [s]."""
-        self.record = SessionRecord()
-        self.episode = 0
-        self.episode_step = 0
+        self.episodes = SessionEpisodes(env, seed)
+        """The session's seeded episodes and their record."""
         self.corrections = 0
         self.learning = True
         """False while the teacher tests the policy: corrections are then neither asked nor learnt."""
@@ -133,14 +140,28 @@ class TeachingSession:
         self.last_h: np.ndarray | None = None
         self._episode_actions: list[np.ndarray] = []
         self.on_pretrained = on_pretrained
-        demonstrates = getattr(agent.config, "demonstrates", False)
-        self.demonstration_steps = round(60.0 * agent.config.demonstration_minutes / self.period) if demonstrates else 0
+        self.demonstration_steps = (round(60.0 * agent.config.demonstration_minutes / self.period)
+                                    if agent.config.demonstrates else 0)
         """Steps of the demonstration that opens the session (0: none)."""
         self.demonstration: list[np.ndarray] = []
         """The demonstration's images so far (emptied once the autoencoder is pre-trained on them)."""
-        self.observation, self.info = env.reset(seed=episode_seed(seed, 0))
-        self._home_action = np.asarray(getattr(env.unwrapped, "home_action", np.zeros(env.action_space.shape)),
-                                       dtype=np.float32)
+        self.observation, self.info = self.episodes.reset()
+        self._home_action = np.asarray(self.world.home_action, dtype=np.float32)
+
+    @property
+    def record(self) -> SessionRecord:
+        """What the session did, step by step."""
+        return self.episodes.record
+
+    @property
+    def episode(self) -> int:
+        """The current episode's number."""
+        return self.episodes.episode
+
+    @property
+    def episode_step(self) -> int:
+        """Steps taken in the current episode."""
+        return self.episodes.episode_step
 
     @property
     def demonstrating(self) -> bool:
@@ -159,7 +180,7 @@ class TeachingSession:
         observation, info, agent = self.observation, self.info, self.agent
         action = agent.act(observation)
         h = np.asarray(self.teacher.feedback(action, info["teacher_action"], agent.step), dtype=np.int8)
-        next_observation, _, terminated, truncated, next_info = self.env.step(action)
+        next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
         agent_step = agent.step
         if self.learning:
             stats = agent.learn(observation, action, h)
@@ -167,18 +188,16 @@ class TeachingSession:
         else:
             h, label, corrected = np.zeros_like(h), None, False
         self._episode_actions.append(np.array(action, dtype=np.float32))
-        self.episode_step += 1
-        self.record.add_step((self.steps + 1) * self.period, float(next_info["cost"]), corrected,
-                             self.episode, self.episode_step)
-        self.corrections += corrected
         if corrected:
+            self.episodes.mark_corrected()
+            self.corrections += 1
             self.last_h = h
         event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
                           action=action, h=h, label=label, agent_step=agent_step, info=next_info,
                           corrections=self.corrections, agent=agent)
         self.observation, self.info = next_observation, next_info
         if terminated or truncated:
-            self.end_episode(bool(next_info.get("success", False)))
+            self._next_episode()
         return event
 
     def _demonstration_step(self) -> StepEvent:
@@ -186,12 +205,13 @@ class TeachingSession:
         previous = self._episode_actions[-1] if self._episode_actions else self._home_action
         action = np.clip(np.asarray(self.teacher.demonstrate(previous, info["teacher_action"]), dtype=np.float32),
                          -1.0, 1.0)
-        next_observation, _, terminated, truncated, next_info = self.env.step(action)
+        self.episodes.demonstrating = True
+        try:
+            next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
+        finally:
+            self.episodes.demonstrating = False
         self.demonstration.append(np.array(observation))
         self._episode_actions.append(action)
-        self.episode_step += 1
-        self.record.add_step((self.steps + 1) * self.period, float(next_info["cost"]), False, self.episode,
-                             self.episode_step, demonstration=True)
         event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation, action=action,
                           h=np.zeros(action.shape, dtype=np.int8), label=None, agent_step=self.agent.step,
                           info=next_info, corrections=self.corrections, agent=self.agent, demonstration=True)
@@ -202,26 +222,27 @@ class TeachingSession:
             if self.on_pretrained is not None:
                 self.on_pretrained(stats)
         if terminated or truncated:
-            self.end_episode(bool(next_info.get("success", False)))
+            self._next_episode()
         return event
 
+    def _next_episode(self) -> None:
+        self._episode_actions = []
+        self.observation, self.info = self.episodes.reset()
+
     def end_episode(self, success: bool) -> None:
-        """Close the current episode (after at least one step) and reset the env for the next."""
+        """End the current episode early (the teacher's reset; after at least one step) and start the next."""
         if self.episode_step == 0:
             return
-        self.record.end_episode(self.episode, self.episode_step * self.period, success)
-        self.episode, self.episode_step = self.episode + 1, 0
-        self._episode_actions = []
-        self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
+        self.episodes.end_episode(success)
+        self._next_episode()
 
     # -- saving and restoring -------------------------------------------------------------------
     def state_dict(self) -> dict:
         """Everything needed to continue exactly: agent, teacher, record, counters, and the
         actions of the current episode (replayed on restore to rebuild the world's state)."""
-        teacher_state = getattr(self.teacher, "state_dict", None)
         return {
             "agent": self.agent.state_dict(),
-            "teacher": teacher_state() if teacher_state is not None else None,
+            "teacher": self.teacher.state_dict(),
             "record": self.record.state_dict(),
             "episode": self.episode,
             "episode_step": self.episode_step,
@@ -239,30 +260,28 @@ class TeachingSession:
         and its actions replayed, which rebuilds the simulated world exactly (the env is
         deterministic given the seed and the actions)."""
         self.agent.load_state_dict(state["agent"])
-        if state["teacher"] is not None and hasattr(self.teacher, "load_state_dict"):
+        if state["teacher"] is not None:
             self.teacher.load_state_dict(state["teacher"])
-        self.record = SessionRecord.from_state(state["record"])
-        self.episode = state["episode"]
+        self.episodes.record = SessionRecord.from_state(state["record"])
         self.corrections = state["corrections"]
         self.learning = state["learning"]
         self.wall_seconds = state["wall_seconds"]
         actions = np.asarray(state["episode_actions"], dtype=np.float32)
         if len(actions) != state["episode_step"]:
             raise ValueError(f"saved episode has {state['episode_step']} steps but {len(actions)} actions")
-        if not getattr(self.env.unwrapped, "replayable", True):
+        episode = state["episode"]
+        if not self.world.replayable:
             # A real world cannot be rewound: the interrupted episode ends where it stopped.
-            self.episode_step = len(actions)
-            if self.episode_step:
-                self.record.end_episode(self.episode, self.episode_step * self.period, False)
-                self.episode += 1
-            self.episode_step, self._episode_actions = 0, []
-            self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
+            self.episodes.episode, self.episodes.episode_step = episode, len(actions)
+            self.episodes.end_episode(False)
+            self._episode_actions = []
+            self.observation, self.info = self.episodes.start_episode(episode + 1 if len(actions) else episode)
             return
-        self.observation, self.info = self.env.reset(seed=episode_seed(self.seed, self.episode))
-        for action in actions:
+        self.observation, self.info = self.episodes.start_episode(episode)
+        for action in actions:  # the episode's steps are in the record already: replayed, not recorded
             self.observation, _, _, _, self.info = self.env.step(action)
         self._episode_actions = list(actions)
-        self.episode_step = len(actions)
+        self.episodes.episode_step = len(actions)
         self.demonstration = list(np.asarray(state.get("demonstration", ())))
 
 

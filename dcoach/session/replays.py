@@ -7,6 +7,8 @@ from collections.abc import Callable, Sequence
 import gymnasium as gym
 import numpy as np
 
+from dcoach.session.contract import teachable
+from dcoach.session.episodes import SessionEpisodes
 from dcoach.session.record import SessionRecord, episode_seed
 
 
@@ -15,25 +17,19 @@ def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
     """What a session of `seconds` would record if `policy(observation, info) -> action` acted
     alone, with no learning: the same seeded episodes as a teaching session of seed `seed`
     (the teacher's and the home pose's levels, step by step)."""
-    period = 1.0 / env.unwrapped.config.control_hz
-    record = SessionRecord()
-    episode, episode_step = 0, 0
-    observation, info = env.reset(seed=episode_seed(seed, episode))
-    for step in range(max(1, round(seconds / period))):
-        observation, _, terminated, truncated, info = env.step(policy(observation, info))
-        episode_step += 1
-        record.add_step((step + 1) * period, float(info["cost"]), False, episode, episode_step)
+    episodes = SessionEpisodes(env, seed)
+    observation, info = episodes.reset()
+    for _ in range(max(1, round(seconds / episodes.period))):
+        observation, _, terminated, truncated, info = episodes.step(policy(observation, info))
         if terminated or truncated:
-            record.end_episode(episode, episode_step * period, bool(info.get("success", False)))
-            episode, episode_step = episode + 1, 0
-            observation, info = env.reset(seed=episode_seed(seed, episode))
-    return record
+            observation, info = episodes.reset()
+    return episodes.record
 
 
 def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
                     policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
     """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
-    period = 1.0 / env.unwrapped.config.control_hz
+    period = teachable(env).control_period
     outcomes = []
     for episode in episodes:
         observation, info = env.reset(seed=episode_seed(seed, episode))
@@ -82,5 +78,5 @@ def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], 
             costs.append(info["cost"])
             done = terminated or truncated
         successes.append(bool(info.get("success", False)))
-    episodic = getattr(env.unwrapped.task, "episodic_success", False)
+    episodic = teachable(env).episodic_success
     return float(np.mean(costs)), (float(np.mean(successes)) if episodic else None)

@@ -146,11 +146,11 @@ class SessionRecorder:
             print(f"rerun: open the web viewer at {self.server.viewer_url}"
                   + ("" if ipaddress.ip_address(target.bind).is_loopback else
                      f" (listening on {target.bind}: anyone who reaches this machine can watch)"), flush=True)
-        self.scene = SceneGeometry.from_model(env.sim.model)
+        self.scene = SceneGeometry.from_model(env.backend.model)
         self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
-        self.ee_path: deque[np.ndarray] = deque([env.sim.ee_position()], maxlen=config.path_length)
+        self.ee_path: deque[np.ndarray] = deque([env.backend.ee_position()], maxlen=config.path_length)
         self.series = SeriesBuffer(self.recording)
-        self.corrected_at: deque[bool] = deque(maxlen=max(1, round(CORRECTION_RATE_SECONDS * env.config.control_hz)))
+        self.corrected_at: deque[bool] = deque(maxlen=max(1, round(CORRECTION_RATE_SECONDS / env.control_period)))
         """Whether each of the last CORRECTION_RATE_SECONDS' steps was corrected."""
         self._log_static()
 
@@ -186,16 +186,16 @@ class SessionRecorder:
         if step % config.frame_every == 0:
             self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002,
                                                        colors=[[40, 90, 255]]))
-            self._log("camera/full", jpeg(self.env.sim.full_frame(), config.jpeg_quality))
+            self._log("camera/full", jpeg(self.env.backend.full_frame(), config.jpeg_quality))
             self._log("camera/full/ee", rr.Points2D([event.info["ee_px"]], radii=4, colors=[[40, 90, 255]]))
             self._log("camera/full/object", rr.Points2D([event.info["object_px"]], radii=4, colors=[[230, 30, 30]]))
             if event.agent.config.uses_autoencoder:
                 self._log("policy/reconstruction", rr.Image(event.agent.reconstruct(event.observation)))
-        positions, quaternions = self.scene.body_poses(self.env.sim.data)
+        positions, quaternions = self.scene.body_poses(self.env.backend.data)
         for entity, position, quaternion in zip(self.body_entities, positions, quaternions):
             add("transform", entity, step, time, (position, quaternion))
         add("point", "world/target", step, time, self.env.workspace.action_to_point(np.clip(event.action, -1, 1)))
-        self.ee_path.append(self.env.sim.ee_position())
+        self.ee_path.append(self.env.backend.ee_position())
 
         add("scalars", "action/x", step, time, float(event.action[0]))
         add("scalars", "action/y", step, time, float(event.action[1]))
@@ -214,6 +214,12 @@ class SessionRecorder:
         add("scalars", "metrics/encoder_frozen", step, time, float(event.agent.encoder_frozen))
         if (step + 1) % self.config.flush_every == 0:
             self.series.flush()
+
+    def __enter__(self) -> "SessionRecorder":
+        return self
+
+    def __exit__(self, exc_type, *rest) -> None:
+        self.close(keep_serving=exc_type is None)  # a failed session's recording is not kept served
 
     def close(self, keep_serving: bool = True) -> None:
         """Flush and close the recording (the .rrd file is complete after this). A served

@@ -72,7 +72,7 @@ class WindowFrontEnd:
 
     def on_step(self, event: StepEvent) -> None:
         self.last_event = event
-        frame = self.env.sim.full_frame()
+        frame = self.env.backend.full_frame()
         surface = pygame.surfarray.make_surface(np.ascontiguousarray(frame.transpose(1, 0, 2)))
         self.screen.blit(surface, (0, 0))
         info = event.info

@@ -1,0 +1,56 @@
+"""What a teaching session needs of an environment, beyond gymnasium's Env API.
+
+The arm's `ArmEnv` answers it; any other environment (Car Racing, a test's toy) is taught by
+answering it too, itself or through a wrapper.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+from dcoach.errors import ConfigError
+
+
+@runtime_checkable
+class TeachableEnv(Protocol):
+    """An environment a session can teach: gymnasium's Env, and these.
+
+    Its step's `info` holds 'teacher_action' (the oracle's action (A,)) and 'cost' (the step's
+    figure of merit); 'success' at the end of an episode where `episodic_success`.
+    """
+
+    @property
+    def control_period(self) -> float:
+        """Time between two actions [s]: the session's clock, and a real-time loop's period."""
+
+    @property
+    def home_action(self) -> np.ndarray:
+        """The action (A,) of the rest pose (basic D-COACH's demonstration starts from it)."""
+
+    @property
+    def replayable(self) -> bool:
+        """Whether an episode can be rebuilt by replaying its seed and actions (a simulation)."""
+
+    @property
+    def episodic_success(self) -> bool:
+        """Whether an episode can end in success (info['success'])."""
+
+    def device_report(self) -> dict | None:
+        """Figures of the devices behind the environment for the summary (None: simulated)."""
+
+
+def teachable(env: gym.Env) -> TeachableEnv:
+    """env.unwrapped as a TeachableEnv; ConfigError if it does not answer the contract."""
+    inner = env.unwrapped
+    if not isinstance(inner, TeachableEnv):
+        missing = [name for name in ("control_period", "home_action", "replayable", "episodic_success",
+                                     "device_report") if not hasattr(inner, name)]
+        raise ConfigError(f"{type(inner).__name__} cannot be taught by a session: it lacks {', '.join(missing)} "
+                          "(see dcoach.session.contract.TeachableEnv)")
+    return inner
+
+
+__all__ = ["TeachableEnv", "teachable"]

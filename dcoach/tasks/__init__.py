@@ -1,0 +1,7 @@
+"""The task registry (see registry.py); importing it registers the tasks' gymnasium environments."""
+
+from dcoach.tasks.registry import ARM_COACH_DEFAULTS, METRICS, TASKS, TaskSpec, register_environments, task_spec
+
+register_environments()
+
+__all__ = ["ARM_COACH_DEFAULTS", "METRICS", "TASKS", "TaskSpec", "register_environments", "task_spec"]

@@ -1,0 +1,102 @@
+"""The task registry: one frozen spec per task, read by every command, the evaluation, replay and
+the emulator. Adding a task is one module (its config, task class and env factory) plus one entry
+in TASKS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import gymnasium as gym
+
+from dcoach.arm.env import EnvConfig
+from dcoach.arm.tasks import PusherConfig, PusherTask, ReacherConfig, ReacherTask
+from dcoach.arm.tasks import pusher as pusher_module
+from dcoach.arm.tasks import reacher as reacher_module
+from dcoach.errors import ConfigError
+
+METRICS = ("cost", "return")
+"""What a task reports: 'cost' (lower is better, the arm's image distance) or 'return' (higher is better)."""
+
+ARM_COACH_DEFAULTS: Mapping[str, Any] = MappingProxyType({"CoachConfig.rbf_dimensions": "3,4,5,6"})
+"""The arm tasks' COACH grid: over the four positions of the state (end effector and object x, y),
+not the joint angles, so that 5 centres a dimension make 625 features."""
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What the commands need to know of a task."""
+
+    name: str
+    """The task's name: `python -m tasks.NAME`, `--task NAME`, and what checkpoints record."""
+    summary: str
+    """One line on what the task is."""
+    env_id: str
+    """Its gymnasium id (registered by `register_environments`)."""
+    make_env: Callable[..., gym.Env]
+    """make_env(config=..., task=..., render_mode=None, backend=None) -> the environment."""
+    env_config: type
+    """The environment's configuration dataclass (options of the 'environment' group)."""
+    task_config: type
+    """The task's own configuration dataclass (options of the 'task' group)."""
+    make_task: Callable[[Any], Any] | None = None
+    """make_task(task_config) -> the arm task alone, for the emulator (None: no emulated world)."""
+    option_defaults: Mapping[str, Any] = field(default_factory=dict)
+    """The task's own option defaults, by destination ('AgentConfig.error_magnitude': 0.1): its table,
+    over the dataclasses' defaults."""
+    metric: str = "cost"
+    """Which figure the task reports (one of METRICS)."""
+    teachers: tuple[str, ...] = ("sim", "keyboard")
+    """The teachers the task offers."""
+    backends: tuple[str, ...] = ("sim", "real")
+    """Where it runs: the simulation, and the real arm."""
+    episodic_success: bool = False
+    """Whether an episode can end in success (summaries then report success rates)."""
+
+    def __post_init__(self) -> None:
+        if self.metric not in METRICS:
+            raise ConfigError(f"task {self.name}: metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Steps of an episode at the default configuration (the registration's time limit)."""
+        return self.env_config().episode_steps
+
+
+TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
+    TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
+             env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
+             task_config=ReacherConfig, make_task=ReacherTask, option_defaults=dict(ARM_COACH_DEFAULTS)),
+    TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
+             env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
+             task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
+             # e = 0.1 (the expert's targets lie within 1.5 cm of the tip), the learning rate halving
+             # every 2000 steps from step 0, pixels in [0, 1] and the paper's b = 10: each measured
+             # against the reacher's value (docs/hyperparameters.md).
+             option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.error_magnitude": 0.1,
+                              "AgentConfig.learning_rate": 1.5e-3, "AgentConfig.learning_rate_hold": 0.0,
+                              "AgentConfig.learning_rate_half_life": 2000.0, "AgentConfig.learning_rate_floor": 1e-4,
+                              "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False}),
+)})
+"""Every task, by name."""
+
+
+def task_spec(name: str) -> TaskSpec:
+    """The spec of task `name`; an unknown name raises ConfigError naming the tasks there are."""
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise ConfigError(f"unknown task {name!r}; allowed: {', '.join(TASKS)}") from None
+
+
+def register_environments() -> None:
+    """gymnasium.register every task's environment (again is harmless)."""
+    for spec in TASKS.values():
+        if spec.env_id not in gym.registry:
+            gym.register(id=spec.env_id, entry_point=spec.make_env, max_episode_steps=spec.max_episode_steps)
+
+
+__all__ = ["ARM_COACH_DEFAULTS", "METRICS", "TASKS", "TaskSpec", "register_environments", "task_spec"]

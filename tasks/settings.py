@@ -1,0 +1,237 @@
+"""A teaching command's settings: its options, the settings of a new or resumed session, checked
+in one place before anything starts (`plan_session`)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dcoach.agent import VARIANTS, AgentConfig, check_variant_observation
+from dcoach.arm.calibration import EXAMPLE_CALIBRATION
+from dcoach.arm.env import OBSERVATIONS
+from dcoach.coach import CoachConfig
+from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.errors import ConfigError, DCoachError, SessionError
+from dcoach.networks import NetworkConfig
+from dcoach.session import SessionConfig, SessionStore, add_config_options, config_from_args
+from dcoach.session.cli_config import CommandParser
+from dcoach.session.keys import KeyMap
+from dcoach.tasks import TaskSpec
+from dcoach.teachers import TeacherConfig
+from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
+
+RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
+                     "SessionConfig.torch_threads", "SessionConfig.quiet", "SessionConfig.final_seconds",
+                     "SessionConfig.success_seconds")
+"""Settings that a resumed session may change (the others are the session's own, kept from its start)."""
+
+
+def build_parser(spec: TaskSpec) -> argparse.ArgumentParser:
+    """The task's command line, its options grouped by what they set, with the task's own defaults
+    (`spec.option_defaults`) over the dataclasses'."""
+    task_name, env_config_cls, task_config_cls = spec.name, spec.env_config, spec.task_config
+    parser = CommandParser(
+        prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
+        description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.",
+        epilog="Every option in full: docs/options.md. Teaching by hand, sessions and resuming: docs/teaching.md; "
+               "the real arm and its emulator: docs/real-arm.md.")
+    session = parser.add_argument_group("session")
+    session.add_argument("--teacher", required=True, choices=spec.teachers,
+                         help="who corrects the policy: sim (the simulated teacher) or keyboard (you, in real time)")
+    session.add_argument("--out", type=Path, default=None, metavar="DIR",
+                         help="write summary.json, costs.csv and policy.pt to DIR")
+    folder = session.add_mutually_exclusive_group()
+    folder.add_argument("--session", type=Path, default=None, metavar="DIR",
+                        help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
+    folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                        help="continue the session kept in DIR up to --minutes of teacher time in all")
+    add_config_options(session, SessionConfig)
+    agent = parser.add_argument_group("agent")
+    add_config_options(agent, AgentConfig, choices={"variant": VARIANTS})
+    add_config_options(agent, NetworkConfig)
+    add_config_options(agent, CoachConfig)
+    teacher = parser.add_argument_group("teacher")
+    add_config_options(teacher, TeacherConfig)
+    teacher.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
+                         help="--teacher keyboard: a window, the terminal, or auto (a window if one opens) "
+                              "(default: auto)")
+    teacher.add_argument("--key-map", type=Path, default=None, metavar="FILE",
+                         help="--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals (default: the arrow keys in image axes)")
+    add_config_options(parser, env_config_cls, "environment",
+                       choices={"obs": OBSERVATIONS})
+    add_config_options(parser, task_config_cls, f"task ({task_name})")
+    device = parser.add_argument_group("device (--backend real)")
+    device.add_argument("--backend", choices=spec.backends, default="sim",
+                        help="sim: the MuJoCo simulation; real: servos on --port, the camera --camera (default: sim)")
+    device.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 (default: the calibration's)")
+    device.add_argument("--camera", default=None, metavar="SOURCE",
+                        help="the overhead camera: a device index, a device path, a video file or a stream URL")
+    device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
+                        help="the arm's calibration, TOML (default: the example, which matches the emulator)")
+    recording = parser.add_argument_group("recording")
+    recording.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
+                           help="record with rerun: save:PATH.rrd, spawn a viewer, or serve a web viewer")
+    recording.add_argument("--rerun-bind", default=LOOPBACK, metavar="ADDRESS",
+                           help="--rerun serve: the address to listen on; another than 127.0.0.1 opens the viewer "
+                                "and the camera images to the network, unauthenticated (default: %(default)s)")
+    recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
+                           help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
+    parser.set_defaults(**spec.option_defaults)
+    return parser
+
+
+def explicit_options(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> set[str]:
+    """The destinations of the options given on the command line (not left at their defaults)."""
+    defaults = {action: action.default for action in parser._actions}
+    for action in parser._actions:
+        action.default = argparse.SUPPRESS
+    try:
+        given = parser.parse_args(argv)
+    finally:
+        for action, default in defaults.items():
+            action.default = default
+    return set(vars(given))
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    """Everything a session is made from; kept in its folder so that --resume rebuilds it."""
+
+    session: SessionConfig
+    agent: AgentConfig
+    teacher: TeacherConfig
+    env: Any
+    task: Any
+    agent_seed: int
+    teacher_seed: int
+    coach: CoachConfig = CoachConfig()
+
+    def manifest(self) -> dict[str, Any]:
+        return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,
+                "settings": {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
+                             "env": config_to_dict(self.env), "task": config_to_dict(self.task),
+                             "coach": config_to_dict(self.coach)}}
+
+    def check(self) -> None:
+        """Raise ConfigError for settings that make no sense together."""
+        check_variant_observation(self.agent.variant, self.env.obs)
+        if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
+            raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
+                              f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "
+                              "that corrections follow it")
+
+
+def settings_from_args(args: argparse.Namespace, spec: TaskSpec) -> SessionSettings:
+    """A new session's settings from its command line (seeds of the agent and teacher drawn from --seed)."""
+    env_config_cls, task_config_cls = spec.env_config, spec.task_config
+    session = config_from_args(SessionConfig, args)
+    rng = np.random.default_rng(session.seed)
+    agent = config_from_args(AgentConfig, args, network=config_from_args(NetworkConfig, args))
+    return SessionSettings(session=session, agent=agent,
+                           teacher=config_from_args(TeacherConfig, args),
+                           env=config_from_args(env_config_cls, args), task=config_from_args(task_config_cls, args),
+                           agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)),
+                           coach=config_from_args(CoachConfig, args))
+
+
+def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dict[str, Any],
+                        spec: TaskSpec) -> SessionSettings:
+    """The saved session's settings, with the options a resume may change taken from `args`.
+    An option given that would change the session's own settings raises ConfigError."""
+    env_config_cls, task_config_cls = spec.env_config, spec.task_config
+    saved = manifest["settings"]
+    try:
+        settings = SessionSettings(
+            session=config_from_args(SessionConfig, args, seed=manifest["seed"]),
+            agent=config_from_dict(AgentConfig, saved["agent"]),
+            teacher=config_from_dict(TeacherConfig, saved["teacher"]),
+            env=config_from_dict(env_config_cls, saved["env"]), task=config_from_dict(task_config_cls, saved["task"]),
+            agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"],
+            coach=config_from_dict(CoachConfig, saved.get("coach", {})))
+    except (KeyError, TypeError, ConfigError) as error:
+        raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
+    configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent,
+               "NetworkConfig": settings.agent.network, "TeacherConfig": settings.teacher,
+               "CoachConfig": settings.coach,
+               env_config_cls.__name__: settings.env, task_config_cls.__name__: settings.task}
+    for dest in sorted(given):
+        if "." not in dest or dest in RESUMABLE_OPTIONS:
+            continue
+        owner, name = dest.split(".", 1)
+        if owner in configs and getattr(args, dest) != getattr(configs[owner], name):
+            raise ConfigError(f"--{name.replace('_', '-')} {getattr(args, dest)} differs from the session's "
+                              f"{getattr(configs[owner], name)}: a resumed session keeps its settings (it may "
+                              f"change only {', '.join('--' + o.split('.')[1].replace('_', '-') for o in RESUMABLE_OPTIONS)})")
+    return settings
+
+
+def real_backend(args: argparse.Namespace) -> Callable:
+    """The backend factory of --backend real (the calibration is read now, the devices opened
+    when the env is made)."""
+    from dcoach.arm.calibration import Calibration
+    from dcoach.arm.real import RealBackend
+    if args.camera is None:
+        raise ConfigError("--backend real needs --camera SOURCE (a device index, a device path, a video file "
+                          "or a stream URL; python -m tasks.emulate prints one)")
+    calibration = Calibration.load(args.calibration)
+    return lambda scene, ee_height: RealBackend(scene, calibration, ee_height, args.camera, args.port)
+
+
+@dataclass(frozen=True)
+class SessionPlan:
+    """A teaching command's settings, checked: what `tasks.build.build_session` makes a session of."""
+
+    spec: TaskSpec
+    args: argparse.Namespace
+    settings: SessionSettings
+    resumed: SessionStore | None
+    """The session folder of --resume, opened (None for a new session)."""
+    saved_state: dict | None
+    """Its saved state, to continue from."""
+    rerun: RerunTarget | None
+    backend: Callable | None
+    """The backend factory of --backend real (None: the simulation)."""
+    key_map: KeyMap | None
+    """--teacher keyboard's key map."""
+
+    @property
+    def outs(self) -> list[Path]:
+        """The folders that get the output files: --out, and the session folder."""
+        folder = self.args.session if self.resumed is None else self.resumed.directory
+        return [path for path in (self.args.out, folder) if path is not None]
+
+
+def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
+    """Parse and check a teaching command's options, applying the resume rules; bad options and a
+    session folder that cannot be used exit with status 2 and a message naming what is wrong and
+    what is allowed, before anything is created or changed."""
+    parser = build_parser(spec)
+    args = parser.parse_args(argv)
+    store, saved_state = None, None
+    try:
+        if args.resume is not None:
+            store, saved_state = SessionStore.open(args.resume, task=spec.name)
+            settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest, spec)
+        else:
+            settings = settings_from_args(args, spec)
+        settings.check()
+        rerun = parse_rerun_target(args.rerun, args.rerun_bind) if args.rerun is not None else None
+        if args.rerun_frame_every < 1:
+            raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
+        key_map = None
+        if args.teacher == "keyboard":
+            key_map = KeyMap.from_file(args.key_map) if args.key_map is not None else KeyMap.arrows()
+        elif args.key_map is not None:
+            KeyMap.from_file(args.key_map)  # a bad file is refused whatever the teacher
+        backend = real_backend(args) if args.backend == "real" else None
+        if args.session is not None:
+            SessionStore.refuse_existing(args.session)
+    except DCoachError as error:
+        parser.error(str(error))
+    return SessionPlan(spec=spec, args=args, settings=settings, resumed=store, saved_state=saved_state,
+                       rerun=rerun, backend=backend, key_map=key_map)
