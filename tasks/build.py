@@ -24,7 +24,8 @@ from dcoach.session.loop import Teacher
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from tasks.settings import SessionPlan
-from tasks.summaries import pretraining_line, summarise, write_outputs
+from dcoach.session.summary import summarise
+from tasks.summaries import pretraining_line, write_outputs
 
 
 @dataclass
@@ -72,7 +73,7 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
 
         def write() -> None:
             store.save(state, corrections)
-            write_outputs(store.directory, task_name, running, record, network, session.seed)
+            write_outputs(store.directory, running, record, network)
 
         writer.submit(write, on_error=lambda error: log.give_back(corrections))
         if final:

@@ -10,14 +10,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from dcoach.session import SessionConfig
 from dcoach.session.episodes import SessionEpisodes
-from tasks.summaries import baseline_summary
+from dcoach.session.summary import SessionSummary, baseline_summary
+from tasks.summaries import write_baseline
 
 
 @dataclass(frozen=True)
@@ -35,7 +34,7 @@ class DDPGConfig:
 
 
 def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
-             config: DDPGConfig = DDPGConfig()) -> dict[str, Any]:
+             config: DDPGConfig = DDPGConfig()) -> SessionSummary:
     """Train DDPG for `minutes` of simulated time; write and return a session-like summary."""
     import torch
     from stable_baselines3 import DDPG
@@ -58,6 +57,7 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
     model.learn(total_timesteps=steps)
     wall = time.perf_counter() - start
 
-    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), env.record, wall, out)
+    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), env.record, wall)
+    write_baseline(out, summary, env.record)
     base.close()
     return summary

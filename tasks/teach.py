@@ -6,13 +6,12 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable, Sequence
-from typing import Any
-
 import numpy as np
 
 from dcoach.errors import DeviceError
 from dcoach.learners import Agent
 from dcoach.session import SessionRecord, run_session
+from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TaskSpec, task_spec
 from tasks.build import build_session
 from tasks.settings import build_parser, plan_session
@@ -48,7 +47,7 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float) ->
     return report
 
 
-def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None) -> dict[str, Any]:
+def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None) -> SessionSummary:
     """Parse `argv`, teach a policy on the task, print progress and a summary, write the output
     files; with --session or --resume keep the session's folder saved throughout.
 
@@ -91,7 +90,7 @@ def main_for(task: str) -> Callable[[Sequence[str] | None], None]:
         except DeviceError as error:  # the arm is stopped (torque off), the session saved if kept
             print(f"\nerror: {error}", file=sys.stderr)
             raise SystemExit(1)
-        status = EXIT_STATUS[summary["stopped_by"]]
+        status = EXIT_STATUS[summary.stopped_by]
         if status:
             raise SystemExit(status)
     return main

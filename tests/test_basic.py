@@ -99,8 +99,8 @@ def test_the_reacher_command_runs_basic_and_counts_the_demonstration_as_teacher_
              "--demonstration-minutes", "0.1", "--pretrain-max-updates", "60", "--progress-seconds", "6",
              "--out", str(out)])
     assert "autoencoder pre-trained on the 0.1-min demonstration (60 images)" in printed.getvalue()
-    assert summary["steps"] == 120 and summary["demonstration_minutes"] == pytest.approx(0.1)
-    assert summary["pretraining"]["images"] == 60 and summary["encoder_frozen"]
+    assert summary.steps == 120 and summary.demonstration_minutes == pytest.approx(0.1)
+    assert summary.pretraining["images"] == 60 and summary.encoder_frozen
     rows = (out / "costs.csv").read_text().splitlines()
     assert rows[0] == "time_s,cost,corrected,demonstration"
     flags = [row.split(",")[2:] for row in rows[1:]]

@@ -123,7 +123,7 @@ def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path):
 def test_trailing_mean_and_minutes_to_95_percent():
     import numpy as np
 
-    from tasks.evaluate import minutes_to_95, trailing_mean
+    from dcoach.evaluation.metrics import minutes_to_95, trailing_mean
     np.testing.assert_allclose(trailing_mean(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
     seconds = np.arange(1, 601)
     costs = np.where(seconds < 120, 0.2, 0.02)  # drops at 2 minutes from home 0.2 to 0.02
@@ -135,7 +135,7 @@ def test_trailing_mean_and_minutes_to_95_percent():
 def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp_path):
     import numpy as np
 
-    from tasks.evaluate import effort_figures, minutes_to_level, per_second
+    from dcoach.evaluation.metrics import effort_figures, minutes_to_level, per_second
     seconds = np.arange(1, 601)
     costs = np.where(seconds < 240, 0.1, 0.01)
     # The 30-s running mean is at or below 0.02 once 27 of its 30 seconds are after the drop.
@@ -152,9 +152,9 @@ def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp
 
 
 def test_a_session_that_exits_in_a_worker_fails_the_job_instead_of_hanging_the_pool(tmp_path):
-    from tasks.evaluate import run_session_job
+    from tasks.jobs import SessionJob, run_session_job
     with pytest.raises(RuntimeError, match="the A session of seed 3 exited with status 2"):
-        run_session_job(("reacher", "A", 3, 0.01, tmp_path / "A-0", 2.0, ("--bogus",)))
+        run_session_job(SessionJob("reacher", "A", 3, 0.01, tmp_path / "A-0", 2.0, ("--bogus",)))
 
 
 def live_children(pid: int) -> list[int]:

@@ -53,12 +53,12 @@ def test_stop_and_resume_ends_exactly_as_the_uninterrupted_session(uninterrupted
     first = json.loads((directory / "summary.json").read_text())
     assert first["steps"] == 60
     summary = teach("--minutes", "0.25", "--resume", str(directory))
-    assert summary["steps"] == 150
+    assert summary.steps == 150
     assert (directory / "costs.csv").read_text() == (uninterrupted / "costs.csv").read_text()
     assert same_weights(directory / "policy.pt", uninterrupted / "policy.pt")
     whole = json.loads((uninterrupted / "summary.json").read_text())
     for key in ("corrections", "final_cost", "teacher_cost", "home_cost", "ae_error"):
-        assert summary[key] == whole[key], key
+        assert getattr(summary, key) == whole[key], key
 
 
 def test_the_corrections_log_holds_every_correction_with_its_image(uninterrupted):
@@ -109,7 +109,7 @@ store.save(state, None)
     store, state = SessionStore.open(directory, task="reacher")
     assert state["corrections"] > 0 and len(state["record"]["time"]) == 30
     summary = teach("--minutes", "0.1", "--resume", str(directory))
-    assert summary["steps"] == 60
+    assert summary.steps == 60
 
 
 def test_ctrl_c_during_a_session_leaves_a_resumable_folder(uninterrupted, tmp_path):
@@ -126,7 +126,7 @@ def test_ctrl_c_during_a_session_leaves_a_resumable_folder(uninterrupted, tmp_pa
     stopped = json.loads((directory / "summary.json").read_text())
     assert stopped["interrupted"] and stopped["stopped_by"] == "SIGINT" and 0 < stopped["steps"] < 150
     summary = teach("--minutes", "0.25", "--resume", str(directory))
-    assert summary["steps"] == 150 and not summary["interrupted"]
+    assert summary.steps == 150 and not summary.interrupted
     assert same_weights(directory / "policy.pt", uninterrupted / "policy.pt")
 
 
@@ -222,7 +222,7 @@ def test_a_coach_session_on_states_resumes_exactly(tmp_path):
     teach(*coach, "--minutes", "0.25", "--session", str(whole))
     teach(*coach, "--minutes", "0.1", "--session", str(part))
     summary = teach("--minutes", "0.25", "--resume", str(part))
-    assert summary["variant"] == "coach" and summary["obs"] == "state" and summary["steps"] == 150
+    assert summary.variant == "coach" and summary.obs == "state" and summary.steps == 150
     assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
     first, metadata = load_policy(part / "policy.pt")
     second, _ = load_policy(whole / "policy.pt")

@@ -1,0 +1,127 @@
+"""The jobs of an evaluation: each session a variant is taught in, or a baseline runs, and the checks
+of the options every taught session takes."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from dcoach.errors import ConfigError
+from dcoach.session.contract import teachable
+from dcoach.session.summary import SessionSummary
+from dcoach.tasks import task_spec
+
+BASELINES = ("ddpg", "teacher", "home")
+"""Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
+and the reference levels: the teacher acting itself, and the arm held at home."""
+
+
+def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: Path) -> SessionSummary:
+    """The teacher's or the home pose's session: the same seeded episodes, no learning."""
+    from dcoach.session import SessionConfig, run_fixed_policy
+    from dcoach.session.summary import baseline_summary
+    from tasks.summaries import write_baseline
+    env = task_spec(task).make_env()
+    home = teachable(env).home_action
+    policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
+    session = SessionConfig(minutes=minutes, seed=seed)
+    start = time.perf_counter()
+    record = run_fixed_policy(env, seed, session.seconds, policies[variant])
+    summary = baseline_summary(task, variant, env, session, record, time.perf_counter() - start)
+    if variant == "teacher" and summary.success is not None:  # the teacher's own success is its rate
+        summary = summary.replace(success=dataclasses.replace(summary.success,
+                                                              success_rate=summary.success.teacher_success_rate))
+    write_baseline(out, summary, record)
+    env.close()
+    return summary
+
+
+VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
+"""Options a variant's sessions take beside the shared ones: COACH learns on the state."""
+
+
+EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--session", "--resume",
+                      "--torch-threads", "--quiet", "--demonstration-minutes", "--backend", "--keyboard")
+"""Session options this script sets itself (or that a batch of simulated sessions cannot take)."""
+
+
+def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
+    """The command line -> (this script's options, the options after '--' for every session)."""
+    if "--" not in argv:
+        return argv, []
+    index = argv.index("--")
+    return argv[:index], argv[index + 1:]
+
+
+def check_session_options(task: str, variants: list[str], options: list[str]) -> None:
+    """Raise ConfigError unless `options` are valid options of `python -m tasks.TASK` for every
+    taught variant and none of them is one this script sets itself."""
+    refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
+    if refused:
+        raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
+                          "give only the settings to evaluate (for example --error-magnitude 0.4)")
+    from dcoach.errors import DCoachError
+    from tasks.settings import build_parser, settings_from_args
+    spec = task_spec(task)
+    parser = build_parser(spec)
+    for variant in (v for v in variants if v not in BASELINES):
+        errors = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(errors):
+                args = parser.parse_args(["--teacher", "sim", "--variant", variant,
+                                          *VARIANT_OPTIONS.get(variant, []), *options])
+            settings_from_args(args, spec).check()
+        except SystemExit:
+            lines = errors.getvalue().strip().splitlines()
+            raise ConfigError(f"bad session options after '--' ({' '.join(options)}): "
+                              f"{lines[-1] if lines else 'invalid'}") from None
+        except DCoachError as error:
+            raise ConfigError(f"session options after '--' ({' '.join(options)}) are not valid for variant "
+                              f"{variant}: {error}") from None
+
+
+@dataclass(frozen=True)
+class SessionJob:
+    """One session of an evaluation: a taught variant, or a baseline."""
+
+    task: str
+    variant: str
+    seed: int
+    minutes: float
+    out: Path
+    """The session's own folder."""
+    demonstration_minutes: float = 2.0
+    """basic: the demonstration's share of the minutes."""
+    session_options: tuple[str, ...] = ()
+    """Options for every taught session, as `python -m tasks.TASK` takes them."""
+
+
+def run_session_job(job: SessionJob) -> SessionSummary:
+    """One session in a worker process; its summary (with the folder it wrote)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    task, variant, seed, minutes, out = job.task, job.variant, job.seed, job.minutes, job.out
+    demonstration_minutes, session_options = job.demonstration_minutes, job.session_options
+    from tasks.teach import run_teaching_command
+    if variant in BASELINES:
+        if variant == "ddpg":
+            from tasks.ddpg import run_ddpg
+            summary = run_ddpg(task, task_spec(task).make_env, seed, minutes, out)
+        else:
+            summary = run_reference_job(task, variant, seed, minutes, out)
+        return summary.replace(session_dir=str(out))
+    argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
+            "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
+    if variant == "basic":
+        argv += ["--demonstration-minutes", str(demonstration_minutes)]
+    argv += list(session_options)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
+            summary = run_teaching_command(task, argv)
+    except SystemExit as stop:  # a worker that exits would hang the pool: fail the evaluation instead
+        raise RuntimeError(f"the {variant} session of seed {seed} exited with status {stop.code}") from None
+    return summary.replace(session_dir=str(out))
