@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
-from dcoach.arm.dynamixel import control_table as table
 from dcoach.arm.dynamixel.driver import DynamixelArm
 from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
