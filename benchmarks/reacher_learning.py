@@ -21,7 +21,7 @@ import numpy as np
 def run_one(argv: list[str]) -> dict:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from tasks.teach import run_teaching_command
-    return run_teaching_command("reacher", argv)
+    return run_teaching_command("reacher", argv).to_dict()
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -26,9 +26,9 @@ def main() -> None:
     common = ["--teacher", "sim", "--quiet", "--minutes", str(args.minutes)]
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "session.rrd"
-        plain = run_teaching_command("reacher", common)
+        plain = run_teaching_command("reacher", common).to_dict()
         recorded = run_teaching_command("reacher", common + ["--rerun", f"save:{path}",
-                                                  "--rerun-frame-every", str(args.frame_every)])
+                                                             "--rerun-frame-every", str(args.frame_every)]).to_dict()
         size_mb = path.stat().st_size / 1e6
     ratio = recorded["realtime_factor"] / plain["realtime_factor"]
     print(f"\nrerun overhead, {args.minutes:g} simulated minutes, full frame every {args.frame_every} steps:")

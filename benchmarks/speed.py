@@ -126,14 +126,14 @@ def main() -> None:
                timed(lambda: agent._batch_update(periodic=True), 500))
     env.close()
 
-    print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes, PyTorch on every core):")
+    print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes, the default PyTorch threads):")
     from dcoach.arm.env import ArmEnv
     from dcoach.teachers import SimulatedTeacher
     parts = {"agent.learn": (DCoachAgent, "learn"), "env.step": (ArmEnv, "step"), "agent.act": (DCoachAgent, "act"),
              "teacher.feedback": (SimulatedTeacher, "feedback")}
     with time_session_parts(parts) as totals:
         summary = run_teaching_command("reacher", ["--teacher", "sim", "--quiet", "--variant", args.variant,
-                                        "--minutes", str(args.minutes)])
+                                        "--minutes", str(args.minutes)]).to_dict()
     steps = max(1, totals["steps"])
     for label in parts:
         print(f"  {label:<18} {1e3 * totals[label] / steps:6.3f} ms a session step")

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
-from dcoach.evaluation.executor import LocalExecutor, Signalled, Stopped
+from dcoach.evaluation.executor import JobFailed, LocalExecutor, Signalled, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import per_second, summarise_variants
 from dcoach.session.cli_config import CommandParser
@@ -151,6 +151,11 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(2)
     try:
         summary = evaluate_sessions(args)
+    except JobFailed as failed:
+        job = failed.failure.job
+        print(f"\n{parser.prog}: the {job.variant} session of seed {job.seed} failed, which stops the evaluation: "
+              f"{failed.failure.error}", file=sys.stderr)
+        raise SystemExit(1)
     except Stopped as stop:
         print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} of "
               f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "

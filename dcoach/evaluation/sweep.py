@@ -1,0 +1,291 @@
+"""Option sweeps: a grid over session options, its points' results kept one file a session (so a
+sweep resumes), and the figures per point and variant (a CSV, a Markdown table, a plot per option).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dcoach.atomic_files import write_atomically
+from dcoach.errors import ConfigError
+from dcoach.evaluation.metrics import COST_LEVELS, per_second, summarise_variants
+from dcoach.session.summary import SessionSummary
+
+MANIFEST_FILE = "sweep.json"
+RESULTS_FOLDER = "results"
+SESSIONS_FOLDER = "sessions"
+FAILURES_FOLDER = "failures"
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    """One swept option: `--grid error-magnitude=0.1,0.3` sweeps --error-magnitude over 0.1 and 0.3."""
+
+    option: str
+    """The session option without its dashes ('error-magnitude')."""
+    values: tuple[str, ...]
+
+    @classmethod
+    def parse(cls, text: str) -> "GridAxis":
+        name, separator, values = text.partition("=")
+        name = name.strip().lstrip("-")
+        items = tuple(value.strip() for value in values.split(",") if value.strip())
+        if not separator or not name or not items:
+            raise ConfigError(f"--grid takes OPTION=VALUE,VALUE,... (e.g. error-magnitude=0.1,0.3), got {text!r}")
+        if len(set(items)) != len(items):
+            raise ConfigError(f"--grid {name}: a value appears twice in {values!r}")
+        return cls(option=name, values=items)
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a grid: a value for each swept option."""
+
+    values: tuple[tuple[str, str], ...]
+    """(option, value) pairs, in the grid's order."""
+
+    @property
+    def options(self) -> list[str]:
+        """The point's session options: ['--error-magnitude', '0.1', ...] (a boolean value 'true'
+        or 'false' becomes --option / --no-option)."""
+        options: list[str] = []
+        for option, value in self.values:
+            if value.lower() in ("true", "false"):
+                options.append(f"--{option}" if value.lower() == "true" else f"--no-{option}")
+            else:
+                options += [f"--{option}", value]
+        return options
+
+    @property
+    def label(self) -> str:
+        """'error-magnitude=0.1 learning-rate=0.002' ('defaults' for the grid of no option)."""
+        return " ".join(f"{option}={value}" for option, value in self.values) or "defaults"
+
+    @property
+    def folder(self) -> str:
+        """The point's folder name under results/ and sessions/."""
+        return ",".join(f"{option}={value}" for option, value in self.values).replace("/", "_") or "defaults"
+
+
+def grid_points(axes: list[GridAxis]) -> list[Point]:
+    """Every combination of the axes' values (one point of no option without axes)."""
+    names = [axis.option for axis in axes]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"--grid names an option twice: {', '.join(names)}")
+    return [Point(tuple(zip(names, combination))) for combination in itertools.product(*(a.values for a in axes))]
+
+
+def manifest_differences(saved: dict[str, Any], asked: dict[str, Any]) -> list[str]:
+    """What differs between a sweep folder's manifest and the sweep asked for (the code version may)."""
+    keys = sorted((set(saved) | set(asked)) - {"code_version"})
+    return [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
+            if saved.get(key) != asked.get(key)]
+
+
+class SweepFolder:
+    """DIR/sweep.json (what the sweep is), DIR/results/POINT/VARIANT-I.json (one finished session's
+    summary each, written atomically as it ends), DIR/sessions/POINT/VARIANT-I/ (its files),
+    DIR/failures/ (sessions that failed on every attempt: tried again by the next run)."""
+
+    def __init__(self, directory: Path):
+        self.directory = Path(directory)
+
+    def open(self, manifest: dict[str, Any]) -> None:
+        """Start the sweep in the folder, or continue the one there; a different one is refused
+        (ConfigError naming what differs)."""
+        path = self.directory / MANIFEST_FILE
+        if path.exists():
+            saved = json.loads(path.read_text())
+            differences = manifest_differences(saved, manifest)
+            if differences:
+                raise ConfigError(f"{self.directory} holds another sweep; " + "; ".join(differences)
+                                  + ". Give another --out, or the same settings to continue it")
+            return
+        self.directory.mkdir(parents=True, exist_ok=True)
+        write_atomically(path, lambda stream: json.dump(manifest, stream, indent=2))
+
+    def session_dir(self, point: Point, variant: str, index: int) -> Path:
+        return self.directory / SESSIONS_FOLDER / point.folder / f"{variant}-{index}"
+
+    def result_path(self, point: Point, variant: str, index: int) -> Path:
+        return self.directory / RESULTS_FOLDER / point.folder / f"{variant}-{index}.json"
+
+    def failure_path(self, point: Point, variant: str, index: int) -> Path:
+        return self.directory / FAILURES_FOLDER / point.folder / f"{variant}-{index}.json"
+
+    def save_result(self, point: Point, variant: str, index: int, summary: SessionSummary,
+                    code_version: str) -> None:
+        path = self.result_path(point, variant, index)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        record = {"point": dict(point.values), "variant": variant, "index": index, "code_version": code_version,
+                  "summary": summary.to_dict()}
+        write_atomically(path, lambda stream: json.dump(record, stream, indent=2))
+        self.failure_path(point, variant, index).unlink(missing_ok=True)
+
+    def save_failure(self, point: Point, variant: str, index: int, attempts: int, error: str) -> None:
+        path = self.failure_path(point, variant, index)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        record = {"point": dict(point.values), "variant": variant, "index": index, "attempts": attempts,
+                  "error": error}
+        write_atomically(path, lambda stream: json.dump(record, stream, indent=2))
+
+    def result(self, point: Point, variant: str, index: int) -> SessionSummary | None:
+        path = self.result_path(point, variant, index)
+        if not path.exists():
+            return None
+        return SessionSummary.from_dict(json.loads(path.read_text())["summary"])
+
+    def failure(self, point: Point, variant: str, index: int) -> dict | None:
+        path = self.failure_path(point, variant, index)
+        return json.loads(path.read_text()) if path.exists() else None
+
+
+@dataclass(frozen=True)
+class Row:
+    """The figures of one variant at one point of a sweep."""
+
+    point: Point
+    variant: str
+    sessions: int
+    """Sessions that finished."""
+    failed: int
+    figures: dict[str, Any] | None
+    """summarise_variants' entry for the variant (None when no session finished)."""
+
+
+def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], sessions: int) -> list[Row]:
+    """Per point and variant, the evaluation's figures over the finished sessions."""
+    rows = []
+    for point in points:
+        summaries, curves = [], {}
+        failed = {variant: 0 for variant in variants}
+        for variant in variants:
+            for index in range(sessions):
+                summary = folder.result(point, variant, index)
+                if summary is None:
+                    failed[variant] += folder.failure(point, variant, index) is not None
+                    continue
+                summaries.append(summary)
+                curves[(variant, summary.seed)] = per_second(folder.session_dir(point, variant, index) / "costs.csv")
+        present = [variant for variant in variants if any(s.variant == variant for s in summaries)]
+        figures = summarise_variants(summaries, curves, present)["variants"] if present else {}
+        for variant in variants:
+            rows.append(Row(point, variant, sum(s.variant == variant for s in summaries), failed[variant],
+                            figures.get(variant)))
+    return rows
+
+
+def _median(figures: dict | None, *keys: str) -> float | None:
+    value: Any = figures
+    for key in keys:
+        if value is None:
+            return None
+        value = value.get(key)
+    return value
+
+
+def row_values(row: Row) -> dict[str, Any]:
+    """A row as CSV cells: the point's options, the variant, and the figures."""
+    figures = row.figures
+    values: dict[str, Any] = dict(row.point.values)
+    values.update(variant=row.variant, sessions=row.sessions, failed=row.failed,
+                  final_cost_median=_median(figures, "final_cost", "median"),
+                  final_cost_low=_median(figures, "final_cost", "low"),
+                  final_cost_high=_median(figures, "final_cost", "high"),
+                  minutes_to_95_median=_median(figures, "minutes_to_95_percent", "median"))
+    for factor in COST_LEVELS:
+        values[f"teacher_minutes_to_{factor:g}x"] = _median(figures, "teacher_minutes_to", f"{factor:g}x_teacher",
+                                                            "median")
+    values["success_rate_median"] = _median(figures, "success_rate", "median")
+    return values
+
+
+def _cell(value: Any, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return "inf" if math.isinf(value) else f"{value:.{digits}f}"
+    return str(value)
+
+
+def write_csv(path: Path, rows: list[Row], commands: list[str]) -> None:
+    """sweep.csv: one row per point and variant, with the command that reruns it alone."""
+    table = [row_values(row) | {"command": command} for row, command in zip(rows, commands)]
+    stream = io.StringIO()
+    writer = csv.DictWriter(stream, fieldnames=list(table[0]))
+    writer.writeheader()
+    for values in table:
+        writer.writerow({key: "" if value is None else value for key, value in values.items()})
+    write_atomically(path, lambda out: out.write(stream.getvalue()))
+
+
+def markdown_table(rows: list[Row]) -> str:
+    """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%, success."""
+    has_success = any(_median(row.figures, "success_rate", "median") is not None for row in rows)
+    header = ["point", "variant", "sessions", "final cost", "central 60%", "min to 95%"] + (
+        ["success"] if has_success else [])
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for row in rows:
+        figures = row.figures
+        sessions = f"{row.sessions}" + (f" ({row.failed} failed)" if row.failed else "")
+        band = (f"{_cell(_median(figures, 'final_cost', 'low'))}-{_cell(_median(figures, 'final_cost', 'high'))}"
+                if figures else "-")
+        cells = [row.point.label, row.variant, sessions, _cell(_median(figures, "final_cost", "median")), band,
+                 _cell(_median(figures, "minutes_to_95_percent", "median"), 1)]
+        if has_success:
+            cells.append(_cell(_median(figures, "success_rate", "median"), 2))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _as_number(value: str) -> float | None:
+    try:
+        return float(value)
+    except ValueError:
+        return None
+
+
+def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Point], variants: list[str],
+                sessions: int, task: str) -> None:
+    """The final cost against one swept option's values, a line per variant (the median of every
+    session at that value, whatever the other options) with a band over the central 60%."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    numbers = [_as_number(value) for value in axis.values]
+    numeric = all(number is not None for number in numbers)
+    xs = np.array(numbers if numeric else range(len(axis.values)), dtype=float)
+    figure, plot = plt.subplots(figsize=(7, 4.5))
+    for variant in variants:
+        medians, lows, highs = [], [], []
+        for value in axis.values:
+            finals = [summary.final_cost for point in points if dict(point.values)[axis.option] == value
+                      for index in range(sessions)
+                      if (summary := folder.result(point, variant, index)) is not None]
+            medians.append(np.median(finals) if finals else np.nan)
+            lows.append(np.percentile(finals, 20) if finals else np.nan)
+            highs.append(np.percentile(finals, 80) if finals else np.nan)
+        plot.plot(xs, medians, marker="o", label=variant)
+        plot.fill_between(xs, lows, highs, alpha=0.2)
+    if not numeric:
+        plot.set_xticks(xs, axis.values)
+    plot.set_xlabel(f"--{axis.option}")
+    plot.set_ylabel("final cost (median; band: central 60%)")
+    plot.set_title(f"{task}: final cost against --{axis.option}", fontsize=10)
+    plot.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+__all__ = ["GridAxis", "Point", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
+           "plot_option", "row_values", "sweep_rows", "write_csv"]

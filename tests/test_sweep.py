@@ -1,0 +1,168 @@
+"""Option sweeps: a tiny grid on both executors, the resume after a kill, a refused changed grid,
+and jobs that fail (raise, or lose their worker) retried and then reported."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from dcoach.evaluation.executor import Failure, JobFailed, LocalExecutor, make_executor
+from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points, markdown_table, sweep_rows
+from dcoach.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["--task", "reacher", "--variants", "A", "--sessions", "2", "--minutes", "0.05", "--grid",
+        "error-magnitude=0.2,0.4", "--workers", "2"]
+
+
+def sweep(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "tasks.sweep", *args], cwd=ROOT, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def read_csv(path: Path) -> list[dict]:
+    with open(path) as stream:
+        return list(csv.DictReader(stream))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "local"
+    result = sweep(*TINY, "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    return out, result
+
+
+def test_a_tiny_sweep_writes_its_csv_table_and_plot(local_sweep):
+    out, result = local_sweep
+    rows = read_csv(out / "sweep.csv")
+    assert [(row["error-magnitude"], row["variant"], row["sessions"]) for row in rows] == [("0.2", "A", "2"),
+                                                                                        ("0.4", "A", "2")]
+    assert all(0 < float(row["final_cost_median"]) < 1 for row in rows)
+    assert float(rows[0]["final_cost_low"]) <= float(rows[0]["final_cost_median"]) <= float(rows[0]["final_cost_high"])
+    assert rows[0]["command"].startswith("python -m tasks.evaluate --task reacher --variants A --sessions 2")
+    assert rows[0]["command"].endswith("-- --error-magnitude 0.2")
+    assert "| error-magnitude=0.4 | A | 2 |" in (out / "sweep.md").read_text()
+    assert "| point | variant | sessions | final cost |" in result.stdout
+    assert (out / "plot-error-magnitude.png").stat().st_size > 5_000
+    # Each session's own summary, with the options of its point.
+    summary = json.loads((out / "sessions" / "error-magnitude=0.4" / "A-1" / "summary.json").read_text())
+    assert summary["agent_config"]["error_magnitude"] == 0.4 and summary["seed"] == 1
+
+
+def test_a_local_ray_instance_gives_the_same_results_session_for_session(local_sweep, tmp_path):
+    pytest.importorskip("ray")
+    out, _ = local_sweep
+    result = sweep(*TINY, "--out", str(tmp_path / "ray"), "--executor", "ray")
+    assert result.returncode == 0, result.stderr
+    for point in ("error-magnitude=0.2", "error-magnitude=0.4"):
+        for index in (0, 1):
+            local = json.loads((out / "results" / point / f"A-{index}.json").read_text())["summary"]
+            ray = json.loads((tmp_path / "ray" / "results" / point / f"A-{index}.json").read_text())["summary"]
+            assert ray["final_cost"] == local["final_cost"] and ray["corrections"] == local["corrections"]
+
+
+def test_running_it_again_skips_what_is_done_and_a_changed_grid_is_refused(local_sweep):
+    out, _ = local_sweep
+    again = sweep(*TINY, "--out", str(out))
+    assert again.returncode == 0 and "4 done already, 0 to run" in again.stdout
+    changed = sweep(*[arg.replace("0.2,0.4", "0.2,0.5") for arg in TINY], "--out", str(out))
+    assert changed.returncode == 2
+    assert "holds another sweep; grid: the folder has {'error-magnitude': ['0.2', '0.4']}" in changed.stderr
+    other = sweep(*TINY, "--out", str(out), "--", "--dead-zone", "0.05")
+    assert other.returncode == 2 and "session_options" in other.stderr
+
+
+def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path):
+    out = tmp_path / "killed"
+    args = ["--task", "reacher", "--variants", "A", "--sessions", "3", "--minutes", "0.3", "--grid",
+            "error-magnitude=0.2,0.4", "--workers", "1", "--out", str(out)]
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    process = subprocess.Popen([sys.executable, "-m", "tasks.sweep", *args], cwd=ROOT, env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while len(list((out / "results").glob("*/*.json"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    process.kill()  # SIGKILL: no handler runs
+    process.wait()
+    kept = {path: path.stat().st_mtime_ns for path in (out / "results").glob("*/*.json")}
+    assert 2 <= len(kept) < 6
+    result = sweep(*args)
+    assert result.returncode == 0, result.stderr
+    assert f"{len(kept)} done already, {6 - len(kept)} to run" in result.stdout
+    assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not run again
+    assert len(list((out / "results").glob("*/*.json"))) == 6
+
+
+def test_grid_points_options_and_bad_grids():
+    points = grid_points([GridAxis.parse("error-magnitude=0.1,0.3"), GridAxis.parse("centred-input=true,false")])
+    assert [point.label for point in points] == [
+        "error-magnitude=0.1 centred-input=true", "error-magnitude=0.1 centred-input=false",
+        "error-magnitude=0.3 centred-input=true", "error-magnitude=0.3 centred-input=false"]
+    assert points[1].options == ["--error-magnitude", "0.1", "--no-centred-input"]
+    assert grid_points([]) == [Point(())]
+    for bad in ("error-magnitude", "=0.1", "error-magnitude=", "a=1,1"):
+        with pytest.raises(ConfigError, match="--grid"):
+            GridAxis.parse(bad)
+    result = sweep("--task", "reacher", "--out", "x", "--grid", "bogus-option=1,2")
+    assert result.returncode == 2 and "unrecognized arguments: --bogus-option" in result.stderr
+
+
+def square(x: int) -> int:
+    return x * x
+
+
+def fails_on_odd(x: int) -> int:
+    if x % 2:
+        raise ValueError(f"odd input {x}")
+    return x
+
+
+def dies_the_first_time(marker: str) -> str:
+    """Kills its own worker process the first time it runs (a lost worker), succeeds after."""
+    path = Path(marker)
+    if not path.exists():
+        path.write_text("died once")
+        os._exit(9)
+    return "survived"
+
+
+@pytest.mark.parametrize("executor", ["local", "ray"])
+def test_jobs_that_raise_are_retried_then_reported_and_a_lost_worker_is_retried(executor, tmp_path, monkeypatch):
+    if executor == "ray":
+        pytest.importorskip("ray")
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(Path(__file__).parent), str(ROOT)]))
+    run = make_executor(executor, workers=2, retries=1, progress=False)
+    failures: list[Failure] = []
+    results = run.run(fails_on_odd, [0, 1, 2, 3], on_failure=failures.append)
+    assert sorted(results) == [0, 2]
+    assert sorted(f.job for f in failures) == [1, 3] and all(f.attempts == 2 for f in failures)
+    assert "odd input" in failures[0].error
+    assert run.run(dies_the_first_time, [str(tmp_path / "marker")]) == ["survived"]
+
+
+def test_without_a_failure_handler_a_failed_job_stops_the_run():
+    with pytest.raises(JobFailed, match="odd input 1"):
+        LocalExecutor(2, retries=0, progress=False).run(fails_on_odd, [0, 1, 2, 4, 6])
+    assert sorted(LocalExecutor(2, progress=False).run(square, [1, 2, 3])) == [1, 4, 9]
+
+
+def test_a_failed_session_is_reported_in_the_table(tmp_path):
+    folder = SweepFolder(tmp_path)
+    point = Point((("error-magnitude", "0.2"),))
+    folder.save_failure(point, "A", 0, 3, "RuntimeError: its worker process died")
+    rows = sweep_rows(folder, [point], ["A"], 1)
+    assert rows[0].sessions == 0 and rows[0].failed == 1 and rows[0].figures is None
+    assert "| error-magnitude=0.2 | A | 0 (1 failed) | - |" in markdown_table(rows)
+
+
+def test_an_unknown_executor_is_refused():
+    with pytest.raises(ConfigError, match="unknown executor 'slurm'; allowed: local, ray"):
+        make_executor("slurm", workers=1)
