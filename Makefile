@@ -42,7 +42,7 @@ lock:
 	.venv-lock/bin/python -m pytest -q
 	{ echo "# The packages the suite passed on: written by 'make lock' on $$(date -u +%Y-%m-%d), installed by 'make'."; \
 	  echo "# pyproject.toml keeps the ranges for installing the package into an environment of your own."; \
-	  .venv-lock/bin/python -m pip freeze --exclude-editable | sed 's/+cpu$$//'; } > $(LOCK)
+	  .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v '^pip==' | sed 's/+cpu$$//'; } > $(LOCK)
 	rm -rf .venv-lock
 	@echo "$(LOCK) updated: review 'git diff $(LOCK)', then 'make clean test' installs it afresh"
 

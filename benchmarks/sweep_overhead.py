@@ -1,0 +1,73 @@
+"""The sweep's overhead over running its sessions back to back on two workers, for each executor.
+
+    python -m benchmarks.sweep_overhead [--sessions 4] [--minutes 10] [--workers 2]
+
+The baseline runs the sessions with no executor at all: `--workers` plain processes, each running
+its share of the sessions one after another in-process. Then the same sessions as a sweep (one
+grid point) on `--executor local` and on `--executor ray`. Target: under 5% more wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BASELINE = """
+import sys
+from pathlib import Path
+from tasks.jobs import SessionJob, run_session_job
+out, minutes, seeds = Path(sys.argv[1]), float(sys.argv[2]), [int(s) for s in sys.argv[3:]]
+for seed in seeds:
+    run_session_job(SessionJob("reacher", "A", seed, minutes, out / f"A-{seed}"))
+"""
+
+
+def environment() -> dict[str, str]:
+    return dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+
+
+def baseline(sessions: int, minutes: float, workers: int, out: Path) -> float:
+    start = time.perf_counter()
+    shares = [list(range(worker, sessions, workers)) for worker in range(workers)]
+    processes = [subprocess.Popen([sys.executable, "-c", BASELINE, str(out), str(minutes), *map(str, share)],
+                                  cwd=ROOT, env=environment(), stdout=subprocess.DEVNULL) for share in shares if share]
+    for process in processes:
+        if process.wait() != 0:
+            raise SystemExit("a baseline process failed")
+    return time.perf_counter() - start
+
+
+def swept(executor: str, sessions: int, minutes: float, workers: int, out: Path) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "tasks.sweep", "--task", "reacher", "--variants", "A", "--sessions",
+                    str(sessions), "--minutes", str(minutes), "--workers", str(workers), "--executor", executor,
+                    "--out", str(out)], cwd=ROOT, env=environment(), check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sessions", type=int, default=4)
+    parser.add_argument("--minutes", type=float, default=10.0, help="simulated minutes a session (default: 10)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--executors", nargs="+", default=["local", "ray"])
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as scratch:
+        base = baseline(args.sessions, args.minutes, args.workers, Path(scratch) / "baseline")
+        print(f"{args.sessions} reacher sessions of {args.minutes:g} simulated min on {args.workers} workers: "
+              f"back to back {base:.1f} s", flush=True)
+        for executor in args.executors:
+            wall = swept(executor, args.sessions, args.minutes, args.workers, Path(scratch) / executor)
+            print(f"  sweep --executor {executor:<6} {wall:6.1f} s   overhead {100 * (wall / base - 1):+.1f}% "
+                  f"(target < 5%)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
