@@ -27,6 +27,7 @@ from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration, JointCalibr
 from dcoach.arm.dynamixel.driver import DynamixelArm
 from dcoach.arm.model import JOINT_NAMES, load_arm_model
 from dcoach.errors import ConfigError, DCoachError
+from dcoach.session.cli_config import CommandParser
 
 LIMIT_MARGIN = 0.05
 """The limits are kept this far inside the range shown [rad]."""
@@ -92,8 +93,9 @@ def line_waiter(stream: TextIO, out: TextIO) -> Callable[[str], Callable[[], boo
 
 
 def main(argv: list[str] | None = None, stdin: TextIO | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m tasks.calibrate", description=__doc__.split("\n\n")[0],
-                                     epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = CommandParser(prog="python -m tasks.calibrate", description=__doc__.split("\n\n")[0],
+                           short_usage="--port PORT [--out FILE] [options]", epilog=__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--port", required=True, help="the servo bus (e.g. /dev/ttyUSB0)")
     parser.add_argument("--baud", type=int, default=None, help="baud rate (default: --like's)")
     parser.add_argument("--ids", type=int, nargs=3, default=None, metavar="ID",

@@ -21,6 +21,7 @@ from dcoach.arm.dynamixel.protocol import HARDWARE_ERROR_BITS
 from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.model import JOINT_NAMES
+from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import TASKS, task_spec
 
 FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
@@ -50,8 +51,9 @@ def probability(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m tasks.emulate", description=__doc__.split("\n\n")[0],
-                                     epilog=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = CommandParser(prog="python -m tasks.emulate", description=__doc__.split("\n\n")[0],
+                           short_usage="[--scene reacher|pusher] [options]", epilog=__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", choices=[name for name, spec in TASKS.items() if spec.make_task is not None],
                         default="reacher", help="the task's scene (default: reacher)")
     parser.add_argument("--fps", type=float, default=20.0, help="camera frames per second (default: 20)")

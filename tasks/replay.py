@@ -28,6 +28,7 @@ from dcoach.checkpoint import save_policy
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, write_summary
+from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import task_spec
 
 
@@ -93,8 +94,9 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser = CommandParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
+                           short_usage="DIR [--variant A|B|C] [options]", epilog=__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
     parser.add_argument("--variant", choices=REPLAYABLE, default=None,
                         help="the variant to train (default: the session's own)")
