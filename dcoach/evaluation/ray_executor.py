@@ -7,6 +7,7 @@ Ray is an optional extra (`pip install .[cluster]`), imported only when this exe
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -49,6 +50,12 @@ class RayExecutor:
             [str(PROJECT_ROOT)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])),
             "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}
         if self.address is None:
+            # Ray starts its workers at nice 15 unless told: beside other busy processes they
+            # starved (a few % of a core) and the sweep crawled.
+            os.environ.setdefault("RAY_worker_niceness", "0")
+            print("ray: starting a local Ray instance; its gRPC servers listen on every network interface (Ray "
+                  "binds them so, whatever it is told): on a network you do not trust, use --executor local",
+                  file=sys.stderr, flush=True)
             ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
                      object_store_memory=200 * 1024 * 1024, runtime_env=runtime_env)
         else:
