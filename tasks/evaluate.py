@@ -39,7 +39,7 @@ from dcoach.evaluation.metrics import per_second, summarise_variants
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS, task_spec
-from tasks.jobs import BASELINES, SessionJob, check_session_options, run_session_job, split_session_options
+from tasks.jobs import BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
@@ -120,14 +120,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy (default: %(default)s)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
-    own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
-    args = parser.parse_args(own)
-    args.session_options = session_options
+    args = parse_with_session_options(parser, argv)
+    session_options = args.session_options
     try:
-        task_spec(args.task)
-        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
-        if unknown:
-            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
         if args.sessions < 1 or args.workers < 1 or args.episodes < 1 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers, --episodes and --minutes must be positive")
         if "basic" in args.variants and not 0 < args.demonstration_minutes < args.minutes:

@@ -3,14 +3,17 @@ of the options every taught session takes."""
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import dataclasses
 import io
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from dcoach.agent import VARIANTS
 from dcoach.errors import ConfigError
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary
@@ -51,11 +54,27 @@ EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", 
 
 
 def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
-    """The command line -> (this script's options, the options after '--' for every session)."""
+    """The command line -> (the command's own options, the options after '--' for every session)."""
     if "--" not in argv:
         return argv, []
     index = argv.index("--")
     return argv[:index], argv[index + 1:]
+
+
+def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """Parse a command that passes the options after '--' to every session (evaluate, sweep): the
+    namespace gets them as `session_options`, and its task and variants are checked."""
+    own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
+    args = parser.parse_args(own)
+    args.session_options = session_options
+    try:
+        task_spec(args.task)
+        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
+        if unknown:
+            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
+    except ConfigError as error:
+        parser.error(str(error))
+    return args
 
 
 def check_session_options(task: str, variants: list[str], options: list[str]) -> None:

@@ -30,9 +30,9 @@ from dcoach.evaluation.sweep import (GridAxis, SweepFolder, grid_points, markdow
                                      write_csv)
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import TASKS, task_spec
+from dcoach.tasks import TASKS
 from tasks.evaluate import stop_if_signalled
-from tasks.jobs import BASELINES, SessionJob, check_session_options, run_session_job, split_session_options
+from tasks.jobs import BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job
 
 
 def code_version() -> str:
@@ -89,14 +89,9 @@ def rerun_command(args: argparse.Namespace, point_options: list[str], variant: s
 
 def main(argv: list[str] | None = None) -> None:
     parser = build_parser()
-    own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
-    args = parser.parse_args(own)
-    args.session_options = session_options
+    args = parse_with_session_options(parser, argv)
+    session_options = args.session_options
     try:
-        task_spec(args.task)
-        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
-        if unknown:
-            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
         if args.sessions < 1 or args.workers < 1 or args.retries < 0 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers and --minutes must be positive, --retries >= 0")
         axes = [GridAxis.parse(text) for text in args.grid]

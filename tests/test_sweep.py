@@ -4,7 +4,6 @@ and jobs that fail (raise, or lose their worker) retried and then reported."""
 import csv
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
