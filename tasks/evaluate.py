@@ -33,23 +33,16 @@ from pathlib import Path
 
 from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
-from dcoach.evaluation.executor import JobFailed, LocalExecutor, Signalled, Stopped
+from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import per_second, summarise_variants
 from dcoach.session.cli_config import CommandParser
-from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS, task_spec
-from tasks.jobs import BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job
+from tasks.jobs import (BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job,
+                        stop_if_signalled)
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
-
-
-def stop_if_signalled(summary: SessionSummary) -> None:
-    """A session that stopped on SIGINT or SIGTERM got the signal alone (sent to its worker): the
-    evaluation stops too."""
-    if summary.stopped_by in ("SIGINT", "SIGTERM"):
-        raise Signalled(summary.stopped_by)
 
 
 def evaluate_sessions(args: argparse.Namespace) -> dict:

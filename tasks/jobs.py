@@ -15,6 +15,7 @@ from pathlib import Path
 
 from dcoach.agent import VARIANTS
 from dcoach.errors import ConfigError
+from dcoach.evaluation.executor import Signalled
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
@@ -144,3 +145,10 @@ def run_session_job(job: SessionJob) -> SessionSummary:
     except SystemExit as stop:  # a worker that exits would hang the pool: fail the evaluation instead
         raise RuntimeError(f"the {variant} session of seed {seed} exited with status {stop.code}") from None
     return summary.replace(session_dir=str(out))
+
+
+def stop_if_signalled(summary: SessionSummary) -> None:
+    """A session that stopped on SIGINT or SIGTERM got the signal alone (sent to its worker): the
+    evaluation stops too."""
+    if summary.stopped_by in ("SIGINT", "SIGTERM"):
+        raise Signalled(summary.stopped_by)

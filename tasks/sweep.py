@@ -31,8 +31,8 @@ from dcoach.evaluation.sweep import (GridAxis, SweepFolder, grid_points, markdow
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS
-from tasks.evaluate import stop_if_signalled
-from tasks.jobs import BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job
+from tasks.jobs import (BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job,
+                        stop_if_signalled)
 
 
 def code_version() -> str:

@@ -81,6 +81,42 @@ class JobFailed(Exception):
         self.failure = failure
 
 
+class Tally:
+    """What an executor does as its jobs end, whichever executor: on_result and the results,
+    on_failure (or JobFailed without it), and the progress bar."""
+
+    def __init__(self, total: int, on_result: Callable[[Any], None] | None,
+                 on_failure: Callable[[Failure], None] | None, progress: bool):
+        self.total, self.on_result, self.on_failure, self.progress = total, on_result, on_failure, progress
+        self.start = time.perf_counter()
+        self.results: list[Any] = []
+        self.finished = 0
+        if progress:
+            progress_bar(0, total, self.start)
+
+    def succeeded(self, result: Any) -> None:
+        if self.on_result is not None:
+            self.on_result(result)  # may raise Signalled: a signal that reached a worker alone
+        self.results.append(result)
+        self._ended()
+
+    def failed(self, failure: Failure) -> None:
+        """A job that failed on every attempt."""
+        if self.on_failure is None:
+            raise JobFailed(failure)
+        self.on_failure(failure)
+        self._ended()
+
+    def _ended(self) -> None:
+        self.finished += 1
+        if self.progress:
+            progress_bar(self.finished, self.total, self.start)
+
+    def stopped(self, error: BaseException) -> BaseException:
+        """The exception to raise for `error`, which ended the run early: Stopped for a signal."""
+        return Stopped(error.signal_name, len(self.results)) if isinstance(error, Signalled) else error
+
+
 def _serve(function: Callable[[Any], Any], connection) -> None:
     """A worker: run function(job) for each (index, job) received; send (index, ok, result or error)."""
     while True:
@@ -147,19 +183,15 @@ class LocalExecutor:
         the results in the order they finished. on_result(result) is called as each arrives (it may
         raise Signalled); a job that failed on every attempt goes to on_failure, or, without it,
         stops every job and raises JobFailed. SIGINT or SIGTERM stops every job and raises Stopped."""
-        start = time.perf_counter()
         context = multiprocessing.get_context("spawn")
         pending = deque(range(len(jobs)))
         attempts = [0] * len(jobs)
-        results: list[Result] = []
-        finished = 0
+        tally = Tally(len(jobs), on_result, on_failure, self.progress)
         workers: list[_Worker] = []
-        if self.progress:
-            progress_bar(0, len(jobs), start)
         try:
             with on_stop_signals(_raise_signalled):
                 workers = [_Worker(context, function) for _ in range(min(self.workers, len(jobs)))]
-                while finished < len(jobs):
+                while tally.finished < len(jobs):
                     for worker in workers:
                         if worker.index is None and pending:
                             index = pending.popleft()
@@ -170,7 +202,7 @@ class LocalExecutor:
                     for position, worker in enumerate(workers):
                         if worker.index is None or not (worker.connection in ready or worker.process.sentinel in ready):
                             continue
-                        index, error = worker.index, None
+                        index, worker.index = worker.index, None
                         try:
                             _, ok, payload = worker.connection.recv()
                         except (EOFError, OSError):  # the worker died with the job
@@ -178,34 +210,22 @@ class LocalExecutor:
                             ok, payload = False, f"its worker process died (exit code {worker.process.exitcode})"
                             worker.kill()
                             workers[position] = _Worker(context, function)
-                        worker.index = None
                         if ok:
-                            if on_result is not None:
-                                on_result(payload)
-                            results.append(payload)
-                            finished += 1
+                            tally.succeeded(payload)
                         elif attempts[index] <= self.retries:
                             pending.appendleft(index)
                         else:
-                            failure = Failure(index, jobs[index], attempts[index], payload)
-                            if on_failure is None:
-                                raise JobFailed(failure)
-                            on_failure(failure)
-                            finished += 1
-                        if self.progress:
-                            progress_bar(finished, len(jobs), start)
+                            tally.failed(Failure(index, jobs[index], attempts[index], payload))
         except BaseException as error:
             for worker in workers:
                 worker.kill()
             kill_workers()
-            if isinstance(error, Signalled):
-                raise Stopped(error.signal_name, len(results)) from None
-            raise
+            raise tally.stopped(error) from None
         for worker in workers:
             worker.connection.send(None)
             worker.process.join(timeout=10)
             worker.kill()
-        return results
+        return tally.results
 
 
 def make_executor(spec: str, workers: int, retries: int = 0, progress: bool = True):

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from dcoach.errors import ConfigError
-from dcoach.evaluation.executor import Failure, JobFailed, Signalled, Stopped, _raise_signalled, progress_bar
+from dcoach.evaluation.executor import Failure, Tally, _raise_signalled
 from dcoach.session.loop import on_stop_signals
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
@@ -61,12 +60,8 @@ class RayExecutor:
         else:
             ray.init(address=self.address, log_to_driver=False, runtime_env=runtime_env)
         remote = ray.remote(num_cpus=1, max_retries=self.retries, retry_exceptions=True)(function)
-        start = time.perf_counter()
-        results: list[Any] = []
-        finished = 0
+        tally = Tally(len(jobs), on_result, on_failure, self.progress)
         references: dict[Any, int] = {}
-        if self.progress:
-            progress_bar(0, len(jobs), start)
         try:
             with on_stop_signals(_raise_signalled):
                 references = {remote.remote(job): index for index, job in enumerate(jobs)}
@@ -77,28 +72,18 @@ class RayExecutor:
                         try:
                             result = ray.get(reference)
                         except Exception as error:  # raised on every attempt, or its worker / node lost
-                            failure = Failure(index, jobs[index], self.retries + 1,
-                                              str(error).strip().splitlines()[-1] if str(error).strip() else
-                                              type(error).__name__)
-                            if on_failure is None:
-                                raise JobFailed(failure) from None
-                            on_failure(failure)
+                            message = str(error).strip()
+                            tally.failed(Failure(index, jobs[index], self.retries + 1,
+                                                 message.splitlines()[-1] if message else type(error).__name__))
                         else:
-                            if on_result is not None:
-                                on_result(result)
-                            results.append(result)
-                        finished += 1
-                        if self.progress:
-                            progress_bar(finished, len(jobs), start)
+                            tally.succeeded(result)
         except BaseException as error:
             for reference in references:
                 ray.cancel(reference, force=True)
-            if isinstance(error, Signalled):
-                raise Stopped(error.signal_name, len(results)) from None
-            raise
+            raise tally.stopped(error) from None
         finally:
             ray.shutdown()
-        return results
+        return tally.results
 
 
 __all__ = ["RayExecutor", "import_ray"]
