@@ -23,8 +23,8 @@ from dcoach.session.keys import KeyboardTeacher
 from dcoach.session.loop import Teacher
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
-from tasks.settings import SessionPlan
 from dcoach.session.summary import summarise
+from tasks.settings import SessionPlan
 from tasks.summaries import pretraining_line, write_outputs
 
 
@@ -81,13 +81,12 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
     return save
 
 
-def build_session(plan: SessionPlan, resources: contextlib.ExitStack,
-                  parser_error: Callable[[str], None]) -> SessionParts:
+def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> SessionParts:
     """The session of `plan`, its folder and its observers; every resource is entered on `resources`.
 
     A device that cannot be opened exits with status 1; settings that the built parts refuse (a
-    key map for another number of action dimensions, a variant for another observation) go to
-    `parser_error` (status 2). The session folder is created only once everything else is built."""
+    key map for another number of action dimensions, a variant for another observation) exit through
+    the plan's parser (status 2). The session folder is created only once everything else is built."""
     spec, args, settings = plan.spec, plan.args, plan.settings
     config = settings.session
     if args.out is not None:
@@ -106,7 +105,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack,
                                   seed=settings.agent_seed)
         teacher = make_teacher(plan, env)
     except DCoachError as error:
-        parser_error(str(error))
+        plan.parser.error(str(error))
     human = teacher if isinstance(teacher, KeyboardTeacher) else None
     if human is not None:
         interaction.enter_context(human)

@@ -198,6 +198,8 @@ class SessionPlan:
     """The backend factory of --backend real (None: the simulation)."""
     key_map: KeyMap | None
     """--teacher keyboard's key map."""
+    parser: argparse.ArgumentParser
+    """The command line the plan was parsed from (its `error` exits with status 2 and one usage line)."""
 
     @property
     def outs(self) -> list[Path]:
@@ -234,4 +236,4 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     except DCoachError as error:
         parser.error(str(error))
     return SessionPlan(spec=spec, args=args, settings=settings, resumed=store, saved_state=saved_state,
-                       rerun=rerun, backend=backend, key_map=key_map)
+                       rerun=rerun, backend=backend, key_map=key_map, parser=parser)

@@ -14,7 +14,7 @@ from dcoach.session import SessionRecord, run_session
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TaskSpec, task_spec
 from tasks.build import build_session
-from tasks.settings import build_parser, plan_session
+from tasks.settings import plan_session
 from tasks.summaries import finish_session
 
 
@@ -57,7 +57,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
     plan = plan_session(spec, argv)
     config, args = plan.settings.session, plan.args
     with contextlib.ExitStack() as resources:
-        parts = build_session(plan, resources, build_parser(spec).error)
+        parts = build_session(plan, resources)
         progress = None if config.quiet else progress_printer(spec.name, plan.settings.agent.variant, config.seed,
                                                               config.minutes)
         with parts.interaction:  # the terminal is back to normal before the summary is printed
