@@ -122,8 +122,8 @@ def main() -> None:
         state = "frozen" if frozen else "unfrozen"
         report(f"correction step (1 image), encoder {state}",
                timed(lambda: agent._update(observation[None], labels, with_autoencoder=False), 500))
-        report(f"batch update (periodic, AE measured), encoder {state}",
-               timed(lambda: agent._batch_update(periodic=True), 500))
+        report(f"batch update (AE measured), encoder {state}",
+               timed(agent._batch_update, 500))
     env.close()
 
     print(f"session (variant {args.variant}, 10 Hz, {args.minutes:g} simulated minutes, the default PyTorch threads):")

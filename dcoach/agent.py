@@ -30,6 +30,8 @@ VARIANTS = ("A", "B", "C", "basic", "coach")
 """Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, and COACH."""
 DCOACH_VARIANTS = ("A", "B", "C", "basic")
 """The variants `DCoachAgent` learns (COACH is `dcoach.coach.CoachAgent`)."""
+OPTIMIZERS = ("adam", "reference")
+"""How an agent minimises its costs (AgentConfig.optimizer)."""
 STATE_VARIANTS = ("C", "coach")
 """The variants that learn on state observations: the others train an image autoencoder."""
 
@@ -49,7 +51,7 @@ def check_variant_observation(variant: str, observation: str) -> None:
 class AgentConfig:
     """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
 
-    LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0}
+    LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0, "ae_check_interval": 40}
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
@@ -59,8 +61,15 @@ class AgentConfig:
     alone; coach: RBF features of the state (its settings are the --coach-* options)."""
     error_magnitude: float = 0.3
     """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
+    optimizer: str = "adam"
+    """How the costs are minimised: adam (one Adam step on the sum of the policy and autoencoder
+    costs) or reference (as the authors' code: plain SGD on the policy cost, half the mean square
+    error, and a separate Adam step on the autoencoder cost, both at the learning rate)."""
     learning_rate: float = 2.5e-3
-    """Adam learning rate at step 0 (why not the reference's 3e-3: docs/hyperparameters.md)."""
+    """Learning rate at step 0 (why not the reference's 3e-3 with adam: docs/hyperparameters.md)."""
+    ae_learning_rate: float = 0.0
+    """With optimizer reference: the autoencoder's Adam learning rate (0: learning_rate, as the
+    reference code), on the same schedule."""
     learning_rate_hold: float = 1200.0
     """Steps at the initial learning rate before it starts halving (1200: 2 minutes at 10 Hz)."""
     learning_rate_half_life: float = 400.0
@@ -76,11 +85,14 @@ class AgentConfig:
     batch_size: int = 8
     """N: pairs sampled per batch update (paper: 8)."""
     ae_threshold: float = 0.005
-    """epsilon: the encoder is frozen while the mean reconstruction error is below this (A only)."""
-    ae_window: int = 50
-    """Reconstruction errors averaged for the freezing decision (reference: 50)."""
-    ae_check_interval: int = 40
-    """Steps between freezing decisions (reference: 40)."""
+    """epsilon: the encoder is frozen while the mean reconstruction error of the last ae_window
+    batch updates is below this (A only; MSE per pixel in [0, 1] units; chosen per task)."""
+    ae_window: int = 10
+    """Batch updates whose reconstruction errors are averaged for the freezing decision (1: each
+    batch's error alone, as the paper states it; the reference averages 50)."""
+    ae_check_interval: int = 0
+    """0: decide whether to freeze after every batch update (the paper); N: every N steps instead
+    (the reference's 40)."""
     basic_learning_rate: float = 5e-4
     """basic: the head's Adam learning rate at step 0 of the interactive phase (same half-life and
     floor as learning_rate)."""
@@ -106,28 +118,35 @@ class AgentConfig:
                     "basic_learning_rate": self.basic_learning_rate,
                     "buffer_capacity": self.buffer_capacity, "buffer_min_size": self.buffer_min_size,
                     "replay_interval": self.replay_interval, "batch_size": self.batch_size,
-                    "ae_window": self.ae_window, "ae_check_interval": self.ae_check_interval,
+                    "ae_window": self.ae_window,
                     "pretrain_batch_size": self.pretrain_batch_size, "pretrain_window": self.pretrain_window,
                     "pretrain_max_updates": self.pretrain_max_updates}
         for name, value in positive.items():
             if not value > 0:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
-        if self.ae_threshold < 0:
-            raise ConfigError(f"agent ae_threshold must be >= 0, got {self.ae_threshold}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(f"unknown optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
+        if self.ae_threshold < 0 or self.ae_check_interval < 0:
+            raise ConfigError("agent ae_threshold and ae_check_interval must be >= 0, got "
+                              f"{self.ae_threshold}, {self.ae_check_interval}")
         if self.variant == "basic" and not (math.isfinite(self.demonstration_minutes)
                                             and self.demonstration_minutes > 0):
             raise ConfigError(f"basic D-COACH needs demonstration_minutes > 0, got {self.demonstration_minutes}")
         if self.demonstration_minutes < 0 or self.pretrain_tolerance < 0:
             raise ConfigError("agent demonstration_minutes and pretrain_tolerance must be >= 0, got "
                               f"{self.demonstration_minutes}, {self.pretrain_tolerance}")
-        if min(self.learning_rate_hold, self.learning_rate_half_life, self.learning_rate_floor) < 0:
-            raise ConfigError("agent learning_rate_hold, learning_rate_half_life and learning_rate_floor must be "
+        if min(self.learning_rate_hold, self.learning_rate_half_life, self.learning_rate_floor,
+               self.ae_learning_rate) < 0:
+            raise ConfigError("agent learning_rate_hold, learning_rate_half_life, learning_rate_floor and "
+                              "ae_learning_rate must be "
                               f">= 0, got {self.learning_rate_hold}, {self.learning_rate_half_life}, "
                               f"{self.learning_rate_floor}")
 
-    def learning_rate_at(self, step: int) -> float:
-        """The learning rate at agent step `step`."""
+    def learning_rate_at(self, step: int, autoencoder: bool = False) -> float:
+        """The learning rate at agent step `step` (of the autoencoder's own optimiser if `autoencoder`)."""
         base = self.basic_learning_rate if self.variant == "basic" else self.learning_rate
+        if autoencoder and self.ae_learning_rate:
+            base = self.ae_learning_rate
         if self.learning_rate_half_life == 0:
             return base
         decayed = base * 0.5 ** (max(0.0, step - self.learning_rate_hold) / self.learning_rate_half_life)
@@ -201,8 +220,18 @@ class DCoachAgent:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             self.network = DCoachNetwork(self.obs_shape, self.action_size, config.network)
-        # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
-        self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
+        if config.optimizer == "reference":
+            # The authors' code: SGD on the policy cost over encoder and head, Adam on the autoencoder's.
+            self.optimizer = torch.optim.SGD(self.network.parameters(), lr=config.learning_rate)
+            ae_parameters = [] if not self.network.has_autoencoder else (
+                list(self.network.encoder.parameters()) + list(self.network.decoder.parameters()))
+            self.ae_optimizer: torch.optim.Optimizer | None = (
+                torch.optim.Adam(ae_parameters, lr=config.learning_rate_at(0, autoencoder=True), fused=True)
+                if ae_parameters else None)
+        else:
+            # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
+            self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
+            self.ae_optimizer = None
         self.buffer = CorrectionsBuffer(config.buffer_capacity, self.obs_shape, self.action_size,
                                         dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
         self.rng = np.random.default_rng(seed)
@@ -262,30 +291,40 @@ class DCoachAgent:
         if label is not None:
             label = np.asarray(label, dtype=np.float32)
             self._update(observation[None], label[None], with_autoencoder=False)
-            self._batch_update(periodic=False)
+            self._batch_update()
             self.buffer.append(observation, label)
         if self.step % self.config.replay_interval == 0:
-            self._batch_update(periodic=True)
+            self._batch_update()
         self.step += 1
-        if self.config.freezes_encoder and self.step % self.config.ae_check_interval == 0:
-            self.encoder_frozen = (len(self.ae_errors) == self.ae_errors.maxlen
-                                   and self.ae_error < self.config.ae_threshold)
+        if (self.config.freezes_encoder and self.config.ae_check_interval
+                and self.step % self.config.ae_check_interval == 0):
+            self._decide_freezing()
         return LearnStats(corrected=label is not None, label=label, updates=self.updates - updates_before)
 
-    def _batch_update(self, periodic: bool) -> None:
+    def _decide_freezing(self) -> None:
+        """Freeze the encoder while the mean error of the last ae_window batch updates is below
+        epsilon, unfreeze it as soon as it is not (variant A)."""
+        self.encoder_frozen = (len(self.ae_errors) == self.ae_errors.maxlen
+                               and self.ae_error < self.config.ae_threshold)
+
+    def _batch_update(self) -> None:
         """A policy step on N buffer pairs, with an autoencoder step while the encoder is unfrozen.
 
-        While frozen, the reconstruction error is still measured, on the periodic updates only
-        (every b steps is plenty to notice it rising, and the decoder pass is half the cost).
+        While frozen, the reconstruction error is still measured on every batch (a decoder pass,
+        no step), so that the encoder unfreezes as soon as the images stop being reconstructed well.
         """
         if len(self.buffer) < self.config.buffer_min_size:
             return
         images, labels = self.buffer.sample(self.config.batch_size, self.rng)
-        measure = periodic or not self.encoder_frozen
-        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder and measure)
+        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder)
+        if self.config.freezes_encoder and not self.config.ae_check_interval:
+            self._decide_freezing()
 
     def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
-        """One Adam step of the policy cost (and the autoencoder cost) on observations (B, ...)."""
+        """One optimiser step of the policy cost (and the autoencoder cost) on observations (B, ...)."""
+        if self.config.optimizer == "reference":
+            self._reference_update(images, labels, with_autoencoder)
+            return
         x = observations_to_tensor(images)
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
@@ -299,12 +338,38 @@ class DCoachAgent:
             self.ae_errors.append(float(ae_loss.detach()))
             if train_encoder:
                 loss = loss + ae_loss
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.config.learning_rate_at(self.step)
+        self._set_learning_rate(self.optimizer)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
         self.updates += 1
+
+    def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
+        """The reference code's update: an SGD step on half the policy's mean square error, then
+        (while unfrozen) an Adam step on the autoencoder's error, each from its own forward pass."""
+        x = observations_to_tensor(images)
+        train_encoder = not self.encoder_frozen
+        with torch.set_grad_enabled(train_encoder):
+            latent = self.network.encoder(x)
+        loss = 0.5 * nn.functional.mse_loss(self.network.head(latent.flatten(1)), torch.from_numpy(labels))
+        self._set_learning_rate(self.optimizer)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        if with_autoencoder and self.ae_optimizer is not None:
+            with torch.set_grad_enabled(train_encoder):
+                ae_loss = nn.functional.mse_loss(self.network.reconstruct(x), x)
+            self.ae_errors.append(float(ae_loss.detach()))
+            if train_encoder:
+                self._set_learning_rate(self.ae_optimizer, autoencoder=True)
+                self.ae_optimizer.zero_grad(set_to_none=True)
+                ae_loss.backward()
+                self.ae_optimizer.step()
+        self.updates += 1
+
+    def _set_learning_rate(self, optimizer: torch.optim.Optimizer, autoencoder: bool = False) -> None:
+        for group in optimizer.param_groups:
+            group["lr"] = self.config.learning_rate_at(self.step, autoencoder)
 
     # -- basic D-COACH: pre-training ------------------------------------------------------------
     def pretrain_autoencoder(self, images: np.ndarray) -> PretrainStats:
@@ -353,6 +418,7 @@ class DCoachAgent:
             "action_size": self.action_size,
             "network": self.network.state_dict(),
             "optimizer": self.optimizer.state_dict(),
+            "ae_optimizer": self.ae_optimizer.state_dict() if self.ae_optimizer is not None else None,
             "buffer": self.buffer.state_dict(),
             "rng": self.rng.bit_generator.state,
             "step": self.step,
@@ -366,6 +432,8 @@ class DCoachAgent:
         """Restore a state saved by `state_dict` into an agent of the same shapes and config."""
         self.network.load_state_dict(state["network"])
         self.optimizer.load_state_dict(state["optimizer"])
+        if self.ae_optimizer is not None:
+            self.ae_optimizer.load_state_dict(state["ae_optimizer"])
         self.buffer.load_state_dict(state["buffer"])
         self.rng.bit_generator.state = state["rng"]
         self.step = state["step"]

@@ -15,7 +15,7 @@ import torch
 from dcoach.agent import PretrainStats
 from dcoach.errors import ConfigError, DCoachError, DeviceError
 from dcoach.learners import Agent, make_agent
-from dcoach.session import (CorrectionLog, SessionConfig, SessionRecord, SessionResult, SessionStore, StepObserver,
+from dcoach.session import (CorrectionLog, SessionRecord, SessionResult, SessionStore, StepObserver,
                             TeachingSession)
 from dcoach.session.background import BackgroundWriter
 from dcoach.session.contract import teachable
@@ -24,7 +24,7 @@ from dcoach.session.loop import Teacher
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from dcoach.session.summary import summarise
-from tasks.settings import SessionPlan
+from tasks.settings import SessionPlan, SessionSettings
 from tasks.summaries import pretraining_line, write_outputs
 
 
@@ -57,7 +57,7 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
 
 
 def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
-                  config: SessionConfig) -> Callable[[TeachingSession, bool], None]:
+                  settings: SessionSettings) -> Callable[[TeachingSession, bool], None]:
     """save(session, final) for run_session: a snapshot of the session is taken at once; its
     files (state, new corrections, summary, costs, policy) are written in the background, or
     before returning when final."""
@@ -69,7 +69,8 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
         record = SessionRecord.from_state(session.record.state_dict())
         network = copy.deepcopy(session.agent.policy)
         result = SessionResult(record=record, wall_seconds=session.wall_seconds)
-        running = summarise(task_name, session.agent, config, session.period, result, None, None)
+        running = summarise(task_name, session.agent, settings.session, session.period, result, None, None,
+                            preset=settings.preset, settings=settings.resolved())
 
         def write() -> None:
             store.save(state, corrections)
@@ -127,7 +128,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     log = CorrectionLog()
     save = None
     if store is not None:
-        save = session_saver(store, log, spec.name, config)
+        save = session_saver(store, log, spec.name, settings)
         save(session, True)  # the folder holds a resumable session from the first step on
     observers: list[StepObserver] = [log]
     if plan.rerun is not None:

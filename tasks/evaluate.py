@@ -38,7 +38,7 @@ from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import per_second, summarise_variants
 from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import TASKS, task_spec
-from tasks.jobs import (BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job,
+from tasks.jobs import (BASELINES, SessionJob, add_preset_option, check_session_options, parse_with_session_options, run_session_job,
                         stop_if_signalled)
 
 SESSION_FOLDER = "sessions"
@@ -106,6 +106,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, help="folder for summary.json, curves.csv, curves.png and the sessions")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                         help="sessions run in parallel, one PyTorch thread each (default: one per core, %(default)s)")
+    add_preset_option(parser)
     parser.add_argument("--seed", type=int, default=0,
                         help="session i of every variant uses seed S + i (default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,

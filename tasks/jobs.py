@@ -19,6 +19,7 @@ from dcoach.evaluation.executor import Signalled
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
+from dcoach.tasks.presets import PRESETS
 
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
@@ -62,11 +63,20 @@ def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
     return argv[:index], argv[index + 1:]
 
 
+def add_preset_option(parser: argparse.ArgumentParser) -> None:
+    """--preset for a command that runs sessions: it becomes every taught session's --preset."""
+    parser.add_argument("--preset", choices=PRESETS, default=None,
+                        help="the teaching sessions' preset: tuned or paper (docs/presets.md; default: tuned)")
+
+
 def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
     """Parse a command that passes the options after '--' to every session (evaluate, sweep): the
-    namespace gets them as `session_options`, and its task and variants are checked."""
+    namespace gets them as `session_options` (its --preset first, if given), and its task and
+    variants are checked."""
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
+    if getattr(args, "preset", None) is not None:
+        session_options = ["--preset", args.preset, *session_options]
     args.session_options = session_options
     try:
         task_spec(args.task)
@@ -86,15 +96,14 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
                           "give only the settings to evaluate (for example --error-magnitude 0.4)")
     from dcoach.errors import DCoachError
-    from tasks.settings import build_parser, settings_from_args
+    from tasks.settings import parse_teaching_options, settings_from_args
     spec = task_spec(task)
-    parser = build_parser(spec)
     for variant in (v for v in variants if v not in BASELINES):
         errors = io.StringIO()
         try:
             with contextlib.redirect_stderr(errors):
-                args = parser.parse_args(["--teacher", "sim", "--variant", variant,
-                                          *VARIANT_OPTIONS.get(variant, []), *options])
+                _, args = parse_teaching_options(spec, ["--teacher", "sim", "--variant", variant,
+                                                        *VARIANT_OPTIONS.get(variant, []), *options])
             settings_from_args(args, spec).check()
         except SystemExit:
             lines = errors.getvalue().strip().splitlines()

@@ -22,6 +22,7 @@ from dcoach.session import SessionConfig, SessionStore, add_config_options, conf
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
+from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
 from dcoach.teachers import TeacherConfig
 from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
 
@@ -31,9 +32,9 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 """Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
-def build_parser(spec: TaskSpec) -> argparse.ArgumentParser:
-    """The task's command line, its options grouped by what they set, with the task's own defaults
-    (`spec.option_defaults`) over the dataclasses'."""
+def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.ArgumentParser:
+    """The task's command line, its options grouped by what they set, with the defaults of `preset`
+    for the task (`spec.preset_table`) over the dataclasses'."""
     task_name, env_config_cls, task_config_cls = spec.name, spec.env_config, spec.task_config
     parser = CommandParser(
         prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
@@ -50,6 +51,9 @@ def build_parser(spec: TaskSpec) -> argparse.ArgumentParser:
                         help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
     folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
                         help="continue the session kept in DIR up to --minutes of teacher time in all")
+    session.add_argument("--preset", choices=PRESETS, default=DEFAULT_PRESET,
+                         help="the settings' defaults: this testbed's or the paper's (docs/presets.md) "
+                              "(default: %(default)s)")
     add_config_options(session, SessionConfig)
     agent = parser.add_argument_group("agent")
     add_config_options(agent, AgentConfig, choices={"variant": VARIANTS})
@@ -81,8 +85,24 @@ def build_parser(spec: TaskSpec) -> argparse.ArgumentParser:
                                 "and the camera images to the network, unauthenticated (default: %(default)s)")
     recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
                            help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
-    parser.set_defaults(**spec.option_defaults)
+    parser.set_defaults(**preset_defaults(spec.preset_table(preset)))
     return parser
+
+
+def preset_of(argv: Sequence[str] | None) -> str:
+    """The --preset a command line asks for (the default if none, or one that is not a preset: the
+    full parse then refuses it)."""
+    finder = argparse.ArgumentParser(add_help=False)
+    finder.add_argument("--preset", default=DEFAULT_PRESET)
+    found, _ = finder.parse_known_args(argv)
+    return found.preset if found.preset in PRESETS else DEFAULT_PRESET
+
+
+def parse_teaching_options(spec: TaskSpec, argv: Sequence[str] | None) -> tuple[argparse.ArgumentParser,
+                                                                                 argparse.Namespace]:
+    """(the parser, the options) of a teaching command line, the defaults those of its --preset."""
+    parser = build_parser(spec, preset_of(argv))
+    return parser, parser.parse_args(argv)
 
 
 def explicit_options(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> set[str]:
@@ -110,12 +130,18 @@ class SessionSettings:
     agent_seed: int
     teacher_seed: int
     coach: CoachConfig = CoachConfig()
+    preset: str = DEFAULT_PRESET
+    """The preset whose defaults the settings started from."""
+
+    def resolved(self) -> dict[str, Any]:
+        """Every setting the session was made with, as plain values (summaries and folders keep it)."""
+        return {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
+                "env": config_to_dict(self.env), "task": config_to_dict(self.task),
+                "coach": config_to_dict(self.coach)}
 
     def manifest(self) -> dict[str, Any]:
         return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,
-                "settings": {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
-                             "env": config_to_dict(self.env), "task": config_to_dict(self.task),
-                             "coach": config_to_dict(self.coach)}}
+                "preset": self.preset, "settings": self.resolved()}
 
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
@@ -136,7 +162,7 @@ def settings_from_args(args: argparse.Namespace, spec: TaskSpec) -> SessionSetti
                            teacher=config_from_args(TeacherConfig, args),
                            env=config_from_args(env_config_cls, args), task=config_from_args(task_config_cls, args),
                            agent_seed=int(rng.integers(2**31)), teacher_seed=int(rng.integers(2**31)),
-                           coach=config_from_args(CoachConfig, args))
+                           coach=config_from_args(CoachConfig, args), preset=args.preset)
 
 
 def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dict[str, Any],
@@ -152,9 +178,13 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
             teacher=config_from_dict(TeacherConfig, saved["teacher"]),
             env=config_from_dict(env_config_cls, saved["env"]), task=config_from_dict(task_config_cls, saved["task"]),
             agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"],
-            coach=config_from_dict(CoachConfig, saved.get("coach", {})))
+            coach=config_from_dict(CoachConfig, saved.get("coach", {})),
+            preset=manifest.get("preset", DEFAULT_PRESET))
     except (KeyError, TypeError, ConfigError) as error:
         raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
+    if "preset" in given and args.preset != settings.preset:
+        raise ConfigError(f"--preset {args.preset} differs from the session's {settings.preset}: a resumed session "
+                          "keeps its settings")
     configs = {"SessionConfig": settings.session, "AgentConfig": settings.agent,
                "NetworkConfig": settings.agent.network, "TeacherConfig": settings.teacher,
                "CoachConfig": settings.coach,
@@ -212,8 +242,7 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     """Parse and check a teaching command's options, applying the resume rules; bad options and a
     session folder that cannot be used exit with status 2 and a message naming what is wrong and
     what is allowed, before anything is created or changed."""
-    parser = build_parser(spec)
-    args = parser.parse_args(argv)
+    parser, args = parse_teaching_options(spec, argv)
     store, saved_state = None, None
     try:
         if args.resume is not None:

@@ -9,10 +9,11 @@ import gymnasium as gym
 
 from dcoach.agent import PretrainStats
 from dcoach.checkpoint import Policy, save_policy
-from dcoach.session import (POLICY_FILE, SessionConfig, SessionRecord, SessionResult, TeachingSession, write_costs,
+from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, write_costs,
                             write_summary)
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary, reference_costs, success_figures, summarise
+from tasks.settings import SessionSettings
 
 
 def write_baseline(out: Path, summary: SessionSummary, record: SessionRecord) -> None:
@@ -29,14 +30,15 @@ def write_outputs(out: Path, summary: SessionSummary, record: SessionRecord, net
     save_policy(out / POLICY_FILE, network, summary.task, metadata={"variant": summary.variant, "seed": summary.seed})
 
 
-def finish_session(task_name: str, env: gym.Env, session: TeachingSession, config: SessionConfig,
+def finish_session(task_name: str, env: gym.Env, session: TeachingSession, settings: SessionSettings,
                    result: SessionResult, outs: Sequence[Path]) -> SessionSummary:
     """Measure the references, print the summary and write the output files of a session."""
-    agent = session.agent
+    agent, config = session.agent, settings.session
     world = teachable(env)
     window = result.record.window(config.final_seconds)
     teacher_cost, home_cost = reference_costs(env, config.seed, result.record, window)
-    summary = summarise(task_name, agent, config, world.control_period, result, teacher_cost, home_cost).replace(
+    summary = summarise(task_name, agent, config, world.control_period, result, teacher_cost, home_cost,
+                        preset=settings.preset, settings=settings.resolved()).replace(
         success=success_figures(env, config, result.record) if world.episodic_success else None,
         device=world.device_report())
 
@@ -51,6 +53,10 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, confi
               + ("" if teacher_rate is None else f" (teacher {teacher_rate:.2f})"))
     elif success is not None:
         print(f"{label} no episode has ended yet: no success rate")
+    if summary.frozen_fraction is not None and agent.config.variant == "A":
+        first = "never" if summary.first_frozen_minutes is None else f"first at {summary.first_frozen_minutes:.1f} min"
+        print(f"{label} encoder frozen {100 * summary.frozen_fraction:.0f}% of the steps ({first}, "
+              f"{summary.unfreezes} unfreezes)")
     if summary.pretraining is not None:
         print(f"{label} {pretraining_line(summary.demonstration_minutes, PretrainStats(**summary.pretraining))}")
     if result.pacing is not None:

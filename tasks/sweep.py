@@ -31,7 +31,7 @@ from dcoach.evaluation.sweep import (GridAxis, SweepFolder, grid_points, markdow
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS
-from tasks.jobs import (BASELINES, SessionJob, check_session_options, parse_with_session_options, run_session_job,
+from tasks.jobs import (BASELINES, SessionJob, add_preset_option, check_session_options, parse_with_session_options, run_session_job,
                         stop_if_signalled)
 
 
@@ -72,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="sessions at once, one PyTorch thread each (local, and a local Ray; default: %(default)s)")
     parser.add_argument("--retries", type=int, default=2, help="times a failed session is tried again "
                         "(default: %(default)s)")
+    add_preset_option(parser)
     parser.add_argument("--seed", type=int, default=0, help="session i of every point and variant uses seed S + i "
                         "(default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
@@ -108,7 +109,8 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as error:
         parser.error(str(error))
 
-    keys = [(point, variant, index) for point in points for variant in args.variants for index in range(args.sessions)]
+    # Session index first: a sweep stopped halfway has every point and variant at the same depth.
+    keys = [(point, variant, index) for index in range(args.sessions) for point in points for variant in args.variants]
     todo = [key for key in keys if folder.result(*key) is None]
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, folder.session_dir(point, variant, index),
                        args.demonstration_minutes, tuple([*session_options, *point.options]))

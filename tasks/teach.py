@@ -40,7 +40,10 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float) ->
             print(f"{label}  demonstrating  cost {np.mean(recent):.4f}  {speed(sim_seconds, wall_seconds)}",
                   flush=True)
             return
-        encoder = ("frozen" if agent.encoder_frozen else "training") if agent.has_autoencoder else "-"
+        encoder = "-"
+        if agent.has_autoencoder:
+            share = np.mean(record.frozen) if record.frozen else 0.0
+            encoder = f"{'frozen' if agent.encoder_frozen else 'training'} ({100 * share:.0f}% frozen)"
         ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
         print(f"{label}  cost {np.mean(recent):.4f}  corrections {int(np.sum(record.corrected)):5d}"
               f"{ae}  encoder {encoder}  {speed(sim_seconds, wall_seconds)}", flush=True)
@@ -72,7 +75,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
             if parts.store is not None:
                 print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {args.teacher} "
                       f"--resume {parts.store.directory}", file=sys.stderr)
-        return finish_session(spec.name, parts.session.env, parts.session, config, result, plan.outs)
+        return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs)
 
 
 EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}

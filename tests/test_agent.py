@@ -42,13 +42,59 @@ def test_frozen_updates_leave_the_encoder_untouched_and_unfrozen_ones_change_it(
 
 
 def test_variant_a_freezes_once_reconstruction_is_good_and_b_never_does():
-    config = dict(ae_threshold=1.0, ae_window=5, ae_check_interval=10)  # any error is "good"
+    config = dict(ae_threshold=1.0, ae_window=5)  # any error is "good"
     frozen_a = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A", **config), seed=0)
     teach(frozen_a, steps=200)
     assert frozen_a.encoder_frozen
     never = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B", **config), seed=0)
     teach(never, steps=200)
     assert not never.encoder_frozen
+
+
+@pytest.mark.parametrize("optimizer", ["adam", "reference"])
+def test_frozen_encoder_unfreezes_within_a_few_batch_updates_of_a_rise_in_the_error(optimizer):
+    # Frozen on the fake env's images; then the buffer holds images it has never reconstructed
+    # (noise): the error measured on every batch, frozen or not, unfreezes it at once.
+    config = AgentConfig(variant="A", ae_threshold=0.05, ae_window=5, optimizer=optimizer,
+                         learning_rate=1e-3 if optimizer == "adam" else 3e-3)
+    agent = DCoachAgent((32, 32, 3), 2, config, seed=0)
+    teach(agent, steps=600)
+    assert agent.encoder_frozen, agent.ae_error
+    frozen_weights = encoder_weights(agent)
+    noise = np.random.default_rng(1).integers(0, 256, size=(len(agent.buffer), 32, 32, 3), dtype=np.uint8)
+    agent.buffer.images[:len(agent.buffer)] = noise
+    updates = 0
+    while agent.encoder_frozen and updates < 20:
+        agent._batch_update()
+        updates += 1
+    assert not agent.encoder_frozen and updates <= 3, (updates, agent.ae_error)
+    assert all(torch.equal(a, b) for a, b in zip(frozen_weights, encoder_weights(agent)))  # frozen till then
+    agent._batch_update()  # unfrozen: the autoencoder trains again
+    assert any(not torch.equal(a, b) for a, b in zip(frozen_weights, encoder_weights(agent)))
+
+
+def test_the_reference_check_interval_decides_only_every_n_steps():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="A", ae_threshold=1.0, ae_window=5,
+                                                    ae_check_interval=40), seed=0)
+    teach(agent, steps=79)
+    assert len(agent.ae_errors) == 5 and agent.encoder_frozen  # decided at step 40
+    agent.config = AgentConfig(variant="A", ae_threshold=1e-9, ae_window=5, ae_check_interval=40)
+    teach(agent, steps=0)
+    assert agent.encoder_frozen  # no new decision before step 80 ...
+    teach(agent, steps=1)
+    assert not agent.encoder_frozen  # ... and at step 80 the error is above the (new) epsilon
+
+
+def test_the_reference_optimiser_learns_and_keeps_its_state_across_a_save():
+    config = AgentConfig(variant="B", optimizer="reference", learning_rate=3e-3, learning_rate_half_life=0.0)
+    agent = DCoachAgent((32, 32, 3), 2, config, seed=0)
+    assert isinstance(agent.optimizer, torch.optim.SGD) and isinstance(agent.ae_optimizer, torch.optim.Adam)
+    teach(agent, steps=300)
+    copy = DCoachAgent((32, 32, 3), 2, config, seed=5)
+    copy.load_state_dict(agent.state_dict())
+    assert copy.ae_optimizer.state_dict()["state"].keys() == agent.ae_optimizer.state_dict()["state"].keys()
+    with pytest.raises(ConfigError, match="unknown optimizer 'sgd'; allowed: adam, reference"):
+        AgentConfig(optimizer="sgd")
 
 
 def test_variant_c_trains_no_autoencoder():

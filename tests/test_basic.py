@@ -102,8 +102,9 @@ def test_the_reacher_command_runs_basic_and_counts_the_demonstration_as_teacher_
     assert summary.steps == 120 and summary.demonstration_minutes == pytest.approx(0.1)
     assert summary.pretraining["images"] == 60 and summary.encoder_frozen
     rows = (out / "costs.csv").read_text().splitlines()
-    assert rows[0] == "time_s,cost,corrected,demonstration"
+    assert rows[0] == "time_s,cost,corrected,demonstration,frozen"
     flags = [row.split(",")[2:] for row in rows[1:]]
-    assert flags[:60] == [["0", "1"]] * 60 and all(flag[1] == "0" for flag in flags[60:])
+    # The demonstration's steps, then corrections with the encoder frozen for good by the pre-training.
+    assert flags[:60] == [["0", "1", "0"]] * 60 and all(flag[1:] == ["0", "1"] for flag in flags[60:])
     assert json.loads((out / "summary.json").read_text())["variant"] == "basic"
     load_policy(out / "policy.pt", task="reacher")

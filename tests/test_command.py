@@ -31,7 +31,7 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
     assert summary["task"] == "reacher" and summary["variant"] == "A" and summary["steps"] == 60
     assert 0 < summary["teacher_cost"] < summary["home_cost"] <= 1
     rows = (out / "costs.csv").read_text().splitlines()
-    assert rows[0] == "time_s,cost,corrected,demonstration" and len(rows) == 61
+    assert rows[0] == "time_s,cost,corrected,demonstration,frozen" and len(rows) == 61
     assert sum(int(row.split(",")[2]) for row in rows[1:]) == summary["corrections"]
     network, metadata = load_policy(out / "policy.pt", task="reacher")
     assert metadata["variant"] == "A" and network.obs_shape == (64, 64, 3)
@@ -131,7 +131,7 @@ def test_help_shows_the_defaults_in_force_for_each_task():
     titles = [line[:-1] for line in text.splitlines() if line and not line.startswith(" ") and line.endswith(":")]
     assert titles[1:] == ["session", "agent", "teacher", "environment", "task (reacher)", "device (--backend real)",
                           "recording"]
-    assert "docs/options.md" in text and len(text.splitlines()) < 140
+    assert "docs/options.md" in text and len(text.splitlines()) < 160  # about a line an option
     assert all(len(option_help(text, option)) < 220 for option in ("--learning-rate", "--replay-interval", "--variant"))
 
 

@@ -165,3 +165,16 @@ def test_a_failed_session_is_reported_in_the_table(tmp_path):
 def test_an_unknown_executor_is_refused():
     with pytest.raises(ConfigError, match="unknown executor 'slurm'; allowed: local, ray"):
         make_executor("slurm", workers=1)
+
+
+def test_the_ablation_report_reads_a_sweep_folder(local_sweep, capsys):
+    from tasks.ablation import main as ablation
+    out, _ = local_sweep
+    ablation([str(out)])
+    report = capsys.readouterr().out
+    assert report.startswith("### reacher (seeds 0-1, 0.05 min)")
+    assert "error-magnitude=0.2:" in report and "error-magnitude=0.4:" in report
+    assert report.count("| A | 2 | ") == 2
+    assert "- (1) C below half of A's improvement: - (C's share of A's: -)" in report  # no C in this sweep
+    with pytest.raises(SystemExit):
+        ablation([str(out / "sessions")])

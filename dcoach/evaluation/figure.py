@@ -66,8 +66,9 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
 def summary_table(summary: dict) -> str:
     """The evaluation's figures as a short table for the terminal (summary.json has them all)."""
     has_success = any("success_rate" in entry for entry in summary["variants"].values())
+    has_freezing = any("frozen_fraction" in entry for entry in summary["variants"].values())
     header = f"{'variant':<9}{'final cost':>11}  {'central 60%':<17}{'min to 95%':>11}" + (
-        f"{'success':>9}" if has_success else "")
+        f"{'success':>9}" if has_success else "") + (f"{'frozen':>8}" if has_freezing else "")
     lines = [header]
     for variant, entry in summary["variants"].items():
         final, speed = entry["final_cost"], entry["minutes_to_95_percent"]
@@ -76,6 +77,9 @@ def summary_table(summary: dict) -> str:
         if has_success:
             rate = entry.get("success_rate")
             line += f"{'-' if rate is None else format(rate['median'], '.2f'):>9}"
+        if has_freezing:
+            frozen = entry.get("frozen_fraction") if entry.get("sessions_never_frozen", 1) < entry["sessions"] else None
+            line += f"{'-' if frozen is None else format(frozen['median'], '.0%'):>8}"
         lines.append(line)
     lines.append(f"references: teacher {summary['teacher_cost']['median']:.4f}, home pose "
                  f"{summary['home_cost']['median']:.4f}; {summary['sessions']} sessions a variant of "

@@ -111,6 +111,12 @@ def summarise_variants(summaries: list[SessionSummary], curves: dict[tuple[str, 
             "corrections": central([s.corrections for s in rows]),
             "realtime_factor": central([s.realtime_factor for s in rows]),
         }
+        if rows and all(s.frozen_fraction is not None for s in rows):
+            entry["frozen_fraction"] = central([s.frozen_fraction for s in rows])
+            entry["unfreezes"] = central([s.unfreezes for s in rows])
+            firsts = [s.first_frozen_minutes for s in rows if s.first_frozen_minutes is not None]
+            entry["first_frozen_minutes"] = central(firsts) if firsts else None
+            entry["sessions_never_frozen"] = len(rows) - len(firsts)
         if all(s.success is not None for s in rows):
             entry["success_rate"] = central([s.success.success_rate for s in rows])
         result["variants"][variant] = entry

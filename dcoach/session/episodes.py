@@ -54,6 +54,10 @@ class SessionEpisodes(gym.Wrapper):
         if self.episode_step:
             self.record.end_episode(self.episode, self.episode_step * self.period, success)
 
+    def mark_frozen(self, frozen: bool) -> None:
+        """Whether the agent's encoder was frozen once it had learnt from the last step."""
+        self.record.frozen[-1] = bool(frozen)
+
     def mark_corrected(self) -> None:
         """The teacher corrected the last step's action (known only once the step was learnt from)."""
         self.record.corrected[-1] = True

@@ -188,6 +188,7 @@ class TeachingSession:
         else:
             h, label, corrected = np.zeros_like(h), None, False
         self._episode_actions.append(np.array(action, dtype=np.float32))
+        self.episodes.mark_frozen(agent.encoder_frozen)
         if corrected:
             self.episodes.mark_corrected()
             self.corrections += 1

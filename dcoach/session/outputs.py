@@ -24,15 +24,16 @@ def write_summary(directory: Path, summary: dict[str, Any]) -> Path:
 
 def write_costs(directory: Path, record: SessionRecord) -> Path:
     """DIR/costs.csv: one row a step with the simulated time [s], the cost, whether it was corrected,
-    and whether it was a demonstration step (basic D-COACH's opening, where the teacher acted)."""
+    whether it was a demonstration step (basic D-COACH's opening, where the teacher acted), and
+    whether the encoder was frozen after the step."""
     path = Path(directory) / COSTS_FILE
 
     def write(stream) -> None:
         writer = csv.writer(stream)
-        writer.writerow(["time_s", "cost", "corrected", "demonstration"])
-        for time_s, cost, corrected, demonstration in zip(record.time, record.cost, record.corrected,
-                                                          record.demonstration):
-            writer.writerow([f"{time_s:.3f}", f"{cost:.6f}", int(corrected), int(demonstration)])
+        writer.writerow(["time_s", "cost", "corrected", "demonstration", "frozen"])
+        for time_s, cost, corrected, demonstration, frozen in zip(record.time, record.cost, record.corrected,
+                                                                  record.demonstration, record.frozen):
+            writer.writerow([f"{time_s:.3f}", f"{cost:.6f}", int(corrected), int(demonstration), int(frozen)])
 
     write_atomically(path, write)
     return path

@@ -12,6 +12,20 @@ def episode_seed(seed: int, episode: int) -> int:
     return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
 
 
+@dataclass(frozen=True)
+class FreezingFigures:
+    """When and how much a session's encoder was frozen (variant A; basic after its pre-training)."""
+
+    first_frozen_minutes: float | None
+    """Session time at the end of the first frozen step [min] (None: never frozen)."""
+    frozen_fraction: float
+    """Fraction of the session's steps that ended with the encoder frozen."""
+    freezes: int
+    """Times the encoder went from training to frozen."""
+    unfreezes: int
+    """Times it went from frozen back to training."""
+
+
 @dataclass
 class SessionRecord:
     """What happened at every step of a session; arrays of one entry per step."""
@@ -34,11 +48,14 @@ class SessionRecord:
     """Paced sessions: (step, its wall time [s]) of every step that overran its control period."""
     demonstration: list[bool] = field(default_factory=list)
     """Whether the step was part of basic D-COACH's demonstration (the teacher acting itself)."""
+    frozen: list[bool] = field(default_factory=list)
+    """Whether the agent's encoder was frozen once it had learnt from the step."""
 
     def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int,
                  demonstration: bool = False) -> None:
         """Append one step's entries (step_seconds is appended by whoever times the step)."""
         self.demonstration.append(demonstration)
+        self.frozen.append(False)
         self.time.append(time)
         self.cost.append(cost)
         self.corrected.append(corrected)
@@ -67,7 +84,21 @@ class SessionRecord:
         record.overruns = [tuple(overrun) for overrun in record.overruns]
         if len(record.demonstration) != len(record.time):  # saved before demonstrations existed
             record.demonstration = [False] * len(record.time)
+        if len(record.frozen) != len(record.time):  # saved before the frozen column existed
+            record.frozen = [False] * len(record.time)
         return record
+
+    def freezing(self, period: float) -> "FreezingFigures":
+        """How long and how often the encoder was frozen, for steps of `period` [s]."""
+        frozen = np.asarray(self.frozen, dtype=bool)
+        if frozen.size == 0:
+            return FreezingFigures(first_frozen_minutes=None, frozen_fraction=0.0, freezes=0, unfreezes=0)
+        changes = np.diff(frozen.astype(np.int8))
+        first = int(np.argmax(frozen)) if frozen.any() else None
+        return FreezingFigures(
+            first_frozen_minutes=None if first is None else (first + 1) * period / 60.0,
+            frozen_fraction=float(frozen.mean()), freezes=int(np.sum(changes == 1) + frozen[0]),
+            unfreezes=int(np.sum(changes == -1)))
 
     @property
     def demonstration_seconds(self) -> float:

@@ -73,6 +73,17 @@ class SessionSummary:
     stopped_by: str | None = None
     """'SIGINT', 'SIGTERM' or 'teacher' (the quit key) if it stopped early."""
     agent_config: dict | None = None
+    preset: str | None = None
+    """The preset the session's settings started from ('tuned' or 'paper'; None for the baselines)."""
+    settings: dict | None = None
+    """Every setting the session was made with: agent, teacher, env, task, coach."""
+    first_frozen_minutes: float | None = None
+    """When the encoder was first frozen [simulated min] (None: never, or no encoder)."""
+    frozen_fraction: float | None = None
+    """Fraction of the session's steps that ended with the encoder frozen."""
+    freezes: int | None = None
+    unfreezes: int | None = None
+    """Times the encoder went from frozen back to training."""
     success: SuccessFigures | None = None
     device: dict | None = None
     """The real arm's bus, camera and I/O figures."""
@@ -105,10 +116,13 @@ class SessionSummary:
 
 
 def summarise(task_name: str, agent: Agent, session: SessionConfig, period: float, result: SessionResult,
-              teacher_cost: float | None, home_cost: float | None) -> SessionSummary:
+              teacher_cost: float | None, home_cost: float | None, preset: str | None = None,
+              settings: dict | None = None) -> SessionSummary:
     """The figures of a teaching session (the references are None in the summaries a session keeps
-    current while it runs; they are measured when it ends)."""
+    current while it runs; they are measured when it ends). preset, settings: what the session was
+    made with (`tasks.settings.SessionSettings`)."""
     window = result.record.window(session.final_seconds)
+    freezing = result.record.freezing(period) if agent.has_autoencoder else None
     step_ms = 1e3 * np.asarray(result.record.step_seconds)
     overrun_ms = [1e3 * seconds for _, seconds in result.record.overruns]
     return SessionSummary(
@@ -124,7 +138,9 @@ def summarise(task_name: str, agent: Agent, session: SessionConfig, period: floa
         step_ms_p99=float(np.percentile(step_ms, 99)) if len(step_ms) else None,
         overruns=len(overrun_ms), overrun_ms_max=max(overrun_ms, default=None), pacing=result.pacing,
         ae_error=None if np.isnan(agent.ae_error) else agent.ae_error, encoder_frozen=agent.encoder_frozen,
-        interrupted=result.interrupted, stopped_by=result.stopped_by, agent_config=agent.config.to_dict())
+        interrupted=result.interrupted, stopped_by=result.stopped_by, agent_config=agent.config.to_dict(),
+        preset=preset, settings=settings,
+        **(dataclasses.asdict(freezing) if freezing is not None else {}))
 
 
 def success_figures(env: gym.Env, session: SessionConfig, record: SessionRecord) -> SuccessFigures:

@@ -17,6 +17,7 @@ from dcoach.arm.tasks import PusherConfig, PusherTask, ReacherConfig, ReacherTas
 from dcoach.arm.tasks import pusher as pusher_module
 from dcoach.arm.tasks import reacher as reacher_module
 from dcoach.errors import ConfigError
+from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
 METRICS = ("cost", "return")
 """What a task reports: 'cost' (lower is better, the arm's image distance) or 'return' (higher is better)."""
@@ -24,6 +25,13 @@ METRICS = ("cost", "return")
 ARM_COACH_DEFAULTS: Mapping[str, Any] = MappingProxyType({"CoachConfig.rbf_dimensions": "3,4,5,6"})
 """The arm tasks' COACH grid: over the four positions of the state (end effector and object x, y),
 not the joint angles, so that 5 centres a dimension make 625 features."""
+
+EPSILON_WHY = ("per task: the error an autoencoder settles at depends on the images; epsilon sits above the "
+               "error this preset's B settles at on the task, so that A freezes (docs/results.md, epsilon sweep)")
+
+AE_RATE_WHY = ("per task: with the reference's 3e-3 the reacher's autoencoder collapsed to the mean image (error "
+               "0.0285 for 13 minutes, cost at the home pose's); the reference pre-trains its autoencoders with "
+               "Adam at 1e-3, and so does this")
 
 
 @dataclass(frozen=True)
@@ -55,6 +63,17 @@ class TaskSpec:
     """Where it runs: the simulation, and the real arm."""
     episodic_success: bool = False
     """Whether an episode can end in success (summaries then report success rates)."""
+    paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
+    """The paper preset's choices for this task that neither the paper nor the reference code fix
+    (e, epsilon), each with why; over `dcoach.tasks.presets.PAPER_COMMON`."""
+
+    def preset_table(self, preset: str) -> dict[str, PresetValue]:
+        """What preset `preset` lays over the dataclasses' defaults for this task: tuned is the
+        task's own table (`option_defaults`), paper that with the paper's values over it."""
+        tuned = {dest: PresetValue(value, "tuned") for dest, value in self.option_defaults.items()}
+        if check_preset(preset) == "tuned":
+            return tuned
+        return {**tuned, **PAPER_COMMON, **self.paper_choices}
 
     def __post_init__(self) -> None:
         if self.metric not in METRICS:
@@ -69,7 +88,10 @@ class TaskSpec:
 TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
              env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
-             task_config=ReacherConfig, make_task=ReacherTask, option_defaults=dict(ARM_COACH_DEFAULTS)),
+             task_config=ReacherConfig, make_task=ReacherTask, option_defaults=dict(ARM_COACH_DEFAULTS),
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
+                            "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
+                            "AgentConfig.ae_threshold": PresetValue(0.005, EPSILON_WHY)}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
              task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
@@ -79,7 +101,10 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.error_magnitude": 0.1,
                               "AgentConfig.learning_rate": 1.5e-3, "AgentConfig.learning_rate_hold": 0.0,
                               "AgentConfig.learning_rate_half_life": 2000.0, "AgentConfig.learning_rate_floor": 1e-4,
-                              "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False}),
+                              "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False},
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
+                            "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
+                            "AgentConfig.ae_threshold": PresetValue(0.005, EPSILON_WHY)}),
 )})
 """Every task, by name."""
 

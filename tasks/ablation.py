@@ -1,0 +1,95 @@
+"""The paper's ablation claims, from the sweeps that ran A, B and C (finished or not).
+
+    python -m tasks.ablation DIR [DIR ...] [--out FILE.md]
+
+Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
+each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
+teacher's, minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the
+unlearning ratio, time frozen, real-time factor) and the claims marked reproduced or not
+(dcoach/evaluation/claims.py says how each is measured). Only finished sessions count; the table
+says how many there are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, claims,
+                                      variant_figures)
+from dcoach.evaluation.metrics import minutes_to_95, per_second
+from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER
+from dcoach.session.cli_config import CommandParser
+from dcoach.session.summary import SessionSummary
+
+
+def finished_sessions(folder: Path) -> dict[str, dict[str, list[SessionSummary]]]:
+    """point label -> variant -> the finished sessions' summaries (their session_dir set)."""
+    found: dict[str, dict[str, list[SessionSummary]]] = {}
+    for path in sorted((folder / RESULTS_FOLDER).glob("*/*.json")):
+        record = json.loads(path.read_text())
+        label = " ".join(f"{k}={v}" for k, v in record["point"].items()) or "defaults"
+        found.setdefault(label, {}).setdefault(record["variant"], []).append(
+            SessionSummary.from_dict(record["summary"]))
+    return found
+
+
+def mark(value: bool | None) -> str:
+    return "-" if value is None else ("reproduced" if value else "not reproduced")
+
+
+def number(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def folder_report(folder: Path) -> str:
+    manifest = json.loads((folder / MANIFEST_FILE).read_text())
+    options = " ".join(manifest.get("session_options", []))
+    lines = [f"### {manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
+             f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min)", ""]
+    for label, variants in finished_sessions(folder).items():
+        figures = {}
+        for variant, summaries in sorted(variants.items()):
+            curves = [per_second(Path(s.session_dir) / "costs.csv") for s in summaries]
+            speeds = [minutes_to_95(*curve, s.home_cost, s.final_cost) for curve, s in zip(curves, summaries)]
+            figures[variant] = variant_figures(summaries, curves, speeds)
+        lines += [f"{label}:", "",
+                  "| variant | sessions | final cost (x teacher) | min to 95% | cost at "
+                  + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | unlearning | frozen | first frozen "
+                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for variant, entry in figures.items():
+            costs = " / ".join(number(entry.costs_at[m], ".4f") for m in CHECKPOINT_MINUTES)
+            lines.append(
+                f"| {variant} | {entry.sessions} | {entry.final_cost:.4f} ({entry.final_cost / entry.teacher_cost:.2f}) "
+                f"| {number(entry.minutes_to_95, '.1f')} | {costs} | {number(entry.unlearning, '.2f')} "
+                f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
+                f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
+        found = claims(figures)
+        lines += ["", f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
+                      f"(C's share of A's: {number(found.c_share_of_a, '.2f')})",
+                  f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
+                  f"{found.b_unlearns}, A: {found.a_unlearns})", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = CommandParser(prog="python -m tasks.ablation", description=__doc__.split("\n\n")[0],
+                           short_usage="DIR [DIR ...] [--out FILE.md]",
+                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           epilog=f"Unlearning: mean cost over the last {UNLEARN_LATE:g} minutes / over minutes "
+                                  f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts.")
+    parser.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="tasks.sweep folders")
+    parser.add_argument("--out", type=Path, help="also write the report to this Markdown file")
+    args = parser.parse_args(argv)
+    for folder in args.folders:
+        if not (folder / MANIFEST_FILE).is_file():
+            parser.error(f"{folder} is not a sweep folder (no {MANIFEST_FILE}); make one with python -m tasks.sweep")
+    report = "\n".join(folder_report(folder) for folder in args.folders)
+    print(report)
+    if args.out is not None:
+        args.out.write_text(report)
+
+
+if __name__ == "__main__":
+    main()

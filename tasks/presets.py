@@ -1,0 +1,59 @@
+"""The presets of every task side by side, as Markdown: what docs/presets.md holds.
+
+    python -m tasks.presets > docs/presets.md
+
+Each row is a setting a preset changes: the dataclass default, what `tuned` and `paper` set it to
+for each task, and where the paper's value comes from. The suite checks that docs/presets.md is current.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from dcoach.tasks import TASKS
+from dcoach.tasks.presets import PAPER_COMMON
+from tasks.settings import build_parser
+
+
+def option_of(parser: argparse.ArgumentParser, dest: str) -> str:
+    """The command-line flag of destination `dest`."""
+    for action in parser._actions:
+        if action.dest == dest:
+            return action.option_strings[0]
+    raise KeyError(dest)
+
+
+def presets_markdown() -> str:
+    lines = ["# Presets", "",
+             "`--preset tuned` (the default) or `--preset paper` on every teaching command, `tasks.evaluate` and",
+             "`tasks.sweep`; an option given on the command line wins over either. `paper` takes the paper's values",
+             "where it gives them (Perez-Dattari et al., ICRA 2019), the authors' reference code's where it is silent",
+             "([their Enhanced D-COACH](https://github.com/rperezdattari/Continuous-Control-for-High-Dimensional-"
+             "State-Spaces-An-Interactive-Learning-Approach)),",
+             "and marks what has to be chosen per task. Summaries (`preset`, `settings`) and session folders",
+             "(`session.json`) record the preset and every resolved setting. What the paper preset leaves as",
+             "this testbed has it, and the reference code's choices it does not follow: docs/hyperparameters.md.",
+             "Written by `python -m tasks.presets > docs/presets.md`; the values live in `dcoach/tasks/presets.py`",
+             "(common to every task) and each task's entry in `dcoach/tasks/registry.py` (`option_defaults`: tuned;",
+             "`paper_choices`).", ""]
+    for name, spec in TASKS.items():
+        tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
+        base = build_parser(spec.__class__(**{**spec.__dict__, "option_defaults": {}, "paper_choices": {}}), "tuned")
+        paper = spec.preset_table("paper")
+        dests = list(dict.fromkeys([*spec.option_defaults, *PAPER_COMMON, *spec.paper_choices]))
+        lines += [f"## {name}", "", "| option | class default | tuned | paper | paper's source |",
+                  "| --- | --- | --- | --- | --- |"]
+        for dest in dests:
+            source = paper[dest].source if dest in paper else ""
+            lines.append(f"| `{option_of(tuned_parser, dest)}` | `{base.get_default(dest)}` | "
+                         f"`{tuned_parser.get_default(dest)}` | `{paper_parser.get_default(dest)}` | {source} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    print(presets_markdown(), end="")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+"""The ablation's claims measured on cost curves made to show them (no sessions)."""
+
+import numpy as np
+import pytest
+
+from dcoach.evaluation.claims import claims, mean_cost_between, unlearning_ratio, variant_figures
+from dcoach.session.summary import SessionSummary
+
+SECONDS = np.arange(1, 20 * 60 + 1)
+
+
+def summary(final: float, home: float = 0.2, frozen: float | None = None) -> SessionSummary:
+    return SessionSummary(task="reacher", variant="A", seed=0, minutes=20, steps=12000, corrections=5000,
+                          final_cost=final, teacher_cost=0.01, home_cost=home, wall_s=100, realtime_factor=12,
+                          frozen_fraction=frozen, first_frozen_minutes=None if frozen is None else 3.0, unfreezes=2)
+
+
+def learns_then(late: float) -> np.ndarray:
+    """A curve that falls from 0.2 to 0.02 by minute 8, then goes linearly to `late` by minute 20."""
+    minutes = SECONDS / 60
+    early = 0.02 + 0.18 * np.exp(-minutes)
+    return np.where(minutes < 8, early, np.interp(minutes, [8, 20], [early[8 * 60], late]))
+
+
+def test_mean_cost_between_and_the_unlearning_ratio():
+    curve = learns_then(0.04)
+    assert mean_cost_between(SECONDS, curve, 19, 20) == pytest.approx(np.mean(curve[-60:]))
+    assert unlearning_ratio(SECONDS, curve) > 1.4
+    assert unlearning_ratio(SECONDS, learns_then(0.02)) == pytest.approx(1.0, abs=0.05)
+    assert unlearning_ratio(SECONDS[:600], curve[:600]) is None  # a 10-minute session cannot show it
+
+
+def test_the_claims_hold_where_the_curves_show_them_and_not_otherwise():
+    steady, unlearning = learns_then(0.02), learns_then(0.04)
+    a = variant_figures([summary(0.02, frozen=0.8)] * 3, [(SECONDS, steady)] * 3, [4.0, 5.0, 6.0])
+    b = variant_figures([summary(0.04)] * 3, [(SECONDS, unlearning)] * 3, [4.0] * 3)
+    slow_c = variant_figures([summary(0.15)] * 3, [(SECONDS, steady)] * 3, [9.0] * 3)
+    level_c = variant_figures([summary(0.021)] * 3, [(SECONDS, steady)] * 3, [5.0] * 3)
+    assert a.minutes_to_95 == 5.0 and a.frozen_fraction == 0.8 and a.costs_at[20] == pytest.approx(0.02, abs=1e-3)
+    found = claims({"A": a, "B": b, "C": slow_c})
+    assert found.c_below_half_of_a and found.c_share_of_a == pytest.approx(0.05 / 0.18)
+    assert found.b_unlearns and not found.a_unlearns and found.unlearning_reproduced
+    level = claims({"A": a, "B": a, "C": level_c})
+    assert level.c_below_half_of_a is False and level.unlearning_reproduced is False
+    assert claims({"A": a}).c_below_half_of_a is None

@@ -1,0 +1,105 @@
+"""The presets: what each resolves to for each task, an explicit option over them, and what a
+session records of them (summary.json, costs.csv, the session folder)."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dcoach.tasks import TASKS, task_spec
+from dcoach.tasks.presets import PAPER_COMMON, PRESETS
+from tasks.jobs import check_session_options
+from tasks.presets import presets_markdown
+from tasks.settings import parse_teaching_options, settings_from_args
+from tasks.teach import run_teaching_command
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def settings(task: str, *options: str):
+    _, args = parse_teaching_options(task_spec(task), ["--teacher", "sim", *options])
+    return settings_from_args(args, task_spec(task))
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+def test_the_paper_preset_takes_the_papers_values_and_the_reference_codes(task):
+    paper = settings(task, "--preset", "paper")
+    agent, network, teacher = paper.agent, paper.agent.network, paper.teacher
+    assert paper.preset == "paper"
+    # The paper's K, k, b, N, alpha and tau.
+    assert (agent.buffer_capacity, agent.buffer_min_size, agent.replay_interval, agent.batch_size) == (1000, 20, 10, 8)
+    assert (teacher.alpha, teacher.tau) == (0.6, 1.5e-5)
+    # The reference code's optimisers at constant learning rates, plain ReLUs on [0, 1] pixels.
+    assert agent.optimizer == "reference" and agent.learning_rate == 3e-3 and agent.learning_rate_half_life == 0
+    assert network.negative_slope == 0 and not network.centred_input
+    assert (agent.ae_window, agent.ae_check_interval) == (50, 0)
+    # The per-task choices are the task's own, each with why.
+    for dest, entry in task_spec(task).paper_choices.items():
+        assert entry.source.startswith("per task: ") and len(entry.source) > 30, dest
+    assert "AgentConfig.ae_threshold" in task_spec(task).paper_choices
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+def test_tuned_is_the_default_and_an_explicit_option_wins_over_either_preset(task):
+    tuned = settings(task)
+    assert tuned.preset == "tuned" and tuned.agent.optimizer == "adam"
+    assert tuned.agent.replay_interval == task_spec(task).option_defaults.get("AgentConfig.replay_interval", 5)
+    for preset in PRESETS:
+        chosen = settings(task, "--preset", preset, "--replay-interval", "7", "--no-centred-input", "--alpha", "0.5")
+        assert (chosen.agent.replay_interval, chosen.agent.network.centred_input, chosen.teacher.alpha) == (7, False, 0.5)
+    given_first = settings(task, "--replay-interval", "7", "--preset=paper")
+    assert given_first.agent.replay_interval == 7 and given_first.agent.optimizer == "reference"
+
+
+def test_a_bad_preset_is_refused_naming_the_presets(capsys):
+    with pytest.raises(SystemExit) as stop:
+        run_teaching_command("reacher", ["--teacher", "sim", "--preset", "papr"])
+    assert stop.value.code == 2
+    assert "argument --preset: invalid choice: 'papr' (choose from 'tuned', 'paper')" in capsys.readouterr().err
+
+
+def test_evaluate_and_sweep_pass_their_preset_to_every_session():
+    from tasks.evaluate import main as evaluate_main  # noqa: F401  (the option exists on both commands)
+    from tasks.jobs import parse_with_session_options
+    from tasks.sweep import build_parser
+    args = parse_with_session_options(build_parser(), ["--task", "pusher", "--out", "x", "--preset", "paper", "--",
+                                                       "--error-magnitude", "0.2"])
+    assert args.session_options == ["--preset", "paper", "--error-magnitude", "0.2"]
+    check_session_options("pusher", ["A", "C"], args.session_options)
+
+
+def test_a_paper_session_records_its_preset_settings_and_freezing(tmp_path):
+    folder = tmp_path / "session"
+    summary = run_teaching_command("reacher", [
+        "--teacher", "sim", "--quiet", "--torch-threads", "1", "--preset", "paper", "--minutes", "0.3",
+        "--ae-threshold", "1.0", "--ae-window", "5", "--session", str(folder)]).to_dict()
+    written = json.loads((folder / "summary.json").read_text())
+    assert written["preset"] == "paper" and written["agent_config"]["replay_interval"] == 10
+    assert written["settings"]["agent"]["optimizer"] == "reference" and written["settings"]["teacher"]["tau"] == 1.5e-5
+    manifest = json.loads((folder / "session.json").read_text())
+    assert manifest["preset"] == "paper" and manifest["settings"] == written["settings"]
+    with open(folder / "costs.csv") as stream:
+        frozen = np.array([int(row["frozen"]) for row in csv.DictReader(stream)])
+    # Any error is under epsilon 1.0: frozen once five batch updates have been measured, never unfrozen.
+    assert frozen[-1] == 1 and summary["unfreezes"] == 0 and summary["freezes"] == 1
+    assert summary["frozen_fraction"] == pytest.approx(frozen.mean())
+    first = int(np.argmax(frozen))
+    assert summary["first_frozen_minutes"] == pytest.approx((first + 1) * 0.1 / 60)
+    assert 0 < first < 60
+    with pytest.raises(SystemExit):  # a resume keeps its preset
+        run_teaching_command("reacher", ["--teacher", "sim", "--resume", str(folder), "--preset", "tuned"])
+
+
+def test_docs_presets_md_is_current():
+    assert (ROOT / "docs" / "presets.md").read_text() == presets_markdown(), \
+        "docs/presets.md is stale: python -m tasks.presets > docs/presets.md"
+
+
+def test_every_paper_setting_names_a_real_option():
+    parser, _ = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim"])
+    dests = {action.dest for action in parser._actions}
+    for task in TASKS:
+        for dest in {**PAPER_COMMON, **task_spec(task).paper_choices}:
+            assert dest in dests, dest
