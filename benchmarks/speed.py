@@ -106,7 +106,9 @@ def main() -> None:
     report("env.step (IK + physics + render + cost)", timed(env_step, 3000))
     target = env.scene.world_to_arm(env.workspace.action_to_point(np.array([0.3, -0.2])))
     report("  mink IK (3 iterations)", timed(lambda: env.ik.solve(target, 0.1), 2000))
-    report("  physics (50 steps of 2 ms)", timed(lambda: env.backend.advance(0.1), 2000))
+    timestep = env.scene.model.opt.timestep
+    report(f"  physics ({round(0.1 / timestep)} steps of {1e3 * timestep:g} ms)",
+           timed(lambda: env.backend.advance(0.1), 2000))
     report("  render 128x128 + area average to 64x64", timed(lambda: env.backend.observation(64, 64), 2000))
     report("  full frame 640x480 (viewing only)", timed(env.backend.full_frame, 200))
 

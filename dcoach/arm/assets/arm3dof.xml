@@ -12,8 +12,13 @@
       <default class="visual">
         <geom contype="0" conaffinity="0" group="2" density="0"/>
       </default>
+      <!-- Contacts as stiff as the scenes' (solref: assets/table.xml), and a 2.5 mm margin: a
+           link's contact engages that far before the surfaces touch, so that a tip arriving at
+           the arm's top speed (up to 4.6 m/s, 4.6 mm in one 1 ms step) is stopped with less
+           than 2 mm of overlap. At rest the links keep that gap to the table and the puck; the
+           tip's marker (15 mm against the 12 mm collision sphere) hides it. -->
       <default class="collision">
-        <geom group="3" rgba="0.5 0.5 0.5 0.3"/>
+        <geom group="3" rgba="0.5 0.5 0.5 0.3" solref="0.003 1" margin="0.0025"/>
       </default>
     </default>
   </default>

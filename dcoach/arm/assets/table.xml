@@ -4,7 +4,11 @@
      +x to the image's right, +y to the image's top. Scenes include this file and add objects. -->
 <mujoco model="table">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002"/>
+  <!-- 1 ms steps: MuJoCo finds a contact only after a step has carried the geoms into each other,
+       and the arm's tip, flung at its top speed (up to 4.6 m/s), moves 9 mm in a 2 ms step; 1 ms
+       halves that, and the arm's 2.5 mm contact margin (assets/arm3dof.xml) takes up most of the
+       rest. It doubles the physics' cost: about 0.2 ms more an env step. -->
+  <option timestep="0.001"/>
 
   <visual>
     <!-- No shadows and no multisampling: they dominate CPU render time (see shared/facts.md). -->
@@ -14,6 +18,14 @@
   </visual>
 
   <default>
+    <!-- Stiff contacts for every scene geom (the table, the pusher's puck), critically damped.
+         MuJoCo's default time constant of 20 ms lets the arm's servos, which push with their
+         full 2.5 Nm at any error, press a link 15-20 mm into the table. 3 ms is three timesteps:
+         at 2 ms (two steps, the stiffest MuJoCo integrates) the light puck rocks and hops about
+         1.5 mm off the table while it is pushed; at 4 ms a tip arriving at the arm's top speed
+         sinks 3 mm in. The arm's geoms carry the same value (assets/arm3dof.xml), since a
+         contact takes the mean of its two geoms'. -->
+    <geom solref="0.003 1"/>
     <default class="scene_visual">
       <geom contype="0" conaffinity="0" group="2"/>
     </default>
