@@ -6,6 +6,7 @@ and a site named "arm_mount") gets the arm attached at that site, its names pref
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,14 +62,21 @@ def load_arm_model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_path(str(ARM_FILE))
 
 
-def load_scene(scene_file: str | Path) -> ArmScene:
-    """Compile `scene_file` (a path, or a name in ASSETS_DIR) with the arm attached at its mount site."""
+def load_scene(scene_file: str | Path, edit: Callable[[mujoco.MjSpec], None] | None = None) -> ArmScene:
+    """Compile `scene_file` (a path, or a name in ASSETS_DIR) with the arm attached at its mount site.
+
+    edit(spec), if given, changes the scene's spec before the arm is attached (its names are the
+    scene's own, unprefixed): how a variant of a scene adds elements without a file of its own
+    (dcoach.arm.clutter.add_clutter).
+    """
     path = Path(scene_file)
     if not path.is_absolute() and not path.exists():
         path = ASSETS_DIR / path
     if not path.is_file():
         raise ConfigError(f"scene file {scene_file} not found (looked in {ASSETS_DIR})")
     scene_spec = mujoco.MjSpec.from_file(str(path))
+    if edit is not None:
+        edit(scene_spec)
     arm_spec = mujoco.MjSpec.from_file(str(ARM_FILE))
     mount = scene_spec.site(MOUNT_SITE)
     if mount is None:

@@ -18,6 +18,12 @@ SUPERSAMPLING = 2
 OBSERVATION_TESSELLATION = (12, 6)
 """(slices, stacks) of round geoms in observation renders: MuJoCo's default (28, 16) costs twice
 the CPU render time and makes no visible difference at 128 px."""
+VISUAL_FIELDS = ("geom_rgba", "geom_size", "geom_matid", "mat_rgba", "light_diffuse", "light_ambient",
+                 "light_specular")
+"""Model arrays a scene randomiser may change between episodes that MuJoCo's renderer reads from
+its own model (poses it reads from the data): `SimBackend.sync_visuals` copies them."""
+HEADLIGHT_FIELDS = ("ambient", "diffuse", "specular")
+"""The same for the headlight's colours (model.vis.headlight)."""
 
 
 class SimBackend:
@@ -37,8 +43,7 @@ class SimBackend:
         self.actuator_index = np.array([self.model.actuator(ARM_PREFIX + n).id for n in JOINT_NAMES])
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         mujoco.mj_forward(self.model, self.data)
-        self.camera = PinholeCamera.from_model(self.model, self.data, CAMERA_NAME,
-                                               width=FULL_FRAME[1], height=FULL_FRAME[0])
+        self.refresh_camera()
 
     # -- the arm ----------------------------------------------------------------------------------
     def reset(self, q: np.ndarray) -> None:
@@ -128,6 +133,26 @@ class SimBackend:
         """
         frame = self.render(SUPERSAMPLING * height, SUPERSAMPLING * width, coarse=True)
         return resize_area(frame, height, width)
+
+    def sync_visuals(self) -> None:
+        """Make the renderers draw the colours, sizes, materials and lights now in `self.model`.
+
+        Each renderer keeps its own copy of the model (see `_renderer`), and MuJoCo's renderer takes
+        colours and lights from its model, not from the data: a change of those in `self.model`
+        shows only once copied. Renderers made later copy `self.model` as it is then.
+        """
+        for renderer in self._renderers.values():
+            model = renderer.model
+            for name in VISUAL_FIELDS:
+                getattr(model, name)[:] = getattr(self.model, name)
+            for name in HEADLIGHT_FIELDS:
+                setattr(model.vis.headlight, name, getattr(self.model.vis.headlight, name))
+
+    def refresh_camera(self) -> None:
+        """Read the overhead camera's pose anew (after its model pose was changed and `forward`),
+        so that projections, and so the cost, follow the camera that renders."""
+        self.camera = PinholeCamera.from_model(self.model, self.data, CAMERA_NAME,
+                                               width=FULL_FRAME[1], height=FULL_FRAME[0])
 
     def close(self) -> None:
         for renderer in self._renderers.values():
