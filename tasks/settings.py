@@ -13,6 +13,7 @@ import numpy as np
 
 from dcoach.agent import VARIANTS, AgentConfig, check_variant_observation
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION
+from dcoach.arm.clutter import SCENES
 from dcoach.arm.env import OBSERVATIONS
 from dcoach.coach import CoachConfig
 from dcoach.config_io import config_from_dict, config_to_dict
@@ -63,7 +64,7 @@ def build_parser(spec: TaskSpec) -> argparse.ArgumentParser:
     teacher.add_argument("--key-map", type=Path, default=None, metavar="FILE",
                          help="--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals (default: the arrow keys in image axes)")
     add_config_options(parser, env_config_cls, "environment",
-                       choices={"obs": OBSERVATIONS})
+                       choices={"obs": OBSERVATIONS, "scene": SCENES})
     add_config_options(parser, task_config_cls, f"task ({task_name})")
     device = parser.add_argument_group("device (--backend real)")
     device.add_argument("--backend", choices=spec.backends, default="sim",
@@ -230,6 +231,9 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
             key_map = KeyMap.from_file(args.key_map) if args.key_map is not None else KeyMap.arrows()
         elif args.key_map is not None:
             KeyMap.from_file(args.key_map)  # a bad file is refused whatever the teacher
+        if args.backend == "real" and getattr(settings.env, "scene", "plain") != "plain":
+            raise ConfigError(f"--scene {settings.env.scene} exists in simulation only: a real arm's scene is what "
+                              "its camera sees; use --scene plain (the default) with --backend real")
         backend = real_backend(args) if args.backend == "real" else None
         if args.session is not None:
             SessionStore.refuse_existing(args.session)

@@ -3,6 +3,7 @@
 import dcoach  # noqa: F401  (sets MUJOCO_GL and the other process defaults before mujoco is imported)
 
 from dcoach.arm.camera import PinholeCamera
+from dcoach.arm.clutter import SCENES, Clutter, add_clutter
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.backend import Backend
 from dcoach.arm.env import OBJECT_BODY, OBSERVATIONS, ArmEnv, EnvConfig
@@ -17,5 +18,5 @@ from dcoach.arm.tasks import ArmTask, PusherConfig, PusherTask, ReacherConfig, R
 __all__ = [
     "Backend", "PusherConfig", "PusherTask", "ReacherConfig", "ReacherTask", "PinholeCamera", "image_distance_cost", "OBJECT_BODY", "OBSERVATIONS", "ArmEnv", "ArmTask", "EnvConfig", "ArmIK",
     "IKConfig", "resize_area", "ARM_PREFIX", "ASSETS_DIR", "JOINT_NAMES", "ArmScene", "load_arm_model",
-    "load_scene", "SmoothRandomPath", "FULL_FRAME", "SimBackend", "Workspace",
+    "load_scene", "SmoothRandomPath", "FULL_FRAME", "SimBackend", "Workspace", "Clutter", "SCENES", "add_clutter",
 ]

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from dcoach.arm.backend import Backend
+from dcoach.arm.clutter import SCENES, Clutter, add_clutter, clutter_generator
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
 from dcoach.arm.model import ARM_PREFIX, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmScene, load_scene
@@ -54,12 +55,21 @@ class EnvConfig:
     """Control rate [Hz]: one action per 1 / control_hz seconds of simulated time."""
     episode_seconds: float = 30.0
     """Episode length in simulated time [s]."""
+    scene: str = "plain"
+    """The scene: plain, or cluttered (random table, lighting and camera jitter, moving distractors).
+    Cluttered keeps the task, its cost and its teacher, and draws per episode how it looks: the
+    table and the workspace plain, checkered or grained in a random muted colour, the scene light
+    and the headlight varied in direction, intensity and colour, the camera moved by up to 3 mm and
+    0.3 deg, and 2 or 3 flat shapes in colours other than the object's red and the marker's blue
+    gliding over the workspace below the objects. In simulation only (dcoach/arm/clutter.py)."""
     ik: IKConfig = field(default_factory=IKConfig)
     """The differential IK's settings."""
 
     def __post_init__(self) -> None:
         if self.obs not in OBSERVATIONS:
             raise ConfigError(f"unknown observation {self.obs!r}; allowed: {', '.join(OBSERVATIONS)}")
+        if self.scene not in SCENES:
+            raise ConfigError(f"unknown scene {self.scene!r}; allowed: {', '.join(SCENES)}")
         if self.obs_height < 8 or self.obs_width < 8:
             raise ConfigError(f"observation size must be at least 8x8 px, got {self.obs_height}x{self.obs_width}")
         if not (math.isfinite(self.control_hz) and self.control_hz > 0):
@@ -106,10 +116,18 @@ class ArmEnv(gym.Env):
         self.config = config
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": config.control_hz}
-        self.scene: ArmScene = load_scene(task.scene_file)
+        cluttered = config.scene == "cluttered"
+        self.scene: ArmScene = load_scene(task.scene_file, edit=add_clutter if cluttered else None)
         self.backend: Backend = SimBackend(self.scene) if backend is None else backend(self.scene, task.ee_height)
         """The simulation, or the real arm (then `backend.simulated` is False)."""
+        if cluttered and not self.backend.simulated:
+            self.backend.close()
+            raise ConfigError("the cluttered scene exists in simulation only: a real arm's scene is what its camera "
+                              "sees; use --scene plain with a real arm")
         self.workspace = Workspace.from_model(self.scene.model, task.ee_height)
+        self.clutter: Clutter | None = Clutter(self.scene.model, self.workspace) if cluttered else None
+        """The cluttered scene's looks and distractors (None in the plain scene)."""
+        self._clutter_rng: np.random.Generator | None = None
         task.bind(self.scene, self.workspace)
         self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
         if config.obs == "state":
@@ -137,6 +155,12 @@ class ArmEnv(gym.Env):
         self.ik.reset(self.backend.joint_positions())
         if self.backend.simulated:  # a real world's objects are where they are
             self.task.reset(self.backend, self.workspace, self.np_random)
+            if self.clutter is not None:
+                # Its own generator, seeded with each seed given and continued otherwise: the task's
+                # draws stay the plain scene's under the same seed.
+                if seed is not None or self._clutter_rng is None:
+                    self._clutter_rng = clutter_generator(self.np_random)
+                self.clutter.reset(self.backend, self._clutter_rng)
         else:
             self._wait_for_the_world()
         self.steps = 0
@@ -167,6 +191,8 @@ class ArmEnv(gym.Env):
         self.backend.command(q_target)
         if self.backend.simulated:
             self.task.before_physics(self.backend, self.config.period)
+            if self.clutter is not None:
+                self.clutter.before_physics(self.backend, self.config.period)
         self.backend.advance(self.config.period)
         self.steps += 1
         info = self._info()
