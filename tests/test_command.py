@@ -86,12 +86,13 @@ def test_ctrl_c_stops_the_session_and_keeps_what_was_done(tmp_path):
 def test_pusher_command_reports_success_rates(tmp_path):
     out = tmp_path / "push"
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    result = subprocess.run([sys.executable, "-m", "tasks.pusher", "--teacher", "sim", "--minutes", "0.3",
+    # Half a minute: at least one 30-second episode has ended, by success or by time.
+    result = subprocess.run([sys.executable, "-m", "tasks.pusher", "--teacher", "sim", "--minutes", "0.5",
                              "--quiet", "--torch-threads", "1", "--out", str(out)],
                             cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["task"] == "pusher" and summary["steps"] == 180
+    assert summary["task"] == "pusher" and summary["steps"] == 300
     assert summary["episodes_scored"] >= 1
     assert 0.0 <= summary["success_rate"] <= 1.0
     assert summary["teacher_success_rate"] >= 0.9

@@ -88,10 +88,12 @@ class TaskSpec:
 TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
              env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
-             task_config=ReacherConfig, make_task=ReacherTask, option_defaults=dict(ARM_COACH_DEFAULTS),
+             task_config=ReacherConfig, make_task=ReacherTask,
+             # epsilon above the 0.0044 the tuned B's error settles at by minute 5 (docs/results.md).
+             option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.ae_threshold": 0.006},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
-                            "AgentConfig.ae_threshold": PresetValue(0.005, EPSILON_WHY)}),
+                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
              task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
@@ -101,10 +103,12 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.error_magnitude": 0.1,
                               "AgentConfig.learning_rate": 1.5e-3, "AgentConfig.learning_rate_hold": 0.0,
                               "AgentConfig.learning_rate_half_life": 2000.0, "AgentConfig.learning_rate_floor": 1e-4,
-                              "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False},
+                              "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False,
+                              # above the 0.0065 its B's error settles at by minute 8.
+                              "AgentConfig.ae_threshold": 0.008},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
-                            "AgentConfig.ae_threshold": PresetValue(0.005, EPSILON_WHY)}),
+                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
 )})
 """Every task, by name."""
 
