@@ -56,18 +56,20 @@ class Part:
 
 
 def plan() -> list[Part]:
-    """The study, most telling first: each seed set of each task before the next."""
+    """The study, most telling first: the first seed set of each part before the second."""
+    epsilon = [Part("reacher-epsilon-tuned", "reacher", ("A",), 0, sessions=4,
+                    grid=("preset=tuned", "ae-threshold=0.005,0.008,0.010")),
+               Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
+                    grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),
                   Part(f"pusher-s{seed}", "pusher", ("A", "B", "C"), seed)]
+        if seed == 0:
+            parts += epsilon
         parts += [Part(f"reacher-cluttered-{preset}-s{seed}", "reacher", ("A", "B", "C"), seed,
                        grid=(f"preset={preset}",), options=("--scene", "cluttered", "--ae-threshold", epsilon))
                   for preset, epsilon in CLUTTERED_EPSILON.items()]
-    parts += [Part("reacher-epsilon-tuned", "reacher", ("A",), 0, sessions=4,
-                   grid=("preset=tuned", "ae-threshold=0.005,0.008,0.010")),
-              Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
-                   grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007"))]
     # DDPG learns from the env's reward alone: the plain scenes only (the baselines take no session options).
     parts += [Part(f"{task}-ddpg", task, ("ddpg",), 0, grid=()) for task in ("reacher", "pusher")]
     return parts

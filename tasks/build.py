@@ -48,7 +48,8 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
     """The simulated teacher, or a person at the keyboard (a window or the terminal)."""
     settings = plan.settings
     if plan.args.teacher == "sim":
-        return SimulatedTeacher(settings.teacher, np.random.default_rng(settings.teacher_seed))
+        return SimulatedTeacher(settings.teacher, np.random.default_rng(settings.teacher_seed),
+                                period=teachable(env).control_period)
     key_map = plan.key_map
     if key_map.action_size != env.action_space.shape[0]:
         raise ConfigError(f"the key map corrects {key_map.action_size} action dimensions; this task has "

@@ -24,7 +24,7 @@ from dcoach.session.cli_config import CommandParser
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
 from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
-from dcoach.teachers import TeacherConfig
+from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
 from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
 
 RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
@@ -33,9 +33,10 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 """Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
-def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.ArgumentParser:
+def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: str = "ideal") -> argparse.ArgumentParser:
     """The task's command line, its options grouped by what they set, with the defaults of `preset`
-    for the task (`spec.preset_table`) over the dataclasses'."""
+    for the task (`spec.preset_table`) and of the simulated teacher's `teacher_preset` over the
+    dataclasses'."""
     task_name, env_config_cls, task_config_cls = spec.name, spec.env_config, spec.task_config
     parser = CommandParser(
         prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
@@ -61,6 +62,9 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.Argum
     add_config_options(agent, NetworkConfig)
     add_config_options(agent, CoachConfig)
     teacher = parser.add_argument_group("teacher")
+    teacher.add_argument("--teacher-preset", choices=tuple(TEACHER_PRESETS), default="ideal",
+                         help="--teacher sim: ideal (the paper's) or human (a delay, one key at a time, "
+                              "bursts, mistakes: docs/teaching.md) (default: %(default)s)")
     add_config_options(teacher, TeacherConfig)
     teacher.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
                          help="--teacher keyboard: a window, the terminal, or auto (a window if one opens) "
@@ -87,22 +91,27 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.Argum
     recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
                            help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
     parser.set_defaults(**preset_defaults(spec.preset_table(preset)))
+    parser.set_defaults(**{f"TeacherConfig.{name}": value
+                           for name, (value, _) in TEACHER_PRESETS[teacher_preset].items()})
     return parser
 
 
-def preset_of(argv: Sequence[str] | None) -> str:
-    """The --preset a command line asks for (the default if none, or one that is not a preset: the
-    full parse then refuses it)."""
+def preset_of(argv: Sequence[str] | None, option: str = "--preset", choices: Sequence[str] = PRESETS,
+              default: str = DEFAULT_PRESET) -> str:
+    """The value of a preset option a command line gives (`default` if none, or one that is not a
+    choice: the full parse then refuses it)."""
     finder = argparse.ArgumentParser(add_help=False)
-    finder.add_argument("--preset", default=DEFAULT_PRESET)
+    finder.add_argument(option, default=default)
     found, _ = finder.parse_known_args(argv)
-    return found.preset if found.preset in PRESETS else DEFAULT_PRESET
+    value = getattr(found, option.lstrip("-").replace("-", "_"))
+    return value if value in choices else default
 
 
 def parse_teaching_options(spec: TaskSpec, argv: Sequence[str] | None) -> tuple[argparse.ArgumentParser,
                                                                                  argparse.Namespace]:
     """(the parser, the options) of a teaching command line, the defaults those of its --preset."""
-    parser = build_parser(spec, preset_of(argv))
+    teacher_preset = preset_of(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
+    parser = build_parser(spec, preset_of(argv), teacher_preset)
     return parser, parser.parse_args(argv)
 
 
@@ -183,6 +192,9 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
             preset=manifest.get("preset", DEFAULT_PRESET))
     except (KeyError, TypeError, ConfigError) as error:
         raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
+    if "teacher_preset" in given and config_from_args(TeacherConfig, args) != settings.teacher:
+        raise ConfigError(f"--teacher-preset {args.teacher_preset} differs from the session's teacher: a resumed "
+                          "session keeps its settings")
     if "preset" in given and args.preset != settings.preset:
         raise ConfigError(f"--preset {args.preset} differs from the session's {settings.preset}: a resumed session "
                           "keeps its settings")

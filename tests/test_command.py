@@ -132,7 +132,7 @@ def test_help_shows_the_defaults_in_force_for_each_task():
     titles = [line[:-1] for line in text.splitlines() if line and not line.startswith(" ") and line.endswith(":")]
     assert titles[1:] == ["session", "agent", "teacher", "environment", "task (reacher)", "device (--backend real)",
                           "recording"]
-    assert "docs/options.md" in text and len(text.splitlines()) < 160  # about a line an option
+    assert "docs/options.md" in text and len(text.splitlines()) < 180  # a line or two an option
     assert all(len(option_help(text, option)) < 220 for option in ("--learning-rate", "--replay-interval", "--variant"))
 
 

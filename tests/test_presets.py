@@ -103,3 +103,12 @@ def test_every_paper_setting_names_a_real_option():
     for task in TASKS:
         for dest in {**PAPER_COMMON, **task_spec(task).paper_choices}:
             assert dest in dests, dest
+
+
+def test_the_human_teacher_preset_sets_its_values_and_an_explicit_option_wins():
+    from dcoach.teachers import HUMAN_TEACHER
+    human = settings("reacher", "--teacher-preset", "human").teacher
+    assert all(getattr(human, name) == value for name, (value, _) in HUMAN_TEACHER.items())
+    assert all(len(source) > 20 for _, source in HUMAN_TEACHER.values())  # each value says where it comes from
+    assert settings("reacher", "--teacher-preset", "human", "--teacher-delay", "0.2").teacher.delay == 0.2
+    assert settings("reacher").teacher.delay == 0 and not settings("reacher").teacher.one_dimension

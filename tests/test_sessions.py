@@ -231,3 +231,14 @@ def test_a_coach_session_on_states_resumes_exactly(tmp_path):
     assert log["image"].dtype == np.float32 and log["image"].shape[1:] == (7,)  # the states, unrounded
     with pytest.raises(SessionError, match="the session's variant is coach; replay trains variants A, B, C"):
         replay_session(part)
+
+
+def test_a_session_taught_by_the_human_like_teacher_resumes_exactly(tmp_path):
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    human = ["--teacher-preset", "human", "--teacher-delay-spread", "0.5", "--fatigue", "0.001"]
+    teach(*human, "--minutes", "0.25", "--session", str(whole))
+    teach(*human, "--minutes", "0.1", "--session", str(part))
+    summary = teach("--minutes", "0.25", "--resume", str(part))
+    assert summary.settings["teacher"]["delay"] == 0.4 and summary.settings["teacher"]["one_dimension"]
+    assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
+    assert same_weights(part / "policy.pt", whole / "policy.pt")
