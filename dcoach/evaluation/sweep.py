@@ -206,6 +206,9 @@ def row_values(row: Row) -> dict[str, Any]:
         values[f"teacher_minutes_to_{factor:g}x"] = _median(figures, "teacher_minutes_to", f"{factor:g}x_teacher",
                                                             "median")
     values["success_rate_median"] = _median(figures, "success_rate", "median")
+    values["frozen_fraction_median"] = _median(figures, "frozen_fraction", "median")
+    values["unfreezes_median"] = _median(figures, "unfreezes", "median")
+    values["realtime_factor_median"] = _median(figures, "realtime_factor", "median")
     return values
 
 
@@ -229,10 +232,12 @@ def write_csv(path: Path, rows: list[Row], commands: list[str]) -> None:
 
 
 def markdown_table(rows: list[Row]) -> str:
-    """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%, success."""
+    """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%,
+    success (tasks that have it), time frozen (variants with an encoder), real-time factor."""
     has_success = any(_median(row.figures, "success_rate", "median") is not None for row in rows)
+    has_freezing = any(_median(row.figures, "frozen_fraction", "median") is not None for row in rows)
     header = ["point", "variant", "sessions", "final cost", "central 60%", "min to 95%"] + (
-        ["success"] if has_success else [])
+        ["success"] if has_success else []) + (["frozen"] if has_freezing else []) + ["realtime"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for row in rows:
         figures = row.figures
@@ -243,6 +248,9 @@ def markdown_table(rows: list[Row]) -> str:
                  _cell(_median(figures, "minutes_to_95_percent", "median"), 1)]
         if has_success:
             cells.append(_cell(_median(figures, "success_rate", "median"), 2))
+        if has_freezing:
+            cells.append(_cell(_median(figures, "frozen_fraction", "median"), 2))
+        cells.append(_cell(_median(figures, "realtime_factor", "median"), 1))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
