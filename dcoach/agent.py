@@ -24,7 +24,7 @@ from torch import nn
 from dcoach.buffer import CorrectionsBuffer
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError
-from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor
+from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor, unit_bounds
 
 VARIANTS = ("A", "B", "C", "basic", "coach")
 """Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, and COACH."""
@@ -34,6 +34,15 @@ OPTIMIZERS = ("adam", "reference")
 """How an agent minimises its costs (AgentConfig.optimizer)."""
 STATE_VARIANTS = ("C", "coach")
 """The variants that learn on state observations: the others train an image autoencoder."""
+
+
+def parse_per_dimension(text: str) -> float | tuple[float, ...]:
+    """'0.3' -> 0.3 (every dimension), '1,0.5,0.5' -> (1.0, 0.5, 0.5) (one per dimension)."""
+    try:
+        values = tuple(float(value) for value in text.split(","))
+    except ValueError:
+        raise ValueError(f"expected a number or comma-separated numbers, got {text!r}") from None
+    return values[0] if len(values) == 1 else values
 
 
 def check_variant_observation(variant: str, observation: str) -> None:
@@ -59,8 +68,9 @@ class AgentConfig:
     COACH, with --obs state). A: policy + AE costs with encoder freezing; B: both costs, never
     frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
     alone; coach: RBF features of the state (its settings are the --coach-* options)."""
-    error_magnitude: float = 0.3
-    """e: how far a correction moves the label, per action dimension (actions lie in [-1, 1])."""
+    error_magnitude: float | tuple[float, ...] = field(default=0.3, metadata={"parse": parse_per_dimension})
+    """e: how far a correction moves the label, in action units: one value for every dimension
+    (--error-magnitude 0.3), or one per dimension, comma-separated (--error-magnitude 1,1,1)."""
     optimizer: str = "adam"
     """How the costs are minimised: adam (one Adam step on the sum of the policy and autoencoder
     costs) or reference (as the authors' code: plain SGD on the policy cost, half the mean square
@@ -114,7 +124,13 @@ class AgentConfig:
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ConfigError(f"unknown variant {self.variant!r}; allowed: {', '.join(VARIANTS)}")
-        positive = {"error_magnitude": self.error_magnitude, "learning_rate": self.learning_rate,
+        if isinstance(self.error_magnitude, list):  # as JSON keeps a tuple
+            object.__setattr__(self, "error_magnitude", tuple(self.error_magnitude))
+        magnitudes = self.error_magnitude if isinstance(self.error_magnitude, tuple) else (self.error_magnitude,)
+        if not magnitudes or not all(isinstance(e, (int, float)) and e > 0 for e in magnitudes):
+            raise ConfigError(f"agent error_magnitude must be > 0 (one value, or one per action dimension), "
+                              f"got {self.error_magnitude}")
+        positive = {"learning_rate": self.learning_rate,
                     "basic_learning_rate": self.basic_learning_rate,
                     "buffer_capacity": self.buffer_capacity, "buffer_min_size": self.buffer_min_size,
                     "replay_interval": self.replay_interval, "batch_size": self.batch_size,
@@ -206,10 +222,11 @@ class PretrainStats:
 
 class DCoachAgent:
     """A D-COACH learner for image observations (H, W, C) uint8, or states (D,) float32 (variant C
-    only), and actions in [-1, 1]^A."""
+    only), and actions (A,) within [action_low, action_high] per dimension (default [-1, 1]^A)."""
 
     def __init__(self, obs_shape: tuple[int, ...], action_size: int,
-                 config: AgentConfig = AgentConfig(), seed: int = 0):
+                 config: AgentConfig = AgentConfig(), seed: int = 0,
+                 action_low: np.ndarray | None = None, action_high: np.ndarray | None = None):
         if config.variant not in DCOACH_VARIANTS:
             raise ConfigError(f"DCoachAgent learns variants {', '.join(DCOACH_VARIANTS)}, not {config.variant!r}; "
                               "COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
@@ -219,7 +236,16 @@ class DCoachAgent:
         self.action_size = int(action_size)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
-            self.network = DCoachNetwork(self.obs_shape, self.action_size, config.network)
+            self.network = DCoachNetwork(self.obs_shape, self.action_size, config.network, action_low, action_high)
+        if isinstance(config.error_magnitude, tuple) and len(config.error_magnitude) != self.action_size:
+            raise ConfigError(f"error_magnitude gives e for {len(config.error_magnitude)} action dimensions; this "
+                              f"task has {self.action_size}: give one value for all, or {self.action_size}")
+        low, high = self.network.action_low, self.network.action_high
+        # [-1, 1] everywhere keeps the scalar clip bounds, so that labels are what they were before bounds existed.
+        self.label_low, self.label_high = (-1.0, 1.0) if unit_bounds(low, high) else (low, high)
+        self.error_magnitude = (np.asarray(config.error_magnitude, dtype=np.float32)
+                                if isinstance(config.error_magnitude, tuple) else config.error_magnitude)
+        """e (A,) float32 per dimension, or one float for all."""
         if config.optimizer == "reference":
             # The authors' code: SGD on the policy cost over encoder and head, Adam on the autoencoder's.
             self.optimizer = torch.optim.SGD(self.network.parameters(), lr=config.learning_rate)
@@ -254,7 +280,7 @@ class DCoachAgent:
 
     # -- acting -------------------------------------------------------------------------------
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """The policy's action (A,) float32 in [-1, 1] for one image (H, W, C) uint8 or state (D,)."""
+        """The policy's action (A,) float32 within the bounds for one image (H, W, C) uint8 or state (D,)."""
         return self.network.act(observation)
 
     def reconstruct(self, observation: np.ndarray) -> np.ndarray:
@@ -270,9 +296,10 @@ class DCoachAgent:
 
     # -- learning (Algorithm 2) ---------------------------------------------------------------
     def label(self, action: np.ndarray, h: np.ndarray) -> np.ndarray:
-        """The label y = clip(a + e h) (A,) float32 for a correction h of the action a."""
-        return np.clip(np.asarray(action, dtype=np.float32)
-                       + self.config.error_magnitude * np.asarray(h, dtype=np.float32), -1.0, 1.0)
+        """The label y = clip(a + e h) (A,) float32 for a correction h of the action a, clipped to the
+        action bounds."""
+        return np.clip(np.asarray(action, dtype=np.float32) + self.error_magnitude * np.asarray(h, dtype=np.float32),
+                       self.label_low, self.label_high)
 
     def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
         """Learn from the teacher's correction `h` (A,) of `action`, taken on `observation`.
@@ -329,7 +356,7 @@ class DCoachAgent:
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
-        action = self.network.head(latent.flatten(1))
+        action = self.network.to_bounds(self.network.head(latent.flatten(1)))
         loss = nn.functional.mse_loss(action, torch.from_numpy(labels))
         if with_autoencoder:
             # Trained while unfrozen; when frozen the error is still measured for the decision.
@@ -351,7 +378,7 @@ class DCoachAgent:
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
-        loss = 0.5 * nn.functional.mse_loss(self.network.head(latent.flatten(1)), torch.from_numpy(labels))
+        loss = 0.5 * nn.functional.mse_loss(self.network.to_bounds(self.network.head(latent.flatten(1))), torch.from_numpy(labels))
         self._set_learning_rate(self.optimizer)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -68,6 +68,8 @@ def save_policy(path: str | os.PathLike, network: Policy, task: str,
         payload["kind"] = NETWORK_KIND
         payload["network_config"] = config_to_dict(network.config)
         payload["state_dict"] = network.state_dict()
+        if network.bounded:  # a checkpoint without them acts in [-1, 1]
+            payload["action_low"], payload["action_high"] = network.action_low.tolist(), network.action_high.tolist()
     write_atomically(path, lambda stream: torch.save(payload, stream), binary=True)
 
 
@@ -103,7 +105,8 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
         config = config_from_dict(NetworkConfig, payload["network_config"])
     except ConfigError as error:
         raise CheckpointError(f"{path} was written by another version of the testbed: {error}") from None
-    network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config)
+    network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config,
+                            payload.get("action_low"), payload.get("action_high"))
     network.load_state_dict(payload["state_dict"])
     network.eval()
     return network, metadata

@@ -7,9 +7,11 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import AgentConfig, DCoachAgent, LearnStats, PretrainStats, check_variant_observation  # noqa: F401
+from dcoach.agent import DCOACH_VARIANTS, AgentConfig, DCoachAgent, LearnStats, PretrainStats, check_variant_observation  # noqa: F401
 from dcoach.checkpoint import Policy
 from dcoach.coach import CoachAgent, CoachConfig
+from dcoach.errors import ConfigError
+from dcoach.networks import action_bounds, unit_bounds
 
 class LearnerConfig(Protocol):
     """What the session and the summaries read of a learner's settings (AgentConfig, CoachConfig)."""
@@ -65,12 +67,20 @@ class Agent(Protocol):
     def load_state_dict(self, state: dict) -> None: ...
 
 
-def make_agent(observation_space: gym.spaces.Box, action_size: int, config: AgentConfig,
+def make_agent(observation_space: gym.spaces.Box, action_space: gym.spaces.Box | int, config: AgentConfig,
                coach: CoachConfig = CoachConfig(), seed: int = 0) -> Agent:
     """The learner of `config.variant` for observations of `observation_space` (images (H, W, C)
-    or states (D,)); a variant that cannot learn on them raises ConfigError saying which can."""
+    or states (D,)) and actions of `action_space` (a Box: its bounds per dimension; a size A:
+    [-1, 1]^A); a variant that cannot learn on them raises ConfigError saying which can."""
     shape = tuple(observation_space.shape)
     check_variant_observation(config.variant, "state" if len(shape) == 1 else "image")
+    if isinstance(action_space, gym.spaces.Box):
+        action_size, low, high = int(action_space.shape[0]), action_space.low, action_space.high
+    else:
+        action_size, low, high = int(action_space), None, None
     if config.variant == "coach":
+        if low is not None and not unit_bounds(*action_bounds(action_size, low, high)):
+            raise ConfigError(f"COACH learns actions in [-1, 1] per dimension; this task's bounds are {low} to "
+                              f"{high}: use a D-COACH variant ({', '.join(DCOACH_VARIANTS)})")
         return CoachAgent.for_space(observation_space, action_size, coach, seed=seed)
-    return DCoachAgent(shape, action_size, config, seed=seed)
+    return DCoachAgent(shape, action_size, config, seed=seed, action_low=low, action_high=high)

@@ -6,7 +6,8 @@ that no latent channel dies, and pixels centred on 0 at the encoder's input), a 
 with transposed convolutions and a sigmoid output, and a head of two 300-unit tanh layers with a
 tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
 A 1-D observation shape (a low-dimensional state) makes a network of the head alone: no encoder
-(an identity) and no decoder.
+(an identity) and no decoder. Actions lie in per-dimension bounds [low, high] (default [-1, 1]): the
+head's tanh output t is mapped onto them as low + (t + 1)(high - low) / 2.
 """
 
 from __future__ import annotations
@@ -115,16 +116,42 @@ class PolicyHead(nn.Module):
         return self.layers(latent)
 
 
+def action_bounds(action_size: int, low: Sequence[float] | np.ndarray | None = None,
+                  high: Sequence[float] | np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(low (A,), high (A,)) float32 of actions of size A, [-1, 1] where not given; ConfigError
+    unless both have A finite entries with low < high."""
+    low = np.full(action_size, -1.0, np.float32) if low is None else np.asarray(low, dtype=np.float32).reshape(-1)
+    high = np.full(action_size, 1.0, np.float32) if high is None else np.asarray(high, dtype=np.float32).reshape(-1)
+    if low.shape != (action_size,) or high.shape != (action_size,):
+        raise ConfigError(f"action bounds must have {action_size} entries each, got {low.size} and {high.size}")
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low < high)):
+        raise ConfigError(f"action bounds must be finite with low < high per dimension, got {low} and {high}")
+    return low, high
+
+
+def unit_bounds(low: np.ndarray, high: np.ndarray) -> bool:
+    """Whether every dimension's bounds are [-1, 1] (the tanh's own range: nothing to map)."""
+    return bool(np.all(low == -1.0) and np.all(high == 1.0))
+
+
 class DCoachNetwork(nn.Module):
-    """Encoder, decoder and policy head for images of shape (H, W, C) and actions of size A; for
-    states of shape (D,), the head alone (`encoder` is an identity, `decoder` is None)."""
+    """Encoder, decoder and policy head for images of shape (H, W, C) and actions of size A within
+    [action_low, action_high] per dimension (default [-1, 1]); for states of shape (D,), the head
+    alone (`encoder` is an identity, `decoder` is None)."""
 
     def __init__(self, obs_shape: tuple[int, ...], action_size: int,
-                 config: NetworkConfig = NetworkConfig()):
+                 config: NetworkConfig = NetworkConfig(), action_low: Sequence[float] | None = None,
+                 action_high: Sequence[float] | None = None):
         super().__init__()
         self.obs_shape = tuple(obs_shape)
         self.action_size = action_size
         self.config = config
+        self.action_low, self.action_high = action_bounds(action_size, action_low, action_high)
+        self.bounded = not unit_bounds(self.action_low, self.action_high)
+        """Whether the head's output is mapped onto bounds other than [-1, 1] (for [-1, 1] it is
+        used as it is, so that those networks compute exactly what they did before bounds existed)."""
+        self._offset = torch.from_numpy((self.action_high + self.action_low) / 2)
+        self._scale = torch.from_numpy((self.action_high - self.action_low) / 2)
         if len(self.obs_shape) == 1:
             self.encoder: nn.Module = nn.Identity()
             self.decoder: nn.Module | None = None
@@ -152,9 +179,13 @@ class DCoachNetwork(nn.Module):
         """Whether the network has an encoder and a decoder (image observations)."""
         return self.decoder is not None
 
+    def to_bounds(self, t: torch.Tensor) -> torch.Tensor:
+        """The head's output (B, A) in [-1, 1] -> actions (B, A) in the bounds: low + (t + 1)(high - low) / 2."""
+        return t * self._scale + self._offset if self.bounded else t
+
     def policy(self, x: torch.Tensor) -> torch.Tensor:
-        """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) in [-1, 1]."""
-        return self.head(self.encoder(x).flatten(1))
+        """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) within the bounds."""
+        return self.to_bounds(self.head(self.encoder(x).flatten(1)))
 
     def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1] -> reconstructions of the same shape."""
@@ -163,6 +194,6 @@ class DCoachNetwork(nn.Module):
         return self.decoder(self.encoder(x))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """The action (A,) float32 in [-1, 1] for one uint8 image (H, W, C) or one state (D,)."""
+        """The action (A,) float32 within the bounds for one uint8 image (H, W, C) or one state (D,)."""
         with torch.no_grad():
             return self.policy(observations_to_tensor(np.asarray(observation)[None]))[0].numpy()

@@ -102,7 +102,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     interaction = contextlib.ExitStack()
     resources.enter_context(interaction)
     try:
-        agent: Agent = make_agent(env.observation_space, env.action_space.shape[0], settings.agent, settings.coach,
+        agent: Agent = make_agent(env.observation_space, env.action_space, settings.agent, settings.coach,
                                   seed=settings.agent_seed)
         teacher = make_teacher(plan, env)
     except DCoachError as error:

@@ -27,9 +27,12 @@ def field_docs(cls: type) -> dict[str, str]:
     return docs
 
 
-def _scalar_fields(cls: type) -> list[tuple[dataclasses.Field, type]]:
+def _scalar_fields(cls: type) -> list[tuple[dataclasses.Field, Any]]:
+    """The fields given on the command line, each with how its text is read: the scalar fields
+    by their type, and any field whose metadata names a `parse` function by that."""
     hints = typing.get_type_hints(cls)
-    return [(f, hints[f.name]) for f in dataclasses.fields(cls) if hints[f.name] in (int, float, str, bool)]
+    return [(f, f.metadata.get("parse", hints[f.name])) for f in dataclasses.fields(cls)
+            if hints[f.name] in (int, float, str, bool) or "parse" in f.metadata]
 
 
 def option_name(field: dataclasses.Field) -> str:
@@ -90,7 +93,8 @@ def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup
             action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}", type=kind,
                                         default=default, help=help_text,
                                         choices=(choices or {}).get(field.name),
-                                        metavar=None if field.name in (choices or {}) else METAVARS[kind])
+                                        metavar=None if field.name in (choices or {}) else
+                                        METAVARS.get(kind, "X[,X...]"))
         action.full_help = docs.get(field.name, "")  # for docs/options.md (tasks.options)
 
 

@@ -204,8 +204,9 @@ class TeachingSession:
     def _demonstration_step(self) -> StepEvent:
         observation, info = self.observation, self.info
         previous = self._episode_actions[-1] if self._episode_actions else self._home_action
+        space = self.env.action_space
         action = np.clip(np.asarray(self.teacher.demonstrate(previous, info["teacher_action"]), dtype=np.float32),
-                         -1.0, 1.0)
+                         space.low, space.high)
         self.episodes.demonstrating = True
         try:
             next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
