@@ -1,0 +1,49 @@
+"""The Car Racing expert's return over seeded tracks: the simulated teacher's level.
+
+    python -m benchmarks.car_expert [--tracks 20] [--seed 0] [--lookahead 6 ...]
+
+Prints each track's return, tiles visited and frames, then the mean (the target: >= 800, the
+environment counts as solved at 900). The expert's options are the task's (`--help`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from dcoach.car import CarRacingConfig, ExpertConfig, make_env
+from dcoach.session.cli_config import add_config_options, config_from_args
+
+
+def run_track(env, seed: int) -> tuple[float, int, int, int]:
+    """The expert driving track `seed` to its end: (return, tiles visited, tiles, frames)."""
+    _, info = env.reset(seed=seed)
+    total, frames, done = 0.0, 0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(info["teacher_action"])
+        total, frames, done = total + reward, frames + 1, terminated or truncated
+    return total, info["tiles"], info["track_tiles"], frames
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.car_expert", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--tracks", type=int, default=20, help="tracks to drive (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, help="track i is reset with seed S + i (default: %(default)s)")
+    add_config_options(parser, ExpertConfig, "expert")
+    args = parser.parse_args(argv)
+    env = make_env(CarRacingConfig(), config_from_args(ExpertConfig, args))
+    returns, start = [], time.perf_counter()
+    for seed in range(args.seed, args.seed + args.tracks):
+        total, tiles, track_tiles, frames = run_track(env, seed)
+        returns.append(total)
+        print(f"track {seed:3d}: return {total:7.1f}  tiles {tiles:3d}/{track_tiles:3d}  frames {frames:4d}", flush=True)
+    env.close()
+    print(f"mean return {np.mean(returns):.1f} over {len(returns)} tracks (min {np.min(returns):.1f}, "
+          f"max {np.max(returns):.1f}); {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
