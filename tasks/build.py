@@ -23,7 +23,8 @@ from dcoach.session.keys import KeyboardTeacher
 from dcoach.session.loop import Teacher
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
-from dcoach.session.summary import summarise
+from dcoach.session.summary import return_figures, summarise
+from dcoach.tasks import task_spec
 from tasks.settings import SessionPlan, SessionSettings
 from tasks.summaries import pretraining_line, write_outputs
 
@@ -62,6 +63,7 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
     files (state, new corrections, summary, costs, policy) are written in the background, or
     before returning when final."""
     writer = BackgroundWriter()
+    metric = task_spec(task_name).metric
 
     def save(session: TeachingSession, final: bool) -> None:
         state = session.state_dict()  # a deep copy: the loop may go on while it is written
@@ -70,7 +72,9 @@ def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
         network = copy.deepcopy(session.agent.policy)
         result = SessionResult(record=record, wall_seconds=session.wall_seconds)
         running = summarise(task_name, session.agent, settings.session, session.period, result, None, None,
-                            preset=settings.preset, settings=settings.resolved())
+                            preset=settings.preset, settings=settings.resolved(), metric=metric,
+                            returns=return_figures(session.env, settings.session, record, references=False)
+                            if metric == "return" else None)
 
         def write() -> None:
             store.save(state, corrections)

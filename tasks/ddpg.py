@@ -16,6 +16,7 @@ import numpy as np
 from dcoach.session import SessionConfig
 from dcoach.session.episodes import SessionEpisodes
 from dcoach.session.summary import SessionSummary, baseline_summary
+from dcoach.tasks import task_spec
 from tasks.summaries import write_baseline
 
 
@@ -57,7 +58,8 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
     model.learn(total_timesteps=steps)
     wall = time.perf_counter() - start
 
-    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), env.record, wall)
+    summary = baseline_summary(task, "ddpg", base, SessionConfig(minutes=minutes, seed=seed), env.record, wall,
+                               metric=task_spec(task).metric)
     write_baseline(out, summary, env.record)
     base.close()
     return summary

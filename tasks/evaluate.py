@@ -1,12 +1,13 @@
 """Measure learning the way the paper did: several teaching sessions per variant, cost against
 teacher time, against the teacher's and the home pose's levels.
 
-    python -m tasks.evaluate --task reacher|pusher --variants A B C basic coach --sessions 7 --minutes 15
+    python -m tasks.evaluate --task reacher|pusher|car_racing --variants A B C basic coach --sessions 7 --minutes 15
                              --out DIR [--workers W] [--seed S] [--demonstration-minutes M]
                              [-- SESSION OPTIONS]
     python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
 
-Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second),
+Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second; for
+car_racing, whose figure is the episode return, the return of the last episode ended by then),
 DIR/summary.json (per variant: median final cost with the interval holding the central 60% of
 sessions, simulated minutes to reach 95% of the final improvement over the home cost, the
 teacher minutes to reach 3x, 2x and 1.5x the teacher's cost (the paper's human effort), corrections,
@@ -35,7 +36,7 @@ from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
 from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
-from dcoach.evaluation.metrics import per_second, summarise_variants
+from dcoach.evaluation.metrics import session_curve, summarise_variants
 from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, check_session_options, parse_with_session_options, run_session_job,
@@ -56,14 +57,17 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     start = time.perf_counter()
     summaries = LocalExecutor(args.workers).run(run_session_job, jobs, on_result=stop_if_signalled)
     summaries.sort(key=lambda s: (args.variants.index(s.variant), s.seed))
-    curves = {(s.variant, s.seed): per_second(Path(s.session_dir) / "costs.csv") for s in summaries}
+    metric = task_spec(args.task).metric
+    curves = {(s.variant, s.seed): session_curve(Path(s.session_dir), metric) for s in summaries}
     with open(out / "curves.csv", "w", newline="") as stream:
         writer = csv.writer(stream)
-        writer.writerow(["variant", "session", "time_s", "cost"])
+        writer.writerow(["variant", "session", "time_s", metric])
         for s in summaries:
-            for second, cost in zip(*curves[(s.variant, s.seed)]):
-                writer.writerow([s.variant, s.seed - args.seed, int(second), f"{cost:.6f}"])
-    summary = summarise_variants(summaries, curves, args.variants)
+            for second, value in zip(*curves[(s.variant, s.seed)]):
+                writer.writerow([s.variant, s.seed - args.seed, int(second), f"{value:.6f}"])
+    summary = summarise_variants(summaries, curves, args.variants, metric)
+    if metric != "cost":  # a cost task's summary.json is as it always was
+        summary["metric"] = metric
     summary.update(task=args.task, sessions=args.sessions, minutes=args.minutes, seed=args.seed,
                    session_options=list(args.session_options), wall_s=time.perf_counter() - start)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -74,7 +78,7 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
 def evaluate_policy(args: argparse.Namespace) -> dict:
     """A saved policy acting alone (no learning) over held-out episodes."""
     from dcoach import load_policy
-    from dcoach.session import held_out_performance
+    from dcoach.session import held_out_performance, held_out_returns
     spec = task_spec(args.task)
     network, metadata = load_policy(args.policy, task=args.task)
     # A policy of a state (D,) acts on the state observation.
@@ -82,10 +86,14 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):
         raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
                               f"gives {env.observation_space.shape}")
-    mean_cost, success_rate = held_out_performance(env, network.act, args.episodes, args.seed)
+    result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes}
+    success_rate = None
+    if spec.metric == "return":
+        result["mean_return"] = held_out_returns(env, network.act, args.episodes, args.seed)
+    else:
+        result["mean_cost"], success_rate = held_out_performance(env, network.act, args.episodes, args.seed)
     env.close()
-    result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes,
-              "mean_cost": mean_cost, **{k: v for k, v in metadata.items() if k != "task"}}
+    result.update({k: v for k, v in metadata.items() if k != "task"})
     if success_rate is not None:
         result["success_rate"] = success_rate
     return result
@@ -129,7 +137,9 @@ def main(argv: list[str] | None = None) -> None:
                 print(json.dumps(result, indent=2))
                 return
             success = "" if "success_rate" not in result else f", success rate {result['success_rate']:.2f}"
-            print(f"{args.policy}: mean cost {result['mean_cost']:.4f} over {result['episodes']} held-out episodes"
+            figure = (f"mean return {result['mean_return']:.1f}" if "mean_return" in result else
+                      f"mean cost {result['mean_cost']:.4f}")
+            print(f"{args.policy}: {figure} over {result['episodes']} held-out episodes"
                   f"{success} ({result['kind']}, variant {result.get('variant', '?')})")
             return
         if args.out is None:

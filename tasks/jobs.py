@@ -37,7 +37,8 @@ def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: P
     session = SessionConfig(minutes=minutes, seed=seed)
     start = time.perf_counter()
     record = run_fixed_policy(env, seed, session.seconds, policies[variant])
-    summary = baseline_summary(task, variant, env, session, record, time.perf_counter() - start)
+    summary = baseline_summary(task, variant, env, session, record, time.perf_counter() - start,
+                               metric=task_spec(task).metric)
     if variant == "teacher" and summary.success is not None:  # the teacher's own success is its rate
         summary = summary.replace(success=dataclasses.replace(summary.success,
                                                               success_rate=summary.success.teacher_success_rate))

@@ -9,24 +9,25 @@ import gymnasium as gym
 
 from dcoach.agent import PretrainStats
 from dcoach.checkpoint import Policy, save_policy
-from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, write_costs,
+from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, steps_file, write_steps,
                             write_summary)
 from dcoach.session.contract import teachable
-from dcoach.session.summary import SessionSummary, reference_costs, success_figures, summarise
+from dcoach.session.summary import SessionSummary, reference_costs, return_figures, success_figures, summarise
+from dcoach.tasks import task_spec
 from tasks.settings import SessionSettings
 
 
 def write_baseline(out: Path, summary: SessionSummary, record: SessionRecord) -> None:
-    """summary.json and costs.csv of a session not taught by D-COACH, in `out`."""
+    """summary.json and costs.csv (rewards.csv for a return) of a session not taught by D-COACH, in `out`."""
     out.mkdir(parents=True, exist_ok=True)
     write_summary(out, summary.to_dict())
-    write_costs(out, record)
+    write_steps(out, record, summary.metric)
 
 
 def write_outputs(out: Path, summary: SessionSummary, record: SessionRecord, network: Policy) -> None:
-    """summary.json, costs.csv and policy.pt in `out`."""
+    """summary.json, costs.csv (rewards.csv for a return) and policy.pt in `out`."""
     write_summary(out, summary.to_dict())
-    write_costs(out, record)
+    write_steps(out, record, summary.metric)
     save_policy(out / POLICY_FILE, network, summary.task, metadata={"variant": summary.variant, "seed": summary.seed})
 
 
@@ -34,17 +35,30 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
                    result: SessionResult, outs: Sequence[Path]) -> SessionSummary:
     """Measure the references, print the summary and write the output files of a session."""
     agent, config = session.agent, settings.session
+    metric = task_spec(task_name).metric
     world = teachable(env)
     window = result.record.window(config.final_seconds)
-    teacher_cost, home_cost = reference_costs(env, config.seed, result.record, window)
+    teacher_cost = home_cost = returns = None
+    if metric == "return":
+        returns = return_figures(env, config, result.record)
+    else:
+        teacher_cost, home_cost = reference_costs(env, config.seed, result.record, window)
     summary = summarise(task_name, agent, config, world.control_period, result, teacher_cost, home_cost,
-                        preset=settings.preset, settings=settings.resolved()).replace(
+                        preset=settings.preset, settings=settings.resolved(), metric=metric, returns=returns).replace(
         success=success_figures(env, config, result.record) if world.episodic_success else None,
         device=world.device_report())
 
     label = f"[{task_name} {agent.config.variant} seed {config.seed}]"
-    references = "" if teacher_cost is None else f" (teacher {teacher_cost:.4f}, home {home_cost:.4f})"
-    print(f"{label} done: final cost {summary.final_cost:.4f}{references}, {summary.corrections} corrections"
+    if returns is None:
+        references = "" if teacher_cost is None else f" (teacher {teacher_cost:.4f}, home {home_cost:.4f})"
+        figure = f"final cost {summary.final_cost:.4f}{references}"
+    elif returns.final_return is None:
+        figure = "no episode has ended yet: no final return"
+    else:
+        references = ("" if returns.teacher_return is None else
+                      f" (teacher {returns.teacher_return:.1f}, home {returns.home_return:.1f})")
+        figure = f"final return {returns.final_return:.1f} over {returns.return_episodes} episodes{references}"
+    print(f"{label} done: {figure}, {summary.corrections} corrections"
           f" in {summary.steps} steps, {summary.wall_s:.1f} s wall, realtime x{summary.realtime_factor:.1f}")
     success = summary.success
     if success is not None and success.success_rate is not None:
@@ -66,10 +80,11 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
               f"x{pacing['realtime_factor']:.2f} real time, {pacing['behind_s']:.1f} s behind in all")
     for out in outs:
         write_outputs(out, summary, result.record, agent.policy)
+    steps = steps_file(metric)
     if outs:
-        print(" and ".join(f"wrote {out}/ (summary.json, costs.csv, {POLICY_FILE})" for out in outs), flush=True)
+        print(" and ".join(f"wrote {out}/ (summary.json, {steps}, {POLICY_FILE})" for out in outs), flush=True)
     elif not config.quiet:
-        print(f"nothing was saved: add --out DIR to keep summary.json, costs.csv and {POLICY_FILE}, or --session DIR "
+        print(f"nothing was saved: add --out DIR to keep summary.json, {steps} and {POLICY_FILE}, or --session DIR "
               "to keep the whole session (resumable with --resume DIR)", flush=True)
     return summary
 

@@ -18,9 +18,22 @@ from tasks.settings import plan_session
 from tasks.summaries import finish_session
 
 
-def progress_printer(task_name: str, variant: str, seed: int, minutes: float) -> Callable:
-    """The progress line every --progress-seconds: cost, corrections, the autoencoder, and the
-    real-time factor since the last line (which shows a slowdown) and overall."""
+def recent_figure(record: SessionRecord, metric: str) -> str:
+    """The progress line's figure: the mean cost of the last 600 steps, or the return of the last
+    episode that ended (of the current one so far, before any has)."""
+    if metric == "cost":
+        return f"cost {np.mean(record.cost[-600:]):.4f}"
+    returns = record.episode_returns()
+    if returns:
+        return f"return {returns[-1][2]:7.1f} (episode {returns[-1][0]})"
+    current = record.episode[-1]
+    so_far = sum(reward for episode, reward in zip(record.episode, record.reward) if episode == current)
+    return f"return {so_far:7.1f} so far (episode {current})"
+
+
+def progress_printer(task_name: str, variant: str, seed: int, minutes: float, metric: str = "cost") -> Callable:
+    """The progress line every --progress-seconds: cost (or return), corrections, the autoencoder,
+    and the real-time factor since the last line (which shows a slowdown) and overall."""
     previous = {"sim": None, "wall": None}
 
     def speed(sim_seconds: float, wall_seconds: float) -> str:
@@ -34,10 +47,10 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float) ->
         return text
 
     def report(sim_seconds: float, record: SessionRecord, agent: Agent, wall_seconds: float) -> None:
-        recent = record.cost[-600:]
+        figure = recent_figure(record, metric)
         label = f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min"
         if record.demonstration and record.demonstration[-1]:
-            print(f"{label}  demonstrating  cost {np.mean(recent):.4f}  {speed(sim_seconds, wall_seconds)}",
+            print(f"{label}  demonstrating  {figure}  {speed(sim_seconds, wall_seconds)}",
                   flush=True)
             return
         encoder = "-"
@@ -45,7 +58,7 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float) ->
             share = np.mean(record.frozen) if record.frozen else 0.0
             encoder = f"{'frozen' if agent.encoder_frozen else 'training'} ({100 * share:.0f}% frozen)"
         ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
-        print(f"{label}  cost {np.mean(recent):.4f}  corrections {int(np.sum(record.corrected)):5d}"
+        print(f"{label}  {figure}  corrections {int(np.sum(record.corrected)):5d}"
               f"{ae}  encoder {encoder}  {speed(sim_seconds, wall_seconds)}", flush=True)
     return report
 
@@ -62,7 +75,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
     with contextlib.ExitStack() as resources:
         parts = build_session(plan, resources)
         progress = None if config.quiet else progress_printer(spec.name, plan.settings.agent.variant, config.seed,
-                                                              config.minutes)
+                                                              config.minutes, spec.metric)
         with parts.interaction:  # the terminal is back to normal before the summary is printed
             result = run_session(parts.session, config, progress, observers=parts.observers, controls=parts.human,
                                  pace=parts.human is not None, save=parts.save)

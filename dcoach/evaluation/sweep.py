@@ -17,7 +17,7 @@ import numpy as np
 
 from dcoach.atomic_files import write_atomically
 from dcoach.errors import ConfigError
-from dcoach.evaluation.metrics import COST_LEVELS, per_second, summarise_variants
+from dcoach.evaluation.metrics import final_value, levels, session_curve, summarise_variants
 from dcoach.session.summary import SessionSummary
 
 MANIFEST_FILE = "sweep.json"
@@ -160,6 +160,12 @@ class Row:
     failed: int
     figures: dict[str, Any] | None
     """summarise_variants' entry for the variant (None when no session finished)."""
+    metric: str = "cost"
+    """The task's figure: 'cost', or 'return' (the figures' keys say final_return)."""
+
+    @property
+    def figure_name(self) -> str:
+        return "return" if self.metric == "return" else "cost"
 
 
 def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], sessions: int) -> list[Row]:
@@ -175,12 +181,14 @@ def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], se
                     failed[variant] += folder.failure(point, variant, index) is not None
                     continue
                 summaries.append(summary)
-                curves[(variant, summary.seed)] = per_second(folder.session_dir(point, variant, index) / "costs.csv")
+                curves[(variant, summary.seed)] = session_curve(folder.session_dir(point, variant, index),
+                                                                summary.metric)
         present = [variant for variant in variants if any(s.variant == variant for s in summaries)]
-        figures = summarise_variants(summaries, curves, present)["variants"] if present else {}
+        metric = summaries[0].metric if summaries else "cost"
+        figures = summarise_variants(summaries, curves, present, metric)["variants"] if present else {}
         for variant in variants:
             rows.append(Row(point, variant, sum(s.variant == variant for s in summaries), failed[variant],
-                            figures.get(variant)))
+                            figures.get(variant), metric))
     return rows
 
 
@@ -197,12 +205,12 @@ def row_values(row: Row) -> dict[str, Any]:
     """A row as CSV cells: the point's options, the variant, and the figures."""
     figures = row.figures
     values: dict[str, Any] = dict(row.point.values)
-    values.update(variant=row.variant, sessions=row.sessions, failed=row.failed,
-                  final_cost_median=_median(figures, "final_cost", "median"),
-                  final_cost_low=_median(figures, "final_cost", "low"),
-                  final_cost_high=_median(figures, "final_cost", "high"),
-                  minutes_to_95_median=_median(figures, "minutes_to_95_percent", "median"))
-    for factor in COST_LEVELS:
+    final = f"final_{row.figure_name}"
+    values.update({"variant": row.variant, "sessions": row.sessions, "failed": row.failed,
+                   f"{final}_median": _median(figures, final, "median"), f"{final}_low": _median(figures, final, "low"),
+                   f"{final}_high": _median(figures, final, "high"),
+                   "minutes_to_95_median": _median(figures, "minutes_to_95_percent", "median")})
+    for factor in levels(row.metric):
         values[f"teacher_minutes_to_{factor:g}x"] = _median(figures, "teacher_minutes_to", f"{factor:g}x_teacher",
                                                             "median")
     values["success_rate_median"] = _median(figures, "success_rate", "median")
@@ -231,15 +239,17 @@ def write_csv(path: Path, rows: list[Row], commands: list[str]) -> None:
 def markdown_table(rows: list[Row]) -> str:
     """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%, success."""
     has_success = any(_median(row.figures, "success_rate", "median") is not None for row in rows)
-    header = ["point", "variant", "sessions", "final cost", "central 60%", "min to 95%"] + (
+    name = rows[0].figure_name if rows else "cost"
+    final, digits = f"final_{name}", 1 if name == "return" else 4
+    header = ["point", "variant", "sessions", f"final {name}", "central 60%", "min to 95%"] + (
         ["success"] if has_success else [])
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for row in rows:
         figures = row.figures
         sessions = f"{row.sessions}" + (f" ({row.failed} failed)" if row.failed else "")
-        band = (f"{_cell(_median(figures, 'final_cost', 'low'))}-{_cell(_median(figures, 'final_cost', 'high'))}"
+        band = (f"{_cell(_median(figures, final, 'low'), digits)}-{_cell(_median(figures, final, 'high'), digits)}"
                 if figures else "-")
-        cells = [row.point.label, row.variant, sessions, _cell(_median(figures, "final_cost", "median")), band,
+        cells = [row.point.label, row.variant, sessions, _cell(_median(figures, final, "median"), digits), band,
                  _cell(_median(figures, "minutes_to_95_percent", "median"), 1)]
         if has_success:
             cells.append(_cell(_median(figures, "success_rate", "median"), 2))
@@ -256,7 +266,7 @@ def _as_number(value: str) -> float | None:
 
 def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Point], variants: list[str],
                 sessions: int, task: str) -> None:
-    """The final cost against one swept option's values, a line per variant (the median of every
+    """The final cost (or return) against one swept option's values, a line per variant (the median of every
     session at that value, whatever the other options) with a band over the central 60%."""
     import matplotlib
     matplotlib.use("Agg")
@@ -265,12 +275,16 @@ def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Po
     numeric = all(number is not None for number in numbers)
     xs = np.array(numbers if numeric else range(len(axis.values)), dtype=float)
     figure, plot = plt.subplots(figsize=(7, 4.5))
+    metrics: set[str] = set()
     for variant in variants:
         medians, lows, highs = [], [], []
         for value in axis.values:
-            finals = [summary.final_cost for point in points if dict(point.values)[axis.option] == value
+            finals = [final_value(summary) for point in points if dict(point.values)[axis.option] == value
                       for index in range(sessions)
-                      if (summary := folder.result(point, variant, index)) is not None]
+                      if (summary := folder.result(point, variant, index)) is not None
+                      and final_value(summary) is not None]
+            metrics.update(summary.metric for point in points for index in range(sessions)
+                           if (summary := folder.result(point, variant, index)) is not None)
             medians.append(np.median(finals) if finals else np.nan)
             lows.append(np.percentile(finals, 20) if finals else np.nan)
             highs.append(np.percentile(finals, 80) if finals else np.nan)
@@ -279,8 +293,9 @@ def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Po
     if not numeric:
         plot.set_xticks(xs, axis.values)
     plot.set_xlabel(f"--{axis.option}")
-    plot.set_ylabel("final cost (median; band: central 60%)")
-    plot.set_title(f"{task}: final cost against --{axis.option}", fontsize=10)
+    name = "return" if metrics == {"return"} else "cost"
+    plot.set_ylabel(f"final {name} (median; band: central 60%)")
+    plot.set_title(f"{task}: final {name} against --{axis.option}", fontsize=10)
     plot.legend(fontsize=8)
     figure.tight_layout()
     figure.savefig(path, dpi=100)

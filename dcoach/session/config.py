@@ -22,7 +22,8 @@ class SessionConfig:
     final_seconds: float = 60.0
     """The final cost is the mean cost over this last stretch of simulated time [s]."""
     success_seconds: float = 180.0
-    """Tasks with a success: the success rate is over the episodes that ended in this last stretch [s]."""
+    """Tasks scored by episodes: the success rate, or the final return, is over the episodes that
+    ended in this last stretch [s]."""
     torch_threads: int = 1
     """CPU threads for PyTorch (0: one per core). One is as fast on a quiet machine and keeps its
     speed beside other busy processes (docs/results.md, "Sessions under load")."""

@@ -3,6 +3,8 @@ fixed-policy references and the DDPG baseline."""
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 
@@ -42,8 +44,9 @@ class SessionEpisodes(gym.Wrapper):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         observation, reward, terminated, truncated, info = self.env.step(action)
         self.episode_step += 1
-        self.record.add_step((len(self.record.time) + 1) * self.period, float(info["cost"]), False, self.episode,
-                             self.episode_step, demonstration=self.demonstrating)
+        # A task scored by its return (Car Racing) has no cost: NaN keeps the record's columns aligned.
+        self.record.add_step((len(self.record.time) + 1) * self.period, float(info.get("cost", math.nan)), False,
+                             self.episode, self.episode_step, demonstration=self.demonstrating, reward=float(reward))
         if terminated or truncated:
             self.end_episode(bool(info.get("success", False)))
         return observation, reward, terminated, truncated, info

@@ -320,9 +320,11 @@ def stop_on_signals() -> Iterator[dict[str, str]]:
 
 def _status(session: TeachingSession, total_seconds: float, paused: bool, message: str) -> LoopStatus:
     recent = session.record.cost[-max(1, round(10.0 / session.period)):]
+    cost = float(np.mean(recent)) if recent else None
     return LoopStatus(time=session.steps * session.period, total=total_seconds, paused=paused,
                       learning=session.learning, corrections=session.corrections, episode=session.episode,
-                      cost=float(np.mean(recent)) if recent else None, overruns=len(session.record.overruns),
+                      # NaN: a task without a cost (Car Racing, scored by its return) shows none.
+                      cost=None if cost is None or np.isnan(cost) else cost, overruns=len(session.record.overruns),
                       h=session.last_h, message=message)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -33,7 +34,7 @@ class SessionRecord:
     time: list[float] = field(default_factory=list)
     """Simulated session time at the end of the step [s]."""
     cost: list[float] = field(default_factory=list)
-    """The step's cost (normalised image distance)."""
+    """The step's cost (normalised image distance; NaN for a task without a cost, Car Racing)."""
     corrected: list[bool] = field(default_factory=list)
     """Whether the teacher corrected the step's action."""
     episode: list[int] = field(default_factory=list)
@@ -50,10 +51,13 @@ class SessionRecord:
     """Whether the step was part of basic D-COACH's demonstration (the teacher acting itself)."""
     frozen: list[bool] = field(default_factory=list)
     """Whether the agent's encoder was frozen once it had learnt from the step."""
+    reward: list[float] = field(default_factory=list)
+    """The environment's reward for the step (episode returns are its sums)."""
 
     def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int,
-                 demonstration: bool = False) -> None:
+                 demonstration: bool = False, reward: float = math.nan) -> None:
         """Append one step's entries (step_seconds is appended by whoever times the step)."""
+        self.reward.append(reward)
         self.demonstration.append(demonstration)
         self.frozen.append(False)
         self.time.append(time)
@@ -86,7 +90,31 @@ class SessionRecord:
             record.demonstration = [False] * len(record.time)
         if len(record.frozen) != len(record.time):  # saved before the frozen column existed
             record.frozen = [False] * len(record.time)
+        if len(record.reward) != len(record.time):  # saved before rewards were recorded
+            record.reward = [math.nan] * len(record.time)
         return record
+
+    def episode_returns(self) -> list[tuple[int, float, float]]:
+        """Per episode that ended, in order: (episode, session time at its end [s], its return: the
+        sum of its rewards). Episodes with demonstration steps (basic D-COACH's opening, driven by
+        the teacher) are left out."""
+        totals: dict[int, float] = {}
+        demonstrated: set[int] = set()
+        for episode, reward, demonstration in zip(self.episode, self.reward, self.demonstration):
+            totals[episode] = totals.get(episode, 0.0) + reward
+            if demonstration:
+                demonstrated.add(episode)
+        return [(episode, end_time, totals[episode]) for episode, end_time, _, _ in self.episode_ends
+                if episode not in demonstrated and episode in totals]
+
+    def scored_returns(self, seconds: float) -> list[tuple[int, float, float]]:
+        """`episode_returns` of the episodes that ended in the last `seconds` of session time, or
+        the last one that ended if none did then (none if no episode has ended)."""
+        returns = self.episode_returns()
+        if not returns:
+            return []
+        last = self.time[-1] - seconds
+        return [entry for entry in returns if entry[1] > last] or returns[-1:]
 
     def freezing(self, period: float) -> "FreezingFigures":
         """How long and how often the encoder was frozen, for steps of `period` [s]."""

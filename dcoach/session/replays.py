@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -26,19 +27,30 @@ def run_fixed_policy(env: gym.Env, seed: int, seconds: float,
     return episodes.record
 
 
+class EpisodeOutcome(NamedTuple):
+    """How a whole episode went."""
+
+    success: bool
+    """info['success'] at its end."""
+    seconds: float
+    """Its length [s]."""
+    total_reward: float
+    """Its return: the sum of its rewards."""
+
+
 def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
-                    policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[tuple[bool, float]]:
-    """Run `policy` through whole seeded episodes of a session: (info['success'], length [s]) each."""
+                    policy: Callable[[np.ndarray, dict], np.ndarray]) -> list[EpisodeOutcome]:
+    """Run `policy` through whole seeded episodes of a session, one outcome each."""
     period = teachable(env).control_period
     outcomes = []
     for episode in episodes:
         observation, info = env.reset(seed=episode_seed(seed, episode))
-        steps, done = 0, False
+        steps, done, total = 0, False, 0.0
         while not done:
-            observation, _, terminated, truncated, info = env.step(policy(observation, info))
-            steps += 1
+            observation, reward, terminated, truncated, info = env.step(policy(observation, info))
+            steps, total = steps + 1, total + float(reward)
             done = terminated or truncated
-        outcomes.append((bool(info.get("success", False)), steps * period))
+        outcomes.append(EpisodeOutcome(bool(info.get("success", False)), steps * period, total))
     return outcomes
 
 
@@ -80,3 +92,10 @@ def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], 
         successes.append(bool(info.get("success", False)))
     episodic = teachable(env).episodic_success
     return float(np.mean(costs)), (float(np.mean(successes)) if episodic else None)
+
+
+def held_out_returns(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int = 0) -> float:
+    """A policy `act(observation) -> action` alone over `episodes` held-out episodes (the seeds of
+    `held_out_performance`): its mean return, for a task scored by its return."""
+    outcomes = replay_episodes(env, HELD_OUT_SEED + seed, range(episodes), lambda observation, info: act(observation))
+    return float(np.mean([outcome.total_reward for outcome in outcomes]))

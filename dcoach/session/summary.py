@@ -34,6 +34,22 @@ class SuccessFigures:
 
 
 @dataclass(frozen=True)
+class ReturnFigures:
+    """For a task scored by its return (Car Racing), over the episodes that ended in the last
+    `SessionConfig.success_seconds` of the session (the last episode that ended, if none did
+    then): the policy's mean return, and the teacher's and the home action's on the same seeded
+    episodes."""
+
+    return_episodes: int
+    """Episodes the final return is the mean of (0: none has ended yet)."""
+    final_return: float | None
+    teacher_return: float | None
+    """The teacher driving the same episodes itself (None while running)."""
+    home_return: float | None
+    """The home action (the car standing still) held through them (None while running)."""
+
+
+@dataclass(frozen=True)
 class SessionSummary:
     """What summary.json holds. Fields a kind of session has not are None (a baseline has no
     agent); `success` and `device` are written only for the tasks and backends that have them."""
@@ -89,12 +105,24 @@ class SessionSummary:
     """The real arm's bus, camera and I/O figures."""
     session_dir: str | None = None
     """Where an evaluation's session wrote its files."""
+    metric: str = "cost"
+    """The task's figure: 'cost' (final_cost, teacher_cost, home_cost) or 'return' (`returns`)."""
+    returns: ReturnFigures | None = None
+    """A task scored by its return: its figures (the cost fields are then None)."""
 
     def to_dict(self) -> dict[str, Any]:
-        """summary.json's object: the success figures flattened in, `success`, `device` and
-        `session_dir` only where there are some."""
+        """summary.json's object: the success and return figures flattened in, `success`,
+        `device` and `session_dir` only where there are some. A task scored by its return has
+        "metric": "return" and no cost fields; a cost task's object has no metric (it is 'cost')."""
         values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         success, device, session_dir = values.pop("success"), values.pop("device"), values.pop("session_dir")
+        metric, returns = values.pop("metric"), values.pop("returns")
+        if metric == "return":
+            for name in ("final_cost", "teacher_cost", "home_cost"):
+                del values[name]
+            values["metric"] = metric
+            values.update(dataclasses.asdict(returns) if returns is not None else
+                          {field.name: None for field in dataclasses.fields(ReturnFigures)})
         if success is not None:
             values.update(dataclasses.asdict(success))
         if device is not None:
@@ -108,8 +136,13 @@ class SessionSummary:
         """A summary read back from summary.json."""
         names = {field.name for field in dataclasses.fields(SuccessFigures)}
         success = SuccessFigures(**{name: values[name] for name in names}) if "success_rate" in values else None
-        known = {field.name for field in dataclasses.fields(cls)}
-        return cls(**{key: value for key, value in values.items() if key in known}, success=success)
+        return_names = {field.name for field in dataclasses.fields(ReturnFigures)}
+        returns = (ReturnFigures(**{name: values.get(name) for name in return_names})
+                   if values.get("metric") == "return" else None)
+        known = {field.name for field in dataclasses.fields(cls)} - {"returns"}
+        costs = {name: values.get(name) for name in ("final_cost", "teacher_cost", "home_cost")}
+        return cls(**{**costs, **{key: value for key, value in values.items() if key in known}}, success=success,
+                   returns=returns)
 
     def replace(self, **changes: Any) -> "SessionSummary":
         return dataclasses.replace(self, **changes)
@@ -117,10 +150,12 @@ class SessionSummary:
 
 def summarise(task_name: str, agent: Agent, session: SessionConfig, period: float, result: SessionResult,
               teacher_cost: float | None, home_cost: float | None, preset: str | None = None,
-              settings: dict | None = None) -> SessionSummary:
+              settings: dict | None = None, metric: str = "cost",
+              returns: ReturnFigures | None = None) -> SessionSummary:
     """The figures of a teaching session (the references are None in the summaries a session keeps
     current while it runs; they are measured when it ends). preset, settings: what the session was
-    made with (`tasks.settings.SessionSettings`)."""
+    made with (`tasks.settings.SessionSettings`). metric 'return': the cost fields are None and
+    `returns` (`return_figures`) holds the figures."""
     window = result.record.window(session.final_seconds)
     freezing = result.record.freezing(period) if agent.has_autoencoder else None
     step_ms = 1e3 * np.asarray(result.record.step_seconds)
@@ -128,7 +163,7 @@ def summarise(task_name: str, agent: Agent, session: SessionConfig, period: floa
     return SessionSummary(
         task=task_name, variant=agent.config.variant, seed=session.seed, minutes=session.minutes,
         steps=result.steps, corrections=result.corrections,
-        final_cost=float(np.mean(np.asarray(result.record.cost)[window])) if result.steps else None,
+        final_cost=float(np.mean(np.asarray(result.record.cost)[window])) if result.steps and metric == "cost" else None,
         teacher_cost=teacher_cost, home_cost=home_cost, wall_s=result.wall_seconds,
         realtime_factor=result.realtime_factor,
         obs="state" if len(agent.obs_shape) == 1 else "image", hz=1.0 / period,
@@ -139,8 +174,27 @@ def summarise(task_name: str, agent: Agent, session: SessionConfig, period: floa
         overruns=len(overrun_ms), overrun_ms_max=max(overrun_ms, default=None), pacing=result.pacing,
         ae_error=None if np.isnan(agent.ae_error) else agent.ae_error, encoder_frozen=agent.encoder_frozen,
         interrupted=result.interrupted, stopped_by=result.stopped_by, agent_config=agent.config.to_dict(),
-        preset=preset, settings=settings,
+        preset=preset, settings=settings, metric=metric, returns=returns,
         **(dataclasses.asdict(freezing) if freezing is not None else {}))
+
+
+def return_figures(env: gym.Env, session: SessionConfig, record: SessionRecord,
+                   references: bool = True) -> ReturnFigures:
+    """The return figures of a session (`ReturnFigures`); with `references` (and a world that
+    can replay the session's episodes) the teacher's and the home action's on the same episodes."""
+    scored = record.scored_returns(session.success_seconds) if record.time else []
+    final = float(np.mean([total for _, _, total in scored])) if scored else None
+    teacher = home = None
+    if references and scored and teachable(env).replayable:
+        episodes = [episode for episode, _, _ in scored]
+        home_action = teachable(env).home_action
+
+        def mean_return(policy) -> float:
+            return float(np.mean([outcome.total_reward for outcome in replay_episodes(env, session.seed, episodes,
+                                                                                      policy)]))
+        teacher = mean_return(lambda obs, info: info["teacher_action"])
+        home = mean_return(lambda obs, info: home_action)
+    return ReturnFigures(return_episodes=len(scored), final_return=final, teacher_return=teacher, home_return=home)
 
 
 def success_figures(env: gym.Env, session: SessionConfig, record: SessionRecord) -> SuccessFigures:
@@ -149,8 +203,9 @@ def success_figures(env: gym.Env, session: SessionConfig, record: SessionRecord)
     last = record.time[-1] - session.success_seconds
     ended = [end for end in record.episode_ends if end[1] > last] or record.episode_ends[-1:]
     # A real world cannot replay the session's episodes for the teacher's reference.
-    teacher = replay_episodes(env, session.seed, [end[0] for end in ended],
-                              lambda obs, info: info["teacher_action"]) if teachable(env).replayable else []
+    teacher = [(outcome.success, outcome.seconds) for outcome in replay_episodes(
+        env, session.seed, [end[0] for end in ended], lambda obs, info: info["teacher_action"])
+    ] if teachable(env).replayable else []
 
     def mean_time(outcomes: list[tuple[bool, float]]) -> float | None:
         times = [seconds for success, seconds in outcomes if success]
@@ -179,18 +234,24 @@ def reference_costs(env: gym.Env, seed: int, record: SessionRecord,
 
 
 def baseline_summary(task_name: str, variant: str, env: gym.Env, session: SessionConfig, record: SessionRecord,
-                     wall_seconds: float) -> SessionSummary:
+                     wall_seconds: float, metric: str = "cost") -> SessionSummary:
     """The summary of a session not taught by D-COACH (DDPG, or a fixed policy), with the figures a
-    teaching session has."""
+    teaching session has (of `metric`)."""
     window = record.window(session.final_seconds)
-    teacher_cost, home_cost = reference_costs(env, session.seed, record, window)
     world = teachable(env)
+    costs: dict[str, float | None] = dict(final_cost=None, teacher_cost=None, home_cost=None)
+    returns = None
+    if metric == "return":
+        returns = return_figures(env, session, record)
+    else:
+        teacher_cost, home_cost = reference_costs(env, session.seed, record, window)
+        costs = dict(final_cost=float(np.mean(np.asarray(record.cost)[window])), teacher_cost=teacher_cost,
+                     home_cost=home_cost)
     return SessionSummary(
         task=task_name, variant=variant, seed=session.seed, minutes=session.minutes, steps=len(record.time),
-        corrections=0, final_cost=float(np.mean(np.asarray(record.cost)[window])), teacher_cost=teacher_cost,
-        home_cost=home_cost, wall_s=wall_seconds, realtime_factor=record.time[-1] / wall_seconds,
-        hz=1.0 / world.control_period,
+        corrections=0, **costs, wall_s=wall_seconds, realtime_factor=record.time[-1] / wall_seconds,
+        hz=1.0 / world.control_period, metric=metric, returns=returns,
         success=success_figures(env, session, record) if world.episodic_success else None)
 
 
-__all__ = ["SessionSummary", "SuccessFigures", "baseline_summary", "reference_costs", "success_figures", "summarise"]
+__all__ = ["ReturnFigures", "SessionSummary", "SuccessFigures", "return_figures", "baseline_summary", "reference_costs", "success_figures", "summarise"]
