@@ -37,11 +37,15 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.Argum
     """The task's command line, its options grouped by what they set, with the defaults of `preset`
     for the task (`spec.preset_table`) over the dataclasses'."""
     task_name, env_config_cls, task_config_cls = spec.name, spec.env_config, spec.task_config
+    guides = ["Teaching by hand, sessions and resuming: docs/teaching.md"]
+    if spec.guide is not None:
+        guides.append(f"this task: {spec.guide}")
+    if "real" in spec.backends:
+        guides.append("the real arm and its emulator: docs/real-arm.md")
     parser = CommandParser(
         prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
         description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.",
-        epilog="Every option in full: docs/options.md. Teaching by hand, sessions and resuming: docs/teaching.md; "
-               "the real arm and its emulator: docs/real-arm.md.")
+        epilog=f"Every option in full: docs/options.md. {'; '.join(guides)}.")
     session = parser.add_argument_group("session")
     session.add_argument("--teacher", required=True, choices=spec.teachers,
                          help="who corrects the policy: sim (the simulated teacher) or keyboard (you, in real time)")
@@ -66,18 +70,15 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.Argum
                          help="--teacher keyboard: a window, the terminal, or auto (a window if one opens) "
                               "(default: auto)")
     teacher.add_argument("--key-map", type=Path, default=None, metavar="FILE",
-                         help="--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals (default: the arrow keys in image axes)")
+                         help="--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals "
+                              f"(default: {spec.key_map or 'the arrow keys in image axes'})")
     add_config_options(parser, env_config_cls, "environment",
                        choices={"obs": OBSERVATIONS, "scene": SCENES})
     add_config_options(parser, task_config_cls, f"task ({task_name})")
-    device = parser.add_argument_group("device (--backend real)")
-    device.add_argument("--backend", choices=spec.backends, default="sim",
-                        help="sim: the MuJoCo simulation; real: servos on --port, the camera --camera (default: sim)")
-    device.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 (default: the calibration's)")
-    device.add_argument("--camera", default=None, metavar="SOURCE",
-                        help="the overhead camera: a device index, a device path, a video file or a stream URL")
-    device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
-                        help="the arm's calibration, TOML (default: the example, which matches the emulator)")
+    if "real" not in spec.backends:
+        parser.set_defaults(backend="sim", port=None, camera=None, calibration=None)
+    else:
+        add_device_options(parser, spec)
     recording = parser.add_argument_group("recording")
     recording.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
                            help="record with rerun: save:PATH.rrd, spawn a viewer, or serve a web viewer")
@@ -88,6 +89,18 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET) -> argparse.Argum
                            help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
     parser.set_defaults(**preset_defaults(spec.preset_table(preset)))
     return parser
+
+
+def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
+    """--backend and the real arm's devices, for a task that runs on one."""
+    device = parser.add_argument_group("device (--backend real)")
+    device.add_argument("--backend", choices=spec.backends, default="sim",
+                        help="sim: the MuJoCo simulation; real: servos on --port, the camera --camera (default: sim)")
+    device.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 (default: the calibration's)")
+    device.add_argument("--camera", default=None, metavar="SOURCE",
+                        help="the overhead camera: a device index, a device path, a video file or a stream URL")
+    device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
+                        help="the arm's calibration, TOML (default: the example, which matches the emulator)")
 
 
 def preset_of(argv: Sequence[str] | None) -> str:
@@ -146,7 +159,7 @@ class SessionSettings:
 
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
-        check_variant_observation(self.agent.variant, self.env.obs)
+        check_variant_observation(self.agent.variant, getattr(self.env, "obs", "image"))  # Car Racing: images only
         if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
             raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
                               f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "
@@ -257,7 +270,8 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
         key_map = None
         if args.teacher == "keyboard":
-            key_map = KeyMap.from_file(args.key_map) if args.key_map is not None else KeyMap.arrows()
+            key_map = (KeyMap.from_file(args.key_map) if args.key_map is not None
+                       else KeyMap.from_file(spec.key_map) if spec.key_map is not None else KeyMap.arrows())
         elif args.key_map is not None:
             KeyMap.from_file(args.key_map)  # a bad file is refused whatever the teacher
         if args.backend == "real" and getattr(settings.env, "scene", "plain") != "plain":

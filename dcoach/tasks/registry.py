@@ -16,6 +16,8 @@ from dcoach.arm.env import EnvConfig
 from dcoach.arm.tasks import PusherConfig, PusherTask, ReacherConfig, ReacherTask
 from dcoach.arm.tasks import pusher as pusher_module
 from dcoach.arm.tasks import reacher as reacher_module
+from dcoach.car import CarRacingConfig, ExpertConfig
+from dcoach.car import env as car_module
 from dcoach.errors import ConfigError
 from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
@@ -60,7 +62,12 @@ class TaskSpec:
     teachers: tuple[str, ...] = ("sim", "keyboard")
     """The teachers the task offers."""
     backends: tuple[str, ...] = ("sim", "real")
-    """Where it runs: the simulation, and the real arm."""
+    """Where it runs: the simulation, and the real arm ('real' brings the device options)."""
+    guide: str | None = None
+    """The task's own guide, if it has one (named in --help)."""
+    key_map: str | None = None
+    """--teacher keyboard's key map when none is given: a shipped map's name (None: the arrow keys
+    in image axes)."""
     episodic_success: bool = False
     """Whether an episode can end in success (summaries then report success rates)."""
     paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
@@ -74,6 +81,11 @@ class TaskSpec:
         if check_preset(preset) == "tuned":
             return tuned
         return {**tuned, **PAPER_COMMON, **self.paper_choices}
+
+    @property
+    def higher_is_better(self) -> bool:
+        """Whether a larger figure is better (a return) rather than a smaller (a cost)."""
+        return self.metric == "return"
 
     def __post_init__(self) -> None:
         if self.metric not in METRICS:
@@ -109,6 +121,18 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
+    TaskSpec(name="car_racing", summary="drive laps of random tracks from a 64x64 grey view (gymnasium's CarRacing-v3)",
+             env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
+             task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
+             guide="docs/car-racing.md",
+             # The reference's e = 1 on each of steer, gas and brake, and its Car Racing epsilon; the
+             # learning rate's hold and half-life are the arm's in simulated time (2 min and 40 s at
+             # 50 Hz), not yet tuned on this task.
+             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.0011,
+                              "AgentConfig.learning_rate_hold": 6000.0,
+                              "AgentConfig.learning_rate_half_life": 2000.0},
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, "paper"),
+                            "AgentConfig.ae_threshold": PresetValue(0.0011, "reference")}),
 )})
 """Every task, by name."""
 

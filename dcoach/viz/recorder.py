@@ -146,9 +146,15 @@ class SessionRecorder:
             print(f"rerun: open the web viewer at {self.server.viewer_url}"
                   + ("" if ipaddress.ip_address(target.bind).is_loopback else
                      f" (listening on {target.bind}: anyone who reaches this machine can watch)"), flush=True)
-        self.scene = SceneGeometry.from_model(env.backend.model)
-        self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
-        self.ee_path: deque[np.ndarray] = deque([env.backend.ee_position()], maxlen=config.path_length)
+        self.arm = isinstance(env, ArmEnv)
+        """The arm's 3D scene, full frame and marks are logged; for another env (Car Racing) the
+        policy's images, the actions per dimension (`env.action_names`), feedback and metrics."""
+        self.action_names = ("x", "y") if self.arm else tuple(
+            getattr(env, "action_names", [f"a{index}" for index in range(env.action_space.shape[0])]))
+        if self.arm:
+            self.scene = SceneGeometry.from_model(env.backend.model)
+            self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
+            self.ee_path: deque[np.ndarray] = deque([env.backend.ee_position()], maxlen=config.path_length)
         self.series = SeriesBuffer(self.recording)
         self.corrected_at: deque[bool] = deque(maxlen=max(1, round(CORRECTION_RATE_SECONDS / env.control_period)))
         """Whether each of the last CORRECTION_RATE_SECONDS' steps was corrected."""
@@ -158,20 +164,22 @@ class SessionRecorder:
         self.recording.log(path, archetype, static=static)
 
     def _log_static(self) -> None:
-        self.scene.log_static(self.recording, "world/scene")
-        self._log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        self._log("action/x", rr.SeriesLines(names=["x"], colors=[X_COLOUR]), static=True)
-        self._log("action/y", rr.SeriesLines(names=["y"], colors=[Y_COLOUR]), static=True)
-        self._log("action/label_x", rr.SeriesPoints(names=["label x"], colors=[X_COLOUR], marker_sizes=[2.0]),
-                  static=True)
-        self._log("action/label_y", rr.SeriesPoints(names=["label y"], colors=[Y_COLOUR], marker_sizes=[2.0]),
-                  static=True)
-        self._log("feedback/h", rr.SeriesPoints(names=["h x", "h y"], colors=[X_COLOUR, Y_COLOUR],
-                                                marker_sizes=[2.0, 2.0]), static=True)
+        if self.arm:
+            self.scene.log_static(self.recording, "world/scene")
+            self._log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        colours = [X_COLOUR, Y_COLOUR, [44, 160, 44], [214, 39, 40]]
+        colours = [colours[index % len(colours)] for index in range(len(self.action_names))]
+        for name, colour in zip(self.action_names, colours):
+            self._log(f"action/{name}", rr.SeriesLines(names=[name], colors=[colour]), static=True)
+            self._log(f"action/label_{name}", rr.SeriesPoints(names=[f"label {name}"], colors=[colour],
+                                                              marker_sizes=[2.0]), static=True)
+        self._log("feedback/h", rr.SeriesPoints(names=[f"h {name}" for name in self.action_names], colors=colours,
+                                                marker_sizes=[2.0] * len(colours)), static=True)
         self._log("feedback/rate", rr.SeriesLines(names=["corrections per second"], colors=[[44, 160, 44]]),
                   static=True)
         self._log("metrics/encoder_frozen", rr.SeriesLines(names=["frozen"], colors=[[148, 103, 189]]), static=True)
-        self._log("world/target", rr.Points3D.from_fields(radii=0.006, colors=[[255, 200, 0]]), static=True)
+        if self.arm:
+            self._log("world/target", rr.Points3D.from_fields(radii=0.006, colors=[[255, 200, 0]]), static=True)
 
     def on_step(self, event: StepEvent) -> None:
         """Log one step: images, 3D poses, action, correction and metrics."""
@@ -184,30 +192,35 @@ class SessionRecorder:
         if event.observation.ndim == 3:  # an image; a state observation is in the 3D scene already
             add("image", "policy/input", step, time, event.observation)
         if step % config.frame_every == 0:
-            self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002,
-                                                       colors=[[40, 90, 255]]))
-            self._log("camera/full", jpeg(self.env.backend.full_frame(), config.jpeg_quality))
-            self._log("camera/full/ee", rr.Points2D([event.info["ee_px"]], radii=4, colors=[[40, 90, 255]]))
-            self._log("camera/full/object", rr.Points2D([event.info["object_px"]], radii=4, colors=[[230, 30, 30]]))
+            if self.arm:
+                self._log("world/ee_path", rr.LineStrips3D([np.array(self.ee_path)], radii=0.002,
+                                                           colors=[[40, 90, 255]]))
+                self._log("camera/full", jpeg(self.env.backend.full_frame(), config.jpeg_quality))
+                self._log("camera/full/ee", rr.Points2D([event.info["ee_px"]], radii=4, colors=[[40, 90, 255]]))
+                self._log("camera/full/object", rr.Points2D([event.info["object_px"]], radii=4,
+                                                            colors=[[230, 30, 30]]))
             if event.agent.config.uses_autoencoder:
                 self._log("policy/reconstruction", rr.Image(event.agent.reconstruct(event.observation)))
-        positions, quaternions = self.scene.body_poses(self.env.backend.data)
-        for entity, position, quaternion in zip(self.body_entities, positions, quaternions):
-            add("transform", entity, step, time, (position, quaternion))
-        add("point", "world/target", step, time, self.env.workspace.action_to_point(np.clip(event.action, -1, 1)))
-        self.ee_path.append(self.env.backend.ee_position())
+        if self.arm:
+            positions, quaternions = self.scene.body_poses(self.env.backend.data)
+            for entity, position, quaternion in zip(self.body_entities, positions, quaternions):
+                add("transform", entity, step, time, (position, quaternion))
+            add("point", "world/target", step, time,
+                self.env.workspace.action_to_point(np.clip(event.action, -1, 1)))
+            self.ee_path.append(self.env.backend.ee_position())
 
-        add("scalars", "action/x", step, time, float(event.action[0]))
-        add("scalars", "action/y", step, time, float(event.action[1]))
+        for index, name in enumerate(self.action_names):
+            add("scalars", f"action/{name}", step, time, float(event.action[index]))
         self.corrected_at.append(event.label is not None)
         add("scalars", "feedback/rate", step, time, sum(self.corrected_at) / CORRECTION_RATE_SECONDS)
         if event.label is not None:
             add("scalars", "feedback/h", step, time, event.h.astype(np.float64))
-            add("scalars", "action/label_x", step, time, float(event.label[0]))
-            add("scalars", "action/label_y", step, time, float(event.label[1]))
+            for index, name in enumerate(self.action_names):
+                add("scalars", f"action/label_{name}", step, time, float(event.label[index]))
             add("text", "feedback/events", step, time,
                 f"step {step}: h = {event.h.tolist()}, label = {np.round(event.label, 3).tolist()}")
-        add("scalars", "metrics/cost", step, time, float(event.info["cost"]))
+        if "cost" in event.info:  # a task scored by its return has none
+            add("scalars", "metrics/cost", step, time, float(event.info["cost"]))
         if not np.isnan(event.agent.ae_error):
             add("scalars", "metrics/ae_error", step, time, event.agent.ae_error)
         add("scalars", "metrics/corrections", step, time, float(event.corrections))

@@ -36,18 +36,32 @@ def correction_arrow(start_px: np.ndarray, h: np.ndarray) -> np.ndarray | None:
     return np.asarray(start_px, dtype=np.float64) + ARROW_PX * np.array([h[0], -h[1]], dtype=np.float64)
 
 
+OBSERVATION_VIEW_PX = 480
+"""Side of the window's view of another env than the arm's: the policy's image, enlarged [px]."""
+
+
+def enlarged(observation: np.ndarray, size: int) -> np.ndarray:
+    """A uint8 image (H, W, 1 or 3) as RGB (size, size, 3), each pixel repeated (no smoothing)."""
+    rows = np.arange(size) * observation.shape[0] // size
+    cols = np.arange(size) * observation.shape[1] // size
+    image = observation[rows][:, cols]
+    return np.repeat(image, 3, axis=2) if image.shape[2] == 1 else image
+
+
 class WindowFrontEnd:
-    """A pygame window over the arm env. Key names are pygame's ('left', 'space', 'r', ...)."""
+    """A pygame window over the env: the arm's overhead view with its marks, or for another env
+    (Car Racing) the policy's image enlarged. Key names are pygame's ('left', 'space', 'r', ...)."""
 
     hold_seconds = None  # a window reports key releases
 
     def __init__(self, env: ArmEnv, key_map: KeyMap, title: str = "D-COACH teacher"):
         self.env = env
         self.key_map = key_map
+        self.arm = isinstance(env, ArmEnv)
         try:
             pygame.display.init()
             pygame.font.init()
-            width, height = FULL_FRAME[1], FULL_FRAME[0]
+            width, height = (FULL_FRAME[1], FULL_FRAME[0]) if self.arm else (OBSERVATION_VIEW_PX,) * 2
             self.screen = pygame.display.set_mode((width, height + PANEL_HEIGHT))
         except pygame.error as error:
             raise ConfigError(f"cannot open the teacher's window ({error}); use --keyboard terminal") from None
@@ -72,6 +86,10 @@ class WindowFrontEnd:
 
     def on_step(self, event: StepEvent) -> None:
         self.last_event = event
+        if not self.arm:
+            view = enlarged(np.asarray(event.observation), OBSERVATION_VIEW_PX)
+            self.screen.blit(pygame.surfarray.make_surface(np.ascontiguousarray(view.transpose(1, 0, 2))), (0, 0))
+            return
         frame = self.env.backend.full_frame()
         surface = pygame.surfarray.make_surface(np.ascontiguousarray(frame.transpose(1, 0, 2)))
         self.screen.blit(surface, (0, 0))
