@@ -1,7 +1,8 @@
 """Enhanced D-COACH: learning image-based policies from corrective advice.
 
 The learner layer: it knows nothing of simulators, IK, viewers or devices. It sees arrays: an image
-observation (H, W, C) uint8 (or a low-dimensional state (D,) float32), an action in [-1, 1]^A, and a correction h in {-1, 0, 1}^A.
+observation (H, W, C) uint8 (or a low-dimensional state (D,) float32), an action (A,) within per-dimension
+bounds ([-1, 1]^A unless the action space says otherwise), and a correction h in {-1, 0, 1}^A.
 """
 
 from dcoach.runtime import set_environment_defaults

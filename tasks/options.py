@@ -19,39 +19,43 @@ def parser_of(task: str) -> argparse.ArgumentParser:
     return build_parser(task_spec(task))
 
 
+def default_cell(defaults: list[tuple[str, object]], tasks: int) -> str:
+    """The default column: one value if every task has the option with the same default, else
+    each task's that has it."""
+    if len(defaults) == tasks and len({str(value) for _, value in defaults}) == 1:
+        return f"`{defaults[0][1]}`"
+    return ", ".join(f"{task}: `{value}`" for task, value in defaults)
+
+
 def options_markdown() -> str:
     parsers = {task: parser_of(task) for task in TASKS}
+    commands = ", ".join(f"`python -m tasks.{task}`" for task in TASKS)
     lines = ["# Options of the teaching commands", "",
-             "`python -m tasks.reacher` and `python -m tasks.pusher` take these options; `--help` shows the first",
-             "sentence of each. Written by `python -m tasks.options > docs/options.md`.", ""]
-    first = parsers[next(iter(TASKS))]
-    for group in first._action_groups:
-        actions = [a for a in group._group_actions if a.help != argparse.SUPPRESS and a.dest != "help"]
-        if not actions:
-            continue
-        title = "task" if group.title.startswith("task") else group.title
+             f"{commands} take these options (an option that only some tasks have names the tasks' defaults);",
+             "`--help` shows the first sentence of each. Written by `python -m tasks.options > docs/options.md`.", ""]
+    # Each group title in the order the parsers have them, its options over every task.
+    groups: dict[str, dict[str, argparse.Action]] = {}
+    for parser in parsers.values():
+        for group in parser._action_groups:
+            actions = [a for a in group._group_actions if a.help != argparse.SUPPRESS and a.dest != "help"]
+            for action in actions:
+                groups.setdefault(group.title, {}).setdefault(action.dest, action)
+    for title, actions in groups.items():
         lines += [f"## {title}", "", "| option | default | what it sets |", "| --- | --- | --- |"]
-        for action in actions:
+        for dest, action in actions.items():
             flag = " / ".join(f"`{o}`" for o in action.option_strings)
             text = getattr(action, "full_help", "") or (action.help or "").replace("%(default)s", str(action.default))
             defaults = []
             for task, parser in parsers.items():
-                value = parser.get_default(action.dest)
+                if not any(a.dest == dest for a in parser._actions):
+                    continue
+                value = parser.get_default(dest)
                 if isinstance(value, Path):  # a file of the package: named from the project's root
                     value = Path(*value.parts[-2:])
                 defaults.append((task, value))
-            if len({str(v) for _, v in defaults}) == 1:
-                default = f"`{defaults[0][1]}`"
-            else:
-                default = ", ".join(f"{task}: `{value}`" for task, value in defaults)
             text = text.split(" (default:")[0].replace("|", "\\|")
-            lines.append(f"| {flag} | {default} | {text} |")
+            lines.append(f"| {flag} | {default_cell(defaults, len(parsers))} | {text} |")
         lines.append("")
-    pusher_task = [g for g in parsers["pusher"]._action_groups if g.title.startswith("task")][0]
-    lines += ["## task (pusher)", "", "| option | default | what it sets |", "| --- | --- | --- |"]
-    for action in pusher_task._group_actions:
-        flag = " / ".join(f"`{o}`" for o in action.option_strings)
-        lines.append(f"| {flag} | `{action.default}` | {getattr(action, 'full_help', '')} |")
     return "\n".join(lines) + "\n"
 
 

@@ -105,3 +105,20 @@ def teach(agent, env: gym.Env | None = None, steps: int = 100, seed: int = 0) ->
         errors.append(next_info["cost"])
         observation, info = next_observation, next_info
     return errors
+
+
+class BoundedSquareEnv(SquareEnv):
+    """SquareEnv with Car Racing's action bounds [-1, 1] x [0, 1] x [0, 1]: the oracle's action is
+    the square's x, and its height y mapped onto [0, 1] twice, once each way ((y + 1) / 2, (1 - y) / 2)."""
+
+    LOW = np.array([-1.0, 0.0, 0.0], dtype=np.float32)
+    HIGH = np.array([1.0, 1.0, 1.0], dtype=np.float32)
+    home_action = np.zeros(3, dtype=np.float32)
+
+    def __init__(self):
+        super().__init__()
+        self.action_space = gym.spaces.Box(self.LOW, self.HIGH, dtype=np.float32)
+
+    def _teacher_action(self) -> np.ndarray:
+        x, y = super()._teacher_action()
+        return np.array([x, (y + 1) / 2, (1 - y) / 2], dtype=np.float32)

@@ -21,12 +21,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_task_is_registered_with_gymnasium_with_its_time_limit_and_render_rate():
+    rates = {"reacher": (300, 10.0), "pusher": (300, 10.0), "car_racing": (1000, 50)}  # 30 s at 10 Hz, 20 s at 50
+    assert set(rates) == set(TASKS)
     for spec in TASKS.values():
+        steps, hz = rates[spec.name]
         registered = gym.spec(spec.env_id)
-        assert registered.max_episode_steps == spec.max_episode_steps == 300  # 30 s at 10 Hz
+        assert registered.max_episode_steps == spec.max_episode_steps == steps
         env = gym.make(spec.env_id)
-        assert env.metadata["render_fps"] == 10.0 and "rgb_array" in env.metadata["render_modes"]
-        assert isinstance(env.unwrapped, TeachableEnv) and env.unwrapped.control_period == pytest.approx(0.1)
+        assert env.metadata["render_fps"] == hz and "rgb_array" in env.metadata["render_modes"]
+        assert isinstance(env.unwrapped, TeachableEnv) and env.unwrapped.control_period == pytest.approx(1 / hz)
         env.close()
 
 
@@ -37,6 +40,10 @@ def test_an_unknown_task_names_the_tasks_there_are():
 
 def test_a_task_spec_says_its_metric_and_its_own_defaults():
     assert task_spec("reacher").metric == task_spec("pusher").metric == "cost"
+    car = task_spec("car_racing")
+    assert car.metric == "return" and car.higher_is_better and car.backends == ("sim",)
+    assert car.teachers == ("sim", "keyboard") and car.key_map == "car_racing" and car.make_task is None
+    assert car.option_defaults["AgentConfig.error_magnitude"] == 1.0
     assert task_spec("pusher").option_defaults["AgentConfig.error_magnitude"] == 0.1
     assert task_spec("pusher").episodic_success and not task_spec("reacher").episodic_success
     assert task_spec("reacher").make_task(task_spec("reacher").task_config()).name == "reacher"

@@ -18,8 +18,9 @@ from dcoach.errors import ConfigError
 class TeachableEnv(Protocol):
     """An environment a session can teach: gymnasium's Env, and these.
 
-    Its step's `info` holds 'teacher_action' (the oracle's action (A,)) and 'cost' (the step's
-    figure of merit); 'success' at the end of an episode where `episodic_success`.
+    Its step's `info` holds 'teacher_action' (the oracle's action (A,)) and, for a task scored by a
+    cost, 'cost' (the step's figure of merit; a task scored by its return, Car Racing, has none and
+    the session sums the rewards); 'success' at the end of an episode where `episodic_success`.
     """
 
     @property

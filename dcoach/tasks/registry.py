@@ -35,6 +35,11 @@ AE_RATE_WHY = ("per task: with the reference's 3e-3 the reacher's autoencoder co
                "0.0285 for 13 minutes, cost at the home pose's); the reference pre-trains its autoencoders with "
                "Adam at 1e-3, and so does this")
 
+CAR_E_WHY = ("per task: the paper's Car Racing e = 1 (half the steering range), which the reference code "
+             "takes for gas and brake too")
+CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
+                   "errors of grey 64x64 images")
+
 
 @dataclass(frozen=True)
 class TaskSpec:
@@ -125,14 +130,15 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
              task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
              guide="docs/car-racing.md",
-             # The reference's e = 1 on each of steer, gas and brake, and its Car Racing epsilon; the
-             # learning rate's hold and half-life are the arm's in simulated time (2 min and 40 s at
-             # 50 Hz), not yet tuned on this task.
+             # The reference's e = 1 on each of steer, gas and brake, its Car Racing epsilon and the
+             # paper's b = 10 (b = 5 at 50 Hz would make five times the arm's batch updates a
+             # second); the learning rate's hold and half-life are the arm's in simulated time
+             # (2 min and 40 s at 50 Hz). Not yet tuned on this task (docs/car-racing.md).
              option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.0011,
-                              "AgentConfig.learning_rate_hold": 6000.0,
+                              "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
                               "AgentConfig.learning_rate_half_life": 2000.0},
-             paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, "paper"),
-                            "AgentConfig.ae_threshold": PresetValue(0.0011, "reference")}),
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
+                            "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
 )})
 """Every task, by name."""
 

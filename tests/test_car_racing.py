@@ -1,0 +1,208 @@
+"""Car Racing: the environment's contract, the expert on a few tracks, the learner within
+per-dimension bounds, the coupled key map, and a tiny session and evaluation end to end."""
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from dcoach import AgentConfig, DCoachAgent, load_policy, make_agent, save_policy
+from dcoach.car import ACTION_HIGH, ACTION_LOW, CarRacingConfig, make_env
+from dcoach.errors import ConfigError
+from dcoach.session.contract import TeachableEnv
+from dcoach.session.keys import KeyMap
+from dcoach.tasks import task_spec
+from tasks.settings import build_parser, plan_session
+from tests.fake_env import BoundedSquareEnv, teach
+
+TINY = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--minutes", "0.05", "--episode-steps", "60"]
+"""A session of 150 steps whose episodes end after 60, so that two of them are scored."""
+
+
+@pytest.fixture(scope="module")
+def env():
+    environment = make_env()
+    yield environment
+    environment.close()
+
+
+def test_the_env_passes_gymnasiums_checker_and_the_session_contract(env):
+    check_env(env, skip_render_check=True)
+    assert isinstance(env.unwrapped, TeachableEnv) and env.control_period == pytest.approx(1 / 50)
+    assert env.observation_space.shape == (64, 64, 1) and env.observation_space.dtype == np.uint8
+    np.testing.assert_array_equal(env.action_space.low, [-1, 0, 0])
+    np.testing.assert_array_equal(env.action_space.high, [1, 1, 1])
+    registered = gym.make("dcoach/CarRacing-v0")
+    assert registered.spec.max_episode_steps == 1000 and registered.metadata["render_fps"] == 50
+    registered.close()
+
+
+def test_the_image_size_and_colour_are_configurable():
+    colour = make_env(CarRacingConfig(image_size=32, colour=True))
+    observation, _ = colour.reset(seed=0)
+    assert observation.shape == (32, 32, 3) == colour.observation_space.shape
+    colour.close()
+    with pytest.raises(ConfigError, match="image_size must lie in"):
+        CarRacingConfig(image_size=200)
+
+
+def test_the_same_seed_gives_the_same_track_observations_and_teacher(env):
+    other = make_env()
+    actions = np.random.default_rng(0).uniform(ACTION_LOW, ACTION_HIGH, size=(40, 3)).astype(np.float32)
+    runs = []
+    for world in (env, other):
+        observation, info = world.reset(seed=7)
+        frames, teacher = [observation], [info["teacher_action"]]
+        for action in actions:
+            observation, _, _, _, info = world.step(action)
+            frames.append(observation)
+            teacher.append(info["teacher_action"])
+        runs.append((np.stack(frames), np.stack(teacher)))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    other.reset(seed=8)
+    assert len(other.track) != len(env.track) or not np.array_equal(other.track.points, env.track.points)
+    other.close()
+
+
+def test_actions_are_clipped_to_the_bounds_and_the_teachers_lie_within_them(env):
+    _, info = env.reset(seed=1)
+    for _ in range(30):
+        assert np.all(info["teacher_action"] >= ACTION_LOW) and np.all(info["teacher_action"] <= ACTION_HIGH)
+        _, reward, _, _, info = env.step(np.array([3.0, -2.0, 5.0], dtype=np.float32))  # clipped, not refused
+        assert np.isfinite(reward) and "cost" not in info
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_expert_drives_along_the_track(env, seed):
+    """The first 5 s of three tracks: it visits tiles fast (a full lap is 260-330 tiles in about
+    900 frames) and never leaves the road (half as wide as the 6.7 units from the centre line)."""
+    _, info = env.reset(seed=seed)
+    total, worst = 0.0, 0.0
+    for _ in range(250):
+        _, reward, terminated, truncated, info = env.step(info["teacher_action"])
+        total += reward
+        position = np.array(env.car_racing.car.hull.position)
+        worst = max(worst, float(np.linalg.norm(env.track.points[env.track.nearest(position)] - position)))
+        assert not (terminated or truncated)
+    assert info["tiles"] >= 60 and total >= 180 and worst < 6.0, (info["tiles"], total, worst)
+
+
+def test_a_label_and_an_action_never_leave_per_dimension_bounds():
+    world = BoundedSquareEnv()
+    agent = make_agent(world.observation_space, world.action_space, AgentConfig(variant="C", error_magnitude=(1.0, 0.7, 0.7)),
+                       seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        action = rng.uniform(-3, 3, size=3).astype(np.float32)
+        h = rng.integers(-1, 2, size=3)
+        label = agent.label(action, h)
+        assert np.all(label >= world.LOW) and np.all(label <= world.HIGH)
+    np.testing.assert_allclose(agent.label(np.array([0.0, 0.5, 0.2]), np.array([1, 1, -1])), [1.0, 1.0, 0.0])
+    with torch_weights_scaled(agent.network, 50.0):  # saturated tanh: the bounds themselves, never past them
+        actions = np.stack([agent.act(rng.integers(0, 256, size=(32, 32, 3), dtype=np.uint8)) for _ in range(50)])
+    assert np.all(actions >= world.LOW) and np.all(actions <= world.HIGH)
+    assert actions[:, 1:].min() >= 0.0 and np.any(actions[:, 1:] > 0.5)
+
+
+def torch_weights_scaled(network, factor: float):
+    """A context in which the head's last layer's weights are `factor` times larger."""
+    import contextlib
+
+    import torch
+
+    @contextlib.contextmanager
+    def scaled():
+        last = [module for module in network.head.layers if isinstance(module, torch.nn.Linear)][-1]
+        saved = last.weight.detach().clone()
+        with torch.no_grad():
+            last.weight.mul_(factor)
+        try:
+            yield
+        finally:
+            with torch.no_grad():
+                last.weight.copy_(saved)
+    return scaled()
+
+
+def test_the_learner_learns_within_the_bounds_and_a_checkpoint_keeps_them(tmp_path):
+    world = BoundedSquareEnv()
+    agent = make_agent(world.observation_space, world.action_space, AgentConfig(variant="C", error_magnitude=0.2),
+                       seed=0)
+    errors = teach(agent, world, steps=400)
+    assert np.mean(errors[-100:]) < np.mean(errors[:100])
+    save_policy(tmp_path / "policy.pt", agent.policy, "fake")
+    network, _ = load_policy(tmp_path / "policy.pt")
+    np.testing.assert_array_equal(network.action_low, world.LOW)
+    observation, _ = world.reset(seed=3)
+    np.testing.assert_array_equal(network.act(observation), agent.act(observation))
+
+
+def test_e_per_dimension_is_a_comma_list_of_the_actions_size():
+    parser = build_parser(task_spec("car_racing"))
+    args = parser.parse_args(["--teacher", "sim", "--error-magnitude", "1,0.5,0.5"])
+    assert getattr(args, "AgentConfig.error_magnitude") == (1.0, 0.5, 0.5)
+    assert parser.get_default("AgentConfig.error_magnitude") == 1.0  # the task's own: e = 1 on every dimension
+    with pytest.raises(ConfigError, match="e for 2 action dimensions; this task has 3"):
+        DCoachAgent((32, 32, 3), 3, AgentConfig(error_magnitude=(1.0, 1.0)))
+    assert AgentConfig.from_dict(AgentConfig(error_magnitude=(1.0, 0.5)).to_dict() | {"error_magnitude": [1.0, 0.5]}
+                                 ).error_magnitude == (1.0, 0.5)
+
+
+def test_the_keyboard_map_drives_the_coupled_actions():
+    key_map = KeyMap.from_file("car_racing")
+    assert key_map.correction({"up"}).tolist() == [0, 1, -1]      # more gas, less brake
+    assert key_map.correction({"down"}).tolist() == [0, -1, 1]    # less gas, more brake
+    assert key_map.correction({"left"}).tolist() == [-1, -1, 0]   # steer left, less gas
+    assert key_map.correction({"right", "up"}).tolist() == [1, 0, -1]
+    plan = plan_session(task_spec("car_racing"), ["--teacher", "keyboard"])
+    assert plan.key_map == key_map
+
+
+def test_the_command_has_no_real_arm_options(capsys):
+    with pytest.raises(SystemExit):
+        build_parser(task_spec("car_racing")).parse_args(["--help"])
+    text = capsys.readouterr().out
+    assert "--episode-steps" in text and "--lookahead" in text and "docs/car-racing.md" in text
+    assert "--port" not in text and "--calibration" not in text
+    with pytest.raises(SystemExit):
+        plan_session(task_spec("car_racing"), ["--teacher", "sim", "--backend", "real"])
+
+
+def test_a_tiny_session_writes_the_return_metric(tmp_path):
+    from tasks.teach import run_teaching_command
+    out = tmp_path / "run"
+    run_teaching_command("car_racing", [*TINY, "--out", str(out), "--session", str(tmp_path / "kept")])
+    written = json.loads((out / "summary.json").read_text())
+    assert written["metric"] == "return" and "final_cost" not in written and "teacher_cost" not in written
+    assert written["return_episodes"] == 2 and written["steps"] == 150
+    assert written["teacher_return"] > written["home_return"] and np.isfinite(written["final_return"])
+    with open(out / "rewards.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == 150 and sum(int(row["episode_end"]) for row in rows) == 2
+    first = sum(float(row["reward"]) for row in rows if row["episode"] == "0")
+    assert written["final_return"] == pytest.approx((first + sum(float(row["reward"]) for row in rows
+                                                                 if row["episode"] == "1")) / 2)
+    assert (out / "policy.pt").is_file() and not (out / "costs.csv").exists()
+    resumed = run_teaching_command("car_racing", ["--teacher", "sim", "--quiet", "--minutes", "0.06",
+                                                  "--resume", str(tmp_path / "kept")])
+    assert resumed.steps == 180 and resumed.metric == "return"
+
+
+def test_a_tiny_evaluation_reports_return_against_teacher_time(tmp_path, capsys):
+    from tasks.evaluate import main
+    main(["--task", "car_racing", "--variants", "A", "--sessions", "1", "--minutes", "0.05", "--workers", "1",
+          "--out", str(tmp_path), "--", "--episode-steps", "60"])
+    table = capsys.readouterr().out
+    assert "final return" in table and "home action" in table
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["metric"] == "return" and "final_return" in summary["variants"]["A"]
+    assert summary["teacher_return"]["median"] > summary["home_return"]["median"]
+    assert set(summary["variants"]["A"]["teacher_minutes_to"]) == {"0.5x_teacher", "0.8x_teacher", "0.95x_teacher"}
+    with open(tmp_path / "curves.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    assert rows and set(rows[0]) == {"variant", "session", "time_s", "return"}
+    assert (tmp_path / "curves.png").stat().st_size > 0
