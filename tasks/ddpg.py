@@ -46,11 +46,12 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
     base = make_env()
     env = SessionEpisodes(base, seed)  # the session's seeded episodes, recorded as DDPG steps them
     steps = max(1, round(60.0 * minutes / env.period))
+    actions = base.action_space.shape[0]
 
     model = DDPG("CnnPolicy", env, buffer_size=config.buffer_size, batch_size=config.batch_size,
                  learning_starts=config.learning_starts, optimize_memory_usage=True,
                  replay_buffer_kwargs={"handle_timeout_termination": False},
-                 action_noise=NormalActionNoise(np.zeros(2), config.action_noise * np.ones(2)),
+                 action_noise=NormalActionNoise(np.zeros(actions), config.action_noise * np.ones(actions)),
                  seed=seed, device="cpu", verbose=0)
     # Without a logger of its own, SB3 makes a folder /tmp/SB3-<date> per run and leaves it there.
     model.set_logger(Logger(folder=None, output_formats=[]))

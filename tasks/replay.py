@@ -27,7 +27,7 @@ from dcoach.agent import AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
-from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, write_summary
+from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import task_spec
 
@@ -68,8 +68,10 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
     env = spec.make_env(config=config_from_dict(spec.env_config, env_settings["env"]),
                         task=config_from_dict(spec.task_config, env_settings["task"]))
-    agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], config,
-                        seed=store.manifest["agent_seed"] if seed is None else seed)
+    space = env.action_space
+    agent = DCoachAgent(env.observation_space.shape, space.shape[0], config,
+                        seed=store.manifest["agent_seed"] if seed is None else seed,
+                        action_low=space.low, action_high=space.high)
     corrections = store.corrections()
     agent_steps = int(state["agent"]["step"])
     fed = replay_corrections(agent, corrections, agent_steps)
@@ -78,15 +80,22 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     out.mkdir(parents=True, exist_ok=True)
     save_policy(out / POLICY_FILE, agent.network, store.task,
                 metadata={"variant": config.variant, "replayed_from": str(store.directory)})
-    session_agent = DCoachAgent(env.observation_space.shape, env.action_space.shape[0], saved_config)
+    session_agent = DCoachAgent(env.observation_space.shape, space.shape[0], saved_config,
+                                action_low=space.low, action_high=space.high)
     session_agent.load_state_dict(state["agent"])
-    replay_cost, replay_success = held_out_performance(env, agent.act, episodes)
-    session_cost, session_success = held_out_performance(env, session_agent.act, episodes)
-    env.close()
     result = {"task": store.task, "session": str(store.directory), "variant": config.variant,
               "session_variant": saved_config.variant, "corrections": fed, "agent_steps": agent_steps,
-              "episodes": episodes, "mean_cost": replay_cost, "session_mean_cost": session_cost,
-              "encoder_frozen": agent.encoder_frozen}
+              "episodes": episodes}
+    replay_success = session_success = None
+    if spec.metric == "return":
+        result.update(mean_return=held_out_returns(env, agent.act, episodes),
+                      session_mean_return=held_out_returns(env, session_agent.act, episodes))
+    else:
+        replay_cost, replay_success = held_out_performance(env, agent.act, episodes)
+        session_cost, session_success = held_out_performance(env, session_agent.act, episodes)
+        result.update(mean_cost=replay_cost, session_mean_cost=session_cost)
+    env.close()
+    result["encoder_frozen"] = agent.encoder_frozen
     if replay_success is not None:
         result.update(success_rate=replay_success, session_success_rate=session_success)
     write_summary(out, result)
@@ -118,9 +127,10 @@ def main(argv: list[str] | None = None) -> None:
     except DCoachError as error:
         parser.error(str(error))
     print(json.dumps(result, indent=2))
+    name, digits = ("return", 1) if "mean_return" in result else ("cost", 4)
     print(f"replayed {result['corrections']} corrections over {result['agent_steps']} steps into variant "
-          f"{result['variant']}: held-out mean cost {result['mean_cost']:.4f} (the session's policy, variant "
-          f"{result['session_variant']}: {result['session_mean_cost']:.4f})", file=sys.stderr)
+          f"{result['variant']}: held-out mean {name} {result[f'mean_{name}']:.{digits}f} (the session's policy, "
+          f"variant {result['session_variant']}: {result[f'session_mean_{name}']:.{digits}f})", file=sys.stderr)
 
 
 if __name__ == "__main__":

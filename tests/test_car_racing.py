@@ -190,6 +190,9 @@ def test_a_tiny_session_writes_the_return_metric(tmp_path):
     resumed = run_teaching_command("car_racing", ["--teacher", "sim", "--quiet", "--minutes", "0.06",
                                                   "--resume", str(tmp_path / "kept")])
     assert resumed.steps == 180 and resumed.metric == "return"
+    from tasks.replay import replay_session
+    replayed = replay_session(tmp_path / "kept", "C", None, tmp_path / "replay", 2)
+    assert np.isfinite(replayed["mean_return"]) and "mean_cost" not in replayed
 
 
 def test_a_tiny_evaluation_reports_return_against_teacher_time(tmp_path, capsys):
