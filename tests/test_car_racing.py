@@ -13,7 +13,8 @@ from dcoach import AgentConfig, DCoachAgent, load_policy, make_agent, save_polic
 from dcoach.car import ACTION_HIGH, ACTION_LOW, CarRacingConfig, make_env
 from dcoach.errors import ConfigError
 from dcoach.session.contract import TeachableEnv
-from dcoach.session.keys import KeyMap
+from dcoach.session.controls import LoopStatus
+from dcoach.session.keys import KeyMap, status_line
 from dcoach.tasks import task_spec
 from tasks.settings import build_parser, plan_session
 from tests.fake_env import BoundedSquareEnv, teach
@@ -160,6 +161,9 @@ def test_the_keyboard_map_drives_the_coupled_actions():
     assert key_map.correction({"right", "up"}).tolist() == [1, 0, -1]
     plan = plan_session(task_spec("car_racing"), ["--teacher", "keyboard"])
     assert plan.key_map == key_map
+    status = LoopStatus(time=6.0, total=60.0, paused=False, learning=True, corrections=3, episode=0, cost=None,
+                        overruns=0, h=None, episode_return=12.5)
+    assert "return 12.5" in status_line(status) and "cost" not in status_line(status)
 
 
 def test_the_command_has_no_real_arm_options(capsys):

@@ -45,6 +45,8 @@ class LoopStatus:
     """The last correction given (A,), or None."""
     message: str = ""
     """A passing note, e.g. 'saved'."""
+    episode_return: float | None = None
+    """A task without a cost (Car Racing): the current episode's return so far."""
 
 
 class Controls(Protocol):

@@ -216,8 +216,9 @@ def status_line(status: LoopStatus) -> str:
     """The loop's status in one line."""
     state = "PAUSED" if status.paused else ("learning" if status.learning else "TESTING (learning off)")
     cost = "-" if status.cost is None else f"{status.cost:.4f}"
+    figure = f"return {status.episode_return:.1f}" if status.episode_return is not None else f"cost {cost}"
     h = "-" if status.h is None else " ".join(f"{int(v):+d}" for v in status.h)
-    line = (f"{status.time / 60:5.2f}/{status.total / 60:g} min  {state}  episode {status.episode}  cost {cost}"
+    line = (f"{status.time / 60:5.2f}/{status.total / 60:g} min  {state}  episode {status.episode}  {figure}"
             f"  corrections {status.corrections}  last h {h}")
     if status.overruns:
         line += f"  overruns {status.overruns}"

@@ -325,7 +325,9 @@ def _status(session: TeachingSession, total_seconds: float, paused: bool, messag
                       learning=session.learning, corrections=session.corrections, episode=session.episode,
                       # NaN: a task without a cost (Car Racing, scored by its return) shows none.
                       cost=None if cost is None or np.isnan(cost) else cost, overruns=len(session.record.overruns),
-                      h=session.last_h, message=message)
+                      h=session.last_h, message=message,
+                      episode_return=float(sum(session.record.reward[-session.episode_step:]))
+                      if session.episode_step and (cost is None or np.isnan(cost)) else None)
 
 
 def run_session(session: TeachingSession, config: SessionConfig, on_progress: ProgressCallback | None = None,
