@@ -204,8 +204,9 @@ class TeachingSession:
     def _demonstration_step(self) -> StepEvent:
         observation, info = self.observation, self.info
         previous = self._episode_actions[-1] if self._episode_actions else self._home_action
+        space = self.env.action_space
         action = np.clip(np.asarray(self.teacher.demonstrate(previous, info["teacher_action"]), dtype=np.float32),
-                         -1.0, 1.0)
+                         space.low, space.high)
         self.episodes.demonstrating = True
         try:
             next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
@@ -319,10 +320,14 @@ def stop_on_signals() -> Iterator[dict[str, str]]:
 
 def _status(session: TeachingSession, total_seconds: float, paused: bool, message: str) -> LoopStatus:
     recent = session.record.cost[-max(1, round(10.0 / session.period)):]
+    cost = float(np.mean(recent)) if recent else None
     return LoopStatus(time=session.steps * session.period, total=total_seconds, paused=paused,
                       learning=session.learning, corrections=session.corrections, episode=session.episode,
-                      cost=float(np.mean(recent)) if recent else None, overruns=len(session.record.overruns),
-                      h=session.last_h, message=message)
+                      # NaN: a task without a cost (Car Racing, scored by its return) shows none.
+                      cost=None if cost is None or np.isnan(cost) else cost, overruns=len(session.record.overruns),
+                      h=session.last_h, message=message,
+                      episode_return=float(sum(session.record.reward[-session.episode_step:]))
+                      if session.episode_step and (cost is None or np.isnan(cost)) else None)
 
 
 def run_session(session: TeachingSession, config: SessionConfig, on_progress: ProgressCallback | None = None,

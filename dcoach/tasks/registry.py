@@ -16,6 +16,8 @@ from dcoach.arm.env import EnvConfig
 from dcoach.arm.tasks import PusherConfig, PusherTask, ReacherConfig, ReacherTask
 from dcoach.arm.tasks import pusher as pusher_module
 from dcoach.arm.tasks import reacher as reacher_module
+from dcoach.car import CarRacingConfig, ExpertConfig
+from dcoach.car import env as car_module
 from dcoach.errors import ConfigError
 from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
@@ -32,6 +34,11 @@ EPSILON_WHY = ("per task: the error an autoencoder settles at depends on the ima
 AE_RATE_WHY = ("per task: with the reference's 3e-3 the reacher's autoencoder collapsed to the mean image (error "
                "0.0285 for 13 minutes, cost at the home pose's); the reference pre-trains its autoencoders with "
                "Adam at 1e-3, and so does this")
+
+CAR_E_WHY = ("per task: the paper's Car Racing e = 1 (half the steering range), which the reference code "
+             "takes for gas and brake too")
+CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
+                   "errors of grey 64x64 images")
 
 
 @dataclass(frozen=True)
@@ -60,7 +67,12 @@ class TaskSpec:
     teachers: tuple[str, ...] = ("sim", "keyboard")
     """The teachers the task offers."""
     backends: tuple[str, ...] = ("sim", "real")
-    """Where it runs: the simulation, and the real arm."""
+    """Where it runs: the simulation, and the real arm ('real' brings the device options)."""
+    guide: str | None = None
+    """The task's own guide, if it has one (named in --help)."""
+    key_map: str | None = None
+    """--teacher keyboard's key map when none is given: a shipped map's name (None: the arrow keys
+    in image axes)."""
     episodic_success: bool = False
     """Whether an episode can end in success (summaries then report success rates)."""
     paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
@@ -74,6 +86,11 @@ class TaskSpec:
         if check_preset(preset) == "tuned":
             return tuned
         return {**tuned, **PAPER_COMMON, **self.paper_choices}
+
+    @property
+    def higher_is_better(self) -> bool:
+        """Whether a larger figure is better (a return) rather than a smaller (a cost)."""
+        return self.metric == "return"
 
     def __post_init__(self) -> None:
         if self.metric not in METRICS:
@@ -109,6 +126,19 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
+    TaskSpec(name="car_racing", summary="drive laps of random tracks from a 64x64 grey view (gymnasium's CarRacing-v3)",
+             env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
+             task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
+             guide="docs/car-racing.md",
+             # The reference's e = 1 on each of steer, gas and brake, its Car Racing epsilon and the
+             # paper's b = 10 (b = 5 at 50 Hz would make five times the arm's batch updates a
+             # second); the learning rate's hold and half-life are the arm's in simulated time
+             # (2 min and 40 s at 50 Hz). Not yet tuned on this task (docs/car-racing.md).
+             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.0011,
+                              "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
+                              "AgentConfig.learning_rate_half_life": 2000.0},
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
+                            "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
 )})
 """Every task, by name."""
 
