@@ -1,12 +1,14 @@
 """An emulated arm to teach with --backend real when there is no hardware.
 
     python -m tasks.emulate [--scene reacher|pusher] [--fps 20] [fault flags]
+    python -m tasks.emulate --bench [--ids 1 2 3] [--baud 57600] [fault flags]
 
 Opens a pseudo-terminal that answers Dynamixel Protocol 2.0 packets as a chain of three servos
 would, moving the MuJoCo arm of the scene with the goal positions it receives, and serves the
 scene's overhead camera as an MJPEG stream on a loopback port. It prints what to pass to
 --port and --camera, and runs until Ctrl-C. Its servos are calibrated as
-dcoach/arm/assets/calibration.example.toml says.
+dcoach/arm/assets/calibration.example.toml says. With --bench, servos alone on the pty (no arm, no
+camera) at their factory settings: for ROBOTIS's example programs and your own tools.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import sys
 import threading
 import time
 
+from dcoach.arm.dynamixel.bench import ServoBench
+from dcoach.arm.dynamixel.control_table import BAUD_RATES
 from dcoach.arm.dynamixel.protocol import HARDWARE_ERROR_BITS
 from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
@@ -59,6 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--fps", type=float, default=20.0, help="camera frames per second (default: 20)")
     parser.add_argument("--http-port", type=int, default=0, help="the stream's loopback port (default: any free one)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the object's motion and of the faults")
+    bench = parser.add_argument_group("servos on a bench (no arm, no camera)")
+    bench.add_argument("--bench", action="store_true", help="emulate the servos alone, free to turn")
+    bench.add_argument("--ids", type=int, nargs="+", default=[1, 2, 3], metavar="ID",
+                       help="the bench's servo ids (default: 1 2 3; --servo-error names them by position "
+                            "as base_yaw, shoulder, elbow)")
+    bench.add_argument("--baud", type=int, default=57600, choices=sorted(BAUD_RATES.values()),
+                       help="the bench servos' baud rate (default: 57600, the factory setting)")
     faults = parser.add_argument_group("fault injection")
     faults.add_argument("--drop-replies", type=probability, default=0.0, metavar="P",
                         help="drop each status packet with probability P")
@@ -78,19 +89,25 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
-    spec = task_spec(args.scene)
-    task = spec.make_task(spec.task_config())
     faults = Faults(drop_probability=args.drop_replies, corrupt_probability=args.corrupt_replies,
                     late_probability=args.late_replies, late_seconds=args.late_seconds)
-    emulator = ArmEmulator(task, faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,
-                                                                      seed=args.seed)).start()
+    if args.bench:
+        emulator = ServoBench(args.ids, args.baud, faults, args.seed).start()
+        ids = args.ids
+        print(f"servos on a bench: ids {' '.join(map(str, ids))} at {args.baud} baud on {emulator.port_path}\n"
+              "Ctrl-C stops it.", flush=True)
+    else:
+        spec = task_spec(args.scene)
+        emulator = ArmEmulator(spec.make_task(spec.task_config()), faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,
+                                                                          seed=args.seed)).start()
+        ids = [joint.id for joint in emulator.calibration.joints]
+        print(f"emulated arm ({args.scene}): servos on {emulator.port_path}, camera at {emulator.stream_url}\n"
+              f"  python -m tasks.{args.scene} --backend real --port {emulator.port_path} "
+              f"--camera {emulator.stream_url} --teacher sim\nCtrl-C stops it.", flush=True)
     stop = threading.Event()
     # Both stop it, even where the shell started it in the background with SIGINT ignored.
     for number in (signal.SIGINT, signal.SIGTERM):
         signal.signal(number, lambda *_: stop.set())
-    print(f"emulated arm ({args.scene}): servos on {emulator.port_path}, camera at {emulator.stream_url}\n"
-          f"  python -m tasks.{args.scene} --backend real --port {emulator.port_path} --camera {emulator.stream_url}"
-          " --teacher sim\nCtrl-C stops it.", flush=True)
     start = time.monotonic()
     pending = sorted(args.servo_error, key=lambda item: item[2])
     try:
@@ -98,7 +115,7 @@ def main(argv: list[str] | None = None) -> None:
             elapsed = time.monotonic() - start
             while pending and pending[0][2] <= elapsed:
                 joint, bits, _ = pending.pop(0)
-                servo_id = emulator.calibration.joints[JOINT_NAMES.index(joint)].id
+                servo_id = ids[min(JOINT_NAMES.index(joint), len(ids) - 1)]
                 faults.hardware_errors[servo_id] = faults.hardware_errors.get(servo_id, 0) | bits
                 print(f"fault: the {joint} servo (id {servo_id}) now reports hardware error bits {bits:#04x}", flush=True)
             if args.hang_up_after is not None and elapsed >= args.hang_up_after and not emulator.hung_up:
@@ -107,8 +124,9 @@ def main(argv: list[str] | None = None) -> None:
             stop.wait(0.05)
     finally:
         emulator.stop()
-    print(f"stopped after {time.monotonic() - start:.0f} s: {emulator.chain.packets_handled} packets answered, "
-          f"{emulator.frames_served} frames served", file=sys.stderr)
+    frames = "" if args.bench else f", {emulator.frames_served} frames served"
+    print(f"stopped after {time.monotonic() - start:.0f} s: {emulator.chain.packets_handled} packets answered{frames}",
+          file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -91,5 +91,5 @@ def test_injected_faults_drop_corrupt_and_delay_replies():
     chain = ServoChain([1], Faults(corrupt_probability=1.0))
     assert isinstance(StreamDecoder().feed(chain.handle(Packet(1, PING))[0].data)[0], CorruptPacket)
     chain = ServoChain([1], Faults(late_probability=1.0, late_seconds=0.2))
-    assert chain.handle(Packet(1, PING))[0].delay == 0.2
+    assert chain.handle(Packet(1, PING))[0].delay == 0.2 + 500e-6  # late, after the return delay time (500 us)
     assert np.isclose(ServoChain([1]).servos[1].u32(table.PRESENT_POSITION), 2048)

@@ -1,9 +1,10 @@
 """An emulated arm: a chain of Dynamixel servos on a pseudo-terminal that moves the MuJoCo arm,
 and the scene's overhead camera served as an MJPEG stream on a loopback port.
 
-It answers Protocol 2.0 packets as real servos would (ping, read, write, sync read, sync write,
-status packets with CRC and error bits), drives the simulated joints toward the goal positions it
-receives (in real time), and can inject faults: dropped replies, corrupt CRCs, late replies, a
+Its servos are XM430-W350s as the e-manual describes them (dynamixel/servo.py: the whole control
+table, every Protocol 2.0 instruction), set up as a careful builder would (the calibration's ids
+and baud rate, position limits at the joints' ends); they drive the simulated joints (in real
+time) and report what the joints do. It can inject faults: dropped replies, corrupt CRCs, late replies, a
 servo's hardware error bits, a port that hangs up. The task's world goes on by itself (the
 reacher's object keeps moving; a pushed-out puck is put back), as a real table's would.
 """
@@ -12,11 +13,8 @@ from __future__ import annotations
 
 import http.server
 import io
-import os
-import select
 import threading
 import time
-import tty
 from dataclasses import dataclass
 
 import mujoco
@@ -24,8 +22,8 @@ import numpy as np
 import PIL.Image
 
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
-from dcoach.arm.dynamixel import control_table
-from dcoach.arm.dynamixel.protocol import CorruptPacket, StreamDecoder
+from dcoach.arm.dynamixel import control_table as table
+from dcoach.arm.dynamixel.pty_bus import PtyBus
 from dcoach.arm.dynamixel.servo_chain import Faults, ServoChain
 from dcoach.arm.tasks.base import ArmTask
 from dcoach.arm.model import JOINT_NAMES, OBJECT_BODY, load_scene
@@ -65,37 +63,49 @@ class ArmEmulator:
         task.reset(self.sim, self.workspace, self.rng)
         self.faults = faults or Faults()
         self.chain = ServoChain([joint.id for joint in self.calibration.joints], self.faults,
-                                np.random.default_rng(config.seed + 1))
+                                np.random.default_rng(config.seed + 1), baud=self.calibration.baud)
         self.lock = threading.Lock()
         self._held = np.full(len(JOINT_NAMES), np.nan)  # where each joint without torque is held [rad]
+        self._clock = time.monotonic()
         self._write_present()
-        for servo in self.chain.servos.values():  # at power-up a servo's goal is where it is
-            servo.set_u32(control_table.GOAL_POSITION, servo.u32(control_table.PRESENT_POSITION))
-        self.master, slave = os.openpty()
-        tty.setraw(slave)
-        self.port_path = os.ttyname(slave)
-        self._slave = slave  # kept open so the pty stays up between clients
+        for servo, joint, (low, high) in zip(self.chain.bus, self.calibration.joints,
+                                             self.scene.model.jnt_range[self.sim.qpos_index]):
+            servo.set(table.GOAL_POSITION, servo.get(table.PRESENT_POSITION))  # at power-up the goal is where it is
+            # The servos refuse goals past the joints' ends, as a builder sets them to protect the arm.
+            ends = sorted((joint.to_ticks(low), joint.to_ticks(high)))
+            servo.set(table.MIN_POSITION_LIMIT, max(0, ends[0]))
+            servo.set(table.MAX_POSITION_LIMIT, min(4095, ends[1]))
+        self.bus = PtyBus(self.chain, self.lock)
+        self.port_path = self.bus.port_path
         self._stop = threading.Event()
         self._frame: bytes | None = None
         self._frame_ready = threading.Condition()
         self.frames_served = 0
-        self.hung_up = False
         self._threads: list[threading.Thread] = []
         self._server: http.server.ThreadingHTTPServer | None = None
         self.stream_url = ""
 
     # -- the world ---------------------------------------------------------------------------------
-    def _write_present(self) -> None:
-        for servo, joint, q in zip(self.chain.servos.values(), self.calibration.joints, self.sim.joint_positions()):
-            servo.set_present(joint.to_ticks(q))
+    @property
+    def hung_up(self) -> bool:
+        return self.bus.hung_up
 
-    def _targets(self) -> np.ndarray:
-        """Joint targets [rad] from the servos' goals. A joint without torque stays where it was
-        when torque went off, or where a hand last put it (a person holds it: no sagging)."""
+    def _write_present(self) -> None:
+        """The servos sense where the joints are and how fast they turn."""
+        now = time.monotonic() - self._clock
+        for servo, joint, q, qdot in zip(self.chain.bus, self.calibration.joints, self.sim.joint_positions(),
+                                         self.sim.joint_velocities()):
+            per_radian = joint.direction * joint.ticks_per_revolution / (2 * np.pi)
+            servo.sense(joint.to_ticks(q), qdot * per_radian, now)
+
+    def _targets(self, dt: float) -> np.ndarray:
+        """Joint targets [rad] from the servos over the next `dt` [s]. A joint without torque stays
+        where it was when torque went off, or where a hand last put it (a person holds it)."""
         targets = self.sim.joint_positions()
-        for index, (servo, joint) in enumerate(zip(self.chain.servos.values(), self.calibration.joints)):
-            if servo.torque:
-                targets[index] = joint.to_angle(servo.goal)
+        for index, (servo, joint) in enumerate(zip(self.chain.bus, self.calibration.joints)):
+            target = servo.target(dt)
+            if target is not None:
+                targets[index] = joint.to_angle(target)
                 self._held[index] = np.nan
             else:
                 if np.isnan(self._held[index]):
@@ -153,7 +163,7 @@ class ArmEmulator:
                 continue
             owed -= steps * timestep
             with self.lock:
-                self.sim.command(self._targets())
+                self.sim.command(self._targets(steps * timestep))
                 self.task.before_physics(self.sim, steps * timestep)
                 self.sim.advance(steps * timestep)
                 self._write_present()
@@ -174,35 +184,9 @@ class ArmEmulator:
                     self._frame_ready.notify_all()
 
     # -- the bus ------------------------------------------------------------------------------------
-    def _bus_loop(self) -> None:
-        decoder = StreamDecoder()
-        while not self._stop.is_set() and not self.hung_up:
-            try:
-                ready, _, _ = select.select([self.master], [], [], 0.05)
-            except (OSError, ValueError):  # the port was closed (hung up) meanwhile
-                return
-            if not ready:
-                continue
-            try:
-                data = os.read(self.master, 4096)
-            except OSError:
-                continue
-            for packet in decoder.feed(data):
-                if isinstance(packet, CorruptPacket):
-                    continue  # a servo ignores a packet whose CRC fails
-                with self.lock:
-                    replies = self.chain.handle(packet)
-                for reply in replies:
-                    if reply.delay:
-                        time.sleep(reply.delay)
-                    if not self.hung_up:
-                        os.write(self.master, reply.data)
-
     def hang_up(self) -> None:
         """The port goes away, as an unplugged USB adapter would: the client's reads fail."""
-        self.hung_up = True
-        os.close(self._slave)
-        os.close(self.master)
+        self.bus.hang_up()
 
     # -- the camera ---------------------------------------------------------------------------------
     def latest_jpeg(self, timeout: float = 2.0) -> bytes | None:
@@ -258,7 +242,8 @@ class ArmEmulator:
         self._server = http.server.ThreadingHTTPServer(("127.0.0.1", self.config.http_port), self._make_handler())
         self._server.daemon_threads = True
         self.stream_url = f"http://127.0.0.1:{self._server.server_address[1]}/stream.mjpg"
-        for target in (self._world_loop, self._bus_loop, self._server.serve_forever):
+        self.bus.start()
+        for target in (self._world_loop, self._server.serve_forever):
             thread = threading.Thread(target=target, daemon=True)
             thread.start()
             self._threads.append(thread)
@@ -274,10 +259,7 @@ class ArmEmulator:
             self._server.server_close()
         for thread in self._threads:
             thread.join(timeout=2.0)
-        if not self.hung_up:
-            self.hung_up = True
-            os.close(self.master)
-            os.close(self._slave)
+        self.bus.stop()
 
     def __enter__(self) -> "ArmEmulator":
         return self.start()

@@ -40,6 +40,7 @@ class SimBackend:
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
         self.qpos_index = np.array([self.model.joint(ARM_PREFIX + n).qposadr[0] for n in JOINT_NAMES])
+        self.dof_index = np.array([self.model.joint(ARM_PREFIX + n).dofadr[0] for n in JOINT_NAMES])
         self.actuator_index = np.array([self.model.actuator(ARM_PREFIX + n).id for n in JOINT_NAMES])
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         mujoco.mj_forward(self.model, self.data)
@@ -67,6 +68,10 @@ class SimBackend:
     def joint_positions(self) -> np.ndarray:
         """Measured joint angles (3,) [rad]."""
         return self.data.qpos[self.qpos_index].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """Measured joint velocities (3,) [rad/s]."""
+        return self.data.qvel[self.dof_index].copy()
 
     def command(self, q: np.ndarray) -> None:
         """Set the joint targets (3,) [rad] of the position actuators."""

@@ -12,9 +12,14 @@ from dataclasses import dataclass
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE
 
-PING, READ, WRITE, REBOOT, SYNC_READ, SYNC_WRITE, STATUS = 0x01, 0x02, 0x03, 0x08, 0x82, 0x83, 0x55
-INSTRUCTIONS = {PING: "ping", READ: "read", WRITE: "write", REBOOT: "reboot", SYNC_READ: "sync read",
-                SYNC_WRITE: "sync write", STATUS: "status"}
+PING, READ, WRITE, REG_WRITE, ACTION, FACTORY_RESET, REBOOT, CLEAR = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x10
+BACKUP, STATUS = 0x20, 0x55
+SYNC_READ, SYNC_WRITE, FAST_SYNC_READ, BULK_READ, BULK_WRITE, FAST_BULK_READ = 0x82, 0x83, 0x8A, 0x92, 0x93, 0x9A
+INSTRUCTIONS = {PING: "ping", READ: "read", WRITE: "write", REG_WRITE: "reg write", ACTION: "action",
+                FACTORY_RESET: "factory reset", REBOOT: "reboot", CLEAR: "clear", BACKUP: "control table backup",
+                STATUS: "status", SYNC_READ: "sync read", SYNC_WRITE: "sync write", FAST_SYNC_READ: "fast sync read",
+                BULK_READ: "bulk read", BULK_WRITE: "bulk write", FAST_BULK_READ: "fast bulk read"}
+"""Protocol 2.0 instructions (the codes of dynamixel-sdk's robotis_def.py)."""
 
 # The status packet's error byte: bit 7 says a hardware error is latched (see HARDWARE_ERROR_BITS);
 # the low 7 bits carry the processing error number.
@@ -88,6 +93,20 @@ def encode_status(id: int, error: int = 0, params: bytes = b"") -> bytes:
     return encode(id, STATUS, params, error=error)
 
 
+def encode_fast_status(rows: list[tuple[int, int, bytes]]) -> bytes:
+    """The one status packet (id 0xFE) of a fast sync or bulk read: for each servo, in order,
+    its error byte, id, data and a CRC of the packet so far (each servo appends its part on the
+    bus); the last servo's CRC is the packet's. Not byte-stuffed: readers of fast replies (the
+    SDK's) do not unstuff them. rows: (id, error, data)."""
+    length = 1 + sum(len(data) + 4 for _, _, data in rows)
+    packet = bytearray(HEADER + bytes([BROADCAST_ID, length & 0xFF, length >> 8, STATUS]))
+    for servo_id, error, data in rows:
+        packet += bytes([error, servo_id]) + data
+        crc = crc16(bytes(packet))
+        packet += bytes([crc & 0xFF, crc >> 8])
+    return bytes(packet)
+
+
 def u16(value: int) -> bytes:
     return int(value & 0xFFFF).to_bytes(2, "little")
 
@@ -102,7 +121,13 @@ def s32(data: bytes) -> int:
 
 
 class CorruptPacket(Exception):
-    """A packet with a valid header and length whose CRC does not match (returned, not raised)."""
+    """A packet with a valid header and length whose CRC does not match (returned, not raised);
+    `id` and `instruction` are as received (a servo answers a CRC error to its own id)."""
+
+    def __init__(self, message: str, id: int | None = None, instruction: int | None = None):
+        super().__init__(message)
+        self.id = id
+        self.instruction = instruction
 
 
 class StreamDecoder:
@@ -144,7 +169,7 @@ class StreamDecoder:
             raw = bytes(self.buffer[:total])
             crc = raw[-2] | (raw[-1] << 8)
             if crc16(raw[:-2]) != crc:
-                found.append(CorruptPacket(f"CRC mismatch in {raw.hex(' ')}"))
+                found.append(CorruptPacket(f"CRC mismatch in {raw.hex(' ')}", raw[4], raw[7]))
                 del self.buffer[:total]
                 continue
             del self.buffer[:total]

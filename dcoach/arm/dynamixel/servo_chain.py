@@ -1,5 +1,7 @@
-"""A chain of emulated Dynamixel servos on one bus: control tables, and the status packets they
-answer instruction packets with, faults included. Pure: bytes in, bytes out, no port, no clock."""
+"""A chain of emulated Dynamixel servos on one bus: which servos hear a packet, the status
+packets they answer with (status return level, return delay) and the faults injected into them.
+Pure: packets in, replies out, no port, no clock. The instructions themselves are in
+instructions.py, each servo's table in servo.py."""
 
 from __future__ import annotations
 
@@ -8,9 +10,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dcoach.arm.dynamixel import control_table as table
-from dcoach.arm.dynamixel.protocol import (BROADCAST_ID, ERROR_ACCESS, ERROR_ALERT, ERROR_DATA_LENGTH,
-                                           ERROR_INSTRUCTION, PING, READ, REBOOT, SYNC_READ, SYNC_WRITE, WRITE,
-                                           Packet, encode_status, u16)
+from dcoach.arm.dynamixel.protocol import (ERROR_ALERT, ERROR_CRC, PING, READ, BULK_READ, FAST_BULK_READ,
+                                           FAST_SYNC_READ, SYNC_READ, CorruptPacket, Packet, encode_fast_status,
+                                           encode_status)
+from dcoach.arm.dynamixel.instructions import HANDLERS, answer_unknown
+from dcoach.arm.dynamixel.servo import VirtualServo
+
+READS = {READ, SYNC_READ, BULK_READ, FAST_SYNC_READ, FAST_BULK_READ}
+"""Instructions a servo still answers at Status Return Level 1."""
 
 
 @dataclass
@@ -36,129 +43,82 @@ class Reply:
     delay: float = 0.0
 
 
-class VirtualServo:
-    """One servo's control table."""
-
-    def __init__(self, servo_id: int, model: int = table.XM430_W350, position: int = 2048):
-        self.memory = bytearray(table.TABLE_SIZE)
-        self.memory[table.MODEL_NUMBER:table.MODEL_NUMBER + 2] = u16(model)
-        self.memory[table.FIRMWARE_VERSION] = 48
-        self.memory[table.ID] = servo_id
-        self.set_present(position)
-        self.set_u32(table.GOAL_POSITION, position)
-
-    @property
-    def id(self) -> int:
-        return self.memory[table.ID]
-
-    def u32(self, address: int) -> int:
-        return int.from_bytes(self.memory[address:address + 4], "little", signed=True)
-
-    def set_u32(self, address: int, value: int) -> None:
-        self.memory[address:address + 4] = int(value).to_bytes(4, "little", signed=True)
-
-    def set_present(self, ticks: int) -> None:
-        self.set_u32(table.PRESENT_POSITION, ticks)
-
-    @property
-    def torque(self) -> bool:
-        return bool(self.memory[table.TORQUE_ENABLE])
-
-    @property
-    def goal(self) -> int:
-        return self.u32(table.GOAL_POSITION)
-
-    def read(self, address: int, length: int) -> bytes | None:
-        if address < 0 or length < 1 or address + length > len(self.memory):
-            return None
-        return bytes(self.memory[address:address + length])
-
-    def write(self, address: int, data: bytes) -> int:
-        """Write to the table; returns the status error number (0 if written)."""
-        if address < 0 or address + len(data) > len(self.memory) or not data:
-            return ERROR_ACCESS
-        if address == table.GOAL_POSITION and self.memory[table.HARDWARE_ERROR_STATUS]:
-            return ERROR_ACCESS  # a latched hardware error shuts the servo down
-        self.memory[address:address + len(data)] = data
-        if self.memory[table.HARDWARE_ERROR_STATUS]:
-            self.memory[table.TORQUE_ENABLE] = 0
-        return 0
-
-
 class ServoChain:
     """Servos on one bus, answering instruction packets as real ones do."""
 
-    def __init__(self, ids: list[int], faults: Faults | None = None, rng: np.random.Generator | None = None):
-        self.servos = {servo_id: VirtualServo(servo_id) for servo_id in ids}
+    def __init__(self, ids: list[int], faults: Faults | None = None, rng: np.random.Generator | None = None,
+                 baud: int = 57600):
+        """ids: the servos' ids in bus order; baud: the Baud Rate they are set to [bit/s]."""
+        self.bus = [VirtualServo(servo_id, baud=baud) for servo_id in ids]
+        """The servos in bus order (their ids may change)."""
         self.faults = faults or Faults()
         self.rng = rng or np.random.default_rng(0)
         self.packets_handled = 0
 
-    def _status(self, servo: VirtualServo, error: int = 0, params: bytes = b"") -> Reply | None:
+    @property
+    def servos(self) -> dict[int, VirtualServo]:
+        """The servos by their present id, in bus order."""
+        found: dict[int, VirtualServo] = {}
+        for servo in self.bus:
+            found.setdefault(servo.id, servo)
+        return found
+
+    # -- status packets -----------------------------------------------------------------------------
+    def answers(self, servo: VirtualServo, instruction: int) -> bool:
+        """Whether the servo's Status Return Level lets it answer `instruction`."""
+        level = servo.status_return_level
+        return instruction == PING or level >= 2 or (level == 1 and instruction in READS)
+
+    def _error_byte(self, servo: VirtualServo, error: int) -> int:
+        return error | (ERROR_ALERT if servo.hardware_error else 0)
+
+    def _faulty(self, data: bytes, delay: float) -> Reply | None:
         faults = self.faults
-        if servo.memory[table.HARDWARE_ERROR_STATUS]:
-            error |= ERROR_ALERT
         if self.rng.random() < faults.drop_probability:
             return None
-        data = encode_status(servo.id, error, params)
         if self.rng.random() < faults.corrupt_probability:
             data = data[:-1] + bytes([data[-1] ^ 0x5A])
-        delay = faults.late_seconds if self.rng.random() < faults.late_probability else 0.0
+        if self.rng.random() < faults.late_probability:
+            delay += faults.late_seconds
         return Reply(data, delay)
 
-    def handle(self, packet: Packet) -> list[Reply]:
-        """The replies to one instruction packet, in bus order."""
-        self.packets_handled += 1
-        for servo in self.servos.values():  # a raised fault latches, and shuts the servo's torque off
+    def status(self, servo: VirtualServo, instruction: int, error: int = 0, params: bytes = b"",
+               reply_id: int | None = None) -> Reply | None:
+        """The servo's status packet for `instruction` (None: it stays silent), faults applied.
+        reply_id: the id it answers under (default: its id now)."""
+        if not self.answers(servo, instruction):
+            return None
+        data = encode_status(servo.id if reply_id is None else reply_id, self._error_byte(servo, error), params)
+        return self._faulty(data, servo.return_delay)
+
+    def fast_status(self, instruction: int, rows: list[tuple[VirtualServo, int, bytes]]) -> Reply | None:
+        """The one status packet of a fast read: rows (servo, error, data) of the servos that answer."""
+        rows = [(servo, error, data) for servo, error, data in rows if self.answers(servo, instruction)]
+        if not rows:
+            return None
+        data = encode_fast_status([(servo.id, self._error_byte(servo, error), data) for servo, error, data in rows])
+        return self._faulty(data, rows[0][0].return_delay)
+
+    # -- packets ------------------------------------------------------------------------------------
+    def _latch_faults(self) -> None:
+        """A raised fault latches, and shuts the servo's torque off; a reboot clears it."""
+        for servo in self.bus:
             bits = self.faults.hardware_errors.get(servo.id, 0)
-            servo.memory[table.HARDWARE_ERROR_STATUS] = bits
             if bits:
+                servo.memory[table.HARDWARE_ERROR_STATUS] |= bits
                 servo.memory[table.TORQUE_ENABLE] = 0
-        if packet.is_status:
+
+    def handle(self, packet: Packet | CorruptPacket, line_baud: int | None = None) -> list[Reply]:
+        """The replies to one packet, in bus order. line_baud: the speed the packet came at
+        [bit/s] (None: unknown); a servo set to another speed hears only noise."""
+        self.packets_handled += 1
+        self._latch_faults()
+        hearing = [servo for servo in self.bus if line_baud is None or servo.baud == line_baud]
+        if isinstance(packet, CorruptPacket):
+            replies = [self.status(servo, packet.instruction, ERROR_CRC)
+                       for servo in hearing if servo.id == packet.id and packet.instruction is not None]
+        elif packet.is_status:
             return []
-        params = packet.params
-        targets = list(self.servos.values()) if packet.id == BROADCAST_ID else (
-            [self.servos[packet.id]] if packet.id in self.servos else [])
-        replies: list[Reply | None] = []
-        if packet.instruction == PING:
-            for servo in targets:
-                replies.append(self._status(servo, 0, servo.read(table.MODEL_NUMBER, 2) + bytes(
-                    [servo.memory[table.FIRMWARE_VERSION]])))
-        elif packet.instruction == READ and packet.id != BROADCAST_ID:
-            for servo in targets:
-                if len(params) != 4:
-                    replies.append(self._status(servo, ERROR_DATA_LENGTH))
-                    continue
-                data = servo.read(int.from_bytes(params[:2], "little"), int.from_bytes(params[2:4], "little"))
-                replies.append(self._status(servo, ERROR_ACCESS) if data is None else self._status(servo, 0, data))
-        elif packet.instruction == WRITE and packet.id != BROADCAST_ID:
-            for servo in targets:
-                if len(params) < 3:
-                    replies.append(self._status(servo, ERROR_DATA_LENGTH))
-                    continue
-                replies.append(self._status(servo, servo.write(int.from_bytes(params[:2], "little"), params[2:])))
-        elif packet.instruction == SYNC_READ and packet.id == BROADCAST_ID and len(params) >= 5:
-            address, length = int.from_bytes(params[:2], "little"), int.from_bytes(params[2:4], "little")
-            for servo_id in params[4:]:  # each answers in the order asked
-                servo = self.servos.get(servo_id)
-                if servo is not None:
-                    data = servo.read(address, length)
-                    replies.append(self._status(servo, ERROR_ACCESS) if data is None else self._status(servo, 0, data))
-        elif packet.instruction == SYNC_WRITE and packet.id == BROADCAST_ID and len(params) >= 4:
-            address, length = int.from_bytes(params[:2], "little"), int.from_bytes(params[2:4], "little")
-            rows = params[4:]
-            if length > 0 and len(rows) % (length + 1) == 0:
-                for start in range(0, len(rows), length + 1):
-                    servo = self.servos.get(rows[start])
-                    if servo is not None:
-                        servo.write(address, rows[start + 1:start + 1 + length])
-            # no status packets for a sync write
-        elif packet.instruction == REBOOT and packet.id != BROADCAST_ID:
-            for servo in targets:
-                self.faults.hardware_errors.pop(servo.id, None)
-                servo.memory[table.HARDWARE_ERROR_STATUS] = 0
-                replies.append(self._status(servo))
         else:
-            for servo in targets if packet.id != BROADCAST_ID else []:
-                replies.append(self._status(servo, ERROR_INSTRUCTION))
+            replies = HANDLERS.get(packet.instruction, answer_unknown)(self, packet, hearing)
         return [reply for reply in replies if reply is not None]

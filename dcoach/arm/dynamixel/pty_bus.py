@@ -1,0 +1,85 @@
+"""A servo chain on a pseudo-terminal: a client opens `port_path` as it would a USB adapter's
+port; a thread answers its instruction packets with the chain's status packets."""
+
+from __future__ import annotations
+
+import os
+import select
+import termios
+import threading
+import time
+import tty
+from collections.abc import Callable
+
+from dcoach.arm.dynamixel.protocol import StreamDecoder
+from dcoach.arm.dynamixel.servo_chain import ServoChain
+
+SPEEDS = {getattr(termios, name): int(name[1:]) for name in dir(termios)
+          if name.startswith("B") and name[1:].isdigit()}
+"""termios speed constant -> bits per second."""
+
+
+class PtyBus:
+    """The chain's side of a pty. `lock` guards the chain against the plant that moves it;
+    `before_packet`, if given, is called (under the lock) before each packet is handled."""
+
+    def __init__(self, chain: ServoChain, lock: threading.Lock, before_packet: Callable[[], None] | None = None):
+        self.chain = chain
+        self.lock = lock
+        self.before_packet = before_packet
+        self.master, slave = os.openpty()
+        tty.setraw(slave)
+        self.port_path = os.ttyname(slave)
+        self._slave = slave  # kept open so the pty stays up between clients
+        self._stop = threading.Event()
+        self.hung_up = False
+        self._thread: threading.Thread | None = None
+
+    def line_baud(self) -> int | None:
+        """The speed the client set its port to [bit/s] (None: not a standard one)."""
+        try:
+            return SPEEDS.get(termios.tcgetattr(self._slave)[5])
+        except (termios.error, OSError):
+            return None
+
+    def _loop(self) -> None:
+        decoder = StreamDecoder()
+        while not self._stop.is_set() and not self.hung_up:
+            try:
+                ready, _, _ = select.select([self.master], [], [], 0.05)
+            except (OSError, ValueError):  # the port was closed (hung up) meanwhile
+                return
+            if not ready:
+                continue
+            try:
+                data = os.read(self.master, 4096)
+            except OSError:
+                continue
+            baud = self.line_baud()
+            for packet in decoder.feed(data):
+                with self.lock:
+                    if self.before_packet is not None:
+                        self.before_packet()
+                    replies = self.chain.handle(packet, baud)
+                for reply in replies:
+                    if reply.delay:
+                        time.sleep(reply.delay)
+                    if not self.hung_up:
+                        os.write(self.master, reply.data)
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread.start()
+
+    def hang_up(self) -> None:
+        """The port goes away, as an unplugged USB adapter would: the client's reads fail."""
+        self.hung_up = True
+        os.close(self._slave)
+        os.close(self.master)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        if not self.hung_up:
+            self.hang_up()
