@@ -42,12 +42,35 @@ def raw_calibration(like: Calibration, port: str, baud: int, ids: list[int]) -> 
     return dataclasses.replace(like, port=port, baud=baud, joints=joints)
 
 
-def sample_until(arm: DynamixelArm, done: Callable[[], bool], period: float = 0.05) -> np.ndarray:
-    """Raw ticks (n, 3) read every `period` [s] until done()."""
-    samples = []
-    while not done():
-        samples.append(arm.read_ticks())
-        time.sleep(period)
+def sample_until(arm: DynamixelArm, done: Callable[[], bool], poll: float = 0.01, gap: float = 0.002) -> np.ndarray:
+    """Raw ticks (n, 3): every present position the bus returns until done().
+
+    A reader thread reads again `gap` [s] after each reply (a pause that leaves the processor to
+    others, a servo or an emulator among them), so that an extreme a joint passes through is
+    seen however slowly the caller's loop (or done(), the user's prompt) runs; the caller only
+    checks done() every `poll` [s]. A failed read ends the sampling with its error."""
+    samples: list[list[int]] = []
+    stop = threading.Event()
+    failure: list[BaseException] = []
+
+    def read() -> None:
+        try:
+            while not stop.is_set():
+                samples.append(arm.read_ticks())
+                stop.wait(gap)
+        except BaseException as error:  # handed to the caller's thread
+            failure.append(error)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        while not done() and not failure:
+            time.sleep(poll)
+    finally:
+        stop.set()
+        reader.join()
+    if failure:
+        raise failure[0]
     samples.append(arm.read_ticks())
     return np.array(samples)
 

@@ -178,7 +178,7 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
     calibration = calibrate(arm, CALIBRATION, wait, lambda text: None)
     arm.close()
     for joint, expected, (low, high) in zip(calibration.joints, CALIBRATION.joints, shown):
-        assert abs(joint.zero - expected.zero) <= 5  # the held shoulder sags a little under gravity
+        assert abs(joint.zero - expected.zero) <= 1  # a hand holds a joint exactly where it put it
         assert joint.min == pytest.approx(low + 0.05, abs=0.01) and joint.max == pytest.approx(high - 0.05, abs=0.01)
     path = emulator.scene and Path(os.environ.get("TMPDIR", "/tmp")) / f"calibration-{os.getpid()}.toml"
     path.write_text(calibration.to_toml())

@@ -113,6 +113,16 @@ class ArmEmulator:
                 targets[index] = self._held[index]
         return targets
 
+    def _hold_by_hand(self) -> None:
+        """Joints without torque stay exactly where they are held: a hand is stiffer than the
+        position actuators that stand in for it, which would let a joint sag or be pushed away
+        between the hand's move and the bus's next read."""
+        held = ~np.isnan(self._held)
+        if held.any():
+            self.sim.data.qpos[self.sim.qpos_index[held]] = self._held[held]
+            self.sim.data.qvel[self.sim.dof_index[held]] = 0
+            mujoco.mj_forward(self.sim.model, self.sim.data)
+
     def move_by_hand(self, q: np.ndarray) -> None:
         """Put the joints at q (3,) [rad], as a person moving the arm with torque off would."""
         with self.lock:
@@ -166,6 +176,7 @@ class ArmEmulator:
                 self.sim.command(self._targets(steps * timestep))
                 self.task.before_physics(self.sim, steps * timestep)
                 self.sim.advance(steps * timestep)
+                self._hold_by_hand()
                 self._write_present()
                 if self._needs_putting_back():  # as a person would, a second after
                     out_since = out_since or now
