@@ -11,7 +11,7 @@ import math
 
 from dcoach.arm.dynamixel import control_table as table
 from dcoach.arm.dynamixel.control_table import BY_NAME, COVERING, FIELDS, INDIRECT_BLOCKS, TABLE_END, Area, Field
-from dcoach.arm.dynamixel.protocol import (ERROR_ACCESS, ERROR_DATA_LENGTH, ERROR_DATA_LIMIT, ERROR_DATA_RANGE,
+from dcoach.arm.dynamixel.protocol import (MAX_PACKET_LENGTH, ERROR_ACCESS, ERROR_DATA_LENGTH, ERROR_DATA_LIMIT, ERROR_DATA_RANGE,
                                            ERROR_RESULT_FAIL)
 from dcoach.errors import ConfigError
 
@@ -24,6 +24,8 @@ BACKUP_KEY = b"CTRL"
 """Control table backup: option byte, then these four bytes."""
 CLEAR_MULTI_TURN = bytes([0x01, 0x44, 0x58, 0x4C, 0x22])
 """The Clear instruction's parameters that reset the multi-turn count (0x01, then "DXL\"")."""
+MAX_READ = MAX_PACKET_LENGTH - 4
+"""Most bytes one read may ask for (the status packet's LEN counts instruction, error and CRC too)."""
 IN_POSITION_TICKS = 20
 """Moving Status reports 'in position' within this many ticks of the goal."""
 AMBIENT_C, HOLDING_RISE_C, THERMAL_TIME_S = 25.0, 8.0, 300.0
@@ -187,6 +189,8 @@ class VirtualServo:
         """(error, data) of a read: reserved bytes read 0; a read that leaves the table is refused
         with an access error, still carrying `length` bytes of 0 (readers index the data whatever
         the error byte says)."""
+        if length > MAX_READ:
+            return ERROR_DATA_LENGTH, b""  # its status packet would be longer than a packet may be
         if address < 0 or length < 1 or address + length > TABLE_END:
             return ERROR_ACCESS, bytes(max(length, 0))
         targets = (self._resolve(a) for a in range(address, address + length))
