@@ -43,12 +43,21 @@ class PtyBus:
             return None
 
     def _loop(self) -> None:
+        """Reads packets and sends replies when due. A late reply does not hold up the packets
+        after it (a client that gave up on it has sent another): replies wait in `pending`, and
+        those to one packet go out in order, each `delay` after the one before."""
         decoder = StreamDecoder()
+        pending: list[tuple[float, bytes]] = []  # (when [monotonic s], bytes), in sending order
         while not self._stop.is_set() and not self.hung_up:
+            wait = 0.05 if not pending else max(0.0, pending[0][0] - time.monotonic())
             try:
-                ready, _, _ = select.select([self.master], [], [], 0.05)
+                ready, _, _ = select.select([self.master], [], [], wait)
             except (OSError, ValueError):  # the port was closed (hung up) meanwhile
                 return
+            while pending and pending[0][0] <= time.monotonic():
+                _, data = pending.pop(0)
+                if not self.hung_up:
+                    os.write(self.master, data)
             if not ready:
                 continue
             try:
@@ -61,11 +70,11 @@ class PtyBus:
                     if self.before_packet is not None:
                         self.before_packet()
                     replies = self.chain.handle(packet, baud)
+                due = time.monotonic()
                 for reply in replies:
-                    if reply.delay:
-                        time.sleep(reply.delay)
-                    if not self.hung_up:
-                        os.write(self.master, reply.data)
+                    due += reply.delay
+                    pending.append((due, reply.data))
+                pending.sort(key=lambda item: item[0])
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._loop, daemon=True)
