@@ -179,9 +179,10 @@ def test_velocity_mode_and_indirect_addresses(bus):
     ok(packets.writeTxRx(port, 2, 224, 5, [1, *u32(2500)]))
     servo = bench.chain.servos[2]
     assert servo.memory[table.LED] == 1 and servo.goal == 2500
-    wait_for(lambda: ok(packets.read4ByteTxRx(port, 2, table.PRESENT_POSITION)) == 2500)
-    data = ok(packets.readTxRx(port, 2, 229, 5))
-    assert data[0] == 0 and int.from_bytes(bytes(data[1:]), "little") == 2500
+    # Through the indirect data: Moving falls to 0 once the velocity is under the moving threshold,
+    # which may be a few steps after the position first reads 2500.
+    wait_for(lambda: ok(packets.readTxRx(port, 2, 229, 5)) == [0, *u32(2500)])
+    assert ok(packets.read1ByteTxRx(port, 2, table.MOVING)) == 0
 
 
 def test_refusals_carry_the_e_manual_error_numbers(bus):
