@@ -18,6 +18,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from dcoach.evaluation.sweep import GridAxis, grid_points
+
 CLUTTERED_EPSILON = {"tuned": "0.012", "paper": "0.0065"}
 """epsilon on the cluttered reacher: above the error B settles at there (tuned 0.009-0.013, paper
 0.0048-0.0058 over minutes 2-10; each episode a new scene)."""
@@ -42,10 +44,7 @@ class Part:
 
     @property
     def session_count(self) -> int:
-        points = 1
-        for axis in self.grid:
-            points *= len(axis.split("=", 1)[1].split(","))
-        return points * len(self.variants) * self.sessions
+        return len(grid_points([GridAxis.parse(axis) for axis in self.grid])) * len(self.variants) * self.sessions
 
     def command(self, out: Path, workers: int) -> list[str]:
         grid = [item for axis in self.grid for item in ("--grid", axis)]

@@ -156,7 +156,7 @@ class AgentConfig:
             raise ConfigError("agent learning_rate_hold, learning_rate_half_life, learning_rate_floor and "
                               "ae_learning_rate must be "
                               f">= 0, got {self.learning_rate_hold}, {self.learning_rate_half_life}, "
-                              f"{self.learning_rate_floor}")
+                              f"{self.learning_rate_floor}, {self.ae_learning_rate}")
 
     def learning_rate_at(self, step: int, autoencoder: bool = False) -> float:
         """The learning rate at agent step `step` (of the autoencoder's own optimiser if `autoencoder`)."""
@@ -352,11 +352,7 @@ class DCoachAgent:
         if self.config.optimizer == "reference":
             self._reference_update(images, labels, with_autoencoder)
             return
-        x = observations_to_tensor(images)
-        train_encoder = not self.encoder_frozen
-        with torch.set_grad_enabled(train_encoder):
-            latent = self.network.encoder(x)
-        action = self.network.to_bounds(self.network.head(latent.flatten(1)))
+        x, latent, action, train_encoder = self._policy_forward(images)
         loss = nn.functional.mse_loss(action, torch.from_numpy(labels))
         if with_autoencoder:
             # Trained while unfrozen; when frozen the error is still measured for the decision.
@@ -371,14 +367,20 @@ class DCoachAgent:
         self.optimizer.step()
         self.updates += 1
 
-    def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
-        """The reference code's update: an SGD step on half the policy's mean square error, then
-        (while unfrozen) an Adam step on the autoencoder's error, each from its own forward pass."""
+    def _policy_forward(self, images: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, bool]:
+        """(input x, latent, action within the bounds, whether the encoder trains) for observations
+        (B, ...); the encoder's graph is kept only while it is unfrozen."""
         x = observations_to_tensor(images)
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
-        loss = 0.5 * nn.functional.mse_loss(self.network.to_bounds(self.network.head(latent.flatten(1))), torch.from_numpy(labels))
+        return x, latent, self.network.to_bounds(self.network.head(latent.flatten(1))), train_encoder
+
+    def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
+        """The reference code's update: an SGD step on half the policy's mean square error, then
+        (while unfrozen) an Adam step on the autoencoder's error, each from its own forward pass."""
+        x, _, action, train_encoder = self._policy_forward(images)
+        loss = 0.5 * nn.functional.mse_loss(action, torch.from_numpy(labels))
         self._set_learning_rate(self.optimizer)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -19,7 +19,7 @@ from pathlib import Path
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, claims,
                                       variant_figures)
 from dcoach.evaluation.metrics import minutes_to_95, per_second
-from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER
+from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER, Point
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 
@@ -29,7 +29,7 @@ def finished_sessions(folder: Path) -> dict[str, dict[str, list[SessionSummary]]
     found: dict[str, dict[str, list[SessionSummary]]] = {}
     for path in sorted((folder / RESULTS_FOLDER).glob("*/*.json")):
         record = json.loads(path.read_text())
-        label = " ".join(f"{k}={v}" for k, v in record["point"].items()) or "defaults"
+        label = Point(tuple(record["point"].items())).label
         found.setdefault(label, {}).setdefault(record["variant"], []).append(
             SessionSummary.from_dict(record["summary"]))
     return found

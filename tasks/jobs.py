@@ -97,14 +97,15 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
                           "give only the settings to evaluate (for example --error-magnitude 0.4)")
     from dcoach.errors import DCoachError
-    from tasks.settings import parse_teaching_options, settings_from_args
+    from tasks.settings import settings_from_args, teaching_parser
     spec = task_spec(task)
+    parser = teaching_parser(spec, options)  # the variants' own options set no preset
     for variant in (v for v in variants if v not in BASELINES):
         errors = io.StringIO()
         try:
             with contextlib.redirect_stderr(errors):
-                _, args = parse_teaching_options(spec, ["--teacher", "sim", "--variant", variant,
-                                                        *VARIANT_OPTIONS.get(variant, []), *options])
+                args = parser.parse_args(["--teacher", "sim", "--variant", variant,
+                                          *VARIANT_OPTIONS.get(variant, []), *options])
             settings_from_args(args, spec).check()
         except SystemExit:
             lines = errors.getvalue().strip().splitlines()

@@ -9,6 +9,7 @@ for each task, and where the paper's value comes from. The suite checks that doc
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from dcoach.tasks import TASKS
 from dcoach.tasks.presets import PAPER_COMMON
@@ -38,7 +39,7 @@ def presets_markdown() -> str:
              "`paper_choices`).", ""]
     for name, spec in TASKS.items():
         tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
-        base = build_parser(spec.__class__(**{**spec.__dict__, "option_defaults": {}, "paper_choices": {}}), "tuned")
+        base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}), "tuned")
         paper = spec.preset_table("paper")
         dests = list(dict.fromkeys([*spec.option_defaults, *PAPER_COMMON, *spec.paper_choices]))
         lines += [f"## {name}", "", "| option | class default | tuned | paper | paper's source |",

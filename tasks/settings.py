@@ -120,11 +120,17 @@ def preset_of(argv: Sequence[str] | None, option: str = "--preset", choices: Seq
     return value if value in choices else default
 
 
+def teaching_parser(spec: TaskSpec, argv: Sequence[str] | None) -> argparse.ArgumentParser:
+    """The parser of a teaching command line, its defaults those of the line's --preset and
+    --teacher-preset."""
+    teacher_preset = preset_of(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
+    return build_parser(spec, preset_of(argv), teacher_preset)
+
+
 def parse_teaching_options(spec: TaskSpec, argv: Sequence[str] | None) -> tuple[argparse.ArgumentParser,
                                                                                  argparse.Namespace]:
-    """(the parser, the options) of a teaching command line, the defaults those of its --preset."""
-    teacher_preset = preset_of(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
-    parser = build_parser(spec, preset_of(argv), teacher_preset)
+    """(the parser, the options) of a teaching command line (`teaching_parser`)."""
+    parser = teaching_parser(spec, argv)
     return parser, parser.parse_args(argv)
 
 

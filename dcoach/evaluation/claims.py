@@ -72,8 +72,7 @@ def variant_figures(summaries: list, curves: list[tuple[np.ndarray, np.ndarray]]
     curves and minutes to 95%, in the same order."""
     costs_at = {}
     for minute in CHECKPOINT_MINUTES:
-        values = [mean_cost_between(s, c, minute - 1, minute) for s, c in curves]
-        costs_at[minute] = median_or_none(values) if any(v is not None for v in values) else None
+        costs_at[minute] = median_or_none([mean_cost_between(s, c, minute - 1, minute) for s, c in curves])
     return VariantFigures(
         sessions=len(summaries),
         final_cost=float(np.median([s.final_cost for s in summaries])),
