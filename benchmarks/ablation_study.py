@@ -58,6 +58,9 @@ def plan() -> list[Part]:
     """The study, most telling first: the first seed set of each part before the second."""
     epsilon = [Part("reacher-epsilon-tuned", "reacher", ("A",), 0, sessions=4,
                     grid=("preset=tuned", "ae-threshold=0.005,0.008,0.010")),
+               # The chosen tuned epsilon over the whole first seed set: reacher-s0's tuned A ran at
+               # 0.006, the default then, which froze one of its 7 sessions for 9% of the time.
+               Part("reacher-epsilon-tuned-7", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.007")),
                Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
                     grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007"))]
     parts = []

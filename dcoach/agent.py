@@ -15,7 +15,7 @@ import copy
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -23,16 +23,23 @@ from torch import nn
 
 from dcoach.buffer import CorrectionsBuffer
 from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor, unit_bounds
 
-VARIANTS = ("A", "B", "C", "basic", "coach")
-"""Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, and COACH."""
+VARIANTS = ("A", "B", "C", "basic", "coach", "hg-dagger")
+"""Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, COACH, and HG-DAgger
+(the teacher takes over instead of correcting)."""
 DCOACH_VARIANTS = ("A", "B", "C", "basic")
-"""The variants `DCoachAgent` learns (COACH is `dcoach.coach.CoachAgent`)."""
+"""The D-COACH variants (COACH is `dcoach.coach.CoachAgent`)."""
+NETWORK_VARIANTS = (*DCOACH_VARIANTS, "hg-dagger")
+"""The variants `DCoachAgent` learns: the D-COACH network, from corrections or from interventions."""
+DATASET_CAPACITY = 30_000
+"""hg-dagger keeps every label: its buffer holds at least this many (50 minutes of interventions at
+10 Hz; an untouched buffer slot costs no memory)."""
 OPTIMIZERS = ("adam", "reference")
 """How an agent minimises its costs (AgentConfig.optimizer)."""
-STATE_VARIANTS = ("C", "coach")
+STATE_VARIANTS = ("C", "coach", "hg-dagger")
 """The variants that learn on state observations: the others train an image autoencoder."""
 
 
@@ -67,7 +74,9 @@ class AgentConfig:
     """The method: A, B or C (the paper's ablation), basic (basic D-COACH) or coach (the original
     COACH, with --obs state). A: policy + AE costs with encoder freezing; B: both costs, never
     frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
-    alone; coach: RBF features of the state (its settings are the --coach-* options)."""
+    alone; coach: RBF features of the state (its settings are the --coach-* options); hg-dagger:
+    the teacher takes over while the agent strays (--teacher-takeover) and the network, without
+    the autoencoder, learns the teacher's actions, every one kept (Kelly et al. 2019)."""
     error_magnitude: float | tuple[float, ...] = field(default=0.3, metadata={"parse": parse_per_dimension})
     """e: how far a correction moves the label, in action units: one value for every dimension
     (--error-magnitude 0.3), or one per dimension, comma-separated (--error-magnitude 1,1,1)."""
@@ -103,6 +112,12 @@ class AgentConfig:
     ae_check_interval: int = 0
     """0: decide whether to freeze after every batch update (the paper); N: every N steps instead
     (the reference's 40)."""
+    credit_window: float = field(default=0.0, metadata={"flag": "--credit-window"})
+    """Credit assignment [s]: each correction is given to the steps between credit_start and this
+    long before it, alike (the original COACH's answer to a teacher's reaction delay); 0: to the
+    step it is given at alone, as D-COACH."""
+    credit_start: float = field(default=0.2, metadata={"flag": "--credit-start"})
+    """The shortest delay credit assignment credits [s] (TAMER's 0.2: no one reacts faster)."""
     basic_learning_rate: float = 5e-4
     """basic: the head's Adam learning rate at step 0 of the interactive phase (same half-life and
     floor as learning_rate)."""
@@ -140,6 +155,17 @@ class AgentConfig:
         for name, value in positive.items():
             if not value > 0:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
+        if self.credit_window:
+            if self.variant not in DCOACH_VARIANTS:
+                raise ConfigError("credit assignment (--credit-window) spreads corrections over past steps: it is "
+                                  f"built for the D-COACH variants ({', '.join(DCOACH_VARIANTS)}), not {self.variant}")
+            if not (math.isfinite(self.credit_window) and self.credit_window > 0
+                    and 0.0 <= self.credit_start <= self.credit_window):
+                raise ConfigError(f"credit assignment needs credit_window > 0 s and credit_start in [0, credit_window], "
+                                  f"got credit_window {self.credit_window}, credit_start {self.credit_start}")
+        elif not (math.isfinite(self.credit_window) and self.credit_window == 0):
+            raise ConfigError(f"credit_window must be a number of seconds >= 0 (0: no credit assignment), "
+                              f"got {self.credit_window}")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"unknown optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
         if self.ae_threshold < 0 or self.ae_check_interval < 0:
@@ -179,6 +205,11 @@ class AgentConfig:
         return self.variant == "basic"
 
     @property
+    def intervenes(self) -> bool:
+        """Whether the teacher takes over instead of correcting (HG-DAgger)."""
+        return self.variant == "hg-dagger"
+
+    @property
     def freezes_encoder(self) -> bool:
         """Whether the encoder may be frozen (variant A with epsilon > 0)."""
         return self.variant == "A" and self.ae_threshold > 0
@@ -201,6 +232,19 @@ class LearnStats:
     """The label y = clip(a + e h) (A,), or None without a correction."""
     updates: int
     """Optimiser steps taken."""
+    credited: "LabelledSteps | None" = None
+    """With credit assignment: the labelled steps the correction was credited to (None: the current
+    step alone, with `label`)."""
+
+
+class LabelledSteps(NamedTuple):
+    """What one credited correction stored: observations (n, ...), labels (n, A), weights (n,),
+    and the actions (n, A) the agent had taken on them (None where only the labels are known)."""
+
+    observations: np.ndarray
+    labels: np.ndarray
+    weights: np.ndarray
+    actions: np.ndarray | None = None
 
 
 @dataclass
@@ -227,8 +271,8 @@ class DCoachAgent:
     def __init__(self, obs_shape: tuple[int, ...], action_size: int,
                  config: AgentConfig = AgentConfig(), seed: int = 0,
                  action_low: np.ndarray | None = None, action_high: np.ndarray | None = None):
-        if config.variant not in DCOACH_VARIANTS:
-            raise ConfigError(f"DCoachAgent learns variants {', '.join(DCOACH_VARIANTS)}, not {config.variant!r}; "
+        if config.variant not in NETWORK_VARIANTS:
+            raise ConfigError(f"DCoachAgent learns variants {', '.join(NETWORK_VARIANTS)}, not {config.variant!r}; "
                               "COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
         check_variant_observation(config.variant, "state" if len(obs_shape) == 1 else "image")
         self.config = config
@@ -258,7 +302,8 @@ class DCoachAgent:
             # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
             self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
             self.ae_optimizer = None
-        self.buffer = CorrectionsBuffer(config.buffer_capacity, self.obs_shape, self.action_size,
+        capacity = max(config.buffer_capacity, DATASET_CAPACITY) if config.intervenes else config.buffer_capacity
+        self.buffer = CorrectionsBuffer(capacity, self.obs_shape, self.action_size,
                                         dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
         self.rng = np.random.default_rng(seed)
         self.step = 0
@@ -301,12 +346,36 @@ class DCoachAgent:
         return np.clip(np.asarray(action, dtype=np.float32) + self.error_magnitude * np.asarray(h, dtype=np.float32),
                        self.label_low, self.label_high)
 
-    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
+    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray,
+              credit: CreditedSteps | None = None) -> LearnStats:
         """Learn from the teacher's correction `h` (A,) of `action`, taken on `observation`.
 
-        Call once per environment step, with h = 0 when the teacher gave no correction.
+        Call once per environment step, with h = 0 when the teacher gave no correction. `credit`:
+        the past steps a correction is credited to (credit assignment), each labelled from its own
+        action; None: the current step alone.
         """
-        return self.learn_from_label(observation, self.label(action, h) if np.any(h) else None)
+        if credit is None or not np.any(h):
+            return self.learn_from_label(observation, self.label(action, h) if np.any(h) else None)
+        labels = np.stack([self.label(past_action, h) for past_action in credit.actions])
+        stats = self.learn_from_labels(credit.observations, labels, credit.weights)
+        stats.label = self.label(action, h)
+        stats.credited = stats.credited._replace(actions=np.asarray(credit.actions, dtype=np.float32))
+        return stats
+
+    def learn_from_labels(self, observations: np.ndarray, labels: np.ndarray, weights: np.ndarray) -> LearnStats:
+        """One step of Algorithm 2 for a credited correction: its labelled steps (n, ...), (n, A)
+        with their weights (n,) summing to 1 get one weighted update and go to the buffer with
+        their weights. Feeding a session's logged credited labels through this repeats it."""
+        updates_before = self.updates
+        labels = np.asarray(labels, dtype=np.float32)
+        weights = np.asarray(weights, dtype=np.float32)
+        self._update(observations, labels, with_autoencoder=False, weights=weights)
+        self._batch_update()
+        for observation, label, weight in zip(observations, labels, weights):
+            self.buffer.append(observation, label, float(weight))
+        self._after_step()
+        return LearnStats(corrected=True, label=None, updates=self.updates - updates_before,
+                          credited=LabelledSteps(np.asarray(observations), labels, weights))
 
     def learn_from_label(self, observation: np.ndarray, label: np.ndarray | None) -> LearnStats:
         """One step of Algorithm 2 with its label already made (None: the step was not corrected).
@@ -320,13 +389,17 @@ class DCoachAgent:
             self._update(observation[None], label[None], with_autoencoder=False)
             self._batch_update()
             self.buffer.append(observation, label)
+        self._after_step()
+        return LearnStats(corrected=label is not None, label=label, updates=self.updates - updates_before)
+
+    def _after_step(self) -> None:
+        """The periodic batch update, the step count, and the reference's freezing schedule."""
         if self.step % self.config.replay_interval == 0:
             self._batch_update()
         self.step += 1
         if (self.config.freezes_encoder and self.config.ae_check_interval
                 and self.step % self.config.ae_check_interval == 0):
             self._decide_freezing()
-        return LearnStats(corrected=label is not None, label=label, updates=self.updates - updates_before)
 
     def _decide_freezing(self) -> None:
         """Freeze the encoder while the mean error of the last ae_window batch updates is below
@@ -342,18 +415,21 @@ class DCoachAgent:
         """
         if len(self.buffer) < self.config.buffer_min_size:
             return
-        images, labels = self.buffer.sample(self.config.batch_size, self.rng)
-        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder)
+        images, labels, weights = self.buffer.draw(self.config.batch_size, self.rng)
+        self._update(images, labels, with_autoencoder=self.config.uses_autoencoder,
+                     weights=None if np.all(weights == weights[0]) else weights)
         if self.config.freezes_encoder and not self.config.ae_check_interval:
             self._decide_freezing()
 
-    def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
-        """One optimiser step of the policy cost (and the autoencoder cost) on observations (B, ...)."""
+    def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool,
+                weights: np.ndarray | None = None) -> None:
+        """One optimiser step of the policy cost (and the autoencoder cost) on observations (B, ...);
+        weights (B,): the policy cost is the weighted mean of the pairs' errors (None: the mean)."""
         if self.config.optimizer == "reference":
-            self._reference_update(images, labels, with_autoencoder)
+            self._reference_update(images, labels, with_autoencoder, weights)
             return
         x, latent, action, train_encoder = self._policy_forward(images)
-        loss = nn.functional.mse_loss(action, torch.from_numpy(labels))
+        loss = self._policy_cost(action, labels, weights)
         if with_autoencoder:
             # Trained while unfrozen; when frozen the error is still measured for the decision.
             with torch.set_grad_enabled(train_encoder):
@@ -376,11 +452,22 @@ class DCoachAgent:
             latent = self.network.encoder(x)
         return x, latent, self.network.to_bounds(self.network.head(latent.flatten(1))), train_encoder
 
-    def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool) -> None:
+    @staticmethod
+    def _policy_cost(action: torch.Tensor, labels: np.ndarray, weights: np.ndarray | None) -> torch.Tensor:
+        """The mean square error of actions (B, A) against labels (B, A), each pair's weighted by
+        weights (B,) relative to their sum (None: alike)."""
+        if weights is None:
+            return nn.functional.mse_loss(action, torch.from_numpy(labels))
+        errors = ((action - torch.from_numpy(labels)) ** 2).mean(dim=1)
+        share = torch.from_numpy(np.asarray(weights, dtype=np.float32))
+        return (errors * share).sum() / share.sum()
+
+    def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool,
+                          weights: np.ndarray | None = None) -> None:
         """The reference code's update: an SGD step on half the policy's mean square error, then
         (while unfrozen) an Adam step on the autoencoder's error, each from its own forward pass."""
         x, _, action, train_encoder = self._policy_forward(images)
-        loss = 0.5 * nn.functional.mse_loss(action, torch.from_numpy(labels))
+        loss = 0.5 * self._policy_cost(action, labels, weights)
         self._set_learning_rate(self.optimizer)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -26,6 +26,7 @@ import numpy as np
 
 from dcoach.agent import LearnStats
 from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 
 
@@ -86,6 +87,10 @@ class CoachConfig:
         return False
 
     demonstration_minutes = 0.0
+    intervenes = False
+    credit_window = 0.0
+    """COACH here corrects the current step alone (credit assignment is the D-COACH variants')."""
+    credit_start = 0.0
 
     def to_dict(self) -> dict:
         return {"variant": "coach", **config_to_dict(self)}
@@ -205,8 +210,12 @@ class CoachAgent:
         return np.clip(np.asarray(action, dtype=np.float32)
                        + self.config.error_magnitude * np.asarray(h, dtype=np.float32), -1.0, 1.0)
 
-    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
-        """Algorithm 1 for one step, with the teacher's correction h (A,) of `action`."""
+    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray,
+              credit: CreditedSteps | None = None) -> LearnStats:
+        """Algorithm 1 for one step, with the teacher's correction h (A,) of `action` (credit
+        assignment is not built for COACH: `credit` must be None)."""
+        if credit is not None:
+            raise ConfigError("COACH here learns from the current step alone; credit assignment is for D-COACH")
         h = np.asarray(h, dtype=np.float64)
         corrected = bool(np.any(h))
         if corrected:

@@ -10,6 +10,7 @@ import numpy as np
 from dcoach.agent import DCOACH_VARIANTS, AgentConfig, DCoachAgent, LearnStats, PretrainStats, check_variant_observation  # noqa: F401
 from dcoach.checkpoint import Policy
 from dcoach.coach import CoachAgent, CoachConfig
+from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 from dcoach.networks import action_bounds, unit_bounds
 
@@ -28,6 +29,18 @@ class LearnerConfig(Protocol):
 
     @property
     def demonstration_minutes(self) -> float: ...
+
+    @property
+    def intervenes(self) -> bool:
+        """Whether the teacher takes over instead of correcting (HG-DAgger)."""
+
+    @property
+    def credit_window(self) -> float:
+        """Credit assignment's longest delay [s] (0: none)."""
+
+    @property
+    def credit_start(self) -> float:
+        """Credit assignment's shortest delay [s]."""
 
     def to_dict(self) -> dict: ...
 
@@ -59,8 +72,10 @@ class Agent(Protocol):
 
     def act(self, observation: np.ndarray) -> np.ndarray: ...
 
-    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> LearnStats:
-        """One step of the learner's algorithm on the correction h (A,) of `action` at `observation`."""
+    def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray,
+              credit: CreditedSteps | None = None) -> LearnStats:
+        """One step of the learner's algorithm on the correction h (A,) of `action` at `observation`
+        (with `credit`: given to those past steps instead, credit assignment)."""
 
     def state_dict(self) -> dict: ...
 

@@ -39,18 +39,26 @@ class TeacherConfig:
     P_h (a burst holds its first correction); 0: independent draws every step."""
     fatigue: float = 0.0
     """Fatigue: P_h falls as exp(-fatigue * corrections already given), besides tau's decay (0: none)."""
+    takeover: float = field(default=0.3, metadata={"flag": "--teacher-takeover"})
+    """hg-dagger: the teacher takes over when its action and the agent's differ by more than this on
+    some dimension [action units] (with a delay: as it saw them then)."""
+    handback: float = field(default=0.1, metadata={"flag": "--teacher-handback"})
+    """hg-dagger: the teacher hands control back once they differ by less than this on every dimension."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.alpha <= 1.0:
             raise ConfigError(f"teacher alpha must lie in [0, 1], got {self.alpha}")
         if not 0.0 <= self.flip_probability <= 1.0:
             raise ConfigError(f"teacher flip_probability must lie in [0, 1], got {self.flip_probability}")
-        for name in ("tau", "dead_zone", "delay", "delay_spread", "burst_seconds", "fatigue"):
+        for name in ("tau", "dead_zone", "delay", "delay_spread", "burst_seconds", "fatigue", "takeover", "handback"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"teacher {name} must be a number >= 0, got {value}")
         if self.delay_spread and not self.delay:
             raise ConfigError("teacher delay_spread spreads a delay: give --teacher-delay too")
+        if self.handback > self.takeover:
+            raise ConfigError(f"teacher handback ({self.handback}) must not exceed takeover ({self.takeover}): "
+                              "the teacher hands back only once the agent is closer than when it took over")
 
     @property
     def max_delay(self) -> float:
@@ -92,6 +100,8 @@ class SimulatedTeacher:
         """The correction a burst holds (None until the burst's first correction)."""
         self.given = 0
         """Corrections given so far (for fatigue)."""
+        self.in_control = False
+        """hg-dagger: whether the teacher has taken over."""
 
     def feedback_probability(self, step: int) -> float:
         """P_h at agent step `step` (and after the corrections given so far, with fatigue)."""
@@ -130,6 +140,25 @@ class SimulatedTeacher:
                 self.held = h
         return h
 
+    def intervene(self, agent_action: np.ndarray, teacher_action: np.ndarray, previous_action: np.ndarray,
+                  step: int) -> np.ndarray | None:
+        """hg-dagger: the oracle's action (A,) while the teacher is in control at this step, else
+        None. It takes over when the two actions differ by more than `takeover` on some dimension
+        and hands back once they differ by less than `handback` on all (with a delay: judged on
+        what it saw then; in control it acts on the present)."""
+        config = self.config
+        agent_action = np.asarray(agent_action, dtype=np.float64)
+        teacher_action = np.asarray(teacher_action, dtype=np.float64)
+        seen = (agent_action, teacher_action)
+        if config.delay:
+            self.history.append(seen)
+            delay_steps = self._delay_steps()
+            seen = self.history[-1 - delay_steps] if delay_steps < len(self.history) else None
+        if seen is not None:
+            gap = float(np.max(np.abs(seen[1] - seen[0])))
+            self.in_control = gap > (config.handback if self.in_control else config.takeover)
+        return np.asarray(teacher_action, dtype=np.float32) if self.in_control else None
+
     def _given(self, step: int) -> bool:
         """Whether the teacher corrects at this step: an independent draw with probability P_h, or
         with bursts a two-state chain whose share of steps in bursts is P_h and whose bursts last
@@ -164,6 +193,7 @@ class SimulatedTeacher:
         """The random generator's state and what the teacher remembers (what it saw, a burst, the
         corrections given), so that a resumed session continues exactly."""
         return {"rng": self.rng.bit_generator.state, "in_burst": self.in_burst, "given": self.given,
+                "in_control": self.in_control,
                 "held": None if self.held is None else self.held.tolist(),
                 "history": [(a.tolist(), t.tolist()) for a, t in self.history]}
 
@@ -171,6 +201,7 @@ class SimulatedTeacher:
         self.rng.bit_generator.state = state["rng"]
         self.in_burst = state.get("in_burst", False)
         self.given = state.get("given", 0)
+        self.in_control = state.get("in_control", False)
         held = state.get("held")
         self.held = None if held is None else np.asarray(held, dtype=np.int8)
         self.history.clear()

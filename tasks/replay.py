@@ -36,17 +36,23 @@ REPLAYABLE = ("A", "B", "C")
 """Variants a corrections log can be replayed into (and sessions of which it can be replayed from)."""
 
 
-def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], agent_steps: int) -> int:
+def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], agent_steps: int,
+                       credited: bool = False) -> int:
     """Feed a session's corrections log to `agent`, step by step for `agent_steps` agent steps
-    (the uncorrected steps between them take their periodic batch updates). Returns the number
-    of corrections fed."""
-    by_step = {int(step): index for index, step in enumerate(corrections.get("agent_step", []))}
+    (the uncorrected steps between them take their periodic batch updates). `credited`: the
+    session assigned credit, so each correction's rows (the steps it was given to, with their
+    weights) are learnt together. Returns the number of corrections fed."""
+    by_step: dict[int, list[int]] = {}
+    for index, step in enumerate(corrections.get("agent_step", [])):
+        by_step.setdefault(int(step), []).append(index)
     for step in range(agent_steps):
-        index = by_step.get(step)
-        if index is None:
+        rows = by_step.get(step)
+        if rows is None:
             agent.learn_from_label(None, None)
+        elif credited:
+            agent.learn_from_labels(corrections["image"][rows], corrections["label"][rows], corrections["weight"][rows])
         else:
-            agent.learn_from_label(corrections["image"][index], corrections["label"][index])
+            agent.learn_from_label(corrections["image"][rows[0]], corrections["label"][rows[0]])
     return len(by_step)
 
 
@@ -74,7 +80,7 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
                         action_low=space.low, action_high=space.high)
     corrections = store.corrections()
     agent_steps = int(state["agent"]["step"])
-    fed = replay_corrections(agent, corrections, agent_steps)
+    fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
 
     out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
     out.mkdir(parents=True, exist_ok=True)

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from dcoach.agent import PretrainStats
 from dcoach.checkpoint import Policy, save_policy
-from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, steps_file, write_steps,
-                            write_summary)
+from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, held_out_performance,
+                            held_out_returns, steps_file, write_steps, write_summary)
+from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary, reference_costs, return_figures, success_figures, summarise
 from dcoach.tasks import task_spec
@@ -46,7 +49,7 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
     summary = summarise(task_name, agent, config, world.control_period, result, teacher_cost, home_cost,
                         preset=settings.preset, settings=settings.resolved(), metric=metric, returns=returns).replace(
         success=success_figures(env, config, result.record) if world.episodic_success else None,
-        device=world.device_report())
+        device=world.device_report(), **held_out_figures(env, agent.act, config, metric))
 
     label = f"[{task_name} {agent.config.variant} seed {config.seed}]"
     if returns is None:
@@ -71,6 +74,14 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         first = "never" if summary.first_frozen_minutes is None else f"first at {summary.first_frozen_minutes:.1f} min"
         print(f"{label} encoder frozen {100 * summary.frozen_fraction:.0f}% of the steps ({first}, "
               f"{summary.unfreezes} unfreezes)")
+    if agent.config.intervenes and summary.steps:
+        print(f"{label} the teacher was in control for {100 * summary.corrections / summary.steps:.0f}% of the steps"
+              + ("" if summary.held_out_episodes else "; their costs are the teacher's: --held-out-episodes N scores "
+                 "the policy alone"))
+    if summary.held_out_episodes:
+        figure = (f"mean return {summary.held_out_return:.1f}" if summary.held_out_return is not None else
+                  f"mean cost {summary.held_out_cost:.4f}")
+        print(f"{label} the policy alone over {summary.held_out_episodes} held-out episodes: {figure}")
     if summary.pretraining is not None:
         print(f"{label} {pretraining_line(summary.demonstration_minutes, PretrainStats(**summary.pretraining))}")
     if result.pacing is not None:
@@ -87,6 +98,19 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         print(f"nothing was saved: add --out DIR to keep summary.json, {steps} and {POLICY_FILE}, or --session DIR "
               "to keep the whole session (resumable with --resume DIR)", flush=True)
     return summary
+
+
+def held_out_figures(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], config: SessionConfig,
+                     metric: str) -> dict[str, Any]:
+    """The summary's held-out fields: the policy `act` alone over config.held_out_episodes held-out
+    episodes, in a world that can run them unattended (simulation); {} otherwise."""
+    if not config.held_out_episodes or not teachable(env).replayable:
+        return {}
+    if metric == "return":
+        return {"held_out_episodes": config.held_out_episodes,
+                "held_out_return": held_out_returns(env, act, config.held_out_episodes, config.seed)}
+    cost, success_rate = held_out_performance(env, act, config.held_out_episodes, config.seed)
+    return {"held_out_episodes": config.held_out_episodes, "held_out_cost": cost, "held_out_success_rate": success_rate}
 
 
 def pretraining_line(demonstration_minutes: float, stats: PretrainStats) -> str:

@@ -38,7 +38,7 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C', 'basic', 'coach')"),
+    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C', 'basic', 'coach', 'hg-dagger')"),
     (["--minutes", "0"], "minutes must be a positive number"),
     (["--hz", "-5"], "control_hz must be a positive number"),
     (["--minutes", "abc"], "invalid float value"),
@@ -132,7 +132,7 @@ def test_help_shows_the_defaults_in_force_for_each_task():
     titles = [line[:-1] for line in text.splitlines() if line and not line.startswith(" ") and line.endswith(":")]
     assert titles[1:] == ["session", "agent", "teacher", "environment", "task (reacher)", "device (--backend real)",
                           "recording"]
-    assert "docs/options.md" in text and len(text.splitlines()) < 180  # a line or two an option
+    assert "docs/options.md" in text and len(text.splitlines()) < 190  # a line or two an option
     assert all(len(option_help(text, option)) < 220 for option in ("--learning-rate", "--replay-interval", "--variant"))
 
 

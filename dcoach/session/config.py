@@ -31,12 +31,17 @@ class SessionConfig:
     """With --session: wall seconds between saves of the session (it is saved at every exit too)."""
     quiet: bool = False
     """Print only the final summary line, no progress lines."""
+    held_out_episodes: int = 0
+    """In simulation: held-out episodes the final policy runs alone when the session ends, no teacher
+    and no learning (summary.json's held_out_cost, or held_out_return); 0: none."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.minutes) and self.minutes > 0):
             raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
         if min(self.progress_seconds, self.final_seconds, self.success_seconds, self.save_seconds) <= 0:
             raise ConfigError("progress_seconds, final_seconds, success_seconds and save_seconds must be > 0")
+        if self.held_out_episodes < 0:
+            raise ConfigError(f"held_out_episodes must be >= 0 (0: none), got {self.held_out_episodes}")
         if self.torch_threads < 0:
             raise ConfigError(f"torch_threads must be >= 0 (0: one per core), got {self.torch_threads}")
 

@@ -189,6 +189,14 @@ class KeyboardTeacher:
         h = self.key_map.correction(self.held.held(self.clock()))
         return np.clip(np.asarray(previous_action, dtype=np.float32) + self.demonstration_step * h, -1.0, 1.0)
 
+    def intervene(self, agent_action: np.ndarray, teacher_action: np.ndarray, previous_action: np.ndarray,
+                  step: int) -> np.ndarray | None:
+        """hg-dagger: while an arrow key is held the person drives, as in a demonstration (the keys
+        move the previous target); None while no key is held."""
+        if not np.any(self.key_map.correction(self.held.held(self.clock()))):
+            return None
+        return self.demonstrate(previous_action, teacher_action)
+
     def show(self, status: LoopStatus) -> None:
         self.front_end.show(status)
 

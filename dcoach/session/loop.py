@@ -19,7 +19,8 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import PretrainStats
+from dcoach.agent import LabelledSteps, PretrainStats
+from dcoach.credit import CreditHistory, CreditWindow
 from dcoach.learners import Agent
 from dcoach.pacing import Pacer, SelfPaced
 from dcoach.session.config import SessionConfig
@@ -37,6 +38,10 @@ class Teacher(Protocol):
 
     def demonstrate(self, previous_action: np.ndarray, teacher_action: np.ndarray) -> np.ndarray:
         """The action (A,) the teacher takes itself, given the previous action executed."""
+
+    def intervene(self, agent_action: np.ndarray, teacher_action: np.ndarray, previous_action: np.ndarray,
+                  step: int) -> np.ndarray | None:
+        """hg-dagger: the teacher's own action (A,) while it is in control, else None."""
 
     def state_dict(self) -> dict | None:
         """What a resumed session needs to continue the teacher exactly (None: nothing, e.g. a person)."""
@@ -69,6 +74,9 @@ class StepEvent:
     agent: Agent
     demonstration: bool = False
     """Whether the step was part of basic D-COACH's demonstration (the teacher acted; no learning)."""
+    credited: LabelledSteps | None = None
+    """With credit assignment: the past steps the correction was given to, labelled (None: this
+    step alone, with `label`)."""
 
 
 class StepObserver(Protocol):
@@ -145,6 +153,10 @@ class TeachingSession:
         """Steps of the demonstration that opens the session (0: none)."""
         self.demonstration: list[np.ndarray] = []
         """The demonstration's images so far (emptied once the autoencoder is pre-trained on them)."""
+        config = agent.config
+        self.credit = (CreditHistory(CreditWindow(config.credit_window, config.credit_start, self.period))
+                       if config.credit_window else None)
+        """With credit assignment: the current episode's recent steps a correction is credited to."""
         self.observation, self.info = self.episodes.reset()
         self._home_action = np.asarray(self.world.home_action, dtype=np.float32)
 
@@ -177,14 +189,20 @@ class TeachingSession:
         while demonstrating, let the teacher act and keep the image)."""
         if self.demonstrating:
             return self._demonstration_step()
+        if self.agent.config.intervenes:
+            return self._intervention_step()
         observation, info, agent = self.observation, self.info, self.agent
         action = agent.act(observation)
         h = np.asarray(self.teacher.feedback(action, info["teacher_action"], agent.step), dtype=np.int8)
         next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
         agent_step = agent.step
+        credited = None
+        if self.credit is not None:
+            self.credit.push(observation, action)
         if self.learning:
-            stats = agent.learn(observation, action, h)
-            label, corrected = stats.label, stats.corrected
+            credit = self.credit.credited() if self.credit is not None and np.any(h) else None
+            stats = agent.learn(observation, action, h, credit)
+            label, corrected, credited = stats.label, stats.corrected, stats.credited
         else:
             h, label, corrected = np.zeros_like(h), None, False
         self._episode_actions.append(np.array(action, dtype=np.float32))
@@ -195,7 +213,34 @@ class TeachingSession:
             self.last_h = h
         event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
                           action=action, h=h, label=label, agent_step=agent_step, info=next_info,
-                          corrections=self.corrections, agent=agent)
+                          corrections=self.corrections, agent=agent, credited=credited)
+        self.observation, self.info = next_observation, next_info
+        if terminated or truncated:
+            self._next_episode()
+        return event
+
+    def _intervention_step(self) -> StepEvent:
+        """HG-DAgger: the teacher's action is executed while it is in control, and learnt as the
+        label of the image; the agent's is executed otherwise. Steps in control count as corrected."""
+        observation, info, agent = self.observation, self.info, self.agent
+        proposed = agent.act(observation)
+        previous = self._episode_actions[-1] if self._episode_actions else self._home_action
+        space = self.env.action_space
+        taken = self.teacher.intervene(proposed, info["teacher_action"], previous, agent.step) if self.learning else None
+        action = proposed if taken is None else np.clip(np.asarray(taken, dtype=np.float32), space.low, space.high)
+        next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
+        agent_step = agent.step
+        label = None
+        if self.learning:
+            label = agent.learn_from_label(observation, None if taken is None else action).label
+        self._episode_actions.append(np.array(action, dtype=np.float32))
+        self.episodes.mark_frozen(agent.encoder_frozen)
+        if label is not None:
+            self.episodes.mark_corrected()
+            self.corrections += 1
+        event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
+                          action=action, h=np.zeros(action.shape, dtype=np.int8), label=label, agent_step=agent_step,
+                          info=next_info, corrections=self.corrections, agent=agent)
         self.observation, self.info = next_observation, next_info
         if terminated or truncated:
             self._next_episode()
@@ -229,6 +274,8 @@ class TeachingSession:
 
     def _next_episode(self) -> None:
         self._episode_actions = []
+        if self.credit is not None:
+            self.credit.clear()
         self.observation, self.info = self.episodes.reset()
 
     def end_episode(self, success: bool) -> None:
@@ -280,7 +327,11 @@ class TeachingSession:
             self.observation, self.info = self.episodes.start_episode(episode + 1 if len(actions) else episode)
             return
         self.observation, self.info = self.episodes.start_episode(episode)
+        if self.credit is not None:
+            self.credit.clear()
         for action in actions:  # the episode's steps are in the record already: replayed, not recorded
+            if self.credit is not None:  # the credit history is rebuilt from the replay
+                self.credit.push(self.observation, action)
             self.observation, _, _, _, self.info = self.env.step(action)
         self._episode_actions = list(actions)
         self.episodes.episode_step = len(actions)

@@ -37,7 +37,9 @@ class CorrectionLog:
     """Every correction of a session, kept in memory until the next save writes it out.
 
     An observer of the session's steps: on each corrected step it keeps the agent step, the
-    session time, h, the label, the action and the image it was given on.
+    session time, h, the label, the action and the image it was given on, and weight 1. A
+    credited correction (credit assignment) is one row per step it was given to, each with that
+    step's image, action, label and weight, and the agent step and time of the correction.
     """
 
     pending: list[dict[str, Any]] = field(default_factory=list)
@@ -45,11 +47,20 @@ class CorrectionLog:
     def on_step(self, event: StepEvent) -> None:
         if event.label is None:
             return
-        self.pending.append({"step": event.step, "agent_step": event.agent_step, "time": event.time,
-                             "h": np.asarray(event.h, dtype=np.int8),
-                             "label": np.asarray(event.label, dtype=np.float32),
-                             "action": np.asarray(event.action, dtype=np.float32),
-                             "image": np.array(event.observation)})  # uint8 images, float32 states
+        common = {"step": event.step, "agent_step": event.agent_step, "time": event.time,
+                  "h": np.asarray(event.h, dtype=np.int8)}
+        if event.credited is None:
+            self.pending.append({**common, "label": np.asarray(event.label, dtype=np.float32),
+                                 "action": np.asarray(event.action, dtype=np.float32),
+                                 "image": np.array(event.observation),  # uint8 images, float32 states
+                                 "weight": np.float32(1.0)})
+            return
+        credited = event.credited
+        actions = credited.actions if credited.actions is not None else [event.action] * len(credited.labels)
+        for image, action, label, weight in zip(credited.observations, actions, credited.labels, credited.weights):
+            self.pending.append({**common, "label": np.asarray(label, dtype=np.float32),
+                                 "action": np.asarray(action, dtype=np.float32),
+                                 "image": np.array(image), "weight": np.float32(weight)})
 
     def take(self) -> dict[str, np.ndarray] | None:
         """The pending corrections as arrays (one row each), or None if there are none; they are
@@ -176,8 +187,8 @@ class SessionStore:
         self.log_chunks = chunks
 
     def corrections(self) -> dict[str, np.ndarray]:
-        """The whole corrections log of the saved state, oldest first: step, agent_step, time (n,),
-        h, label, action (n, A), image (n, H, W, C)."""
+        """The whole corrections log of the saved state, oldest first: step, agent_step, time,
+        weight (n,), h, label, action (n, A), image (n, H, W, C)."""
         chunks = []
         for chunk in range(self.log_chunks):
             try:
@@ -187,4 +198,6 @@ class SessionStore:
                 raise SessionError(f"{self._chunk_path(chunk)} is corrupt: {error}") from error
         if not chunks:
             return {}
+        for chunk in chunks:  # logs written before corrections had weights: every row weighs 1
+            chunk.setdefault("weight", np.ones(len(chunk["label"]), dtype=np.float32))
         return {name: np.concatenate([chunk[name] for chunk in chunks]) for name in chunks[0]}

@@ -97,6 +97,13 @@ class SessionSummary:
     """When the encoder was first frozen [simulated min] (None: never, or no encoder)."""
     frozen_fraction: float | None = None
     """Fraction of the session's steps that ended with the encoder frozen."""
+    held_out_episodes: int = 0
+    """Held-out episodes the final policy ran alone at the end, no teacher (--held-out-episodes)."""
+    held_out_cost: float | None = None
+    """Its mean cost over them (the policy's own level; hg-dagger's final_cost has steps the teacher drove)."""
+    held_out_return: float | None = None
+    """A task scored by its return: the mean return over them."""
+    held_out_success_rate: float | None = None
     freezes: int | None = None
     unfreezes: int | None = None
     """Times the encoder went from frozen back to training."""
