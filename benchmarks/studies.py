@@ -1,0 +1,88 @@
+"""Long studies as parts, each one resumable `tasks.sweep` folder under the study's folder.
+
+A study module lists its parts (`Part`) and calls `run_study`, which gives it the command line
+`--out DIR [--only NAME ...] [--workers W] [--plan]`: `--plan` prints the parts, their sessions and
+the machine time they cost at the measured pace without running anything; running the same
+command again continues where it stopped, whatever stopped it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from dcoach.evaluation.sweep import GridAxis, grid_points
+
+SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
+"""Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
+(measured: x10-x12 real time)."""
+
+
+@dataclass(frozen=True)
+class Part:
+    """One sweep of a study."""
+
+    name: str
+    """Its folder under the study's DIR."""
+    task: str
+    variants: tuple[str, ...]
+    seed: int
+    sessions: int = 7
+    grid: tuple[str, ...] = ("preset=tuned,paper",)
+    options: tuple[str, ...] = ()
+    """Options for every session (after '--')."""
+    minutes: float = 20.0
+
+    @property
+    def session_count(self) -> int:
+        return len(grid_points([GridAxis.parse(axis) for axis in self.grid])) * len(self.variants) * self.sessions
+
+    @property
+    def wall_minutes(self) -> float:
+        """Machine time on one core [min] at the measured pace."""
+        return self.session_count * self.minutes * SESSION_WALL_MINUTES_PER_SIM_MINUTE
+
+    def command(self, out: Path, workers: int) -> list[str]:
+        grid = [item for axis in self.grid for item in ("--grid", axis)]
+        return [sys.executable, "-m", "tasks.sweep", "--task", self.task, "--variants", *self.variants,
+                "--sessions", str(self.sessions), "--minutes", f"{self.minutes:g}", "--seed", str(self.seed),
+                *grid, "--workers", str(workers), "--out", str(out / self.name),
+                *(["--", *self.options] if self.options else [])]
+
+
+def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str] | None = None,
+              report: Callable[[Path, list[Path]], None] | None = None) -> None:
+    """Parse the study's command line, print its plan, run the chosen parts in order, then call
+    report(DIR, the folders of the parts that have finished sessions)."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--out", type=Path, required=True, help="the study's folder (one sweep folder per part)")
+    parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="run only these parts")
+    parser.add_argument("--workers", type=int, default=2, help="sessions in parallel (default: %(default)s)")
+    parser.add_argument("--plan", action="store_true", help="print the parts and their cost, run nothing")
+    parser.add_argument("--report-only", action="store_true", help="run nothing, write the report of what is done")
+    args = parser.parse_args(argv)
+    unknown = sorted(set(args.only or []) - {part.name for part in parts})
+    if unknown:
+        parser.error(f"unknown part(s) {', '.join(unknown)}; the parts: {', '.join(part.name for part in parts)}")
+    chosen = [part for part in parts if args.only is None or part.name in args.only]
+    for part in chosen:
+        hours = part.wall_minutes / args.workers / 60
+        print(f"{part.name:<30} {part.session_count:4d} sessions  ~{hours:.1f} h on {args.workers} workers")
+    total = sum(part.session_count for part in chosen)
+    hours = sum(part.wall_minutes for part in chosen) / args.workers / 60
+    print(f"{'in all':<30} {total:4d} sessions  ~{hours:.1f} h")
+    if args.plan:
+        return
+    if not args.report_only:
+        for part in chosen:
+            print(f"\n== {part.name}: {' '.join(part.command(args.out, args.workers)[1:])}", flush=True)
+            result = subprocess.run(part.command(args.out, args.workers))
+            if result.returncode != 0:
+                raise SystemExit(result.returncode)
+    folders = [args.out / part.name for part in parts if (args.out / part.name / "results").is_dir()]
+    if report is not None:
+        report(args.out, folders)

@@ -1,0 +1,183 @@
+"""The teacher study: D-COACH A, A with credit assignment and HG-DAgger on the reacher, 7 sessions
+a point over 15 minutes, against each imperfection of the simulated teacher; then a table and a
+figure with one panel per imperfection, every method on it.
+
+    python -m benchmarks.teacher_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
+
+Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
+the cost). Every session ends with 10 held-out episodes of its policy alone (`--held-out-episodes`),
+the figure the methods are compared on: an HG-DAgger session's own costs include the steps the
+teacher drove. DIR/report.md and DIR/teachers.png are written over what has finished.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.studies import Part, run_study
+
+MINUTES = 15.0
+HELD_OUT = ("--held-out-episodes", "10")
+CREDIT = "credit-window=0,0.65"
+CREDIT_START = ("--credit-start", "0.25")
+"""A without and with credit assignment over 0.25-0.65 s: 5-95% of the human preset's delays (a
+log-normal of median 0.4 s, sigma 0.3), not fitted to any one teacher of the study."""
+DELAYS = "0,0.2,0.4,0.8"
+
+
+def plan() -> list[Part]:
+    """The study, the target's part first."""
+    def part(name: str, variants: tuple[str, ...], *grid: str) -> Part:
+        options = HELD_OUT + (CREDIT_START if CREDIT in grid else ())
+        return Part(name, "reacher", variants, 0, grid=grid, options=options, minutes=MINUTES)
+    return [part("delay-A", ("A",), f"teacher-delay={DELAYS}", CREDIT),
+            part("human-A", ("A",), "teacher-preset=human", CREDIT),
+            part("human-hg-dagger", ("hg-dagger",), "teacher-preset=human"),
+            part("delay-hg-dagger", ("hg-dagger",), f"teacher-delay={DELAYS}"),
+            part("flips-A", ("A",), "flip-probability=0.1,0.2,0.3"),
+            part("one-dimension-A", ("A",), "teacher-one-dimension=true")]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One method at one level of one imperfection: its sessions' figures."""
+
+    part: str
+    method: str
+    level: str
+    final: list[float]
+    held_out: list[float]
+    corrections: list[int]
+    minutes_to_95: float | None
+
+    def median(self, name: str) -> float | None:
+        values = getattr(self, name)
+        return float(np.median(values)) if values else None
+
+    def band(self, name: str) -> tuple[float, float] | None:
+        values = getattr(self, name)
+        return (float(np.percentile(values, 20)), float(np.percentile(values, 80))) if values else None
+
+
+def method_name(variant: str, point: dict[str, str]) -> str:
+    if variant == "hg-dagger":
+        return "HG-DAgger"
+    return "A + credit 0.25-0.65 s" if float(point.get("credit-window", "0")) else "A"
+
+
+IMPERFECTION = {"delay": "teacher-delay", "flips": "flip-probability", "one-dimension": "teacher-one-dimension",
+                "human": "teacher-preset"}
+"""Each panel's option (the part name's first word)."""
+
+
+def panel_of(part: str) -> str:
+    """'delay-A', 'delay-hg-dagger' -> 'delay': the imperfection a part sweeps."""
+    return part.removesuffix("-A").removesuffix("-hg-dagger")
+
+
+def read_cells(folders: list[Path]) -> list[Cell]:
+    """Every (part, method, level) of the finished sessions, with the sweep's minutes to 95%."""
+    cells = []
+    for folder in folders:
+        option = IMPERFECTION[panel_of(folder.name)]
+        m95 = {}
+        if (folder / "sweep.csv").exists():
+            for row in csv.DictReader((folder / "sweep.csv").open()):
+                key = (method_name(row["variant"], row), row.get(option, ""))
+                m95[key] = float(row["minutes_to_95_median"]) if row["minutes_to_95_median"] else None
+        groups: dict[tuple[str, str], list[dict]] = {}
+        for path in sorted((folder / "results").rglob("*.json")):
+            result = json.loads(path.read_text())
+            key = (method_name(result["variant"], result["point"]), result["point"].get(option, ""))
+            groups.setdefault(key, []).append(result["summary"])
+        for (method, level), summaries in groups.items():
+            cells.append(Cell(folder.name, method, level, [s["final_cost"] for s in summaries],
+                              [s["held_out_cost"] for s in summaries if s.get("held_out_cost") is not None],
+                              [s["corrections"] for s in summaries], m95.get((method, level))))
+    return cells
+
+
+def panel_cells(cells: list[Cell], panel: str) -> dict[str, list[Cell]]:
+    """A panel's cells by method, its level 0 (the ideal teacher) taken from the delay part."""
+    by_method: dict[str, dict[str, Cell]] = {}
+    for cell in cells:
+        mine = panel_of(cell.part) == panel
+        if mine or (panel_of(cell.part) == "delay" and cell.level == "0"):
+            level = cell.level if mine else {"flips": "0", "one-dimension": "false",
+                                                                     "human": "ideal", "delay": "0"}[panel]
+            by_method.setdefault(cell.method, {})[level] = Cell(cell.part, cell.method, level, cell.final,
+                                                                cell.held_out, cell.corrections, cell.minutes_to_95)
+    return {method: [levels[level] for level in sorted(levels, key=_order)] for method, levels in by_method.items()}
+
+
+def _order(level: str) -> tuple[int, float | str]:
+    try:
+        return (0, float(level))
+    except ValueError:
+        return (1, {"false": 0, "ideal": 0, "true": 1, "human": 1}.get(level, 2))
+
+
+def _cell(value: float | None, digits: int = 4) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def markdown(cells: list[Cell]) -> str:
+    lines = ["| imperfection | level | method | sessions | final cost | held-out cost (central 60%) | min to 95% "
+             "| corrections or intervention steps |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for panel, option in IMPERFECTION.items():
+        for method, row in panel_cells(cells, panel).items():
+            for cell in row:
+                band = cell.band("held_out")
+                lines.append(f"| {option} | {cell.level} | {method} | {len(cell.final)} | {_cell(cell.median('final'))} "
+                             f"| {_cell(cell.median('held_out'))} ({_cell(band[0]) if band else '-'}-"
+                             f"{_cell(band[1]) if band else '-'}) | {_cell(cell.minutes_to_95, 1)} "
+                             f"| {_cell(cell.median('corrections'), 0)} |")
+    return "\n".join(lines)
+
+
+def plot(path: Path, cells: list[Cell]) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axes = plt.subplots(1, len(IMPERFECTION), figsize=(4 * len(IMPERFECTION), 3.6), sharey=True)
+    for axis, (panel, option) in zip(axes, IMPERFECTION.items()):
+        for method, row in sorted(panel_cells(cells, panel).items()):
+            row = [cell for cell in row if cell.held_out]
+            if not row:
+                continue
+            x = np.arange(len(row)) if panel in ("one-dimension", "human") else [float(c.level) for c in row]
+            median = [cell.median("held_out") for cell in row]
+            bands = np.array([cell.band("held_out") for cell in row])
+            axis.plot(x, median, marker="o", label=method)
+            axis.fill_between(x, bands[:, 0], bands[:, 1], alpha=0.2)
+            if panel in ("one-dimension", "human"):
+                axis.set_xticks(x, [cell.level for cell in row])
+        axis.set_title(f"--{option}")
+        axis.set_yscale("log")
+        axis.grid(True, alpha=0.3)
+    axes[0].set_ylabel("held-out cost (median, central 60%)")
+    axes[0].legend(fontsize=8)
+    figure.suptitle("reacher, 15 min, 7 sessions a point")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def report(out: Path, folders: list[Path]) -> None:
+    cells = read_cells(folders)
+    (out / "report.md").write_text("# The teacher study\n\n" + markdown(cells) + "\n")
+    plot(out / "teachers.png", cells)
+    print(f"wrote {out / 'report.md'} and {out / 'teachers.png'}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_study(plan(), __doc__.split("\n\n")[0], "python -m benchmarks.teacher_study", argv, report)
+
+
+if __name__ == "__main__":
+    main()
