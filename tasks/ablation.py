@@ -5,8 +5,9 @@
 Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
 each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
 teacher's, minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the
-unlearning ratio, time frozen, real-time factor) and the claims marked reproduced or not
-(dcoach/evaluation/claims.py says how each is measured). Only finished sessions count; the table
+unlearning ratio, time frozen, real-time factor; a task scored by episodes adds the success rate)
+and the claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured;
+an episodic task's claim 1 is also judged on the success rate, which its per-step cost can hide). Only finished sessions count; the table
 says how many there are.
 """
 
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 from pathlib import Path
 
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, claims,
@@ -43,26 +45,34 @@ def number(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
+def median_success(summaries: list[SessionSummary]) -> float | None:
+    """The median success rate of sessions of an episodic task (None for the others)."""
+    rates = [s.success.success_rate for s in summaries if s.success is not None and s.success.success_rate is not None]
+    return statistics.median(rates) if rates else None
+
+
 def folder_report(folder: Path) -> str:
     manifest = json.loads((folder / MANIFEST_FILE).read_text())
     options = " ".join(manifest.get("session_options", []))
     lines = [f"### {manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
              f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min)", ""]
     for label, variants in finished_sessions(folder).items():
-        figures = {}
+        figures, success = {}, {}
         for variant, summaries in sorted(variants.items()):
+            success[variant] = median_success(summaries)
             curves = [per_second(Path(s.session_dir) / "costs.csv") for s in summaries]
             speeds = [minutes_to_95(*curve, s.home_cost, s.final_cost) for curve, s in zip(curves, summaries)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         lines += [f"{label}:", "",
                   "| variant | sessions | final cost (x teacher) | min to 95% | cost at "
-                  + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | unlearning | frozen | first frozen "
-                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
+                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for variant, entry in figures.items():
             costs = " / ".join(number(entry.costs_at[m], ".4f") for m in CHECKPOINT_MINUTES)
             lines.append(
                 f"| {variant} | {entry.sessions} | {entry.final_cost:.4f} ({entry.final_cost / entry.teacher_cost:.2f}) "
-                f"| {number(entry.minutes_to_95, '.1f')} | {costs} | {number(entry.unlearning, '.2f')} "
+                f"| {number(entry.minutes_to_95, '.1f')} | {costs} | {number(success[variant], '.2f')} "
+                f"| {number(entry.unlearning, '.2f')} "
                 f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
                 f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
         found = claims(figures)
@@ -70,6 +80,10 @@ def folder_report(folder: Path) -> str:
                       f"(C's share of A's: {number(found.c_share_of_a, '.2f')})",
                   f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
                   f"{found.b_unlearns}, A: {found.a_unlearns})", ""]
+        if success.get("A") and success.get("C") is not None:
+            share = success["C"] / success["A"]
+            lines.insert(-2, f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
+                             f"{share:.2f} of A's {success['A']:.2f})")
     return "\n".join(lines)
 
 

@@ -43,3 +43,15 @@ def test_the_claims_hold_where_the_curves_show_them_and_not_otherwise():
     level = claims({"A": a, "B": a, "C": level_c})
     assert level.c_below_half_of_a is False and level.unlearning_reproduced is False
     assert claims({"A": a}).c_below_half_of_a is None
+
+
+def test_an_episodic_tasks_claim_one_is_judged_on_its_success_rate_too():
+    from dcoach.session.summary import SuccessFigures
+    from tasks.ablation import median_success
+
+    def scored(rate):
+        return summary(0.12).replace(success=SuccessFigures(success_rate=rate, teacher_success_rate=1.0,
+                                                            episodes_scored=50, mean_success_seconds=8.0,
+                                                            teacher_mean_success_seconds=3.0))
+    assert median_success([scored(0.7), scored(0.8), scored(0.0)]) == 0.7
+    assert median_success([summary(0.02)]) is None  # the reacher has no success rate
