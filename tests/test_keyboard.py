@@ -241,3 +241,17 @@ def test_the_keyboard_teacher_demonstrates_by_moving_the_previous_target_with_th
     front.events = [KeyEvent("right", True)]
     teacher.poll()
     np.testing.assert_allclose(teacher.demonstrate(np.array([0.98, 0.0]), oracle), [1.0, 0.0])  # clipped
+
+
+def test_a_person_takes_over_for_hg_dagger_while_a_key_is_held():
+    front = ScriptedFrontEnd([])
+    teacher = KeyboardTeacher(KeyMap.arrows(), front, demonstration_step=0.05)
+    agent, oracle, previous = np.array([0.5, 0.5]), np.array([0.9, 0.9]), np.array([0.2, -0.3])
+    teacher.poll()
+    assert teacher.intervene(agent, oracle, previous, 0) is None  # no key: the agent keeps control
+    front.events = [KeyEvent("left", True)]
+    teacher.poll()
+    np.testing.assert_allclose(teacher.intervene(agent, oracle, previous, 1), [0.15, -0.3])  # drives from the last target
+    front.events = [KeyEvent("left", False)]
+    teacher.poll()
+    assert teacher.intervene(agent, oracle, previous, 2) is None
