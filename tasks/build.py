@@ -21,6 +21,7 @@ from dcoach.session.background import BackgroundWriter
 from dcoach.session.contract import teachable
 from dcoach.session.keys import KeyboardTeacher
 from dcoach.session.loop import Teacher
+from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from dcoach.session.summary import return_figures, summarise
@@ -48,7 +49,7 @@ class SessionParts:
 def make_teacher(plan: SessionPlan, env) -> Teacher:
     """The simulated teacher, or a person at the keyboard (a window or the terminal)."""
     settings = plan.settings
-    if plan.args.teacher == "sim":
+    if plan.teacher.simulated:  # the expert, or a policy as its oracle (PolicyOracle on the env)
         return SimulatedTeacher(settings.teacher, np.random.default_rng(settings.teacher_seed),
                                 period=teachable(env).control_period)
     key_map = plan.key_map
@@ -104,6 +105,8 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
         print(f"error: {error}", file=sys.stderr)
         raise SystemExit(1)
     resources.enter_context(contextlib.closing(env))
+    if plan.teacher.kind == "policy":
+        env = PolicyOracle(env, load_teacher_policy(plan.teacher.path, spec.name))
     interaction = contextlib.ExitStack()
     resources.enter_context(interaction)
     try:

@@ -4,6 +4,7 @@ in one place before anything starts (`plan_session`)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,7 @@ from dcoach.session.cli_config import CommandParser
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
 from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
+from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
 from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
 
@@ -44,12 +46,14 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
     if "real" in spec.backends:
         guides.append("the real arm and its emulator: docs/real-arm.md")
     parser = CommandParser(
-        prog=f"python -m tasks.{task_name}", short_usage="--teacher sim|keyboard [options]",
+        prog=f"python -m tasks.{task_name}", short_usage=f"--teacher {teacher_usage(spec)} [options]",
         description=f"Teach the {task_name} an image-based policy with Enhanced D-COACH.",
         epilog=f"Every option in full: docs/options.md. {'; '.join(guides)}.")
     session = parser.add_argument_group("session")
-    session.add_argument("--teacher", required=True, choices=spec.teachers,
-                         help="who corrects the policy: sim (the simulated teacher) or keyboard (you, in real time)")
+    session.add_argument("--teacher", required=True, metavar=teacher_usage(spec),
+                         help="who corrects the policy: sim (the simulated teacher), keyboard (you, in real time)"
+                              + (", or policy:PATH (the simulated teacher with an image policy's checkpoint as its "
+                                 "expert)" if "policy" in spec.teachers else ""))
     session.add_argument("--out", type=Path, default=None, metavar="DIR",
                          help="write summary.json, costs.csv and policy.pt to DIR")
     folder = session.add_mutually_exclusive_group()
@@ -95,6 +99,11 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
     parser.set_defaults(**{f"TeacherConfig.{name}": value
                            for name, (value, _) in TEACHER_PRESETS[teacher_preset].items()})
     return parser
+
+
+def teacher_usage(spec: TaskSpec) -> str:
+    """'sim|keyboard|policy:PATH': the --teacher values of a task."""
+    return "|".join(f"{PREFIX}PATH" if kind == "policy" else kind for kind in spec.teachers)
 
 
 def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
@@ -161,6 +170,8 @@ class SessionSettings:
     coach: CoachConfig = CoachConfig()
     preset: str = DEFAULT_PRESET
     """The preset whose defaults the settings started from."""
+    teacher_policy: dict[str, str] | None = None
+    """--teacher policy:PATH: the checkpoint's path and SHA-256 (a resume refuses another)."""
 
     def resolved(self) -> dict[str, Any]:
         """Every setting the session was made with, as plain values (summaries and folders keep it)."""
@@ -170,7 +181,8 @@ class SessionSettings:
 
     def manifest(self) -> dict[str, Any]:
         return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,
-                "preset": self.preset, "settings": self.resolved()}
+                "preset": self.preset, "settings": self.resolved(),
+                **({"teacher_policy": self.teacher_policy} if self.teacher_policy is not None else {})}
 
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
@@ -208,7 +220,7 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
             env=config_from_dict(env_config_cls, saved["env"]), task=config_from_dict(task_config_cls, saved["task"]),
             agent_seed=manifest["agent_seed"], teacher_seed=manifest["teacher_seed"],
             coach=config_from_dict(CoachConfig, saved.get("coach", {})),
-            preset=manifest.get("preset", DEFAULT_PRESET))
+            preset=manifest.get("preset", DEFAULT_PRESET), teacher_policy=manifest.get("teacher_policy"))
     except (KeyError, TypeError, ConfigError) as error:
         raise SessionError(f"the session's settings cannot be read by this version: {error}") from error
     if "teacher_preset" in given and config_from_args(TeacherConfig, args) != settings.teacher:
@@ -262,6 +274,8 @@ class SessionPlan:
     """--teacher keyboard's key map."""
     parser: argparse.ArgumentParser
     """The command line the plan was parsed from (its `error` exits with status 2 and one usage line)."""
+    teacher: TeacherSource = TeacherSource("sim")
+    """Who teaches (--teacher)."""
 
     @property
     def outs(self) -> list[Path]:
@@ -277,17 +291,23 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     parser, args = parse_teaching_options(spec, argv)
     store, saved_state = None, None
     try:
+        teacher = TeacherSource.parse(args.teacher, spec.teachers)
         if args.resume is not None:
             store, saved_state = SessionStore.open(args.resume, task=spec.name)
             settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest, spec)
+            check_teacher_policy(settings.teacher_policy, teacher)
         else:
             settings = settings_from_args(args, spec)
+            if teacher.kind == "policy":
+                load_teacher_policy(teacher.path, spec.name)  # a bad checkpoint is refused before anything is made
+                settings = dataclasses.replace(settings, teacher_policy={
+                    "path": str(teacher.path), "sha256": checkpoint_digest(teacher.path)})
         settings.check()
         rerun = parse_rerun_target(args.rerun, args.rerun_bind) if args.rerun is not None else None
         if args.rerun_frame_every < 1:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
         key_map = None
-        if args.teacher == "keyboard":
+        if teacher.kind == "keyboard":
             key_map = (KeyMap.from_file(args.key_map) if args.key_map is not None
                        else KeyMap.from_file(spec.key_map) if spec.key_map is not None else KeyMap.arrows())
         elif args.key_map is not None:
@@ -301,4 +321,18 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     except DCoachError as error:
         parser.error(str(error))
     return SessionPlan(spec=spec, args=args, settings=settings, resumed=store, saved_state=saved_state,
-                       rerun=rerun, backend=backend, key_map=key_map, parser=parser)
+                       rerun=rerun, backend=backend, key_map=key_map, parser=parser, teacher=teacher)
+
+
+def check_teacher_policy(saved: dict[str, str] | None, teacher: TeacherSource) -> None:
+    """A resumed session's teacher policy must be the one it was taught by (ConfigError otherwise)."""
+    if saved is None:
+        if teacher.kind == "policy":
+            raise ConfigError("this session was not taught by a policy: resume it with --teacher sim or keyboard")
+        return
+    if teacher.kind != "policy":
+        raise ConfigError(f"this session was taught by the policy {saved['path']}: resume it with "
+                          f"--teacher {PREFIX}{saved['path']}")
+    if not teacher.path.is_file() or checkpoint_digest(teacher.path) != saved["sha256"]:
+        raise ConfigError(f"--teacher {PREFIX}{teacher.path} is not the checkpoint this session was taught by "
+                          f"({saved['path']}, SHA-256 {saved['sha256'][:12]}...)")

@@ -51,7 +51,9 @@ def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message):
 
 def test_unknown_teacher_is_refused():
     result = run("--teacher", "wizard")
-    assert result.returncode == 2 and "choose from 'sim'" in result.stderr
+    assert result.returncode == 2 and "is not one of this task's teachers: sim, keyboard, policy:PATH" in result.stderr
+    result = run("--teacher", "policy:")
+    assert result.returncode == 2 and "needs the path of a policy checkpoint" in result.stderr
 
 
 def test_the_learner_layer_imports_no_simulator():
@@ -128,7 +130,7 @@ def test_help_shows_the_defaults_in_force_for_each_task():
     assert option_help(helps["pusher"], "--centred-input").endswith("(default: False)")
     # A short usage line, the options grouped by what they set, and where to read them in full.
     text = helps["reacher"]
-    assert text.startswith("usage: python -m tasks.reacher --teacher sim|keyboard [options]\n")
+    assert text.startswith("usage: python -m tasks.reacher --teacher sim|keyboard|policy:PATH [options]\n")
     titles = [line[:-1] for line in text.splitlines() if line and not line.startswith(" ") and line.endswith(":")]
     assert titles[1:] == ["session", "agent", "teacher", "environment", "task (reacher)", "device (--backend real)",
                           "recording"]
@@ -140,7 +142,7 @@ def test_an_option_error_prints_one_usage_line_and_the_error():
     result = run("--teacher", "sim", "--bogus")
     assert result.returncode == 2
     assert result.stderr.splitlines() == [
-        "usage: python -m tasks.reacher --teacher sim|keyboard [options]   (--help lists the options)",
+        "usage: python -m tasks.reacher --teacher sim|keyboard|policy:PATH [options]   (--help lists the options)",
         "python -m tasks.reacher: error: unrecognized arguments: --bogus"]
 
 

@@ -42,7 +42,7 @@ def test_a_task_spec_says_its_metric_and_its_own_defaults():
     assert task_spec("reacher").metric == task_spec("pusher").metric == "cost"
     car = task_spec("car_racing")
     assert car.metric == "return" and car.higher_is_better and car.backends == ("sim",)
-    assert car.teachers == ("sim", "keyboard") and car.key_map == "car_racing" and car.make_task is None
+    assert car.teachers == ("sim", "keyboard", "policy") and car.key_map == "car_racing" and car.make_task is None
     assert car.option_defaults["AgentConfig.error_magnitude"] == 1.0
     assert task_spec("pusher").option_defaults["AgentConfig.error_magnitude"] == 0.1
     assert task_spec("pusher").episodic_success and not task_spec("reacher").episodic_success

@@ -256,3 +256,32 @@ def test_an_hg_dagger_session_resumes_exactly_and_scores_its_policy_alone(tmp_pa
     assert same_weights(part / "policy.pt", whole / "policy.pt")
     assert summary.variant == "hg-dagger" and 0 < summary.corrections < summary.steps
     assert summary.held_out_episodes == 1 and summary.held_out_cost > 0
+
+
+def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_keeps_it(tmp_path):
+    from dcoach.policy_teacher import PolicyOracle
+    from dcoach.tasks import task_spec
+    teach("--minutes", "0.05", "--out", str(tmp_path / "teacher"), "--seed", "5")
+    checkpoint = tmp_path / "teacher" / "policy.pt"
+    policy, _ = load_policy(checkpoint)
+    env = PolicyOracle(task_spec("reacher").make_env(), policy)
+    observation, info = env.reset(seed=3)
+    np.testing.assert_array_equal(info["teacher_action"], policy.act(observation))
+    observation, _, _, _, info = env.step(info["teacher_action"])
+    np.testing.assert_array_equal(info["teacher_action"], policy.act(observation))
+    env.close()
+    session = tmp_path / "session"
+    summary = teach("--teacher", f"policy:{checkpoint}", "--minutes", "0.05", "--session", str(session))
+    manifest = json.loads((session / "session.json").read_text())
+    assert manifest["teacher_policy"]["path"] == str(checkpoint.resolve())
+    sim = teach("--minutes", "0.05", "--out", str(tmp_path / "sim"))
+    assert summary.teacher_cost != sim.teacher_cost  # the references are the policy's, not the expert's
+    other = tmp_path / "other.pt"
+    other.write_bytes(checkpoint.read_bytes()[:-1] + b"x")
+    for teacher, message in ((f"policy:{other}", "is not the checkpoint this session was taught by"),
+                             ("sim", "was taught by the policy")):
+        result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", teacher, "--minutes", "0.1",
+                                 "--resume", str(session)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert result.returncode == 2 and message in result.stderr, result.stderr
+    resumed = teach("--teacher", f"policy:{checkpoint}", "--minutes", "0.1", "--resume", str(session))
+    assert resumed.steps == 60

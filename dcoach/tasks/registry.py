@@ -64,8 +64,9 @@ class TaskSpec:
     over the dataclasses' defaults."""
     metric: str = "cost"
     """Which figure the task reports (one of METRICS)."""
-    teachers: tuple[str, ...] = ("sim", "keyboard")
-    """The teachers the task offers."""
+    teachers: tuple[str, ...] = ("sim", "keyboard", "policy")
+    """The teachers the task offers: sim (its state-based expert), keyboard (a person), policy (an
+    image policy's checkpoint as the expert, --teacher policy:PATH)."""
     backends: tuple[str, ...] = ("sim", "real")
     """Where it runs: the simulation, and the real arm ('real' brings the device options)."""
     guide: str | None = None
