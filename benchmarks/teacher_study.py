@@ -168,11 +168,35 @@ def plot(path: Path, cells: list[Cell]) -> None:
     plt.close(figure)
 
 
+def plot_effort(path: Path, cells: list[Cell]) -> None:
+    """Each session's held-out cost against its corrections (D-COACH) or intervention steps
+    (HG-DAgger), with the ideal teacher and the human preset: the two methods on one axis of effort."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axis = plt.subplots(figsize=(6, 4))
+    for cell in cells:
+        ideal = panel_of(cell.part) == "delay" and cell.level == "0"
+        if not (ideal or panel_of(cell.part) == "human") or len(cell.held_out) != len(cell.corrections):
+            continue
+        axis.scatter(cell.corrections, cell.held_out, marker="o" if ideal else "^", alpha=0.7,
+                     label=f"{cell.method}, {'ideal' if ideal else 'human'} teacher")
+    axis.set_xlabel("corrections, or steps the teacher drove, in 15 min")
+    axis.set_ylabel("held-out cost")
+    axis.set_yscale("log")
+    axis.grid(True, alpha=0.3)
+    axis.legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
 def report(out: Path, folders: list[Path]) -> None:
     cells = read_cells(folders)
     (out / "report.md").write_text("# The teacher study\n\n" + markdown(cells) + "\n")
     plot(out / "teachers.png", cells)
-    print(f"wrote {out / 'report.md'} and {out / 'teachers.png'}")
+    plot_effort(out / "effort.png", cells)
+    print(f"wrote {out / 'report.md'}, {out / 'teachers.png'} and {out / 'effort.png'}")
 
 
 def main(argv: list[str] | None = None) -> None:
