@@ -14,12 +14,13 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, cast
 
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import LabelledSteps, PretrainStats
+from dcoach.agent import DCoachAgent, LabelledSteps, PretrainStats
+from dcoach.errors import ConfigError
 from dcoach.credit import CreditHistory, CreditWindow
 from dcoach.learners import Agent
 from dcoach.pacing import Pacer, SelfPaced
@@ -154,6 +155,9 @@ class TeachingSession:
         self.demonstration: list[np.ndarray] = []
         """The demonstration's images so far (emptied once the autoencoder is pre-trained on them)."""
         config = agent.config
+        if config.intervenes and not isinstance(agent, DCoachAgent):
+            raise ConfigError("HG-DAgger learns the teacher's actions as labels: it needs the D-COACH network "
+                              "(DCoachAgent, variant hg-dagger)")
         self.credit = (CreditHistory(CreditWindow(config.credit_window, config.credit_start, self.period))
                        if config.credit_window else None)
         """With credit assignment: the current episode's recent steps a correction is credited to."""
@@ -205,17 +209,25 @@ class TeachingSession:
             label, corrected, credited = stats.label, stats.corrected, stats.credited
         else:
             h, label, corrected = np.zeros_like(h), None, False
-        self._episode_actions.append(np.array(action, dtype=np.float32))
-        self.episodes.mark_frozen(agent.encoder_frozen)
         if corrected:
+            self.last_h = h
+        return self._end_step(observation, action, h, label, agent_step, credited, next_observation, next_info,
+                              terminated or truncated)
+
+    def _end_step(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray, label: np.ndarray | None,
+                  agent_step: int, credited: LabelledSteps | None, next_observation: np.ndarray, next_info: dict,
+                  done: bool) -> StepEvent:
+        """Book a step the agent learnt from (corrected if it got a label) and move on to the next."""
+        self._episode_actions.append(np.array(action, dtype=np.float32))
+        self.episodes.mark_frozen(self.agent.encoder_frozen)
+        if label is not None:
             self.episodes.mark_corrected()
             self.corrections += 1
-            self.last_h = h
         event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
                           action=action, h=h, label=label, agent_step=agent_step, info=next_info,
-                          corrections=self.corrections, agent=agent, credited=credited)
+                          corrections=self.corrections, agent=self.agent, credited=credited)
         self.observation, self.info = next_observation, next_info
-        if terminated or truncated:
+        if done:
             self._next_episode()
         return event
 
@@ -232,19 +244,10 @@ class TeachingSession:
         agent_step = agent.step
         label = None
         if self.learning:
-            label = agent.learn_from_label(observation, None if taken is None else action).label
-        self._episode_actions.append(np.array(action, dtype=np.float32))
-        self.episodes.mark_frozen(agent.encoder_frozen)
-        if label is not None:
-            self.episodes.mark_corrected()
-            self.corrections += 1
-        event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation,
-                          action=action, h=np.zeros(action.shape, dtype=np.int8), label=label, agent_step=agent_step,
-                          info=next_info, corrections=self.corrections, agent=agent)
-        self.observation, self.info = next_observation, next_info
-        if terminated or truncated:
-            self._next_episode()
-        return event
+            learner = cast(DCoachAgent, agent)  # checked when the session was made
+            label = learner.learn_from_label(observation, None if taken is None else action).label
+        return self._end_step(observation, action, np.zeros(action.shape, dtype=np.int8), label, agent_step, None,
+                              next_observation, next_info, terminated or truncated)
 
     def _demonstration_step(self) -> StepEvent:
         observation, info = self.observation, self.info
