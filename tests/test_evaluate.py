@@ -23,29 +23,32 @@ def evaluate(*args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def evaluation(tmp_path_factory):
     out = tmp_path_factory.mktemp("evaluation")
-    result = evaluate("--task", "reacher", "--variants", "A", "C", "coach", "ddpg", "teacher", "home", "--sessions", "2",
-                      "--minutes", "0.25",
-                      "--workers", "2", "--out", str(out), "--", "--error-magnitude", "0.4")
+    result = evaluate("--task", "reacher", "--variants", "A", "C", "coach", "hg-dagger", "ddpg", "teacher", "home",
+                      "--sessions", "2", "--minutes", "0.25",
+                      "--workers", "2", "--out", str(out), "--", "--error-magnitude", "0.4", "--held-out-episodes", "1")
     assert result.returncode == 0, result.stderr
     return out, result
 
 
 def test_writes_curves_summary_and_plot(evaluation):
     out, result = evaluation
-    assert "12/12 sessions" in result.stdout
+    assert "14/14 sessions" in result.stdout
     # A short table for a person, then where the files are; the figures in full are in summary.json.
-    table = result.stdout.split("12/12 sessions")[1].split("\n", 1)[1].strip().splitlines()
-    assert table[0].split()[:4] == ["variant", "final", "cost", "central"] and len(table) <= 10
-    assert [line.split()[0] for line in table[1:7]] == ["A", "C", "coach", "ddpg", "teacher", "home"]
+    table = result.stdout.split("14/14 sessions")[1].split("\n", 1)[1].strip().splitlines()
+    assert table[0].split()[:4] == ["variant", "final", "cost", "central"] and len(table) <= 11
+    assert table[0].split()[-1] == "held-out"  # the policies alone, where the sessions scored them
+    assert [line.split()[0] for line in table[1:8]] == ["A", "C", "coach", "hg-dagger", "ddpg", "teacher", "home"]
     assert table[-1].startswith(f"wrote {out / 'summary.json'}")
     with open(out / "curves.csv") as stream:
         rows = list(csv.DictReader(stream))
     assert set(rows[0]) == {"variant", "session", "time_s", "cost"}
     sessions = {(r["variant"], r["session"]) for r in rows}
-    assert sessions == {(v, i) for v in ("A", "C", "coach", "ddpg", "teacher", "home") for i in ("0", "1")}
+    assert sessions == {(v, i) for v in ("A", "C", "coach", "hg-dagger", "ddpg", "teacher", "home") for i in ("0", "1")}
     assert sum(1 for r in rows if (r["variant"], r["session"]) == ("A", "0")) == 15  # one row a second
     summary = json.loads((out / "summary.json").read_text())
-    assert list(summary["variants"]) == ["A", "C", "coach", "ddpg", "teacher", "home"]
+    assert list(summary["variants"]) == ["A", "C", "coach", "hg-dagger", "ddpg", "teacher", "home"]
+    held_out = summary["variants"]["hg-dagger"]["held_out_cost"]
+    assert held_out["low"] <= held_out["median"] <= held_out["high"] and "held_out_cost" not in summary["variants"]["ddpg"]
     effort = summary["variants"]["teacher"]["teacher_minutes_to"]
     assert set(effort) == {"3x_teacher", "2x_teacher", "1.5x_teacher"}
     assert effort["2x_teacher"]["sessions_reaching"] == 2  # the teacher itself is at 1x from the start
@@ -68,7 +71,7 @@ def test_writes_curves_summary_and_plot(evaluation):
     assert a0["teacher_cost"] == c0["teacher_cost"] == d0["teacher_cost"] and a0["seed"] == d0["seed"] == 0
     # The options after '--' reached every taught session, and the summary says what was evaluated.
     assert a0["agent_config"]["error_magnitude"] == c0["agent_config"]["error_magnitude"] == 0.4
-    assert summary["session_options"] == ["--error-magnitude", "0.4"]
+    assert summary["session_options"] == ["--error-magnitude", "0.4", "--held-out-episodes", "1"]
 
 
 def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):

@@ -83,9 +83,11 @@ def summary_table(summary: dict) -> str:
     digits = 1 if name == "return" else 4
     has_success = any("success_rate" in entry for entry in summary["variants"].values())
     has_freezing = any("frozen_fraction" in entry for entry in summary["variants"].values())
+    has_held_out = any(f"held_out_{name}" in entry for entry in summary["variants"].values())
     width = len(f"final {name}") + 1
-    header = f"{'variant':<9}{'final ' + name:>{width}}  {'central 60%':<17}{'min to 95%':>11}" + (
-        f"{'success':>9}" if has_success else "") + (f"{'frozen':>8}" if has_freezing else "")
+    header = f"{'variant':<10}{'final ' + name:>{width}}  {'central 60%':<17}{'min to 95%':>11}" + (
+        f"{'success':>9}" if has_success else "") + (f"{'frozen':>8}" if has_freezing else "") + (
+        f"{'held-out':>10}" if has_held_out else "")
     lines = [header]
 
     def number(value: float | None) -> str:
@@ -93,7 +95,7 @@ def summary_table(summary: dict) -> str:
     for variant, entry in summary["variants"].items():
         final, speed = entry[f"final_{name}"], entry["minutes_to_95_percent"]
         band = f"{'-':<17}" if final is None else f"{number(final['low'])}-{number(final['high']):<10}"
-        line = (f"{variant:<9}{number(final and final['median']):>{width}}  {band}"
+        line = (f"{variant:<10}{number(final and final['median']):>{width}}  {band}"
                 f"{'-' if speed is None else format(speed['median'], '.1f'):>11}")
         if has_success:
             rate = entry.get("success_rate")
@@ -101,6 +103,9 @@ def summary_table(summary: dict) -> str:
         if has_freezing:
             frozen = entry.get("frozen_fraction") if entry.get("sessions_never_frozen", 1) < entry["sessions"] else None
             line += f"{'-' if frozen is None else format(frozen['median'], '.0%'):>8}"
+        if has_held_out:
+            held_out = entry.get(f"held_out_{name}")
+            line += f"{number(held_out and held_out['median']):>10}"
         lines.append(line)
     teacher, home = summary.get(f"teacher_{name}"), summary.get(f"home_{name}")
     home_name = "home action" if name == "return" else "home pose"

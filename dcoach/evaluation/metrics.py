@@ -191,6 +191,9 @@ def summarise_variants(summaries: list[SessionSummary], curves: dict[tuple[str, 
             entry["sessions_never_frozen"] = len(rows) - len(firsts)
         if all(s.success is not None for s in rows):
             entry["success_rate"] = central([s.success.success_rate for s in rows])
+        held_out = [s.held_out_return if higher else s.held_out_cost for s in rows]
+        if rows and all(value is not None for value in held_out):  # --held-out-episodes: the policy alone
+            entry[f"held_out_{name}"] = central(held_out)
         result["variants"][variant] = entry
     teacher = [references(s)[0] for s in summaries if references(s)[0] is not None]
     home = [references(s)[1] for s in summaries if references(s)[1] is not None]

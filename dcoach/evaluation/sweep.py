@@ -216,6 +216,7 @@ def row_values(row: Row) -> dict[str, Any]:
     values["success_rate_median"] = _median(figures, "success_rate", "median")
     values["frozen_fraction_median"] = _median(figures, "frozen_fraction", "median")
     values["unfreezes_median"] = _median(figures, "unfreezes", "median")
+    values[f"held_out_{row.figure_name}_median"] = _median(figures, f"held_out_{row.figure_name}", "median")
     values["realtime_factor_median"] = _median(figures, "realtime_factor", "median")
     return values
 
@@ -246,8 +247,10 @@ def markdown_table(rows: list[Row]) -> str:
     has_freezing = any(_median(row.figures, "frozen_fraction", "median") is not None for row in rows)
     name = rows[0].figure_name if rows else "cost"
     final, digits = f"final_{name}", 1 if name == "return" else 4
+    has_held_out = any(_median(row.figures, f"held_out_{name}", "median") is not None for row in rows)
     header = ["point", "variant", "sessions", f"final {name}", "central 60%", "min to 95%"] + (
-        ["success"] if has_success else []) + (["frozen"] if has_freezing else []) + ["realtime"]
+        ["success"] if has_success else []) + (["frozen"] if has_freezing else []) + (
+        [f"held-out {name}"] if has_held_out else []) + ["realtime"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for row in rows:
         figures = row.figures
@@ -260,6 +263,8 @@ def markdown_table(rows: list[Row]) -> str:
             cells.append(_cell(_median(figures, "success_rate", "median"), 2))
         if has_freezing:
             cells.append(_cell(_median(figures, "frozen_fraction", "median"), 2))
+        if has_held_out:
+            cells.append(_cell(_median(figures, f"held_out_{name}", "median"), digits))
         cells.append(_cell(_median(figures, "realtime_factor", "median"), 1))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
