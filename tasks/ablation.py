@@ -4,6 +4,7 @@
 
 Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
 each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
+teacher's, or for a task scored by its return (Car Racing) the final return and its share of the
 teacher's, minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the
 unlearning ratio, time frozen, real-time factor; a task scored by episodes adds the success rate)
 and the claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured;
@@ -18,9 +19,9 @@ import json
 import statistics
 from pathlib import Path
 
-from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, claims,
+from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, Levels, claims,
                                       variant_figures)
-from dcoach.evaluation.metrics import minutes_to_95, per_second
+from dcoach.evaluation.metrics import minutes_to_95, session_curve
 from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER, Point
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
@@ -60,18 +61,22 @@ def folder_report(folder: Path) -> str:
         figures, success = {}, {}
         for variant, summaries in sorted(variants.items()):
             success[variant] = median_success(summaries)
-            curves = [per_second(Path(s.session_dir) / "costs.csv") for s in summaries]
-            speeds = [minutes_to_95(*curve, s.home_cost, s.final_cost) for curve, s in zip(curves, summaries)]
+            metric = summaries[0].metric
+            curves = [session_curve(Path(s.session_dir), metric) for s in summaries]
+            levels = [Levels.of(s) for s in summaries]
+            speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
+                      for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
+        name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
         lines += [f"{label}:", "",
-                  "| variant | sessions | final cost (x teacher) | min to 95% | cost at "
+                  f"| variant | sessions | final {name} (x teacher) | min to 95% | {name} at "
                   + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
                   "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for variant, entry in figures.items():
-            costs = " / ".join(number(entry.costs_at[m], ".4f") for m in CHECKPOINT_MINUTES)
+            values = " / ".join(number(entry.values_at[m], digits) for m in CHECKPOINT_MINUTES)
             lines.append(
-                f"| {variant} | {entry.sessions} | {entry.final_cost:.4f} ({entry.final_cost / entry.teacher_cost:.2f}) "
-                f"| {number(entry.minutes_to_95, '.1f')} | {costs} | {number(success[variant], '.2f')} "
+                f"| {variant} | {entry.sessions} | {entry.final:{digits}} ({number(ratio(entry.final, entry.teacher), '.2f')}) "
+                f"| {number(entry.minutes_to_95, '.1f')} | {values} | {number(success[variant], '.2f')} "
                 f"| {number(entry.unlearning, '.2f')} "
                 f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
                 f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
@@ -85,6 +90,10 @@ def folder_report(folder: Path) -> str:
             lines.insert(-2, f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
                              f"{share:.2f} of A's {success['A']:.2f})")
     return "\n".join(lines)
+
+
+def ratio(value: float, reference: float) -> float | None:
+    return value / reference if reference else None
 
 
 def main(argv: list[str] | None = None) -> None:

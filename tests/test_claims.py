@@ -36,7 +36,7 @@ def test_the_claims_hold_where_the_curves_show_them_and_not_otherwise():
     b = variant_figures([summary(0.04)] * 3, [(SECONDS, unlearning)] * 3, [4.0] * 3)
     slow_c = variant_figures([summary(0.15)] * 3, [(SECONDS, steady)] * 3, [9.0] * 3)
     level_c = variant_figures([summary(0.021)] * 3, [(SECONDS, steady)] * 3, [5.0] * 3)
-    assert a.minutes_to_95 == 5.0 and a.frozen_fraction == 0.8 and a.costs_at[20] == pytest.approx(0.02, abs=1e-3)
+    assert a.minutes_to_95 == 5.0 and a.frozen_fraction == 0.8 and a.values_at[20] == pytest.approx(0.02, abs=1e-3)
     found = claims({"A": a, "B": b, "C": slow_c})
     assert found.c_below_half_of_a and found.c_share_of_a == pytest.approx(0.05 / 0.18)
     assert found.b_unlearns and not found.a_unlearns and found.unlearning_reproduced
@@ -55,3 +55,22 @@ def test_an_episodic_tasks_claim_one_is_judged_on_its_success_rate_too():
                                                             teacher_mean_success_seconds=3.0))
     assert median_success([scored(0.7), scored(0.8), scored(0.0)]) == 0.7
     assert median_success([summary(0.02)]) is None  # the reacher has no success rate
+
+
+def test_a_task_scored_by_its_return_improves_upwards_and_unlearns_when_its_shortfall_grows():
+    from dcoach.session.summary import ReturnFigures
+
+    def returns(final):
+        return summary(0.0).replace(metric="return", final_cost=None, teacher_cost=None, home_cost=None,
+                                    returns=ReturnFigures(return_episodes=5, final_return=final, teacher_return=900.0,
+                                                          home_return=-50.0))
+    rising = 900.0 - 100 * learns_then(0.02) / 0.02  # up to 800 by minute 8, then held
+    falling = 900.0 - 100 * learns_then(0.04) / 0.02  # ... then down to 700: the shortfall doubles
+    a = variant_figures([returns(800.0)] * 3, [(SECONDS, rising)] * 3, [5.0] * 3)
+    b = variant_figures([returns(700.0)] * 3, [(SECONDS, falling)] * 3, [5.0] * 3)
+    c = variant_figures([returns(300.0)] * 3, [(SECONDS, rising)] * 3, [9.0] * 3)
+    assert a.improvement == 850.0 and a.teacher == 900.0 and a.values_at[20] == pytest.approx(800, abs=5)
+    assert a.unlearning == pytest.approx(1.0, abs=0.05) and b.unlearning > 1.4
+    found = claims({"A": a, "B": b, "C": c})
+    assert found.c_share_of_a == pytest.approx(350 / 850) and found.c_below_half_of_a
+    assert found.b_unlearns and not found.a_unlearns

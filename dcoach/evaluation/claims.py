@@ -1,11 +1,13 @@
 """The paper's three claims about its ablation, measured on a set of finished sessions.
 
 (1) A and B are well ahead of C: in the paper's Car Racing C gains less than half of A's improvement
-over the starting policy by 20 minutes. Here: C's median improvement over the home pose's cost
-(home - final) is below half of A's.
+over the starting policy by 20 minutes. Here: C's median improvement over the home level (the home
+pose's cost - final cost; for a task scored by its return, final return - the home action's) is
+below half of A's.
 (2) B "unlearns" after about ten minutes and A does not. Here a session unlearns when its mean cost
 over the last UNLEARN_LATE minutes is more than UNLEARN_RISE above its mean cost over the minutes
-UNLEARN_EARLY; a variant unlearns when the median session does.
+UNLEARN_EARLY (for a return: when its shortfall from the teacher's return grows so); a variant
+unlearns when the median session does.
 (3) How fast each variant learns: minutes to 95% of its final improvement (the evaluation's figure).
 """
 
@@ -14,6 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from dcoach.session.summary import SessionSummary
 
 UNLEARN_EARLY = (9.0, 11.0)
 """Minutes over which a session's cost is taken as what it had learnt by ten minutes."""
@@ -26,39 +30,62 @@ CHECKPOINT_MINUTES = (5, 10, 15, 20)
 
 
 def mean_cost_between(seconds: np.ndarray, costs: np.ndarray, start_min: float, end_min: float) -> float | None:
-    """Mean of a per-second cost curve over (start_min, end_min] [min]; None if no second lies there."""
+    """Mean of a per-second curve over (start_min, end_min] [min]; None if no second lies there."""
     inside = (seconds > 60 * start_min) & (seconds <= 60 * end_min)
     return float(np.mean(costs[inside])) if inside.any() else None
 
 
-def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray) -> float | None:
-    """Mean cost over the last UNLEARN_LATE minutes / over UNLEARN_EARLY (None if too short)."""
+def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: float | None = None) -> float | None:
+    """Mean cost over the last UNLEARN_LATE minutes / over UNLEARN_EARLY (None if too short). With
+    `teacher_return`, `costs` are returns and the ratio is of their shortfalls from it."""
     end = seconds[-1] / 60.0 if len(seconds) else 0.0
     if end < UNLEARN_EARLY[1] + UNLEARN_LATE:
         return None
     early = mean_cost_between(seconds, costs, *UNLEARN_EARLY)
     late = mean_cost_between(seconds, costs, end - UNLEARN_LATE, end)
-    return None if not early or late is None else late / early
+    if early is None or late is None:
+        return None
+    if teacher_return is not None:
+        early, late = teacher_return - early, teacher_return - late
+    return None if early <= 0 else late / early
+
+
+@dataclass(frozen=True)
+class Levels:
+    """A session's final, home and teacher figures in its task's metric."""
+
+    final: float
+    home: float
+    teacher: float
+
+    @classmethod
+    def of(cls, summary: SessionSummary) -> "Levels":
+        if summary.metric == "return":
+            returns = summary.returns
+            return cls(returns.final_return, returns.home_return, returns.teacher_return)
+        return cls(summary.final_cost, summary.home_cost, summary.teacher_cost)
 
 
 @dataclass(frozen=True)
 class VariantFigures:
-    """One variant's figures over its sessions (medians)."""
+    """One variant's figures over its sessions (medians), in its task's metric: a cost (lower is
+    better) or a return (higher is better)."""
 
     sessions: int
-    final_cost: float
+    final: float
     improvement: float
-    """Median of home cost - final cost."""
-    teacher_cost: float
+    """Median improvement over the home level (home - final for a cost, final - home for a return)."""
+    teacher: float
     minutes_to_95: float | None
-    costs_at: dict[int, float | None]
-    """Mean cost over the minute before each of CHECKPOINT_MINUTES, averaged over sessions."""
+    values_at: dict[int, float | None]
+    """Mean cost (or return) over the minute before each of CHECKPOINT_MINUTES, median over sessions."""
     unlearning: float | None
     """Median unlearning_ratio."""
     frozen_fraction: float | None
     first_frozen_minutes: float | None
     unfreezes: float | None
     realtime_factor: float
+    metric: str = "cost"
 
 
 def median_or_none(values: list[float | None]) -> float | None:
@@ -66,25 +93,30 @@ def median_or_none(values: list[float | None]) -> float | None:
     return float(np.median(kept)) if kept else None
 
 
-def variant_figures(summaries: list, curves: list[tuple[np.ndarray, np.ndarray]],
+def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarray, np.ndarray]],
                     minutes_to_95: list[float | None]) -> VariantFigures:
-    """The figures of one variant's sessions: summaries (SessionSummary), their per-second cost
-    curves and minutes to 95%, in the same order."""
-    costs_at = {}
-    for minute in CHECKPOINT_MINUTES:
-        costs_at[minute] = median_or_none([mean_cost_between(s, c, minute - 1, minute) for s, c in curves])
+    """The figures of one variant's sessions: their summaries, per-second curves (costs, or
+    returns for a task scored by its return) and minutes to 95%, in the same order."""
+    metric = summaries[0].metric
+    levels = [Levels.of(s) for s in summaries]
+    values_at = {minute: median_or_none([mean_cost_between(s, c, minute - 1, minute) for s, c in curves])
+                 for minute in CHECKPOINT_MINUTES}
+    higher = metric == "return"
     return VariantFigures(
         sessions=len(summaries),
-        final_cost=float(np.median([s.final_cost for s in summaries])),
-        improvement=float(np.median([s.home_cost - s.final_cost for s in summaries])),
-        teacher_cost=float(np.median([s.teacher_cost for s in summaries])),
+        final=float(np.median([level.final for level in levels])),
+        improvement=float(np.median([(level.final - level.home) if higher else (level.home - level.final)
+                                     for level in levels])),
+        teacher=float(np.median([level.teacher for level in levels])),
         minutes_to_95=median_or_none(minutes_to_95),
-        costs_at=costs_at,
-        unlearning=median_or_none([unlearning_ratio(s, c) for s, c in curves]),
+        values_at=values_at,
+        unlearning=median_or_none([unlearning_ratio(s, c, level.teacher if higher else None)
+                                   for (s, c), level in zip(curves, levels)]),
         frozen_fraction=median_or_none([s.frozen_fraction for s in summaries]),
         first_frozen_minutes=median_or_none([s.first_frozen_minutes for s in summaries]),
         unfreezes=median_or_none([s.unfreezes for s in summaries]),
-        realtime_factor=float(np.median([s.realtime_factor for s in summaries])))
+        realtime_factor=float(np.median([s.realtime_factor for s in summaries])),
+        metric=metric)
 
 
 @dataclass(frozen=True)
@@ -119,5 +151,5 @@ def claims(figures: dict[str, VariantFigures]) -> Claims:
                   b_unlearns=unlearns(b), a_unlearns=unlearns(a))
 
 
-__all__ = ["CHECKPOINT_MINUTES", "Claims", "UNLEARN_EARLY", "UNLEARN_LATE", "UNLEARN_RISE", "VariantFigures",
+__all__ = ["CHECKPOINT_MINUTES", "Claims", "Levels", "UNLEARN_EARLY", "UNLEARN_LATE", "UNLEARN_RISE", "VariantFigures",
            "claims", "mean_cost_between", "unlearning_ratio", "variant_figures"]
