@@ -35,7 +35,11 @@ def plan() -> list[Part]:
     def part(name: str, variants: tuple[str, ...], *grid: str) -> Part:
         options = HELD_OUT + (CREDIT_START if CREDIT in grid else ())
         return Part(name, "reacher", variants, 0, grid=grid, options=options, minutes=MINUTES)
-    return [part("delay-A", ("A",), f"teacher-delay={DELAYS}", CREDIT),
+    # Windows nearer the fixed 0.4 s delay: what credit assignment gains when the delay is known.
+    known = [Part(f"delay-credit-{start}-{end}-A", "reacher", ("A",), 0, grid=("teacher-delay=0.4", f"credit-window={end}"),
+                  options=HELD_OUT + ("--credit-start", start), minutes=MINUTES)
+             for start, end in (("0.35", "0.45"), ("0.3", "0.5"))]
+    return [part("delay-A", ("A",), f"teacher-delay={DELAYS}", CREDIT), *known,
             part("human-A", ("A",), "teacher-preset=human", CREDIT),
             part("human-hg-dagger", ("hg-dagger",), "teacher-preset=human"),
             part("delay-hg-dagger", ("hg-dagger",), f"teacher-delay={DELAYS}"),
@@ -64,10 +68,12 @@ class Cell:
         return (float(np.percentile(values, 20)), float(np.percentile(values, 80))) if values else None
 
 
-def method_name(variant: str, point: dict[str, str]) -> str:
+def method_name(variant: str, agent: dict) -> str:
+    """'A', 'A + credit 0.25-0.65 s' or 'HG-DAgger', from a session's agent_config."""
     if variant == "hg-dagger":
         return "HG-DAgger"
-    return "A + credit 0.25-0.65 s" if float(point.get("credit-window", "0")) else "A"
+    window = agent.get("credit_window", 0.0)
+    return f"A + credit {agent['credit_start']:g}-{window:g} s" if window else "A"
 
 
 IMPERFECTION = {"delay": "teacher-delay", "flips": "flip-probability", "one-dimension": "teacher-one-dimension",
@@ -76,8 +82,8 @@ IMPERFECTION = {"delay": "teacher-delay", "flips": "flip-probability", "one-dime
 
 
 def panel_of(part: str) -> str:
-    """'delay-A', 'delay-hg-dagger' -> 'delay': the imperfection a part sweeps."""
-    return part.removesuffix("-A").removesuffix("-hg-dagger")
+    """'delay-A', 'delay-hg-dagger', 'delay-credit-0.3-0.5-A' -> 'delay': the imperfection a part sweeps."""
+    return next(panel for panel in IMPERFECTION if part.startswith(panel))
 
 
 def read_cells(folders: list[Path]) -> list[Cell]:
@@ -88,26 +94,31 @@ def read_cells(folders: list[Path]) -> list[Cell]:
         m95 = {}
         if (folder / "sweep.csv").exists():
             for row in csv.DictReader((folder / "sweep.csv").open()):
-                key = (method_name(row["variant"], row), row.get(option, ""))
+                key = (row["variant"], row.get(option, ""), row.get("credit-window", ""))
                 m95[key] = float(row["minutes_to_95_median"]) if row["minutes_to_95_median"] else None
         groups: dict[tuple[str, str], list[dict]] = {}
+        speeds: dict[tuple[str, str], float | None] = {}
         for path in sorted((folder / "results").rglob("*.json")):
             result = json.loads(path.read_text())
-            key = (method_name(result["variant"], result["point"]), result["point"].get(option, ""))
-            groups.setdefault(key, []).append(result["summary"])
+            point, summary = result["point"], result["summary"]
+            key = (method_name(result["variant"], summary["agent_config"]), point.get(option, ""))
+            groups.setdefault(key, []).append(summary)
+            speeds[key] = m95.get((result["variant"], point.get(option, ""), point.get("credit-window", "")))
         for (method, level), summaries in groups.items():
             cells.append(Cell(folder.name, method, level, [s["final_cost"] for s in summaries],
                               [s["held_out_cost"] for s in summaries if s.get("held_out_cost") is not None],
-                              [s["corrections"] for s in summaries], m95.get((method, level))))
+                              [s["corrections"] for s in summaries], speeds[(method, level)]))
     return cells
 
 
 def panel_cells(cells: list[Cell], panel: str) -> dict[str, list[Cell]]:
-    """A panel's cells by method, its level 0 (the ideal teacher) taken from the delay part."""
+    """A panel's cells by method, its level 0 (the ideal teacher) taken from the delay part for the
+    methods the panel's own parts ran."""
     by_method: dict[str, dict[str, Cell]] = {}
+    methods = {cell.method for cell in cells if panel_of(cell.part) == panel}
     for cell in cells:
         mine = panel_of(cell.part) == panel
-        if mine or (panel_of(cell.part) == "delay" and cell.level == "0"):
+        if mine or (panel_of(cell.part) == "delay" and cell.level == "0" and cell.method in methods):
             level = cell.level if mine else {"flips": "0", "one-dimension": "false",
                                                                      "human": "ideal", "delay": "0"}[panel]
             by_method.setdefault(cell.method, {})[level] = Cell(cell.part, cell.method, level, cell.final,
