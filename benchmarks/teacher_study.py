@@ -156,6 +156,7 @@ def plot(path: Path, cells: list[Cell]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     figure, axes = plt.subplots(1, len(IMPERFECTION), figsize=(4 * len(IMPERFECTION), 3.6), sharey=True)
+    colours = {method: f"C{index}" for index, method in enumerate(sorted({cell.method for cell in cells}))}
     for axis, (panel, option) in zip(axes, IMPERFECTION.items()):
         for method, row in sorted(panel_cells(cells, panel).items()):
             row = [cell for cell in row if cell.held_out]
@@ -164,17 +165,18 @@ def plot(path: Path, cells: list[Cell]) -> None:
             x = np.arange(len(row)) if panel in ("one-dimension", "human") else [float(c.level) for c in row]
             median = [cell.median("held_out") for cell in row]
             bands = np.array([cell.band("held_out") for cell in row])
-            axis.plot(x, median, marker="o", label=method)
-            axis.fill_between(x, bands[:, 0], bands[:, 1], alpha=0.2)
+            axis.plot(x, median, marker="o", label=method, color=colours[method])
+            axis.fill_between(x, bands[:, 0], bands[:, 1], alpha=0.2, color=colours[method])
             if panel in ("one-dimension", "human"):
                 axis.set_xticks(x, [cell.level for cell in row])
         axis.set_title(f"--{option}")
         axis.set_yscale("log")
         axis.grid(True, alpha=0.3)
     axes[0].set_ylabel("held-out cost (median, central 60%)")
-    axes[0].legend(fontsize=8)
+    handles = [plt.Line2D([], [], color=colour, marker="o", label=method) for method, colour in colours.items()]
+    figure.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8)
     figure.suptitle("reacher, 15 min, 7 sessions a point")
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.08, 1, 1))
     figure.savefig(path, dpi=110)
     plt.close(figure)
 
