@@ -71,9 +71,9 @@ class AgentConfig:
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
-    """The method: A, B or C (the paper's ablation), basic (basic D-COACH) or coach (the original
-    COACH, with --obs state). A: policy + AE costs with encoder freezing; B: both costs, never
-    frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
+    """The method: A, B or C (the paper's ablation), basic (basic D-COACH), coach (the original
+    COACH, with --obs state) or hg-dagger (HG-DAgger: the teacher takes over). A: policy + AE
+    costs with encoder freezing; B: both costs, never frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
     alone; coach: RBF features of the state (its settings are the --coach-* options); hg-dagger:
     the teacher takes over while the agent strays (--teacher-takeover) and the network, without
     the autoencoder, learns the teacher's actions, every one kept (Kelly et al. 2019)."""

@@ -58,6 +58,10 @@ class CompactHelpFormatter(argparse.HelpFormatter):
     def __init__(self, prog: str):
         super().__init__(prog, max_help_position=36, width=max(100, min(shutil.get_terminal_size().columns, 150)))
 
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        """Wrap at spaces only: an option's name or a value such as hg-dagger stays whole."""
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
 
 class CommandParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage is one line, in --help and before an error (not every option).
