@@ -71,12 +71,13 @@ class AgentConfig:
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
-    """The method: A, B or C (the paper's ablation), basic (basic D-COACH), coach (the original
-    COACH, with --obs state) or hg-dagger (HG-DAgger: the teacher takes over). A: policy + AE
-    costs with encoder freezing; B: both costs, never frozen; C: policy cost only; basic: demonstration, autoencoder pre-trained on it, then the head
-    alone; coach: RBF features of the state (its settings are the --coach-* options); hg-dagger:
-    the teacher takes over while the agent strays (--teacher-takeover) and the network, without
-    the autoencoder, learns the teacher's actions, every one kept (Kelly et al. 2019)."""
+    """The method: A, B or C (the paper's ablation), basic (basic D-COACH), coach (the original COACH,
+    with --obs state) or hg-dagger (HG-DAgger: the teacher takes over). A: policy + AE costs with
+    encoder freezing; B: both costs, never frozen; C: policy cost only; basic: demonstration,
+    autoencoder pre-trained on it, then the head alone; coach: RBF features of the state (its
+    settings are the --coach-* options); hg-dagger: the teacher takes over while the agent strays
+    (--teacher-takeover) and the network, without the autoencoder, learns the teacher's actions,
+    every one kept (Kelly et al. 2019)."""
     error_magnitude: float | tuple[float, ...] = field(default=0.3, metadata={"parse": parse_per_dimension})
     """e: how far a correction moves the label, in action units: one value for every dimension
     (--error-magnitude 0.3), or one per dimension, comma-separated (--error-magnitude 1,1,1)."""
