@@ -33,20 +33,32 @@ class TeacherSource:
     path: Path | None = None
 
     @classmethod
-    def parse(cls, text: str, allowed: tuple[str, ...]) -> "TeacherSource":
-        """'sim', 'keyboard' or 'policy:PATH', if the task offers that kind (`allowed`)."""
+    def parse(cls, text: str, allowed: tuple[str, ...], shipped: Path | None = None) -> "TeacherSource":
+        """'sim', 'keyboard' or 'policy:PATH', if the task offers that kind (`allowed`); 'policy'
+        alone is the task's `shipped` checkpoint, where it ships one."""
         kind, _, path = text.partition(":") if text.startswith(PREFIX) else (text, "", "")
         if kind not in allowed:
-            choices = ", ".join(f"{PREFIX}PATH" if name == "policy" else name for name in allowed)
+            choices = ", ".join(usage(name, shipped) for name in allowed)
             raise ConfigError(f"--teacher {text!r} is not one of this task's teachers: {choices}")
         if kind == "policy" and not path:
-            raise ConfigError(f"--teacher {PREFIX}PATH needs the path of a policy checkpoint (a policy.pt)")
+            if shipped is None:
+                raise ConfigError(f"--teacher {PREFIX}PATH needs the path of a policy checkpoint (a policy.pt); "
+                                  "this task ships none to teach with")
+            return cls(kind, shipped)
         return cls(kind, Path(path).expanduser().resolve() if path else None)
 
     @property
     def simulated(self) -> bool:
         """Whether a program teaches (the expert or a policy): no person, so no pacing."""
         return self.kind in ("sim", "policy")
+
+
+def usage(kind: str, shipped: Path | None = None) -> str:
+    """How a teacher kind is written on the command line: 'sim', 'policy:PATH', or
+    'policy[:PATH]' where the task ships a policy."""
+    if kind != "policy":
+        return kind
+    return "policy[:PATH]" if shipped is not None else f"{PREFIX}PATH"
 
 
 def checkpoint_digest(path: Path) -> str:

@@ -26,6 +26,7 @@ from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
 from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
 from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy
+from dcoach.policy_teacher import usage as teacher_kind_usage
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
 from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
 
@@ -53,7 +54,9 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
     session.add_argument("--teacher", required=True, metavar=teacher_usage(spec),
                          help="who corrects the policy: sim (the simulated teacher), keyboard (you, in real time)"
                               + (", or policy:PATH (the simulated teacher with an image policy's checkpoint as its "
-                                 "expert)" if "policy" in spec.teachers else ""))
+                                 "expert)" if "policy" in spec.teachers else "")
+                              + ("; policy alone: the image policy this task ships (the paper's teacher)"
+                                 if spec.shipped_teacher is not None else ""))
     session.add_argument("--out", type=Path, default=None, metavar="DIR",
                          help="write summary.json, costs.csv and policy.pt to DIR")
     folder = session.add_mutually_exclusive_group()
@@ -102,8 +105,8 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
 
 
 def teacher_usage(spec: TaskSpec) -> str:
-    """'sim|keyboard|policy:PATH': the --teacher values of a task."""
-    return "|".join(f"{PREFIX}PATH" if kind == "policy" else kind for kind in spec.teachers)
+    """'sim|keyboard|policy:PATH' (policy[:PATH] where the task ships one): its --teacher values."""
+    return "|".join(teacher_kind_usage(kind, spec.shipped_teacher) for kind in spec.teachers)
 
 
 def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
@@ -291,7 +294,7 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     parser, args = parse_teaching_options(spec, argv)
     store, saved_state = None, None
     try:
-        teacher = TeacherSource.parse(args.teacher, spec.teachers)
+        teacher = TeacherSource.parse(args.teacher, spec.teachers, spec.shipped_teacher)
         if args.resume is not None:
             store, saved_state = SessionStore.open(args.resume, task=spec.name)
             settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest, spec)

@@ -11,7 +11,9 @@ from gymnasium.utils.env_checker import check_env
 
 from dcoach import AgentConfig, DCoachAgent, load_policy, make_agent, save_policy
 from dcoach.car import ACTION_HIGH, ACTION_LOW, CarRacingConfig, make_env
+from benchmarks.car_expert import run_track
 from dcoach.errors import ConfigError
+from dcoach.policy_teacher import PolicyOracle, TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.session.contract import TeachableEnv
 from dcoach.session.controls import LoopStatus
 from dcoach.session.keys import KeyMap, status_line
@@ -172,8 +174,34 @@ def test_the_command_has_no_real_arm_options(capsys):
     text = capsys.readouterr().out
     assert "--episode-steps" in text and "--lookahead" in text and "docs/car-racing.md" in text
     assert "--port" not in text and "--calibration" not in text
+    assert text.startswith("usage: python -m tasks.car_racing --teacher sim|keyboard|policy[:PATH] [options]")
     with pytest.raises(SystemExit):
         plan_session(task_spec("car_racing"), ["--teacher", "sim", "--backend", "real"])
+
+
+def test_the_shipped_teacher_policy_drives_a_lap_from_the_image(env):
+    """`--teacher policy` without a PATH is the image policy the package ships (under a few MB):
+    alone, from the 64x64 grey view, it drives a whole seeded track to the shipped teacher's target
+    return (it scored 914 on this one, 902 over 20; benchmarks.car_expert --policy)."""
+    spec = task_spec("car_racing")
+    source = TeacherSource.parse("policy", spec.teachers, spec.shipped_teacher)
+    assert source.path == spec.shipped_teacher and source.path.stat().st_size < 3_000_000
+    driven = PolicyOracle(env, load_teacher_policy(source.path, "car_racing"))
+    total, tiles, track_tiles, frames = run_track(driven, seed=5)
+    assert total >= 700 and tiles >= 0.95 * track_tiles, (total, tiles, track_tiles, frames)
+
+
+def test_a_session_taught_by_the_shipped_policy_keeps_it_and_resumes_with_it(tmp_path):
+    from tasks.teach import run_teaching_command
+    kept = tmp_path / "kept"
+    run_teaching_command("car_racing", ["--teacher", "policy", "--quiet", "--torch-threads", "1", "--minutes", "0.02",
+                                        "--episode-steps", "30", "--session", str(kept)])
+    shipped = task_spec("car_racing").shipped_teacher
+    manifest = json.loads((kept / "session.json").read_text())
+    assert manifest["teacher_policy"] == {"path": str(shipped), "sha256": checkpoint_digest(shipped)}
+    resumed = run_teaching_command("car_racing", ["--teacher", "policy", "--quiet", "--minutes", "0.03",
+                                                  "--resume", str(kept)])
+    assert resumed.steps == 90
 
 
 def test_a_tiny_session_writes_the_return_metric(tmp_path):

@@ -52,8 +52,10 @@ def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message):
 def test_unknown_teacher_is_refused():
     result = run("--teacher", "wizard")
     assert result.returncode == 2 and "is not one of this task's teachers: sim, keyboard, policy:PATH" in result.stderr
-    result = run("--teacher", "policy:")
-    assert result.returncode == 2 and "needs the path of a policy checkpoint" in result.stderr
+    for teacher in ("policy:", "policy"):  # the reacher ships no teacher policy to default to
+        result = run("--teacher", teacher)
+        assert result.returncode == 2 and "needs the path of a policy checkpoint" in result.stderr
+        assert "this task ships none" in result.stderr
 
 
 def test_the_learner_layer_imports_no_simulator():

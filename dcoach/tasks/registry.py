@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -37,6 +38,10 @@ AE_RATE_WHY = ("per task: with the reference's 3e-3 the reacher's autoencoder co
 
 CAR_E_WHY = ("per task: the paper's Car Racing e = 1 (half the steering range), which the reference code "
              "takes for gas and brake too")
+SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
+"""An image policy that D-COACH A learnt from the state-based expert (how it was made and its
+return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
+
 CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
                    "errors of grey 64x64 images")
 
@@ -67,6 +72,9 @@ class TaskSpec:
     teachers: tuple[str, ...] = ("sim", "keyboard", "policy")
     """The teachers the task offers: sim (its state-based expert), keyboard (a person), policy (an
     image policy's checkpoint as the expert, --teacher policy:PATH)."""
+    shipped_teacher: Path | None = None
+    """The image policy checkpoint shipped with the package that `--teacher policy`, without a PATH,
+    teaches with (None: the task ships none, and policy needs a PATH)."""
     backends: tuple[str, ...] = ("sim", "real")
     """Where it runs: the simulation, and the real arm ('real' brings the device options)."""
     guide: str | None = None
@@ -131,7 +139,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="car_racing", summary="drive laps of random tracks from a 64x64 grey view (gymnasium's CarRacing-v3)",
              env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
              task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
-             guide="docs/car-racing.md",
+             guide="docs/car-racing.md", shipped_teacher=SHIPPED_CAR_TEACHER,
              # The reference's e = 1 on each of steer, gas and brake, its Car Racing epsilon and the
              # paper's b = 10 (b = 5 at 50 Hz would make five times the arm's batch updates a
              # second); the learning rate's hold and half-life are the arm's in simulated time
