@@ -5,11 +5,13 @@
 Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
 each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
 teacher's, or for a task scored by its return (Car Racing) the final return and its share of the
-teacher's, minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the
-unlearning ratio, time frozen, real-time factor; a task scored by episodes adds the success rate)
-and the claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured;
-an episodic task's claim 1 is also judged on the success rate, which its per-step cost can hide). Only finished sessions count; the table
-says how many there are.
+teacher's, the held-out figure (the policy alone after the session, `--held-out-episodes`),
+minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the unlearning
+ratio, time frozen, real-time factor; a task scored by episodes adds the success rate) and the
+claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured; claim 1 is
+also judged on the held-out figure where the sessions have one, and for an episodic task on the
+success rate, which its per-step cost can hide). Only finished sessions count; the table says how
+many there are.
 """
 
 from __future__ import annotations
@@ -69,20 +71,22 @@ def folder_report(folder: Path) -> str:
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
         lines += [f"{label}:", "",
-                  f"| variant | sessions | final {name} (x teacher) | min to 95% | {name} at "
+                  f"| variant | sessions | final {name} (x teacher) | held-out | min to 95% | {name} at "
                   + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
-                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for variant, entry in figures.items():
             values = " / ".join(number(entry.values_at[m], digits) for m in CHECKPOINT_MINUTES)
             lines.append(
                 f"| {variant} | {entry.sessions} | {entry.final:{digits}} ({number(ratio(entry.final, entry.teacher), '.2f')}) "
-                f"| {number(entry.minutes_to_95, '.1f')} | {values} | {number(success[variant], '.2f')} "
+                f"| {number(entry.held_out, digits)} | {number(entry.minutes_to_95, '.1f')} | {values} | {number(success[variant], '.2f')} "
                 f"| {number(entry.unlearning, '.2f')} "
                 f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
                 f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
         found = claims(figures)
         lines += ["", f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
                       f"(C's share of A's: {number(found.c_share_of_a, '.2f')})",
+                  *([f"- (1) on the held-out figure: {mark(found.c_below_half_of_a_held_out)} (C's share of A's: "
+                     f"{found.c_share_of_a_held_out:.2f})"] if found.c_share_of_a_held_out is not None else []),
                   f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
                   f"{found.b_unlearns}, A: {found.a_unlearns})", ""]
         if success.get("A") and success.get("C") is not None:

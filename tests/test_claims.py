@@ -74,3 +74,24 @@ def test_a_task_scored_by_its_return_improves_upwards_and_unlearns_when_its_shor
     found = claims({"A": a, "B": b, "C": c})
     assert found.c_share_of_a == pytest.approx(350 / 850) and found.c_below_half_of_a
     assert found.b_unlearns and not found.a_unlearns
+
+
+def test_claim_one_is_judged_on_the_held_out_figure_where_every_session_has_one():
+    """A session's own return is flattered by the teacher steering through the learner; the policy
+    alone can tell another story, and then claim 1 says so."""
+    from dcoach.session.summary import ReturnFigures
+
+    def returns(final, held_out):
+        return summary(0.0).replace(metric="return", final_cost=None, teacher_cost=None, home_cost=None,
+                                    held_out_episodes=10 if held_out is not None else 0, held_out_return=held_out,
+                                    returns=ReturnFigures(return_episodes=5, final_return=final, teacher_return=900.0,
+                                                          home_return=-100.0))
+    curve = [(SECONDS, 900.0 - 100 * learns_then(0.02) / 0.02)]
+    a = variant_figures([returns(850.0, 800.0), returns(850.0, 700.0), returns(850.0, 900.0)], curve * 3, [5.0] * 3)
+    c = variant_figures([returns(800.0, 300.0)] * 3, curve * 3, [5.0] * 3)
+    assert a.held_out == 800.0 and a.held_out_improvement == 900.0 and c.held_out_improvement == 400.0
+    found = claims({"A": a, "C": c})
+    assert found.c_below_half_of_a is False and found.c_share_of_a == pytest.approx(900 / 950)
+    assert found.c_below_half_of_a_held_out and found.c_share_of_a_held_out == pytest.approx(400 / 900)
+    partly = variant_figures([returns(800.0, 300.0), returns(800.0, None)], curve * 2, [5.0] * 2)
+    assert partly.held_out is None and claims({"A": a, "C": partly}).c_below_half_of_a_held_out is None

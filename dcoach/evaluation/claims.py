@@ -3,7 +3,8 @@
 (1) A and B are well ahead of C: in the paper's Car Racing C gains less than half of A's improvement
 over the starting policy by 20 minutes. Here: C's median improvement over the home level (the home
 pose's cost - final cost; for a task scored by its return, final return - the home action's) is
-below half of A's.
+below half of A's; where the sessions scored their policies alone at the end (held-out episodes)
+it is judged on that figure too, which the teacher's corrections during the session cannot flatter.
 (2) B "unlearns" after about ten minutes and A does not. Here a session unlearns when its mean cost
 over the last UNLEARN_LATE minutes is more than UNLEARN_RISE above its mean cost over the minutes
 UNLEARN_EARLY (for a return: when its shortfall from the teacher's return grows so); a variant
@@ -52,18 +53,24 @@ def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: flo
 
 @dataclass(frozen=True)
 class Levels:
-    """A session's final, home and teacher figures in its task's metric."""
+    """A session's final, home and teacher figures in its task's metric, and its held-out one (the
+    policy alone after the session; None without held-out episodes)."""
 
     final: float
     home: float
     teacher: float
+    held_out: float | None = None
 
     @classmethod
     def of(cls, summary: SessionSummary) -> "Levels":
         if summary.metric == "return":
             returns = summary.returns
-            return cls(returns.final_return, returns.home_return, returns.teacher_return)
-        return cls(summary.final_cost, summary.home_cost, summary.teacher_cost)
+            return cls(returns.final_return, returns.home_return, returns.teacher_return, summary.held_out_return)
+        return cls(summary.final_cost, summary.home_cost, summary.teacher_cost, summary.held_out_cost)
+
+    def improvement(self, value: float, higher_is_better: bool) -> float:
+        """How far `value` is better than the home level."""
+        return value - self.home if higher_is_better else self.home - value
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,10 @@ class VariantFigures:
     """Median improvement over the home level (home - final for a cost, final - home for a return)."""
     teacher: float
     minutes_to_95: float | None
+    held_out: float | None
+    """Median held-out figure, where every session has one."""
+    held_out_improvement: float | None
+    """Its median improvement over the home level."""
     values_at: dict[int, float | None]
     """Mean cost (or return) over the minute before each of CHECKPOINT_MINUTES, median over sessions."""
     unlearning: float | None
@@ -102,13 +113,16 @@ def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarr
     values_at = {minute: median_or_none([mean_cost_between(s, c, minute - 1, minute) for s, c in curves])
                  for minute in CHECKPOINT_MINUTES}
     higher = metric == "return"
+    held_out = all(level.held_out is not None for level in levels)
     return VariantFigures(
         sessions=len(summaries),
         final=float(np.median([level.final for level in levels])),
-        improvement=float(np.median([(level.final - level.home) if higher else (level.home - level.final)
-                                     for level in levels])),
+        improvement=float(np.median([level.improvement(level.final, higher) for level in levels])),
         teacher=float(np.median([level.teacher for level in levels])),
         minutes_to_95=median_or_none(minutes_to_95),
+        held_out=float(np.median([level.held_out for level in levels])) if held_out else None,
+        held_out_improvement=(float(np.median([level.improvement(level.held_out, higher) for level in levels]))
+                              if held_out else None),
         values_at=values_at,
         unlearning=median_or_none([unlearning_ratio(s, c, level.teacher if higher else None)
                                    for (s, c), level in zip(curves, levels)]),
@@ -127,6 +141,9 @@ class Claims:
     """Claim 1 (None without A and C)."""
     c_share_of_a: float | None
     """C's improvement / A's."""
+    c_below_half_of_a_held_out: bool | None
+    """Claim 1 on the held-out figures (None unless every session of A and C has one)."""
+    c_share_of_a_held_out: float | None
     b_unlearns: bool | None
     a_unlearns: bool | None
     """Claim 2 holds when B unlearns and A does not."""
@@ -142,13 +159,17 @@ def claims(figures: dict[str, VariantFigures]) -> Claims:
     """The claims from the figures of variants 'A', 'B', 'C' (any may be missing)."""
     a, b, c = figures.get("A"), figures.get("B"), figures.get("C")
     share = c.improvement / a.improvement if a is not None and c is not None and a.improvement > 0 else None
+    held_out = (c.held_out_improvement / a.held_out_improvement
+                if a is not None and c is not None and a.held_out_improvement and c.held_out_improvement is not None
+                and a.held_out_improvement > 0 else None)
 
     def unlearns(entry: VariantFigures | None) -> bool | None:
         if entry is None or entry.unlearning is None:
             return None
         return entry.unlearning > 1.0 + UNLEARN_RISE
     return Claims(c_below_half_of_a=None if share is None else share < 0.5, c_share_of_a=share,
-                  b_unlearns=unlearns(b), a_unlearns=unlearns(a))
+                  c_below_half_of_a_held_out=None if held_out is None else held_out < 0.5,
+                  c_share_of_a_held_out=held_out, b_unlearns=unlearns(b), a_unlearns=unlearns(a))
 
 
 __all__ = ["CHECKPOINT_MINUTES", "Claims", "Levels", "UNLEARN_EARLY", "UNLEARN_LATE", "UNLEARN_RISE", "VariantFigures",
