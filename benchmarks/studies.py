@@ -36,6 +36,8 @@ class Part:
     options: tuple[str, ...] = ()
     """Options for every session (after '--')."""
     minutes: float = 20.0
+    pace: float = SESSION_WALL_MINUTES_PER_SIM_MINUTE
+    """Wall minutes a simulated minute of its sessions takes on one core (for --plan)."""
 
     @property
     def session_count(self) -> int:
@@ -44,7 +46,7 @@ class Part:
     @property
     def wall_minutes(self) -> float:
         """Machine time on one core [min] at the measured pace."""
-        return self.session_count * self.minutes * SESSION_WALL_MINUTES_PER_SIM_MINUTE
+        return self.session_count * self.minutes * self.pace
 
     def command(self, out: Path, workers: int) -> list[str]:
         grid = [item for axis in self.grid for item in ("--grid", axis)]

@@ -1,0 +1,45 @@
+"""The long studies' plans: what each part runs, what --plan prints and that it runs nothing, and
+that a part's command is a sweep a user could run alone."""
+
+import pytest
+
+from benchmarks import ablation_study, car_study, teacher_study
+from benchmarks.studies import Part, run_study
+from dcoach.evaluation.sweep import GridAxis, grid_points
+from tasks.jobs import check_session_options, parse_with_session_options
+from tasks.sweep import build_parser as sweep_parser
+
+
+def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, capsys):
+    parts = [Part("one", "reacher", ("A", "B"), 0, sessions=30, grid=("preset=tuned,paper",), minutes=10),
+             Part("car", "car_racing", ("A",), 0, sessions=6, grid=(), minutes=20, pace=0.4)]
+    run_study(parts, "a study", "prog", ["--out", str(tmp_path / "study"), "--plan", "--workers", "2"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:3] == ["one", "120", "sessions"] and "~1.0 h on 2 workers" in lines[0]  # x 10 min x 0.1 / 2
+    assert lines[1].split()[:3] == ["car", "6", "sessions"] and "~0.4 h" in lines[1]  # x 20 min x 0.4 / 2
+    assert lines[2].split()[:4] == ["in", "all", "126", "sessions"] and "~1.4 h" in lines[2]
+    assert not (tmp_path / "study").exists()
+    with pytest.raises(SystemExit):
+        run_study(parts, "a study", "prog", ["--out", str(tmp_path), "--only", "nope"])
+    assert "unknown part(s) nope; the parts: one, car" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("study", [ablation_study, teacher_study, car_study])
+def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
+    names = [part.name for part in study.plan()]
+    assert len(names) == len(set(names))
+    for part in study.plan():
+        command = part.command(tmp_path, workers=2)
+        assert command[1:3] == ["-m", "tasks.sweep"]
+        args = parse_with_session_options(sweep_parser(), command[3:])
+        for point in grid_points([GridAxis.parse(axis) for axis in args.grid]):  # as tasks.sweep checks them
+            check_session_options(args.task, args.variants, [*args.session_options, *point.options])
+
+
+def test_the_car_study_scores_every_taught_session_held_out():
+    for part in car_study.plan():
+        assert part.task == "car_racing" and part.minutes == 20 and part.sessions == 7
+        if part.variants != ("ddpg",):
+            assert part.options == ("--held-out-episodes", "10")
+    assert {part.grid for part in car_study.plan() if part.variants == ("A", "B", "C")} == {
+        ("preset=tuned",), ("preset=paper",)}
