@@ -28,12 +28,15 @@ CREDIT_START = ("--credit-start", "0.25")
 """A without and with credit assignment over 0.25-0.65 s: 5-95% of the human preset's delays (a
 log-normal of median 0.4 s, sigma 0.3), not fitted to any one teacher of the study."""
 DELAYS = "0,0.2,0.4,0.8"
+PRESENT = ("--no-teacher-drives-late",)
+"""HG-DAgger's late teacher driving with the present oracle action: only its taking over and
+handing back are late (the idealisation the late driving is measured against)."""
 
 
 def plan() -> list[Part]:
     """The study, the target's part first."""
-    def part(name: str, variants: tuple[str, ...], *grid: str) -> Part:
-        options = HELD_OUT + (CREDIT_START if CREDIT in grid else ())
+    def part(name: str, variants: tuple[str, ...], *grid: str, extra: tuple[str, ...] = ()) -> Part:
+        options = HELD_OUT + (CREDIT_START if CREDIT in grid else ()) + extra
         return Part(name, "reacher", variants, 0, grid=grid, options=options, minutes=MINUTES)
     # Windows nearer the fixed 0.4 s delay: what credit assignment gains when the delay is known.
     known = [Part(f"delay-credit-{start}-{end}-A", "reacher", ("A",), 0, grid=("teacher-delay=0.4", f"credit-window={end}"),
@@ -43,6 +46,8 @@ def plan() -> list[Part]:
             part("human-A", ("A",), "teacher-preset=human", CREDIT),
             part("human-hg-dagger", ("hg-dagger",), "teacher-preset=human"),
             part("delay-hg-dagger", ("hg-dagger",), f"teacher-delay={DELAYS}"),
+            part("human-hg-dagger-present", ("hg-dagger",), "teacher-preset=human", extra=PRESENT),
+            part("delay-hg-dagger-present", ("hg-dagger",), f"teacher-delay={DELAYS}", extra=PRESENT),
             part("flips-A", ("A",), "flip-probability=0.1,0.2,0.3"),
             part("one-dimension-A", ("A",), "teacher-one-dimension=true")]
 
@@ -68,10 +73,11 @@ class Cell:
         return (float(np.percentile(values, 20)), float(np.percentile(values, 80))) if values else None
 
 
-def method_name(variant: str, agent: dict) -> str:
-    """'A', 'A + credit 0.25-0.65 s' or 'HG-DAgger', from a session's agent_config."""
+def method_name(variant: str, agent: dict, teacher: dict) -> str:
+    """'A', 'A + credit 0.25-0.65 s', 'HG-DAgger' or 'HG-DAgger, driving on the present', from a
+    session's agent and teacher settings (a teacher saved without drives_late drove on the present)."""
     if variant == "hg-dagger":
-        return "HG-DAgger"
+        return "HG-DAgger" if teacher.get("drives_late", False) else "HG-DAgger, driving on the present"
     window = agent.get("credit_window", 0.0)
     return f"A + credit {agent['credit_start']:g}-{window:g} s" if window else "A"
 
@@ -101,7 +107,8 @@ def read_cells(folders: list[Path]) -> list[Cell]:
         for path in sorted((folder / "results").rglob("*.json")):
             result = json.loads(path.read_text())
             point, summary = result["point"], result["summary"]
-            key = (method_name(result["variant"], summary["agent_config"]), point.get(option, ""))
+            key = (method_name(result["variant"], summary["agent_config"], summary["settings"]["teacher"]),
+                   point.get(option, ""))
             groups.setdefault(key, []).append(summary)
             speeds[key] = m95.get((result["variant"], point.get(option, ""), point.get("credit-window", "")))
         for (method, level), summaries in groups.items():

@@ -7,7 +7,7 @@ from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -44,6 +44,12 @@ class TeacherConfig:
     some dimension [action units] (with a delay: as it saw them then)."""
     handback: float = field(default=0.1, metadata={"flag": "--teacher-handback"})
     """hg-dagger: the teacher hands control back once they differ by less than this on every dimension."""
+    drives_late: bool = field(default=True, metadata={"flag": "--teacher-drives-late"})
+    """hg-dagger with a delay: in control, drive with the oracle's action seen then (a hand lags the
+    eyes). Off: with the present one, so that only taking over and handing back are late."""
+
+    LEGACY_DEFAULTS: ClassVar[dict] = {"drives_late": False}
+    """What a session saved before a setting existed had instead of today's default."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.alpha <= 1.0:
@@ -145,7 +151,8 @@ class SimulatedTeacher:
         """hg-dagger: the oracle's action (A,) while the teacher is in control at this step, else
         None. It takes over when the two actions differ by more than `takeover` on some dimension
         and hands back once they differ by less than `handback` on all (with a delay: judged on
-        what it saw then; in control it acts on the present)."""
+        what it saw then, and in control it drives with the oracle's action of then unless
+        drives_late is off)."""
         config = self.config
         agent_action = np.asarray(agent_action, dtype=np.float64)
         teacher_action = np.asarray(teacher_action, dtype=np.float64)
@@ -157,7 +164,10 @@ class SimulatedTeacher:
         if seen is not None:
             gap = float(np.max(np.abs(seen[1] - seen[0])))
             self.in_control = gap > (config.handback if self.in_control else config.takeover)
-        return np.asarray(teacher_action, dtype=np.float32) if self.in_control else None
+        if not self.in_control:
+            return None
+        driven = seen[1] if config.delay and config.drives_late and seen is not None else teacher_action
+        return np.asarray(driven, dtype=np.float32)
 
     def _given(self, step: int) -> bool:
         """Whether the teacher corrects at this step: an independent draw with probability P_h, or

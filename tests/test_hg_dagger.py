@@ -26,6 +26,26 @@ def test_the_teacher_takes_over_past_the_takeover_gap_and_hands_back_under_the_h
     assert control(restored, [0.2]) == [True]
 
 
+def test_a_late_teacher_drives_with_what_it_saw_then_unless_told_to_drive_on_the_present():
+    """In control, a teacher 0.2 s late executes the oracle's action of two steps before (a
+    person's hand lags their eyes); with drives_late off, the present oracle action; a session
+    saved before the setting existed resumes as it ran then (the present)."""
+    from dcoach.config_io import config_from_dict
+    oracles = [np.array([0.5 + 0.01 * step, 0.0]) for step in range(8)]  # always far from the agent: in control
+
+    def driven(config):
+        teacher = SimulatedTeacher(config, np.random.default_rng(0), period=0.1)
+        return [teacher.intervene(np.zeros(2), oracle, np.zeros(2), step) for step, oracle in enumerate(oracles)]
+    late = driven(TeacherConfig(delay=0.2))
+    assert late[:2] == [None, None]  # it has not seen enough yet to take over
+    for step in range(2, 8):
+        np.testing.assert_allclose(late[step], oracles[step - 2])
+    present = driven(TeacherConfig(delay=0.2, drives_late=False))
+    for step in range(2, 8):
+        np.testing.assert_allclose(present[step], oracles[step])
+    assert config_from_dict(TeacherConfig, {"delay": 0.2}).drives_late is False
+
+
 def test_the_teacher_drives_while_it_intervenes_and_its_actions_are_the_labels():
     env = SquareEnv()
     agent = DCoachAgent(env.observation_space.shape, 2, AgentConfig(variant="hg-dagger", buffer_min_size=5), seed=0)

@@ -32,8 +32,8 @@ class SessionConfig:
     quiet: bool = False
     """Print only the final summary line, no progress lines."""
     held_out_episodes: int = 0
-    """In simulation: held-out episodes the final policy runs alone when the session ends, no teacher
-    and no learning (summary.json's held_out_cost, or held_out_return); 0: none."""
+    """In simulation: episodes the final policy runs alone at the end (held_out_cost or
+    held_out_return in summary.json); 0: none. No teacher and no learning in them."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.minutes) and self.minutes > 0):
