@@ -45,11 +45,27 @@ def settle(arm: DynamixelArm, q, seconds=1.0) -> np.ndarray:
     return arm.read_positions()
 
 
+def read_between_physics_steps(arm: DynamixelArm, emulator: ArmEmulator) -> tuple[np.ndarray, np.ndarray]:
+    """The driver's reading and the emulated joints [rad], taken with no physics step between
+    them: the arm still settles after power-up, and on a loaded machine the emulation's steps fall
+    anywhere in a read's round trip."""
+    for _ in range(500):
+        with emulator.lock:
+            before = emulator.sim.joint_positions().copy()
+        read = arm.read_positions()
+        with emulator.lock:
+            after = emulator.sim.joint_positions().copy()
+        if np.array_equal(before, after):
+            return read, after
+    raise AssertionError("the emulation stepped during each of 500 reads")
+
+
 def test_connect_round_trip_limits_and_torque_off_at_close(emulator):
     arm = DynamixelArm(CALIBRATION, emulator.port_path)
     servos = list(emulator.chain.servos.values())
     assert all(servo.torque for servo in servos)
-    np.testing.assert_allclose(arm.read_positions(), emulator.sim.joint_positions(), atol=2e-3)
+    read, emulated = read_between_physics_steps(arm, emulator)
+    np.testing.assert_allclose(read, emulated, atol=2e-3)  # within a tick (1.5 mrad)
     target = np.array([0.3, 0.6, 1.4])
     reached = settle(arm, target)
     np.testing.assert_allclose(reached, target, atol=0.02)
