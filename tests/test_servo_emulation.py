@@ -21,9 +21,12 @@ from dcoach.arm.dynamixel.servo_chain import ServoChain
 
 
 @pytest.fixture
-def bus():
+def bus(monkeypatch):
     """Servos 1 and 2 on a bench at 57600 baud, and an SDK port and packet handler on its pty.
-    (The bench moves its shafts when a packet comes: watch them through the bus.)"""
+    (The bench moves its shafts when a packet comes: watch them through the bus.) The SDK's latency
+    timer is set as for a slow adapter, 250 ms instead of 16: the bench answers from this process,
+    which a loaded machine can hold up past the SDK's 34 ms reply timeout."""
+    monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 250)
     with ServoBench([1, 2]) as bench:
         port = sdk.PortHandler(bench.port_path)
         assert port.openPort() and port.setBaudRate(57600)
@@ -38,11 +41,24 @@ def ok(result):
     return value[0] if value else None
 
 
-def wait_for(condition, seconds=3.0):
+def wait_for(condition, seconds=30.0):
+    """Poll until `condition()` holds; the deadline only keeps a broken emulator from hanging the suite."""
     deadline = time.monotonic() + seconds
     while not condition():
         assert time.monotonic() < deadline, "timed out"
         time.sleep(0.02)
+
+
+def drop_unawaited_reply(port, length=11, seconds=30.0):
+    """Wait for a status packet the SDK does not wait for (`length` bytes: one without parameters)
+    and drop it, or the next call takes it for its own reply; on a loaded machine it may come late."""
+    received = []
+    deadline = time.monotonic() + seconds
+    while len(received) < length:
+        assert time.monotonic() < deadline, f"{len(received)} of the reply's {length} bytes came"
+        received += port.readPort(length - len(received))
+        time.sleep(0.005)
+    assert received[:4] == [0xFF, 0xFF, 0xFD, 0x00], received
 
 
 # -- through the SDK, on a pty ---------------------------------------------------------------------
@@ -170,8 +186,7 @@ def test_velocity_mode_and_indirect_addresses(bus):
     ok(packets.write1ByteTxRx(port, 1, table.TORQUE_ENABLE, 1))
     assert packets.write4ByteTxRx(port, 1, table.GOAL_VELOCITY, 300)[1] == ERROR_DATA_LIMIT  # past the limit 200
     ok(packets.write4ByteTxRx(port, 1, table.GOAL_VELOCITY, 100))
-    time.sleep(0.2)
-    assert ok(packets.read4ByteTxRx(port, 1, table.PRESENT_VELOCITY)) == 100
+    wait_for(lambda: ok(packets.read4ByteTxRx(port, 1, table.PRESENT_VELOCITY)) == 100)
     # Indirect Address 1..5 -> LED and Goal Position, 6..10 -> Moving and Present Position.
     for n, address in enumerate([table.LED, *range(116, 120), table.MOVING, *range(132, 136)]):
         ok(packets.write2ByteTxRx(port, 2, 168 + 2 * n, address))
@@ -196,8 +211,7 @@ def test_refusals_carry_the_e_manual_error_numbers(bus):
     assert packets.write4ByteTxRx(port, 1, table.GOAL_POSITION, 3500)[1] == ERROR_DATA_LIMIT
     assert packets.write4ByteTxRx(port, 1, table.MAX_POSITION_LIMIT, 4000)[1] == ERROR_ACCESS  # EEPROM, torque on
     assert packets.action(port, 1) == sdk.COMM_SUCCESS  # nothing registered: the servo answers a result failure
-    time.sleep(0.05)  # which the SDK does not wait for: drop it, or the next read takes it for its own
-    port.clearPort()
+    drop_unawaited_reply(port)
     # A read past the end of the table: an access error, and no IndexError in the SDK.
     value, comm, error = packets.read4ByteTxRx(port, 1, table.TABLE_END - 2)
     assert (value, comm, error) == (0, sdk.COMM_SUCCESS, ERROR_ACCESS)
