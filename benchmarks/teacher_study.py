@@ -39,8 +39,8 @@ def plan() -> list[Part]:
         options = HELD_OUT + (CREDIT_START if CREDIT in grid else ()) + extra
         return Part(name, "reacher", variants, 0, grid=grid, options=options, minutes=MINUTES)
     # Windows nearer the fixed 0.4 s delay: what credit assignment gains when the delay is known.
-    known = [Part(f"delay-credit-{start}-{end}-A", "reacher", ("A",), 0, grid=("teacher-delay=0.4", f"credit-window={end}"),
-                  options=HELD_OUT + ("--credit-start", start), minutes=MINUTES)
+    known = [part(f"delay-credit-{start}-{end}-A", ("A",), "teacher-delay=0.4", f"credit-window={end}",
+                  extra=("--credit-start", start))
              for start, end in (("0.35", "0.45"), ("0.3", "0.5"))]
     return [part("delay-A", ("A",), f"teacher-delay={DELAYS}", CREDIT), *known,
             part("human-A", ("A",), "teacher-preset=human", CREDIT),

@@ -158,10 +158,14 @@ class Claims:
 def claims(figures: dict[str, VariantFigures]) -> Claims:
     """The claims from the figures of variants 'A', 'B', 'C' (any may be missing)."""
     a, b, c = figures.get("A"), figures.get("B"), figures.get("C")
-    share = c.improvement / a.improvement if a is not None and c is not None and a.improvement > 0 else None
-    held_out = (c.held_out_improvement / a.held_out_improvement
-                if a is not None and c is not None and a.held_out_improvement and c.held_out_improvement is not None
-                and a.held_out_improvement > 0 else None)
+
+    def c_share(improvement: str) -> float | None:
+        """C's improvement / A's, by the field `improvement` of both (None where either lacks it
+        or A did not improve)."""
+        if a is None or c is None or getattr(a, improvement) is None or getattr(c, improvement) is None:
+            return None
+        return getattr(c, improvement) / getattr(a, improvement) if getattr(a, improvement) > 0 else None
+    share, held_out = c_share("improvement"), c_share("held_out_improvement")
 
     def unlearns(entry: VariantFigures | None) -> bool | None:
         if entry is None or entry.unlearning is None:
