@@ -194,7 +194,7 @@ def plot_effort(path: Path, cells: list[Cell]) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, axis = plt.subplots(figsize=(6, 4))
+    figure, axis = plt.subplots(figsize=(9, 4))
     for cell in cells:
         ideal = panel_of(cell.part) == "delay" and cell.level == "0"
         if not (ideal or panel_of(cell.part) == "human") or len(cell.held_out) != len(cell.corrections):
@@ -205,7 +205,7 @@ def plot_effort(path: Path, cells: list[Cell]) -> None:
     axis.set_ylabel("held-out cost")
     axis.set_yscale("log")
     axis.grid(True, alpha=0.3)
-    axis.legend(fontsize=7)
+    axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the axes: no point under it
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
