@@ -21,10 +21,14 @@ HELD_OUT = ("--held-out-episodes", "10")
 
 
 def plan() -> list[Part]:
-    """Both presets on the first seed set, then on the second, then basic D-COACH and DDPG."""
-    def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT) -> Part:
-        return Part(name, "car_racing", variants, seed, grid=grid, options=options, pace=CAR_PACE)
-    parts = []
+    """The tuned epsilon sweep (A, 2 seeds), both presets on the first seed set, then on the second,
+    then basic D-COACH and DDPG."""
+    def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT,
+             sessions: int = 7) -> Part:
+        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=CAR_PACE)
+    # The reference's epsilon (0.0011) lies below the 0.0022-0.0030 the tuned B's error settles at
+    # on the car (car-tuned-s0, seeds 0-2), so A never froze: a sweep above it.
+    parts = [part("car-epsilon-tuned", ("A",), 0, ("preset=tuned", "ae-threshold=0.003,0.004,0.006"), sessions=2)]
     for seed in (0, 100):
         parts += [part(f"car-{preset}-s{seed}", ("A", "B", "C"), seed, (f"preset={preset}",))
                   for preset in ("tuned", "paper")]

@@ -38,7 +38,8 @@ def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
 
 def test_the_car_study_scores_every_taught_session_held_out():
     for part in car_study.plan():
-        assert part.task == "car_racing" and part.minutes == 20 and part.sessions == 7
+        assert part.task == "car_racing" and part.minutes == 20
+        assert part.sessions == 7 or part.name.startswith("car-epsilon")
         if part.variants != ("ddpg",):
             assert part.options == ("--held-out-episodes", "10")
     assert {part.grid for part in car_study.plan() if part.variants == ("A", "B", "C")} == {
