@@ -2,7 +2,7 @@
 teacher time, against the teacher's and the home pose's levels.
 
     python -m tasks.evaluate --task reacher|pusher|car_racing --variants A B C basic coach --sessions 7 --minutes 15
-                             --out DIR [--workers W] [--seed S] [--demonstration-minutes M]
+                             --out DIR [--workers W] [--seed S] [--demonstration-minutes M] [--teacher sim|policy[:PATH]]
                              [-- SESSION OPTIONS]
     python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
 
@@ -13,6 +13,10 @@ sessions, simulated minutes to reach 95% of the final improvement over the home 
 teacher minutes to reach 3x, 2x and 1.5x the teacher's cost (the paper's human effort), corrections,
 success rate for the pusher; the teacher's and home references) and DIR/curves.png (the cost
 curves, and a bar chart of the teacher minutes to those levels).
+
+`--teacher policy[:PATH]` teaches every session with an image policy's checkpoint instead of the
+task's state-based expert (the paper's Car Racing set-up; `policy` alone is the task's shipped
+one); the teacher baseline is then that policy acting.
 
 Options after `--` go to every teaching session (not to the ddpg, teacher and home baselines), as
 `python -m tasks.TASK` takes them: `-- --error-magnitude 0.4 --dead-zone 0.02` evaluates those
@@ -39,8 +43,8 @@ from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
 from dcoach.session.cli_config import CommandParser
 from dcoach.tasks import TASKS, task_spec
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, check_session_options, parse_with_session_options, run_session_job,
-                        stop_if_signalled)
+from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
+                        parse_with_session_options, run_session_job, stop_if_signalled)
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
@@ -52,7 +56,7 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     session that fails stops the others too (its error is raised)."""
     out: Path = args.out
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
-                       args.demonstration_minutes, tuple(args.session_options))
+                       args.demonstration_minutes, tuple(args.session_options), args.teacher)
             for variant in args.variants for index in range(args.sessions)]
     start = time.perf_counter()
     summaries = LocalExecutor(args.workers).run(run_session_job, jobs, on_result=stop_if_signalled)
@@ -68,6 +72,8 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     summary = summarise_variants(summaries, curves, args.variants, metric)
     if metric != "cost":  # a cost task's summary.json is as it always was
         summary["metric"] = metric
+    if args.teacher != "sim":
+        summary["teacher"] = args.teacher
     summary.update(task=args.task, sessions=args.sessions, minutes=args.minutes, seed=args.seed,
                    session_options=list(args.session_options), wall_s=time.perf_counter() - start)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -115,6 +121,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                         help="sessions run in parallel, one PyTorch thread each (default: one per core, %(default)s)")
     add_preset_option(parser)
+    add_teacher_option(parser)
     parser.add_argument("--seed", type=int, default=0,
                         help="session i of every variant uses seed S + i (default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,

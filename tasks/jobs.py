@@ -14,8 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dcoach.agent import VARIANTS
-from dcoach.errors import ConfigError
+from dcoach.errors import CheckpointError, ConfigError
 from dcoach.evaluation.executor import Signalled
+from dcoach.policy_teacher import PolicyOracle, TeacherSource, load_teacher_policy
+from dcoach.policy_teacher import usage as teacher_usage
 from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
@@ -26,12 +28,22 @@ BASELINES = ("ddpg", "teacher", "home")
 and the reference levels: the teacher acting itself, and the arm held at home."""
 
 
-def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: Path) -> SessionSummary:
-    """The teacher's or the home pose's session: the same seeded episodes, no learning."""
+BATCH_TEACHERS = ("sim", "policy")
+"""The teachers a batch of sessions (tasks.evaluate, tasks.sweep) can have: programs, not a person."""
+
+
+def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: Path,
+                      teacher: str = "sim") -> SessionSummary:
+    """The teacher's or the home pose's session: the same seeded episodes, no learning; with
+    `teacher` 'policy:PATH' the teacher's session is that policy acting."""
     from dcoach.session import SessionConfig, run_fixed_policy
     from dcoach.session.summary import baseline_summary
     from tasks.summaries import write_baseline
-    env = task_spec(task).make_env()
+    spec = task_spec(task)
+    env = spec.make_env()
+    source = TeacherSource.parse(teacher, BATCH_TEACHERS, spec.shipped_teacher)
+    if source.kind == "policy":
+        env = PolicyOracle(env, load_teacher_policy(source.path, task))
     home = teachable(env).home_action
     policies = {"teacher": lambda obs, info: info["teacher_action"], "home": lambda obs, info: home}
     session = SessionConfig(minutes=minutes, seed=seed)
@@ -70,10 +82,33 @@ def add_preset_option(parser: argparse.ArgumentParser) -> None:
                         help="the teaching sessions' preset: tuned or paper (docs/presets.md; default: tuned)")
 
 
+def add_teacher_option(parser: argparse.ArgumentParser) -> None:
+    """--teacher for a command that runs a batch of sessions: every taught session's, and the
+    'teacher' baseline's, teacher."""
+    parser.add_argument("--teacher", default="sim", metavar="sim|policy[:PATH]",
+                        help="who teaches every session: the task's state-based expert (sim), or an image policy's "
+                             "checkpoint (policy:PATH; policy alone: the task's shipped one) (default: sim)")
+
+
+def resolve_batch_teacher(task: str, text: str) -> str:
+    """--teacher TEXT of a batch -> 'sim' or 'policy:ABSOLUTE PATH' (the checkpoint loaded once to
+    check it); ConfigError or CheckpointError say what is wrong."""
+    spec = task_spec(task)
+    if text == "keyboard":
+        raise ConfigError(f"--teacher keyboard: a batch of sessions is taught by a program; allowed: "
+                          f"{', '.join(teacher_usage(k, spec.shipped_teacher) for k in BATCH_TEACHERS)}. A person "
+                          f"teaches one session at a time: python -m tasks.{task} --teacher keyboard")
+    source = TeacherSource.parse(text, tuple(k for k in spec.teachers if k in BATCH_TEACHERS), spec.shipped_teacher)
+    if source.kind == "sim":
+        return "sim"
+    load_teacher_policy(source.path, task)
+    return f"policy:{source.path}"
+
+
 def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
     """Parse a command that passes the options after '--' to every session (evaluate, sweep): the
-    namespace gets them as `session_options` (its --preset first, if given), and its task and
-    variants are checked."""
+    namespace gets them as `session_options` (its --preset first, if given), its task, variants and
+    teacher are checked (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
     if getattr(args, "preset", None) is not None:
@@ -84,7 +119,8 @@ def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] 
         unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
         if unknown:
             raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
-    except ConfigError as error:
+        args.teacher = resolve_batch_teacher(args.task, args.teacher)
+    except (ConfigError, CheckpointError) as error:
         parser.error(str(error))
     return args
 
@@ -94,8 +130,9 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
     taught variant and none of them is one this script sets itself."""
     refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
     if refused:
-        raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself; after '--' "
-                          "give only the settings to evaluate (for example --error-magnitude 0.4)")
+        raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself (--teacher, "
+                          "--seed and --minutes are its own options, before '--'); after '--' give only the settings "
+                          "to evaluate (for example --error-magnitude 0.4)")
     from dcoach.errors import DCoachError
     from tasks.settings import settings_from_args, teaching_parser
     spec = task_spec(task)
@@ -130,6 +167,8 @@ class SessionJob:
     """basic: the demonstration's share of the minutes."""
     session_options: tuple[str, ...] = ()
     """Options for every taught session, as `python -m tasks.TASK` takes them."""
+    teacher: str = "sim"
+    """'sim' or 'policy:PATH': the taught sessions' teacher, and the teacher baseline's policy."""
 
 
 def run_session_job(job: SessionJob) -> SessionSummary:
@@ -143,9 +182,9 @@ def run_session_job(job: SessionJob) -> SessionSummary:
             from tasks.ddpg import run_ddpg
             summary = run_ddpg(task, task_spec(task).make_env, seed, minutes, out)
         else:
-            summary = run_reference_job(task, variant, seed, minutes, out)
+            summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))
-    argv = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
+    argv = ["--teacher", job.teacher, "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
             "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
     if variant == "basic":
         argv += ["--demonstration-minutes", str(demonstration_minutes)]

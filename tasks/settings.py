@@ -177,10 +177,12 @@ class SessionSettings:
     """--teacher policy:PATH: the checkpoint's path and SHA-256 (a resume refuses another)."""
 
     def resolved(self) -> dict[str, Any]:
-        """Every setting the session was made with, as plain values (summaries and folders keep it)."""
+        """Every setting the session was made with, as plain values (summaries and folders keep it;
+        'teacher_policy' only for a session taught by a policy)."""
         return {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
                 "env": config_to_dict(self.env), "task": config_to_dict(self.task),
-                "coach": config_to_dict(self.coach)}
+                "coach": config_to_dict(self.coach),
+                **({"teacher_policy": self.teacher_policy} if self.teacher_policy is not None else {})}
 
     def manifest(self) -> dict[str, Any]:
         return {"seed": self.session.seed, "agent_seed": self.agent_seed, "teacher_seed": self.teacher_seed,

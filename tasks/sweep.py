@@ -3,7 +3,7 @@ queue, resumable, on this machine's processes or on Ray.
 
     python -m tasks.sweep --task reacher --variants A C --sessions 7 --minutes 15 \\
         --grid error-magnitude=0.1,0.3,0.5 --grid replay-interval=5,10 --out DIR [--executor local|ray|ray:ADDRESS]
-        [--workers W] [--retries R] [--seed S] [-- OPTIONS FOR EVERY SESSION]
+        [--workers W] [--retries R] [--seed S] [--teacher sim|policy[:PATH]] [-- OPTIONS FOR EVERY SESSION]
 
 Writes DIR/sweep.csv (per point and variant: the median final cost and its central 60%, minutes to
 95% of the final improvement, teacher minutes to 3x, 2x, 1.5x the teacher's cost, success rate, and
@@ -31,8 +31,8 @@ from dcoach.evaluation.sweep import (GridAxis, SweepFolder, grid_points, markdow
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, check_session_options, parse_with_session_options, run_session_job,
-                        stop_if_signalled)
+from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
+                        parse_with_session_options, run_session_job, stop_if_signalled)
 
 
 def code_version() -> str:
@@ -73,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--retries", type=int, default=2, help="times a failed session is tried again "
                         "(default: %(default)s)")
     add_preset_option(parser)
+    add_teacher_option(parser)
     parser.add_argument("--seed", type=int, default=0, help="session i of every point and variant uses seed S + i "
                         "(default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
@@ -83,8 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
 def rerun_command(args: argparse.Namespace, point_options: list[str], variant: str) -> str:
     """The command that reruns one point of the sweep alone, as an evaluation."""
     options = [*args.session_options, *point_options]
+    teacher = [] if args.teacher == "sim" else ["--teacher", shlex.quote(args.teacher)]
     return " ".join(["python -m tasks.evaluate", "--task", args.task, "--variants", variant, "--sessions",
-                     str(args.sessions), "--minutes", f"{args.minutes:g}", "--seed", str(args.seed), "--out",
+                     str(args.sessions), "--minutes", f"{args.minutes:g}", "--seed", str(args.seed), *teacher, "--out",
                      shlex.quote(str(args.out / "rerun")), *(["--", *map(shlex.quote, options)] if options else [])])
 
 
@@ -105,7 +107,7 @@ def main(argv: list[str] | None = None) -> None:
         folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions, "minutes": args.minutes,
                      "seed": args.seed, "grid": {axis.option: list(axis.values) for axis in axes},
                      "session_options": session_options, "demonstration_minutes": args.demonstration_minutes,
-                     "code_version": version})
+                     "teacher": args.teacher, "code_version": version})
     except ConfigError as error:
         parser.error(str(error))
 
@@ -113,7 +115,7 @@ def main(argv: list[str] | None = None) -> None:
     keys = [(point, variant, index) for index in range(args.sessions) for point in points for variant in args.variants]
     todo = [key for key in keys if folder.result(*key) is None]
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, folder.session_dir(point, variant, index),
-                       args.demonstration_minutes, tuple([*session_options, *point.options]))
+                       args.demonstration_minutes, tuple([*session_options, *point.options]), args.teacher)
             for point, variant, index in todo]
     by_folder = {str(job.out): key for job, key in zip(jobs, todo)}
     print(f"{len(points)} point(s) x {len(args.variants)} variant(s) x {args.sessions} session(s) = {len(keys)} "

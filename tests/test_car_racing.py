@@ -241,3 +241,34 @@ def test_a_tiny_evaluation_reports_return_against_teacher_time(tmp_path, capsys)
         rows = list(csv.DictReader(stream))
     assert rows and set(rows[0]) == {"variant", "session", "time_s", "return"}
     assert (tmp_path / "curves.png").stat().st_size > 0
+
+
+def test_a_sweep_taught_by_the_shipped_policy_teaches_its_sessions_and_baseline_with_it(tmp_path, capsys):
+    """`tasks.sweep --teacher policy` (the paper's set-up): every taught session records the
+    checkpoint, the teacher baseline is that policy acting (not the expert), and the folder
+    refuses to continue with another teacher."""
+    from tasks.jobs import run_reference_job
+    from tasks.sweep import main
+    shipped = task_spec("car_racing").shipped_teacher
+    out = tmp_path / "sweep"
+    main(["--task", "car_racing", "--variants", "A", "teacher", "--sessions", "1", "--minutes", "0.05",
+          "--workers", "1", "--teacher", "policy", "--out", str(out), "--", "--episode-steps", "60"])
+    assert json.loads((out / "sweep.json").read_text())["teacher"] == f"policy:{shipped}"
+    taught = json.loads((out / "sessions" / "defaults" / "A-0" / "summary.json").read_text())
+    assert taught["settings"]["teacher_policy"] == {"path": str(shipped), "sha256": checkpoint_digest(shipped)}
+    assert f"--teacher policy:{shipped}" in (out / "sweep.csv").read_text()  # each row's command reruns it alone
+
+    def rewards(folder):
+        with open(folder / "rewards.csv") as stream:
+            return [float(row["reward"]) for row in csv.DictReader(stream)]
+    expert = tmp_path / "expert"
+    run_reference_job("car_racing", "teacher", 0, 0.05, expert)
+    driven = rewards(out / "sessions" / "defaults" / "teacher-0")
+    assert len(driven) == 150 and driven != rewards(expert)
+    with pytest.raises(SystemExit):
+        main(["--task", "car_racing", "--variants", "A", "teacher", "--sessions", "1", "--minutes", "0.05",
+              "--workers", "1", "--out", str(out), "--", "--episode-steps", "60"])
+    assert f"teacher: the folder has 'policy:{shipped}', this command 'sim'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--task", "car_racing", "--teacher", "keyboard", "--out", str(tmp_path / "k")])
+    assert "a batch of sessions is taught by a program; allowed: sim, policy[:PATH]" in capsys.readouterr().err

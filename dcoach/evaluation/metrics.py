@@ -126,8 +126,9 @@ def minutes_to_level(seconds: np.ndarray, costs: np.ndarray, level: float,
 
 def effort_figures(minutes: list[float | None]) -> dict[str, Any]:
     """Median and 20th-80th percentiles of the minutes to a level over sessions, a session that
-    never reached it counting as infinitely slow (so a figure is None when too few reached it)."""
-    array = np.array([math.inf if m is None else m for m in minutes], dtype=float)
+    never reached it counting as infinitely slow (so a figure is None when too few reached it;
+    all are None without sessions, as for a variant none of whose episodes ended)."""
+    array = np.array([math.inf if m is None else m for m in minutes] or [math.inf], dtype=float)
 
     with np.errstate(invalid="ignore"):
         median, low, high = np.median(array), np.percentile(array, 20), np.percentile(array, 80)

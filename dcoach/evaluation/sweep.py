@@ -84,8 +84,13 @@ def grid_points(axes: list[GridAxis]) -> list[Point]:
     return [Point(tuple(zip(names, combination))) for combination in itertools.product(*(a.values for a in axes))]
 
 
+MANIFEST_DEFAULTS: dict[str, Any] = {"teacher": "sim"}
+"""What a manifest written before a key existed meant by it."""
+
+
 def manifest_differences(saved: dict[str, Any], asked: dict[str, Any]) -> list[str]:
     """What differs between a sweep folder's manifest and the sweep asked for (the code version may)."""
+    saved, asked = {**MANIFEST_DEFAULTS, **saved}, {**MANIFEST_DEFAULTS, **asked}
     keys = sorted((set(saved) | set(asked)) - {"code_version"})
     return [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
             if saved.get(key) != asked.get(key)]
@@ -256,7 +261,7 @@ def markdown_table(rows: list[Row]) -> str:
         figures = row.figures
         sessions = f"{row.sessions}" + (f" ({row.failed} failed)" if row.failed else "")
         band = (f"{_cell(_median(figures, final, 'low'), digits)}-{_cell(_median(figures, final, 'high'), digits)}"
-                if figures else "-")
+                if figures and figures.get(final) else "-")
         cells = [row.point.label, row.variant, sessions, _cell(_median(figures, final, "median"), digits), band,
                  _cell(_median(figures, "minutes_to_95_percent", "median"), 1)]
         if has_success:
