@@ -14,7 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from benchmarks.studies import Part, run_study
+from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
 
 CLUTTERED_EPSILON = {"tuned": "0.012", "paper": "0.0065"}
 """epsilon on the cluttered reacher: above the error B settles at there (tuned 0.009-0.013, paper
@@ -40,7 +40,7 @@ def plan() -> list[Part]:
                        grid=(f"preset={preset}",), options=("--scene", "cluttered", "--ae-threshold", epsilon))
                   for preset, epsilon in CLUTTERED_EPSILON.items()]
     # DDPG learns from the env's reward alone: the plain scenes only (the baselines take no session options).
-    parts += [Part(f"{task}-ddpg", task, ("ddpg",), 0, grid=()) for task in ("reacher", "pusher")]
+    parts += [Part(f"{task}-ddpg", task, ("ddpg",), 0, grid=(), pace=ARM_DDPG_PACE) for task in ("reacher", "pusher")]
     return parts
 
 

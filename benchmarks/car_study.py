@@ -17,6 +17,9 @@ from benchmarks.studies import Part, run_study
 CAR_PACE = 0.4
 """Wall minutes a simulated minute of a Car Racing session takes on one core: x2.5 real time (20
 minutes of A in 473 s beside a study, docs/car-racing.md#speed)."""
+CAR_DDPG_PACE = 1.4
+"""The same for DDPG on the car (x0.7 real time at 10 gradient steps a simulated second:
+30 s of driving in 41 s beside two study sessions on 2 cores)."""
 HELD_OUT = ("--held-out-episodes", "10")
 
 
@@ -24,8 +27,8 @@ def plan() -> list[Part]:
     """The tuned epsilon sweep (A, 2 seeds), both presets on the first seed set, then on the second,
     then basic D-COACH and DDPG."""
     def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT,
-             sessions: int = 7) -> Part:
-        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=CAR_PACE)
+             sessions: int = 7, pace: float = CAR_PACE) -> Part:
+        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace)
     # The reference's epsilon (0.0011) lies below the 0.0022-0.0030 the tuned B's error settles at
     # on the car (car-tuned-s0, seeds 0-2), so A never froze: a sweep above it.
     parts = [part("car-epsilon-tuned", ("A",), 0, ("preset=tuned", "ae-threshold=0.003,0.004,0.006"), sessions=2)]
@@ -33,7 +36,7 @@ def plan() -> list[Part]:
         parts += [part(f"car-{preset}-s{seed}", ("A", "B", "C"), seed, (f"preset={preset}",))
                   for preset in ("tuned", "paper")]
     # DDPG learns from the env's reward alone and takes no session options.
-    return parts + [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), ())]
+    return parts + [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -20,6 +20,9 @@ from dcoach.evaluation.sweep import GridAxis, grid_points
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
 (measured: x10-x12 real time)."""
+ARM_DDPG_PACE = 0.75
+"""The same for a DDPG session on an arm task (x1.3 real time: a minute of the reacher in 45 s
+beside two study sessions on 2 cores)."""
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,14 @@ class DDPGConfig:
     """Random steps before learning."""
     action_noise: float = 0.1
     """Standard deviation of the Gaussian exploration noise, in action units."""
+    updates_per_second: float = 10.0
+    """Gradient steps per simulated second: stable-baselines3's one per step at the arm's 10 Hz.
+    At Car Racing's 50 Hz one a step would give the car five times the arm's updates per second
+    of teacher time, at x0.2 real time (100 ms a step on one core); this keeps the arm's rate."""
+
+    def train_every(self, period: float) -> int:
+        """Environment steps per gradient step for a control period [s] (at least 1)."""
+        return max(1, round(1.0 / (self.updates_per_second * period)))
 
 
 def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
@@ -50,6 +58,7 @@ def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,
 
     model = DDPG("CnnPolicy", env, buffer_size=config.buffer_size, batch_size=config.batch_size,
                  learning_starts=config.learning_starts, optimize_memory_usage=True,
+                 train_freq=(config.train_every(env.period), "step"),
                  replay_buffer_kwargs={"handle_timeout_termination": False},
                  action_noise=NormalActionNoise(np.zeros(actions), config.action_noise * np.ones(actions)),
                  seed=seed, device="cpu", verbose=0)

@@ -201,3 +201,11 @@ def test_a_signal_stops_the_evaluation_and_its_workers(tmp_path, name, to_group,
         time.sleep(0.2)
     assert not any(running(pid) for pid in workers), "a worker outlived the evaluation"
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_ddpg_makes_the_same_gradient_steps_per_simulated_second_on_every_task():
+    from tasks.ddpg import DDPGConfig
+    config = DDPGConfig()
+    assert config.train_every(0.1) == 1  # the arm's 10 Hz: stable-baselines3's one a step
+    assert config.train_every(0.02) == 5  # Car Racing's 50 Hz: one every 5 steps, 10 a second too
+    assert DDPGConfig(updates_per_second=100.0).train_every(0.02) == 1  # never fewer than one step apart
