@@ -1,6 +1,6 @@
 """The paper's ablation claims, from the sweeps that ran A, B and C (finished or not).
 
-    python -m tasks.ablation DIR [DIR ...] [--out FILE.md]
+    python -m tasks.ablation DIR [DIR ...] [--out FILE.md] [--plot FILE.png]
 
 Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
 each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
@@ -11,7 +11,8 @@ ratio, time frozen, real-time factor; a task scored by episodes adds the success
 claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured; claim 1 is
 also judged on the held-out figure where the sessions have one, and for an episodic task on the
 success rate, which its per-step cost can hide). Only finished sessions count; the table says how
-many there are.
+many there are. --plot draws each point's curves (cost or return against teacher minutes, the
+median of each variant's sessions) in one figure, a panel a point.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, Levels, claims,
                                       variant_figures)
+from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
 from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER, Point
 from dcoach.session.cli_config import CommandParser
@@ -54,22 +56,28 @@ def median_success(summaries: list[SessionSummary]) -> float | None:
     return statistics.median(rates) if rates else None
 
 
-def folder_report(folder: Path) -> str:
+def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
+    """The Markdown report of a sweep folder, and a curve panel for each of its points."""
     manifest = json.loads((folder / MANIFEST_FILE).read_text())
     options = " ".join(manifest.get("session_options", []))
-    lines = [f"### {manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
-             f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min)", ""]
+    heading = (f"{manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
+               f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min)")
+    lines, panels = [f"### {heading}", ""], []
     for label, variants in finished_sessions(folder).items():
-        figures, success = {}, {}
+        figures, success, point_curves, references = {}, {}, {}, []
         for variant, summaries in sorted(variants.items()):
             success[variant] = median_success(summaries)
             metric = summaries[0].metric
             curves = [session_curve(Path(s.session_dir), metric) for s in summaries]
             levels = [Levels.of(s) for s in summaries]
+            point_curves[variant], references = curves, references + levels
             speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
                       for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
+        panels.append(CurvePanel(f"{folder.name}: {label}\n{heading}", metric, point_curves,
+                                 median_of([level.teacher for level in references]),
+                                 median_of([level.home for level in references])))
         lines += [f"{label}:", "",
                   f"| variant | sessions | final {name} (x teacher) | held-out | min to 95% | {name} at "
                   + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
@@ -93,7 +101,12 @@ def folder_report(folder: Path) -> str:
             share = success["C"] / success["A"]
             lines.insert(-2, f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
                              f"{share:.2f} of A's {success['A']:.2f})")
-    return "\n".join(lines)
+    return "\n".join(lines), panels
+
+
+def median_of(values: list[float | None]) -> float | None:
+    known = [value for value in values if value is not None]
+    return statistics.median(known) if known else None
 
 
 def ratio(value: float, reference: float) -> float | None:
@@ -108,14 +121,22 @@ def main(argv: list[str] | None = None) -> None:
                                   f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="tasks.sweep folders")
     parser.add_argument("--out", type=Path, help="also write the report to this Markdown file")
+    parser.add_argument("--plot", type=Path, metavar="FILE.png", help="draw every point's curves, a panel each")
     args = parser.parse_args(argv)
     for folder in args.folders:
         if not (folder / MANIFEST_FILE).is_file():
             parser.error(f"{folder} is not a sweep folder (no {MANIFEST_FILE}); make one with python -m tasks.sweep")
-    report = "\n".join(folder_report(folder) for folder in args.folders)
+    reports = [folder_report(folder) for folder in args.folders]
+    report = "\n".join(text for text, _ in reports)
     print(report)
     if args.out is not None:
         args.out.write_text(report)
+    if args.plot is not None:
+        panels = [panel for _, folder_panels in reports for panel in folder_panels]
+        if not panels:
+            parser.error("no finished sessions to plot")
+        plot_panels(args.plot, panels)
+        print(f"wrote {args.plot} ({len(panels)} panels)")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ and jobs that fail (raise, or lose their worker) retried and then reported."""
 
 import csv
 import json
+import statistics
 import os
 import subprocess
 import sys
@@ -178,3 +179,18 @@ def test_the_ablation_report_reads_a_sweep_folder(local_sweep, capsys):
     assert "- (1) C below half of A's improvement: - (C's share of A's: -)" in report  # no C in this sweep
     with pytest.raises(SystemExit):
         ablation([str(out / "sessions")])
+
+
+def test_the_ablation_plot_has_a_panel_a_point_with_each_variants_sessions(local_sweep, tmp_path, capsys):
+    from tasks.ablation import folder_report, main as ablation
+    out, _ = local_sweep
+    _, panels = folder_report(out)
+    assert [panel.title.split("\n")[0] for panel in panels] == ["local: error-magnitude=0.2", "local: error-magnitude=0.4"]
+    summaries = [json.loads(path.read_text()) for path in sorted((out / "sessions" / "error-magnitude=0.2").glob("A-*/summary.json"))]
+    first = panels[0]
+    assert first.metric == "cost" and len(first.curves["A"]) == 2 and all(len(seconds) for seconds, _ in first.curves["A"])
+    assert first.teacher == pytest.approx(statistics.median(s["teacher_cost"] for s in summaries))
+    assert first.home == pytest.approx(statistics.median(s["home_cost"] for s in summaries))
+    ablation([str(out), "--plot", str(tmp_path / "curves.png")])
+    assert f"wrote {tmp_path / 'curves.png'} (2 panels)" in capsys.readouterr().out
+    assert (tmp_path / "curves.png").stat().st_size > 5_000

@@ -2,11 +2,30 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from dcoach.evaluation.metrics import SMOOTHING_SECONDS, levels, trailing_mean
+
+
+def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """On `axis`: the median over sessions of their (seconds, values) curves, each a running mean
+    over SMOOTHING_SECONDS, against simulated minutes, with the central 60% as a band (over the
+    seconds all sessions have; an empty curve, a return before any episode ended, is left out)."""
+    series = [(seconds, values) for seconds, values in curves if len(seconds)]
+    if not series:
+        return
+    # Sessions of a variant share their time axis (a demonstration of the same length).
+    common = series[0][0]
+    for seconds, _ in series[1:]:
+        common = np.intersect1d(common, seconds)
+    stack = np.stack([trailing_mean(values[np.isin(seconds, common)], SMOOTHING_SECONDS)
+                      for seconds, values in series])
+    minutes = common / 60.0
+    axis.plot(minutes, np.median(stack, axis=0), label=f"{label} (median of {len(series)})")
+    axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
 
 
 def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: tuple[str, ...] = ()) -> None:
@@ -21,19 +40,7 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
     name = "return" if metric == "return" else "cost"
     figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
     for variant in summary["variants"]:
-        series = [(seconds, costs) for (v, _), (seconds, costs) in sorted(curves.items()) if v == variant
-                  and len(seconds)]  # a return curve is empty until an episode has ended
-        if not series:
-            continue
-        # Sessions of a variant share their time axis (a demonstration of the same length).
-        common = series[0][0]
-        for seconds, _ in series[1:]:
-            common = np.intersect1d(common, seconds)
-        stack = np.stack([trailing_mean(costs[np.isin(seconds, common)], SMOOTHING_SECONDS)
-                          for seconds, costs in series])
-        minutes = common / 60.0
-        axis.plot(minutes, np.median(stack, axis=0), label=f"{variant} (median of {len(series)})")
-        axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
+        draw_median_curve(axis, variant, [curve for (v, _), curve in sorted(curves.items()) if v == variant])
     for reference, style, label in (("teacher", dict(color="k", linestyle="--"), "teacher"),
                                     ("home", dict(color="grey", linestyle=":"), "home action" if name == "return"
                                                   else "home pose")):
@@ -113,3 +120,47 @@ def summary_table(summary: dict) -> str:
                  f"{number(home and home['median'])}; {summary['sessions']} sessions a variant of "
                  f"{summary['minutes']:g} min, {summary['wall_s']:.0f} s wall")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class CurvePanel:
+    """One panel of a comparison figure: each variant's sessions' curves, and the references."""
+
+    title: str
+    metric: str
+    """'cost' or 'return'."""
+    curves: dict[str, list[tuple[np.ndarray, np.ndarray]]]
+    """variant -> its sessions' (seconds, values) curves."""
+    teacher: float | None = None
+    home: float | None = None
+
+
+def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
+    """A figure of `panels` side by side (`columns` a row): in each, every variant's median curve
+    with its central 60%, the teacher's level dashed and the home level dotted."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    columns = max(1, min(columns, len(panels)))
+    rows = max(1, -(-len(panels) // columns))
+    figure, axes = plt.subplots(rows, columns, figsize=(6.5 * columns, 4.2 * rows), squeeze=False)
+    for axis, panel in zip(axes.flat, panels):
+        for variant, curves in panel.curves.items():
+            draw_median_curve(axis, variant, curves)
+        home = "home action" if panel.metric == "return" else "home pose"
+        for level, style, label in ((panel.teacher, dict(color="k", linestyle="--"), "teacher"),
+                                    (panel.home, dict(color="grey", linestyle=":"), home)):
+            if level is not None:
+                axis.axhline(level, label=label, **style)
+        if panel.metric == "cost":
+            axis.set_yscale("log")
+        axis.set_xlabel("teacher time [simulated min]")
+        axis.set_ylabel("episode return (higher is better)" if panel.metric == "return" else "cost, log scale")
+        axis.set_title(panel.title, fontsize=9)
+        axis.legend(fontsize=7, loc="best")
+    for axis in list(axes.flat)[len(panels):]:
+        axis.set_visible(False)
+    figure.suptitle(f"median over sessions of a {SMOOTHING_SECONDS} s running mean; band: central 60%", fontsize=9)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
