@@ -5,7 +5,8 @@ claims report.
     python -m benchmarks.ablation_study --out DIR [--only NAME ...] [--workers W] [--plan]
 
 Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
-the cost). At the end `tasks.ablation` writes DIR/report.md over every folder that has finished sessions.
+the cost). At the end `tasks.ablation` writes DIR/report.md and DIR/curves.png over every folder that
+has finished sessions.
 """
 
 from __future__ import annotations
@@ -45,9 +46,9 @@ def plan() -> list[Part]:
 
 
 def report(out: Path, folders: list[Path]) -> None:
-    """DIR/report.md: the claims over every part that has finished sessions."""
-    subprocess.run([sys.executable, "-m", "tasks.ablation", *map(str, folders), "--out", str(out / "report.md")],
-                   check=True)
+    """DIR/report.md: the claims over every part that has finished sessions; DIR/curves.png their curves."""
+    subprocess.run([sys.executable, "-m", "tasks.ablation", *map(str, folders), "--out", str(out / "report.md"),
+                    "--plot", str(out / "curves.png")], check=True)
 
 
 def main(argv: list[str] | None = None) -> None:
