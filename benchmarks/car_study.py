@@ -1,12 +1,13 @@
-"""The Car Racing experiment (the paper's headline): A, B and C under both presets over 20 minutes,
-two seed sets of 7, taught by the state-based expert, every session ending with 10 held-out
-episodes of its policy alone; basic D-COACH and DDPG once; then the claims report.
+"""The Car Racing experiment (the paper's headline): A tuned epsilon sweep, then A, B and C under
+both presets over 20 minutes, two seed sets of 7, taught by the state-based expert, every session
+ending with 10 held-out episodes of its policy alone; basic D-COACH and DDPG once; then the claims
+report.
 
     python -m benchmarks.car_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
 
 Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
-the cost). At the end `tasks.ablation` writes DIR/report.md over every folder that has finished
-sessions, claim 1 judged on the held-out return as well as on the session's own.
+the cost). At the end `tasks.ablation` writes DIR/report.md and DIR/curves.png over every folder
+that has finished sessions, claim 1 judged on the held-out return as well as on the session's own.
 """
 
 from __future__ import annotations
