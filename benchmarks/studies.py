@@ -3,7 +3,8 @@
 A study module lists its parts (`Part`) and calls `run_study`, which gives it the command line
 `--out DIR [--only NAME ...] [--workers W] [--plan]`: `--plan` prints the parts, their sessions and
 the machine time they cost at the measured pace without running anything; running the same
-command again continues where it stopped, whatever stopped it.
+command again continues where it stopped, whatever stopped it. Every run ends by writing
+DIR/sessions.csv (each finished session's figures, a row each) and the study's report.
 """
 
 from __future__ import annotations
@@ -89,5 +90,34 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
             if result.returncode != 0:
                 raise SystemExit(result.returncode)
     folders = [args.out / part.name for part in parts if (args.out / part.name / "results").is_dir()]
+    write_sessions_csv(args.out / "sessions.csv", folders)
     if report is not None:
         report(args.out, folders)
+
+
+SESSION_COLUMNS = ("final_cost", "final_return", "held_out_cost", "held_out_return", "teacher_cost", "teacher_return",
+                   "corrections", "frozen_fraction", "first_frozen_minutes", "unfreezes", "realtime_factor")
+"""A finished session's figures in DIR/sessions.csv (its summary's fields of these names)."""
+
+
+def write_sessions_csv(path: Path, folders: list[Path]) -> int:
+    """Every finished session of the parts' sweep folders, a row each (part, point, variant, seed,
+    the commit it ran and its figures): the study's raw data, small enough to keep with the
+    results. Returns the number of rows."""
+    import csv
+    import json
+    from dcoach.evaluation.sweep import RESULTS_FOLDER, Point
+    from dcoach.session.summary import SessionSummary
+    rows = []
+    for folder in folders:
+        for result in sorted((folder / RESULTS_FOLDER).glob("*/*.json")):
+            record = json.loads(result.read_text())
+            summary = SessionSummary.from_dict(record["summary"]).to_dict()  # the fields as this version names them
+            rows.append([folder.name, Point(tuple(record["point"].items())).label, record["variant"],
+                         summary["seed"], record.get("code_version", ""),
+                         *("" if summary.get(column) is None else summary[column] for column in SESSION_COLUMNS)])
+    with open(path, "w", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(["part", "point", "variant", "seed", "code", *SESSION_COLUMNS])
+        writer.writerows(rows)
+    return len(rows)

@@ -194,3 +194,15 @@ def test_the_ablation_plot_has_a_panel_a_point_with_each_variants_sessions(local
     ablation([str(out), "--plot", str(tmp_path / "curves.png")])
     assert f"wrote {tmp_path / 'curves.png'} (2 panels)" in capsys.readouterr().out
     assert (tmp_path / "curves.png").stat().st_size > 5_000
+
+
+def test_a_studys_sessions_csv_has_a_row_for_each_finished_session(local_sweep, tmp_path):
+    from benchmarks.studies import write_sessions_csv
+    out, _ = local_sweep
+    assert write_sessions_csv(tmp_path / "sessions.csv", [out]) == 4
+    rows = read_csv(tmp_path / "sessions.csv")
+    assert [(row["part"], row["point"], row["variant"], row["seed"]) for row in rows] == [
+        ("local", f"error-magnitude={e}", "A", seed) for e in ("0.2", "0.4") for seed in ("0", "1")]
+    kept = json.loads((out / "sessions" / "error-magnitude=0.4" / "A-1" / "summary.json").read_text())
+    assert float(rows[3]["final_cost"]) == pytest.approx(kept["final_cost"]) and rows[3]["final_return"] == ""
+    assert int(rows[3]["corrections"]) == kept["corrections"] and rows[3]["code"]
