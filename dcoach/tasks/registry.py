@@ -140,11 +140,14 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
              task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
              guide="docs/car-racing.md", shipped_teacher=SHIPPED_CAR_TEACHER,
-             # The reference's e = 1 on each of steer, gas and brake, its Car Racing epsilon and the
-             # paper's b = 10 (b = 5 at 50 Hz would make five times the arm's batch updates a
-             # second); the learning rate's hold and half-life are the arm's in simulated time
-             # (2 min and 40 s at 50 Hz). Not yet tuned on this task (docs/car-racing.md).
-             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.0011,
+             # The reference's e = 1 on each of steer, gas and brake and the paper's b = 10 (b = 5
+             # at 50 Hz would make five times the arm's batch updates a second); the learning
+             # rate's hold and half-life are the arm's in simulated time (2 min and 40 s at 50 Hz).
+             # epsilon above the 0.0022-0.0030 the tuned B's error ends at (seeds 0-2; the
+             # reference's 0.0011 never froze A): 0.003 lies within that range and froze A 64-67%
+             # of the time toggling ~600 times a session, 0.004 86-90% with 24-45 unfreezes and the
+             # same held-out return (car-epsilon-tuned, docs/car-racing.md).
+             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.004,
                               "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
                               "AgentConfig.learning_rate_half_life": 2000.0},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
