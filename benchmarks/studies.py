@@ -105,16 +105,12 @@ def write_sessions_csv(path: Path, folders: list[Path]) -> int:
     the commit it ran and its figures): the study's raw data, small enough to keep with the
     results. Returns the number of rows."""
     import csv
-    import json
-    from dcoach.evaluation.sweep import RESULTS_FOLDER, Point
-    from dcoach.session.summary import SessionSummary
+    from dcoach.evaluation.sweep import SweepFolder
     rows = []
     for folder in folders:
-        for result in sorted((folder / RESULTS_FOLDER).glob("*/*.json")):
-            record = json.loads(result.read_text())
-            summary = SessionSummary.from_dict(record["summary"]).to_dict()  # the fields as this version names them
-            rows.append([folder.name, Point(tuple(record["point"].items())).label, record["variant"],
-                         summary["seed"], record.get("code_version", ""),
+        for session in SweepFolder(folder).finished():
+            summary = session.summary.to_dict()  # the fields as this version names them
+            rows.append([folder.name, session.point.label, session.variant, summary["seed"], session.code_version,
                          *("" if summary.get(column) is None else summary[column] for column in SESSION_COLUMNS)])
     with open(path, "w", newline="") as stream:
         writer = csv.writer(stream)

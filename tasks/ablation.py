@@ -23,10 +23,10 @@ import statistics
 from pathlib import Path
 
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, Levels, claims,
-                                      variant_figures)
+                                      median_or_none, variant_figures)
 from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
-from dcoach.evaluation.sweep import MANIFEST_FILE, RESULTS_FOLDER, Point
+from dcoach.evaluation.sweep import MANIFEST_FILE, SweepFolder
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 
@@ -34,11 +34,8 @@ from dcoach.session.summary import SessionSummary
 def finished_sessions(folder: Path) -> dict[str, dict[str, list[SessionSummary]]]:
     """point label -> variant -> the finished sessions' summaries (their session_dir set)."""
     found: dict[str, dict[str, list[SessionSummary]]] = {}
-    for path in sorted((folder / RESULTS_FOLDER).glob("*/*.json")):
-        record = json.loads(path.read_text())
-        label = Point(tuple(record["point"].items())).label
-        found.setdefault(label, {}).setdefault(record["variant"], []).append(
-            SessionSummary.from_dict(record["summary"]))
+    for session in SweepFolder(folder).finished():
+        found.setdefault(session.point.label, {}).setdefault(session.variant, []).append(session.summary)
     return found
 
 
@@ -70,14 +67,15 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
             metric = summaries[0].metric
             curves = [session_curve(Path(s.session_dir), metric) for s in summaries]
             levels = [Levels.of(s) for s in summaries]
-            point_curves[variant], references = curves, references + levels
+            point_curves[variant] = curves
+            references += levels
             speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
                       for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
         panels.append(CurvePanel(f"{folder.name}: {label}\n{heading}", metric, point_curves,
-                                 median_of([level.teacher for level in references]),
-                                 median_of([level.home for level in references])))
+                                 median_or_none([level.teacher for level in references]),
+                                 median_or_none([level.home for level in references])))
         lines += [f"{label}:", "",
                   f"| variant | sessions | final {name} (x teacher) | held-out | min to 95% | {name} at "
                   + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
@@ -102,11 +100,6 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
             lines.insert(-2, f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
                              f"{share:.2f} of A's {success['A']:.2f})")
     return "\n".join(lines), panels
-
-
-def median_of(values: list[float | None]) -> float | None:
-    known = [value for value in values if value is not None]
-    return statistics.median(known) if known else None
 
 
 def ratio(value: float, reference: float) -> float | None:

@@ -3,8 +3,8 @@ and jobs that fail (raise, or lose their worker) retried and then reported."""
 
 import csv
 import json
-import statistics
 import os
+import statistics
 import subprocess
 import sys
 import time

@@ -28,6 +28,15 @@ def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarra
     axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
 
 
+def draw_references(axis, metric: str, teacher: float | None, home: float | None) -> None:
+    """On `axis`: the teacher's level dashed and the home pose's (or home action's, for a return) dotted."""
+    home_label = "home action" if metric == "return" else "home pose"
+    for level, style, label in ((teacher, dict(color="k", linestyle="--"), "teacher"),
+                                (home, dict(color="grey", linestyle=":"), home_label)):
+        if level is not None:
+            axis.axhline(level, label=label, **style)
+
+
 def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: tuple[str, ...] = ()) -> None:
     """The cost (or return) curves (left: the median over sessions, as the summary's figures, with
     the central 60% as a band) and the teacher minutes to reach the levels of the teacher's figure
@@ -41,11 +50,8 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
     figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
     for variant in summary["variants"]:
         draw_median_curve(axis, variant, [curve for (v, _), curve in sorted(curves.items()) if v == variant])
-    for reference, style, label in (("teacher", dict(color="k", linestyle="--"), "teacher"),
-                                    ("home", dict(color="grey", linestyle=":"), "home action" if name == "return"
-                                                  else "home pose")):
-        if summary.get(f"{reference}_{name}") is not None:
-            axis.axhline(summary[f"{reference}_{name}"]["median"], label=label, **style)
+    draw_references(axis, metric, *((summary.get(f"{reference}_{name}") or {}).get("median")
+                                    for reference in ("teacher", "home")))
     after = " (basic: after its demonstration)" if "basic" in summary["variants"] else ""
     axis.set_xlabel(f"teacher time [simulated min]{after}")
     if name == "return":
@@ -147,11 +153,7 @@ def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
     for axis, panel in zip(axes.flat, panels):
         for variant, curves in panel.curves.items():
             draw_median_curve(axis, variant, curves)
-        home = "home action" if panel.metric == "return" else "home pose"
-        for level, style, label in ((panel.teacher, dict(color="k", linestyle="--"), "teacher"),
-                                    (panel.home, dict(color="grey", linestyle=":"), home)):
-            if level is not None:
-                axis.axhline(level, label=label, **style)
+        draw_references(axis, panel.metric, panel.teacher, panel.home)
         if panel.metric == "cost":
             axis.set_yscale("log")
         axis.set_xlabel("teacher time [simulated min]")

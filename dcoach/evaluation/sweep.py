@@ -149,9 +149,26 @@ class SweepFolder:
             return None
         return SessionSummary.from_dict(json.loads(path.read_text())["summary"])
 
+    def finished(self) -> list["FinishedSession"]:
+        """Every finished session in the folder (whatever its grid), in the order of their result files."""
+        records = [json.loads(path.read_text()) for path in sorted((self.directory / RESULTS_FOLDER).glob("*/*.json"))]
+        return [FinishedSession(Point(tuple(record["point"].items())), record["variant"],
+                                record.get("code_version", ""), SessionSummary.from_dict(record["summary"]))
+                for record in records]
+
     def failure(self, point: Point, variant: str, index: int) -> dict | None:
         path = self.failure_path(point, variant, index)
         return json.loads(path.read_text()) if path.exists() else None
+
+
+@dataclass(frozen=True)
+class FinishedSession:
+    """One finished session of a sweep folder: its point, variant, the code it ran and its summary."""
+
+    point: Point
+    variant: str
+    code_version: str
+    summary: SessionSummary
 
 
 @dataclass(frozen=True)
