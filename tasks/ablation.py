@@ -1,4 +1,4 @@
-"""The paper's ablation claims, from the sweeps that ran A, B and C (finished or not).
+"""The paper's ablation claims, from the sweeps that ran A, B and C or DDPG (finished or not).
 
     python -m tasks.ablation DIR [DIR ...] [--out FILE.md] [--plot FILE.png]
 
@@ -22,8 +22,8 @@ import json
 import statistics
 from pathlib import Path
 
-from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, UNLEARN_EARLY, UNLEARN_LATE, UNLEARN_RISE, Levels, claims,
-                                      median_or_none, variant_figures)
+from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, GAIN_WINDOW, NO_GAIN, UNLEARN_EARLY, UNLEARN_LATE,
+                                      UNLEARN_RISE, Levels, VariantFigures, claims, median_or_none, variant_figures)
 from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
 from dcoach.evaluation.sweep import MANIFEST_FILE, SweepFolder
@@ -88,18 +88,31 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
                 f"| {number(entry.unlearning, '.2f')} "
                 f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
                 f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
-        found = claims(figures)
-        lines += ["", f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
-                      f"(C's share of A's: {number(found.c_share_of_a, '.2f')})",
-                  *([f"- (1) on the held-out figure: {mark(found.c_below_half_of_a_held_out)} (C's share of A's: "
-                     f"{found.c_share_of_a_held_out:.2f})"] if found.c_share_of_a_held_out is not None else []),
-                  f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
-                  f"{found.b_unlearns}, A: {found.a_unlearns})", ""]
+        lines += ["", *claim_lines(figures, success, manifest["minutes"]), ""]
+    return "\n".join(lines), panels
+
+
+def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | None], minutes: float) -> list[str]:
+    """The claims a point's variants can speak to, a Markdown bullet each: 1 and 2 where A, B or C
+    ran (1 also by the success rate of an episodic task), 4 where DDPG did."""
+    found, lines = claims(figures), []
+    if {"A", "B", "C"} & figures.keys():
+        lines += [f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
+                  f"(C's share of A's: {number(found.c_share_of_a, '.2f')})"]
+        if found.c_share_of_a_held_out is not None:
+            lines += [f"- (1) on the held-out figure: {mark(found.c_below_half_of_a_held_out)} (C's share of A's: "
+                      f"{found.c_share_of_a_held_out:.2f})"]
         if success.get("A") and success.get("C") is not None:
             share = success["C"] / success["A"]
-            lines.insert(-2, f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
-                             f"{share:.2f} of A's {success['A']:.2f})")
-    return "\n".join(lines), panels
+            lines += [f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
+                      f"{share:.2f} of A's {success['A']:.2f})"]
+        lines += [f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
+                  f"{found.b_unlearns}, A: {found.a_unlearns})"]
+    if "ddpg" in figures:
+        lines += [f"- (4) DDPG without improvement in {minutes:g} min: {mark(found.ddpg_without_improvement)} "
+                  f"(its gain from the first {GAIN_WINDOW:g} minutes to the last: {number(found.ddpg_gain, '.2f')} of "
+                  f"the way from home to the teacher; below {NO_GAIN:g} counts as none)"]
+    return lines
 
 
 def ratio(value: float, reference: float) -> float | None:

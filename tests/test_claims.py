@@ -95,3 +95,31 @@ def test_claim_one_is_judged_on_the_held_out_figure_where_every_session_has_one(
     assert found.c_below_half_of_a_held_out and found.c_share_of_a_held_out == pytest.approx(400 / 900)
     partly = variant_figures([returns(800.0, 300.0), returns(800.0, None)], curve * 2, [5.0] * 2)
     assert partly.held_out is None and claims({"A": a, "C": partly}).c_below_half_of_a_held_out is None
+
+
+def test_claim_four_ddpg_without_improvement_is_judged_on_its_gain_from_its_first_minutes():
+    """The gain is the share of the way from home to the teacher a session made from its first
+    minutes to its last: a flat curve has none, a learning one most of it, whatever its end level."""
+    from dcoach.evaluation.claims import gain_share
+    flat = np.full(len(SECONDS), 0.35)  # worse than holding still, and staying so (the reacher's DDPG)
+    learning = np.interp(SECONDS / 60, [0, 20], [0.2, 0.02])  # from home to near the teacher's 0.01
+    assert gain_share(SECONDS, flat, 0.2, 0.01, False) == pytest.approx(0.0)
+    assert gain_share(SECONDS, learning, 0.2, 0.01, False) > 0.7
+    assert gain_share(SECONDS[:90], learning[:90], 0.2, 0.01, False) is None  # 1.5 minutes cannot tell
+    flat_ddpg = variant_figures([summary(0.35)] * 3, [(SECONDS, flat)] * 3, [None] * 3)
+    learning_ddpg = variant_figures([summary(0.02)] * 3, [(SECONDS, learning)] * 3, [5.0] * 3)
+    assert claims({"ddpg": flat_ddpg}).ddpg_without_improvement
+    assert claims({"ddpg": learning_ddpg}).ddpg_without_improvement is False
+    assert claims({"A": learning_ddpg}).ddpg_without_improvement is None
+    rising_returns = np.interp(SECONDS / 60, [0, 20], [-100.0, 800.0])  # a return: up is better
+    assert gain_share(SECONDS, rising_returns, -100.0, 900.0, True) > 0.7
+
+
+def test_the_report_gives_the_claims_a_points_variants_can_speak_to():
+    from tasks.ablation import claim_lines
+    flat = variant_figures([summary(0.35)] * 3, [(SECONDS, np.full(len(SECONDS), 0.35))] * 3, [None] * 3)
+    only_ddpg = claim_lines({"ddpg": flat}, {"ddpg": None}, 20)
+    assert len(only_ddpg) == 1 and only_ddpg[0].startswith("- (4) DDPG without improvement in 20 min: reproduced")
+    steady = variant_figures([summary(0.02)] * 3, [(SECONDS, learns_then(0.02))] * 3, [5.0] * 3)
+    ablation_lines = claim_lines({"A": steady, "C": steady}, {"A": None, "C": None}, 20)
+    assert [line[:5] for line in ablation_lines] == ["- (1)", "- (2)"]

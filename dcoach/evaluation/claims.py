@@ -10,6 +10,10 @@ over the last UNLEARN_LATE minutes is more than UNLEARN_RISE above its mean cost
 UNLEARN_EARLY (for a return: when its shortfall from the teacher's return grows so); a variant
 unlearns when the median session does.
 (3) How fast each variant learns: minutes to 95% of its final improvement (the evaluation's figure).
+(4) DDPG, learning from the reward alone, shows no improvement in 20 minutes. Here a session's gain
+is its mean figure over the last GAIN_WINDOW minutes against its first GAIN_WINDOW minutes, as a
+share of the way from the home level to the teacher's; a variant shows no improvement when its
+median session's gain is below NO_GAIN.
 """
 
 from __future__ import annotations
@@ -26,6 +30,11 @@ UNLEARN_LATE = 2.0
 """The last minutes of a session, compared with UNLEARN_EARLY."""
 UNLEARN_RISE = 0.10
 """A rise of the cost by more than this fraction counts as unlearning."""
+GAIN_WINDOW = 1.0
+"""Minutes at the start and at the end of a session compared for its gain (claim 4): the first
+minute is as near to the starting policy as a per-second curve of a minute's episodes gets."""
+NO_GAIN = 0.10
+"""A gain below this share of the way from the home level to the teacher's counts as none."""
 CHECKPOINT_MINUTES = (5, 10, 15, 20)
 """Minutes at which the table gives the mean cost (over the minute before each)."""
 
@@ -49,6 +58,22 @@ def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: flo
     if teacher_return is not None:
         early, late = teacher_return - early, teacher_return - late
     return None if early <= 0 else late / early
+
+
+def gain_share(seconds: np.ndarray, values: np.ndarray, home: float, teacher: float,
+               higher_is_better: bool) -> float | None:
+    """How far a session's mean figure over its last GAIN_WINDOW minutes is better than over its
+    first, as a share of the way from `home` to `teacher` (None if the session is too short or the
+    teacher is no better than home)."""
+    end = seconds[-1] / 60.0 if len(seconds) else 0.0
+    span = teacher - home if higher_is_better else home - teacher
+    if end < 2 * GAIN_WINDOW or span <= 0:
+        return None
+    early = mean_cost_between(seconds, values, 0.0, GAIN_WINDOW)
+    late = mean_cost_between(seconds, values, end - GAIN_WINDOW, end)
+    if early is None or late is None:
+        return None
+    return (late - early if higher_is_better else early - late) / span
 
 
 @dataclass(frozen=True)
@@ -92,6 +117,8 @@ class VariantFigures:
     """Mean cost (or return) over the minute before each of CHECKPOINT_MINUTES, median over sessions."""
     unlearning: float | None
     """Median unlearning_ratio."""
+    gain: float | None
+    """Median gain_share: the session's gain from its first minutes to its last."""
     frozen_fraction: float | None
     first_frozen_minutes: float | None
     unfreezes: float | None
@@ -126,6 +153,8 @@ def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarr
         values_at=values_at,
         unlearning=median_or_none([unlearning_ratio(s, c, level.teacher if higher else None)
                                    for (s, c), level in zip(curves, levels)]),
+        gain=median_or_none([gain_share(s, c, level.home, level.teacher, higher)
+                             for (s, c), level in zip(curves, levels)]),
         frozen_fraction=median_or_none([s.frozen_fraction for s in summaries]),
         first_frozen_minutes=median_or_none([s.first_frozen_minutes for s in summaries]),
         unfreezes=median_or_none([s.unfreezes for s in summaries]),
@@ -147,6 +176,10 @@ class Claims:
     b_unlearns: bool | None
     a_unlearns: bool | None
     """Claim 2 holds when B unlearns and A does not."""
+    ddpg_without_improvement: bool | None = None
+    """Claim 4 (None without DDPG, or where its sessions are too short to tell)."""
+    ddpg_gain: float | None = None
+    """DDPG's median gain_share."""
 
     @property
     def unlearning_reproduced(self) -> bool | None:
@@ -156,8 +189,8 @@ class Claims:
 
 
 def claims(figures: dict[str, VariantFigures]) -> Claims:
-    """The claims from the figures of variants 'A', 'B', 'C' (any may be missing)."""
-    a, b, c = figures.get("A"), figures.get("B"), figures.get("C")
+    """The claims from the figures of variants 'A', 'B', 'C' and 'ddpg' (any may be missing)."""
+    a, b, c, ddpg = figures.get("A"), figures.get("B"), figures.get("C"), figures.get("ddpg")
 
     def c_share(improvement: str) -> float | None:
         """C's improvement / A's, by the field `improvement` of both (None where either lacks it
@@ -173,8 +206,11 @@ def claims(figures: dict[str, VariantFigures]) -> Claims:
         return entry.unlearning > 1.0 + UNLEARN_RISE
     return Claims(c_below_half_of_a=None if share is None else share < 0.5, c_share_of_a=share,
                   c_below_half_of_a_held_out=None if held_out is None else held_out < 0.5,
-                  c_share_of_a_held_out=held_out, b_unlearns=unlearns(b), a_unlearns=unlearns(a))
+                  c_share_of_a_held_out=held_out, b_unlearns=unlearns(b), a_unlearns=unlearns(a),
+                  ddpg_without_improvement=None if ddpg is None or ddpg.gain is None else ddpg.gain < NO_GAIN,
+                  ddpg_gain=None if ddpg is None else ddpg.gain)
 
 
-__all__ = ["CHECKPOINT_MINUTES", "Claims", "Levels", "UNLEARN_EARLY", "UNLEARN_LATE", "UNLEARN_RISE", "VariantFigures",
-           "claims", "mean_cost_between", "unlearning_ratio", "variant_figures"]
+__all__ = ["CHECKPOINT_MINUTES", "Claims", "GAIN_WINDOW", "Levels", "NO_GAIN", "UNLEARN_EARLY", "UNLEARN_LATE",
+           "UNLEARN_RISE", "VariantFigures",
+           "claims", "gain_share", "mean_cost_between", "unlearning_ratio", "variant_figures"]
