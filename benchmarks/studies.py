@@ -10,6 +10,7 @@ DIR/sessions.csv (each finished session's figures, a row each) and the study's r
 from __future__ import annotations
 
 import argparse
+import signal
 import subprocess
 import sys
 from collections.abc import Callable, Sequence
@@ -86,13 +87,28 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
     if not args.report_only:
         for part in chosen:
             print(f"\n== {part.name}: {' '.join(part.command(args.out, args.workers)[1:])}", flush=True)
-            result = subprocess.run(part.command(args.out, args.workers))
-            if result.returncode != 0:
-                raise SystemExit(result.returncode)
+            returncode = run_part(part.command(args.out, args.workers))
+            if returncode != 0:
+                raise SystemExit(returncode)
     folders = [args.out / part.name for part in parts if (args.out / part.name / "results").is_dir()]
     write_sessions_csv(args.out / "sessions.csv", folders)
     if report is not None:
         report(args.out, folders)
+
+
+def run_part(command: list[str]) -> int:
+    """Run one part's sweep to its end and return its exit code. A SIGTERM to the study is passed on
+    to the sweep, which stops its sessions and says how to continue, and the study waits for it:
+    stopping the study never leaves its sweep running on. (Ctrl-C reaches both from the terminal.)"""
+    child = subprocess.Popen(command)
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: child.send_signal(signum))
+    try:
+        try:
+            return child.wait()
+        except KeyboardInterrupt:  # the sweep has it too: wait for it to stop its sessions
+            return child.wait()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 SESSION_COLUMNS = ("final_cost", "final_return", "held_out_cost", "held_out_return", "teacher_cost", "teacher_return",

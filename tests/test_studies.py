@@ -44,3 +44,45 @@ def test_the_car_study_scores_every_taught_session_held_out():
             assert part.options == ("--held-out-episodes", "10")
     assert {part.grid for part in car_study.plan() if part.variants == ("A", "B", "C")} == {
         ("preset=tuned",), ("preset=paper",)}
+
+
+def test_stopping_a_study_stops_its_running_sweep_and_the_study_says_how_to_go_on(tmp_path):
+    """A SIGTERM to the study (a scheduler's stop, `kill`) reaches the part's sweep: it stops its
+    sessions and says how to continue, and no process of it is left running."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    out, log = tmp_path / "study", tmp_path / "study.log"
+    script = ("from benchmarks.studies import Part, run_study\n"
+              "run_study([Part('long', 'reacher', ('A',), 0, sessions=2, grid=(), minutes=30)], 'a study', 'prog',"
+              f" ['--out', {str(out)!r}, '--workers', '1'])\n")
+    with open(log, "w") as stream:
+        study = subprocess.Popen([sys.executable, "-c", script], stdout=stream, stderr=subprocess.STDOUT,
+                                 env={**os.environ, "OMP_NUM_THREADS": "1"})
+    try:
+        deadline = time.monotonic() + 300  # only a bound for a broken run: the wait ends when the line is there
+        while "to run" not in log.read_text() and study.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        study.send_signal(signal.SIGTERM)
+        assert study.wait(timeout=300) == 143, log.read_text()
+        assert "stopped (SIGTERM) after 0 more sessions; run the same command again" in log.read_text()
+        assert processes_naming(out) == []
+    finally:
+        for pid in processes_naming(out):
+            os.kill(pid, signal.SIGKILL)
+
+
+def processes_naming(path) -> list[int]:
+    """The running processes whose command line names `path`."""
+    import os
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as stream:
+                if str(path).encode() in stream.read():
+                    found.append(int(pid))
+        except OSError:  # it ended meanwhile
+            pass
+    return found
