@@ -1,9 +1,9 @@
 """Long studies as parts, each one resumable `tasks.sweep` folder under the study's folder.
 
 A study module lists its parts (`Part`) and calls `run_study`, which gives it the command line
-`--out DIR [--only NAME ...] [--workers W] [--plan]`: `--plan` prints the parts, their sessions and
-the machine time they cost at the measured pace without running anything; running the same
-command again continues where it stopped, whatever stopped it. Every run ends by writing
+`--out DIR [--only NAME ...] [--workers W] [--plan]`: `--plan` prints the parts, their sessions, how
+many have finished in DIR and the machine time the rest costs at the measured pace, without running
+anything; running the same command again continues where it stopped, whatever stopped it. Every run ends by writing
 DIR/sessions.csv (each finished session's figures, a row each) and the study's report.
 """
 
@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from dcoach.evaluation.sweep import GridAxis, grid_points
+from dcoach.evaluation.sweep import GridAxis, SweepFolder, grid_points
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
@@ -53,6 +53,13 @@ class Part:
         """Machine time on one core [min] at the measured pace."""
         return self.session_count * self.minutes * self.pace
 
+    def finished_count(self, out: Path) -> int:
+        """How many of its sessions have finished in the study folder `out`."""
+        folder = SweepFolder(out / self.name)
+        points = grid_points([GridAxis.parse(axis) for axis in self.grid])
+        return sum(folder.result_path(point, variant, index).is_file()
+                   for point in points for variant in self.variants for index in range(self.sessions))
+
     def command(self, out: Path, workers: int) -> list[str]:
         grid = [item for axis in self.grid for item in ("--grid", axis)]
         return [sys.executable, "-m", "tasks.sweep", "--task", self.task, "--variants", *self.variants,
@@ -76,12 +83,15 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
     if unknown:
         parser.error(f"unknown part(s) {', '.join(unknown)}; the parts: {', '.join(part.name for part in parts)}")
     chosen = [part for part in parts if args.only is None or part.name in args.only]
+    done = {part.name: part.finished_count(args.out) for part in chosen}
+
+    def hours_left(part: Part) -> float:
+        return part.wall_minutes * (1 - done[part.name] / part.session_count) / args.workers / 60
     for part in chosen:
-        hours = part.wall_minutes / args.workers / 60
-        print(f"{part.name:<30} {part.session_count:4d} sessions  ~{hours:.1f} h on {args.workers} workers")
-    total = sum(part.session_count for part in chosen)
-    hours = sum(part.wall_minutes for part in chosen) / args.workers / 60
-    print(f"{'in all':<30} {total:4d} sessions  ~{hours:.1f} h")
+        print(f"{part.name:<30} {part.session_count:4d} sessions {done[part.name]:4d} done  ~{hours_left(part):.1f} h "
+              f"left on {args.workers} workers")
+    print(f"{'in all':<30} {sum(part.session_count for part in chosen):4d} sessions {sum(done.values()):4d} done  "
+          f"~{sum(map(hours_left, chosen)):.1f} h left")
     if args.plan:
         return
     if not args.report_only:
@@ -121,7 +131,6 @@ def write_sessions_csv(path: Path, folders: list[Path]) -> int:
     the commit it ran and its figures): the study's raw data, small enough to keep with the
     results. Returns the number of rows."""
     import csv
-    from dcoach.evaluation.sweep import SweepFolder
     rows = []
     for folder in folders:
         for session in SweepFolder(folder).finished():

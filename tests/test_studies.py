@@ -15,10 +15,19 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
              Part("car", "car_racing", ("A",), 0, sessions=6, grid=(), minutes=20, pace=0.4)]
     run_study(parts, "a study", "prog", ["--out", str(tmp_path / "study"), "--plan", "--workers", "2"])
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:3] == ["one", "120", "sessions"] and "~1.0 h on 2 workers" in lines[0]  # x 10 min x 0.1 / 2
+    assert lines[0].split()[:3] == ["one", "120", "sessions"] and "~1.0 h left on 2 workers" in lines[0]  # x 10 min x 0.1 / 2
     assert lines[1].split()[:3] == ["car", "6", "sessions"] and "~0.4 h" in lines[1]  # x 20 min x 0.4 / 2
     assert lines[2].split()[:4] == ["in", "all", "126", "sessions"] and "~1.4 h" in lines[2]
     assert not (tmp_path / "study").exists()
+    from dcoach.evaluation.sweep import Point, SweepFolder
+    finished = SweepFolder(tmp_path / "study" / "one").result_path(Point((("preset", "tuned"),)), "B", 29)
+    finished.parent.mkdir(parents=True)
+    finished.write_text("{}")  # what the plan counts: a finished session's result file
+    run_study(parts, "a study", "prog", ["--out", str(tmp_path / "study"), "--plan", "--workers", "2"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:5] == ["one", "120", "sessions", "1", "done"] and "~1.0 h left" in lines[0]
+    assert lines[2].split()[:6] == ["in", "all", "126", "sessions", "1", "done"]
+    assert not (tmp_path / "study" / "one" / "sweep.json").exists()
     with pytest.raises(SystemExit):
         run_study(parts, "a study", "prog", ["--out", str(tmp_path), "--only", "nope"])
     assert "unknown part(s) nope; the parts: one, car" in capsys.readouterr().err
