@@ -1,7 +1,8 @@
 """The Car Racing experiment (the paper's headline): A tuned epsilon sweep, then A, B and C under
 both presets over 20 minutes, two seed sets of 7, taught by the state-based expert, every session
-ending with 10 held-out episodes of its policy alone; basic D-COACH and DDPG once; then the claims
-report.
+ending with 10 held-out episodes of its policy alone; basic D-COACH and DDPG once; then the
+paper's own set-up, A, B and C taught by the shipped image teacher (`--teacher policy`), under each
+preset; then the claims report.
 
     python -m benchmarks.car_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
 
@@ -26,7 +27,7 @@ HELD_OUT = ("--held-out-episodes", "10")
 
 def plan() -> list[Part]:
     """The tuned epsilon sweep (A, 2 seeds), both presets on the first seed set, then on the second,
-    then basic D-COACH and DDPG."""
+    then basic D-COACH and DDPG, then A, B and C taught by the shipped image teacher."""
     def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT,
              sessions: int = 7, pace: float = CAR_PACE) -> Part:
         return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace)
@@ -37,7 +38,11 @@ def plan() -> list[Part]:
         parts += [part(f"car-{preset}-s{seed}", ("A", "B", "C"), seed, (f"preset={preset}",))
                   for preset in ("tuned", "paper")]
     # DDPG learns from the env's reward alone and takes no session options.
-    return parts + [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
+    parts += [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
+    # The paper's own set-up: every session taught by an image policy (the shipped checkpoint,
+    # itself taught with D-COACH), the teacher baseline that policy driving.
+    return parts + [Part(f"car-policy-{preset}-s0", "car_racing", ("A", "B", "C"), 0, grid=(f"preset={preset}",),
+                         options=HELD_OUT, pace=CAR_PACE, teacher="policy") for preset in ("paper", "tuned")]
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -43,6 +43,8 @@ class Part:
     minutes: float = 20.0
     pace: float = SESSION_WALL_MINUTES_PER_SIM_MINUTE
     """Wall minutes a simulated minute of its sessions takes on one core (for --plan)."""
+    teacher: str = "sim"
+    """Who teaches its sessions (tasks.sweep --teacher: sim, or policy[:PATH])."""
 
     @property
     def session_count(self) -> int:
@@ -64,7 +66,8 @@ class Part:
         grid = [item for axis in self.grid for item in ("--grid", axis)]
         return [sys.executable, "-m", "tasks.sweep", "--task", self.task, "--variants", *self.variants,
                 "--sessions", str(self.sessions), "--minutes", f"{self.minutes:g}", "--seed", str(self.seed),
-                *grid, "--workers", str(workers), "--out", str(out / self.name),
+                *grid, *(["--teacher", self.teacher] if self.teacher != "sim" else []),
+                "--workers", str(workers), "--out", str(out / self.name),
                 *(["--", *self.options] if self.options else [])]
 
 

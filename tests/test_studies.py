@@ -1,6 +1,8 @@
 """The long studies' plans: what each part runs, what --plan prints and that it runs nothing, and
 that a part's command is a sweep a user could run alone."""
 
+from pathlib import Path
+
 import pytest
 
 from benchmarks import ablation_study, car_study, teacher_study
@@ -53,6 +55,11 @@ def test_the_car_study_scores_every_taught_session_held_out():
             assert part.options == ("--held-out-episodes", "10")
     assert {part.grid for part in car_study.plan() if part.variants == ("A", "B", "C")} == {
         ("preset=tuned",), ("preset=paper",)}
+    taught_by_the_policy = [part for part in car_study.plan() if part.teacher == "policy"]
+    assert [part.grid for part in taught_by_the_policy] == [("preset=paper",), ("preset=tuned",)]
+    command = taught_by_the_policy[0].command(Path("study"), workers=2)
+    assert command[command.index("--teacher") + 1] == "policy"
+    assert "--teacher" not in car_study.plan()[0].command(Path("study"), workers=2)
 
 
 def test_stopping_a_study_stops_its_running_sweep_and_the_study_says_how_to_go_on(tmp_path):
