@@ -26,7 +26,7 @@ from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, GAIN_WINDOW, NO_GAIN, 
                                       UNLEARN_RISE, Levels, VariantFigures, claims, median_or_none, variant_figures)
 from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
-from dcoach.evaluation.sweep import MANIFEST_FILE, SweepFolder
+from dcoach.evaluation.sweep import MANIFEST_DEFAULTS, MANIFEST_FILE, SweepFolder
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 
@@ -57,8 +57,10 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
     """The Markdown report of a sweep folder, and a curve panel for each of its points."""
     manifest = json.loads((folder / MANIFEST_FILE).read_text())
     options = " ".join(manifest.get("session_options", []))
+    teacher = manifest.get("teacher", MANIFEST_DEFAULTS["teacher"])
     heading = (f"{manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
-               f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min)")
+               f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min"
+               + ("" if teacher == "sim" else f", taught by {Path(teacher.removeprefix('policy:')).name}") + ")")
     lines, panels = [f"### {heading}", ""], []
     for label, variants in finished_sessions(folder).items():
         figures, success, point_curves, references = {}, {}, {}, []
@@ -69,7 +71,8 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
             levels = [Levels.of(s) for s in summaries]
             point_curves[variant] = curves
             references += levels
-            speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
+            speeds = [None if level.home is None or level.final is None else
+                      minutes_to_95(*curve, level.home, level.final, metric == "return")
                       for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
@@ -83,7 +86,7 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
         for variant, entry in figures.items():
             values = " / ".join(number(entry.values_at[m], digits) for m in CHECKPOINT_MINUTES)
             lines.append(
-                f"| {variant} | {entry.sessions} | {entry.final:{digits}} ({number(ratio(entry.final, entry.teacher), '.2f')}) "
+                f"| {variant} | {entry.sessions} | {number(entry.final, digits)} ({number(ratio(entry.final, entry.teacher), '.2f')}) "
                 f"| {number(entry.held_out, digits)} | {number(entry.minutes_to_95, '.1f')} | {values} | {number(success[variant], '.2f')} "
                 f"| {number(entry.unlearning, '.2f')} "
                 f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
@@ -115,8 +118,8 @@ def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | N
     return lines
 
 
-def ratio(value: float, reference: float) -> float | None:
-    return value / reference if reference else None
+def ratio(value: float | None, reference: float | None) -> float | None:
+    return value / reference if value is not None and reference else None
 
 
 def main(argv: list[str] | None = None) -> None:

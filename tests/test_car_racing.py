@@ -257,6 +257,9 @@ def test_a_sweep_taught_by_the_shipped_policy_teaches_its_sessions_and_baseline_
     taught = json.loads((out / "sessions" / "defaults" / "A-0" / "summary.json").read_text())
     assert taught["settings"]["teacher_policy"] == {"path": str(shipped), "sha256": checkpoint_digest(shipped)}
     assert f"--teacher policy:{shipped}" in (out / "sweep.csv").read_text()  # each row's command reruns it alone
+    from tasks.ablation import folder_report
+    assert folder_report(out)[0].startswith(f"### car_racing --episode-steps 60 (seeds 0-0, 0.05 min, taught by "
+                                            f"{shipped.name})")
 
     def rewards(folder):
         with open(folder / "rewards.csv") as stream:

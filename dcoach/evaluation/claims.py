@@ -79,11 +79,12 @@ def gain_share(seconds: np.ndarray, values: np.ndarray, home: float, teacher: fl
 @dataclass(frozen=True)
 class Levels:
     """A session's final, home and teacher figures in its task's metric, and its held-out one (the
-    policy alone after the session; None without held-out episodes)."""
+    policy alone after the session; None without held-out episodes). For a task scored by its
+    return a figure is None where none of its episodes ended (a session of a few seconds)."""
 
-    final: float
-    home: float
-    teacher: float
+    final: float | None
+    home: float | None
+    teacher: float | None
     held_out: float | None = None
 
     @classmethod
@@ -93,21 +94,23 @@ class Levels:
             return cls(returns.final_return, returns.home_return, returns.teacher_return, summary.held_out_return)
         return cls(summary.final_cost, summary.home_cost, summary.teacher_cost, summary.held_out_cost)
 
-    def improvement(self, value: float, higher_is_better: bool) -> float:
-        """How far `value` is better than the home level."""
+    def improvement(self, value: float | None, higher_is_better: bool) -> float | None:
+        """How far `value` is better than the home level (None where either is unknown)."""
+        if value is None or self.home is None:
+            return None
         return value - self.home if higher_is_better else self.home - value
 
 
 @dataclass(frozen=True)
 class VariantFigures:
     """One variant's figures over its sessions (medians), in its task's metric: a cost (lower is
-    better) or a return (higher is better)."""
+    better) or a return (higher is better). A figure none of the sessions has is None."""
 
     sessions: int
-    final: float
-    improvement: float
+    final: float | None
+    improvement: float | None
     """Median improvement over the home level (home - final for a cost, final - home for a return)."""
-    teacher: float
+    teacher: float | None
     minutes_to_95: float | None
     held_out: float | None
     """Median held-out figure, where every session has one."""
@@ -143,17 +146,19 @@ def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarr
     held_out = all(level.held_out is not None for level in levels)
     return VariantFigures(
         sessions=len(summaries),
-        final=float(np.median([level.final for level in levels])),
-        improvement=float(np.median([level.improvement(level.final, higher) for level in levels])),
-        teacher=float(np.median([level.teacher for level in levels])),
+        final=median_or_none([level.final for level in levels]),
+        improvement=median_or_none([level.improvement(level.final, higher) for level in levels]),
+        teacher=median_or_none([level.teacher for level in levels]),
         minutes_to_95=median_or_none(minutes_to_95),
-        held_out=float(np.median([level.held_out for level in levels])) if held_out else None,
-        held_out_improvement=(float(np.median([level.improvement(level.held_out, higher) for level in levels]))
+        held_out=median_or_none([level.held_out for level in levels]) if held_out else None,
+        held_out_improvement=(median_or_none([level.improvement(level.held_out, higher) for level in levels])
                               if held_out else None),
         values_at=values_at,
-        unlearning=median_or_none([unlearning_ratio(s, c, level.teacher if higher else None)
+        unlearning=median_or_none([None if higher and level.teacher is None else
+                                   unlearning_ratio(s, c, level.teacher if higher else None)
                                    for (s, c), level in zip(curves, levels)]),
-        gain=median_or_none([gain_share(s, c, level.home, level.teacher, higher)
+        gain=median_or_none([None if level.home is None or level.teacher is None else
+                             gain_share(s, c, level.home, level.teacher, higher)
                              for (s, c), level in zip(curves, levels)]),
         frozen_fraction=median_or_none([s.frozen_fraction for s in summaries]),
         first_frozen_minutes=median_or_none([s.first_frozen_minutes for s in summaries]),
