@@ -29,8 +29,9 @@ def plan() -> list[Part]:
     """The tuned epsilon sweep (A, 2 seeds), both presets on the first seed set, then on the second,
     then basic D-COACH and DDPG, then A, B and C taught by the shipped image teacher."""
     def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT,
-             sessions: int = 7, pace: float = CAR_PACE) -> Part:
-        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace)
+             sessions: int = 7, pace: float = CAR_PACE, teacher: str = "sim") -> Part:
+        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace,
+                    teacher=teacher)
     # The reference's epsilon (0.0011) lies below the 0.0022-0.0030 the tuned B's error settles at
     # on the car (car-tuned-s0, seeds 0-2), so A never froze: a sweep above it.
     parts = [part("car-epsilon-tuned", ("A",), 0, ("preset=tuned", "ae-threshold=0.003,0.004,0.006"), sessions=2)]
@@ -41,8 +42,8 @@ def plan() -> list[Part]:
     parts += [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
     # The paper's own set-up: every session taught by an image policy (the shipped checkpoint,
     # itself taught with D-COACH), the teacher baseline that policy driving.
-    return parts + [Part(f"car-policy-{preset}-s0", "car_racing", ("A", "B", "C"), 0, grid=(f"preset={preset}",),
-                         options=HELD_OUT, pace=CAR_PACE, teacher="policy") for preset in ("paper", "tuned")]
+    return parts + [part(f"car-policy-{preset}-s0", ("A", "B", "C"), 0, (f"preset={preset}",), teacher="policy")
+                    for preset in ("paper", "tuned")]
 
 
 def main(argv: list[str] | None = None) -> None:

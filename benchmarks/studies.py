@@ -109,19 +109,38 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
         report(args.out, folders)
 
 
+STOP_HINT = "run the same command again to continue the study"
+
+
 def run_part(command: list[str]) -> int:
     """Run one part's sweep to its end and return its exit code. A SIGTERM to the study is passed on
-    to the sweep, which stops its sessions and says how to continue, and the study waits for it:
-    stopping the study never leaves its sweep running on. (Ctrl-C reaches both from the terminal.)"""
-    child = subprocess.Popen(command)
-    previous = signal.signal(signal.SIGTERM, lambda signum, frame: child.send_signal(signum))
+    to the sweep, which stops its sessions, and the study waits for it: stopping the study never
+    leaves its sweep running on. Once stopped (SIGTERM, or Ctrl-C, which reaches both from the
+    terminal) it returns 143 or 130, whatever the sweep ended with, so no further part starts.
+    A sweep killed by a signal returns 128 + its number."""
+    child: subprocess.Popen | None = None
+    stopped: list[int] = []
+
+    def forward(signum: int, frame) -> None:
+        stopped.append(signum)
+        if child is not None and child.poll() is None:
+            child.send_signal(signum)
+    previous = signal.signal(signal.SIGTERM, forward)  # before the sweep starts: no SIGTERM falls between
     try:
+        child = subprocess.Popen(command)
+        if stopped:  # it came while the sweep was starting
+            child.send_signal(stopped[0])
         try:
-            return child.wait()
+            code = child.wait()
         except KeyboardInterrupt:  # the sweep has it too: wait for it to stop its sessions
-            return child.wait()
+            stopped.append(signal.SIGINT)
+            code = child.wait()
     finally:
         signal.signal(signal.SIGTERM, previous)
+    if stopped:
+        print(f"\nstopped ({signal.Signals(stopped[0]).name}); {STOP_HINT}", flush=True)
+        return 128 + stopped[0]
+    return 128 - code if code < 0 else code
 
 
 SESSION_COLUMNS = ("final_cost", "final_return", "held_out_cost", "held_out_return", "teacher_cost", "teacher_return",

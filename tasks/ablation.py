@@ -10,9 +10,10 @@ minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, 
 ratio, time frozen, real-time factor; a task scored by episodes adds the success rate) and the
 claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured; claim 1 is
 also judged on the held-out figure where the sessions have one, and for an episodic task on the
-success rate, which its per-step cost can hide). Only finished sessions count; the table says how
-many there are. --plot draws each point's curves (cost or return against teacher minutes, the
-median of each variant's sessions) in one figure, a panel a point.
+success rate, which its per-step cost can hide; claim 4, DDPG without improvement, where DDPG
+ran). Only finished sessions count; the table says how many there are. --plot draws each point's
+curves (cost or return against teacher minutes, the median of each variant's sessions) in one
+figure, a panel a point.
 """
 
 from __future__ import annotations
@@ -28,7 +29,10 @@ from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
 from dcoach.evaluation.sweep import MANIFEST_DEFAULTS, MANIFEST_FILE, SweepFolder
 from dcoach.session.cli_config import CommandParser
+from dcoach.policy_teacher import TeacherSource
 from dcoach.session.summary import SessionSummary
+from dcoach.tasks import task_spec
+from tasks.jobs import BATCH_TEACHERS
 
 
 def finished_sessions(folder: Path) -> dict[str, dict[str, list[SessionSummary]]]:
@@ -37,6 +41,18 @@ def finished_sessions(folder: Path) -> dict[str, dict[str, list[SessionSummary]]
     for session in SweepFolder(folder).finished():
         found.setdefault(session.point.label, {}).setdefault(session.variant, []).append(session.summary)
     return found
+
+
+def taught_by(manifest: dict) -> str:
+    """', taught by ...' for a sweep an image policy taught ('' for the task's expert)."""
+    teacher = manifest.get("teacher", MANIFEST_DEFAULTS["teacher"])
+    if teacher == "sim":
+        return ""
+    source = TeacherSource.parse(teacher, BATCH_TEACHERS)
+    shipped = task_spec(manifest["task"]).shipped_teacher
+    if shipped is not None and source.path == shipped.resolve():
+        return ", taught by the shipped image teacher"
+    return f", taught by the image policy {source.path}"
 
 
 def mark(value: bool | None) -> str:
@@ -57,10 +73,8 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
     """The Markdown report of a sweep folder, and a curve panel for each of its points."""
     manifest = json.loads((folder / MANIFEST_FILE).read_text())
     options = " ".join(manifest.get("session_options", []))
-    teacher = manifest.get("teacher", MANIFEST_DEFAULTS["teacher"])
     heading = (f"{manifest['task']} {options}".rstrip() + f" (seeds {manifest['seed']}-"
-               f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min"
-               + ("" if teacher == "sim" else f", taught by {Path(teacher.removeprefix('policy:')).name}") + ")")
+               f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min{taught_by(manifest)})")
     lines, panels = [f"### {heading}", ""], []
     for label, variants in finished_sessions(folder).items():
         figures, success, point_curves, references = {}, {}, {}, []
@@ -71,8 +85,7 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
             levels = [Levels.of(s) for s in summaries]
             point_curves[variant] = curves
             references += levels
-            speeds = [None if level.home is None or level.final is None else
-                      minutes_to_95(*curve, level.home, level.final, metric == "return")
+            speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
                       for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
@@ -96,10 +109,10 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
 
 
 def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | None], minutes: float) -> list[str]:
-    """The claims a point's variants can speak to, a Markdown bullet each: 1 and 2 where A, B or C
-    ran (1 also by the success rate of an episodic task), 4 where DDPG did."""
+    """The claims a point's variants can speak to, a Markdown bullet each: 1 where A and C ran (also
+    by the success rate of an episodic task), 2 where A and B did, 4 where DDPG did."""
     found, lines = claims(figures), []
-    if {"A", "B", "C"} & figures.keys():
+    if {"A", "C"} <= figures.keys():
         lines += [f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
                   f"(C's share of A's: {number(found.c_share_of_a, '.2f')})"]
         if found.c_share_of_a_held_out is not None:
@@ -109,12 +122,14 @@ def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | N
             share = success["C"] / success["A"]
             lines += [f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
                       f"{share:.2f} of A's {success['A']:.2f})"]
+    if {"A", "B"} <= figures.keys():
         lines += [f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
                   f"{found.b_unlearns}, A: {found.a_unlearns})"]
     if "ddpg" in figures:
         lines += [f"- (4) DDPG without improvement in {minutes:g} min: {mark(found.ddpg_without_improvement)} "
-                  f"(its gain from the first {GAIN_WINDOW:g} minutes to the last: {number(found.ddpg_gain, '.2f')} of "
-                  f"the way from home to the teacher; below {NO_GAIN:g} counts as none)"]
+                  f"(its last {GAIN_WINDOW:g} minutes' gain over the better of its first and holding still: "
+                  f"{number(found.ddpg_gain, '.2f')} of the way from home to the teacher; below {NO_GAIN:g} counts "
+                  "as none)"]
     return lines
 
 
@@ -127,7 +142,10 @@ def main(argv: list[str] | None = None) -> None:
                            short_usage="DIR [DIR ...] [--out FILE.md]",
                            formatter_class=argparse.RawDescriptionHelpFormatter,
                            epilog=f"Unlearning: mean cost over the last {UNLEARN_LATE:g} minutes / over minutes "
-                                  f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts.")
+                                  f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts. "
+                                  f"DDPG without improvement: its last {GAIN_WINDOW:g} minute(s) better than the better "
+                                  f"of its first and holding still by less than {NO_GAIN:g} of the way from home to "
+                                  "the teacher.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="tasks.sweep folders")
     parser.add_argument("--out", type=Path, help="also write the report to this Markdown file")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="draw every point's curves, a panel each")

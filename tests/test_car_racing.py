@@ -258,8 +258,8 @@ def test_a_sweep_taught_by_the_shipped_policy_teaches_its_sessions_and_baseline_
     assert taught["settings"]["teacher_policy"] == {"path": str(shipped), "sha256": checkpoint_digest(shipped)}
     assert f"--teacher policy:{shipped}" in (out / "sweep.csv").read_text()  # each row's command reruns it alone
     from tasks.ablation import folder_report
-    assert folder_report(out)[0].startswith(f"### car_racing --episode-steps 60 (seeds 0-0, 0.05 min, taught by "
-                                            f"{shipped.name})")
+    assert folder_report(out)[0].startswith("### car_racing --episode-steps 60 (seeds 0-0, 0.05 min, taught by "
+                                            "the shipped image teacher)")
 
     def rewards(folder):
         with open(folder / "rewards.csv") as stream:

@@ -71,6 +71,7 @@ def test_a_task_scored_by_its_return_improves_upwards_and_unlearns_when_its_shor
     c = variant_figures([returns(300.0)] * 3, [(SECONDS, rising)] * 3, [9.0] * 3)
     assert a.improvement == 850.0 and a.teacher == 900.0 and a.values_at[20] == pytest.approx(800, abs=5)
     assert a.unlearning == pytest.approx(1.0, abs=0.05) and b.unlearning > 1.4
+    assert a.gain > 0.5 and b.gain < a.gain  # upwards is better: B's late fall costs it gain
     found = claims({"A": a, "B": b, "C": c})
     assert found.c_share_of_a == pytest.approx(350 / 850) and found.c_below_half_of_a
     assert found.b_unlearns and not found.a_unlearns
@@ -97,22 +98,28 @@ def test_claim_one_is_judged_on_the_held_out_figure_where_every_session_has_one(
     assert partly.held_out is None and claims({"A": a, "C": partly}).c_below_half_of_a_held_out is None
 
 
-def test_claim_four_ddpg_without_improvement_is_judged_on_its_gain_from_its_first_minutes():
-    """The gain is the share of the way from home to the teacher a session made from its first
-    minutes to its last: a flat curve has none, a learning one most of it, whatever its end level."""
+def test_claim_four_ddpg_without_improvement_is_judged_on_its_gain_over_its_start_and_holding_still():
+    """The gain is the share of the way from home to the teacher a session's last minute made over
+    the better of its first minute and holding still: a flat curve has none, nor has one that
+    flails at first and then holds still; a learning one has most of it."""
     from dcoach.evaluation.claims import gain_share
+    minutes = SECONDS / 60
     flat = np.full(len(SECONDS), 0.35)  # worse than holding still, and staying so (the reacher's DDPG)
-    learning = np.interp(SECONDS / 60, [0, 20], [0.2, 0.02])  # from home to near the teacher's 0.01
-    assert gain_share(SECONDS, flat, 0.2, 0.01, False) == pytest.approx(0.0)
+    flails_then_holds_still = np.where(minutes <= 1, 0.6, 0.2)
+    learning = np.interp(minutes, [0, 20], [0.2, 0.02])  # from home to near the teacher's 0.01
+    assert gain_share(SECONDS, flat, 0.2, 0.01, False) < 0
+    assert gain_share(SECONDS, flails_then_holds_still, 0.2, 0.01, False) == pytest.approx(0.0)
     assert gain_share(SECONDS, learning, 0.2, 0.01, False) > 0.7
     assert gain_share(SECONDS[:90], learning[:90], 0.2, 0.01, False) is None  # 1.5 minutes cannot tell
+    assert gain_share(SECONDS, learning, 0.2, 0.3, False) is None  # a teacher no better than home
     flat_ddpg = variant_figures([summary(0.35)] * 3, [(SECONDS, flat)] * 3, [None] * 3)
     learning_ddpg = variant_figures([summary(0.02)] * 3, [(SECONDS, learning)] * 3, [5.0] * 3)
     assert claims({"ddpg": flat_ddpg}).ddpg_without_improvement
     assert claims({"ddpg": learning_ddpg}).ddpg_without_improvement is False
     assert claims({"A": learning_ddpg}).ddpg_without_improvement is None
-    rising_returns = np.interp(SECONDS / 60, [0, 20], [-100.0, 800.0])  # a return: up is better
+    rising_returns = np.interp(minutes, [0, 20], [-100.0, 800.0])  # a return: up is better
     assert gain_share(SECONDS, rising_returns, -100.0, 900.0, True) > 0.7
+    assert gain_share(SECONDS, -rising_returns, -100.0, 900.0, True) < 0
 
 
 def test_the_report_gives_the_claims_a_points_variants_can_speak_to():
@@ -121,5 +128,20 @@ def test_the_report_gives_the_claims_a_points_variants_can_speak_to():
     only_ddpg = claim_lines({"ddpg": flat}, {"ddpg": None}, 20)
     assert len(only_ddpg) == 1 and only_ddpg[0].startswith("- (4) DDPG without improvement in 20 min: reproduced")
     steady = variant_figures([summary(0.02)] * 3, [(SECONDS, learns_then(0.02))] * 3, [5.0] * 3)
-    ablation_lines = claim_lines({"A": steady, "C": steady}, {"A": None, "C": None}, 20)
-    assert [line[:5] for line in ablation_lines] == ["- (1)", "- (2)"]
+    assert [line[:5] for line in claim_lines({"A": steady, "C": steady}, {}, 20)] == ["- (1)"]
+    assert [line[:5] for line in claim_lines({"A": steady, "B": steady, "C": steady}, {}, 20)] == ["- (1)", "- (2)"]
+    assert claim_lines({"A": steady}, {}, 20) == []  # an epsilon sweep of A alone tests no claim
+
+
+def test_a_return_session_too_short_for_an_episode_to_end_gives_unknown_figures_not_a_crash():
+    from dcoach.session.summary import ReturnFigures
+    from tasks.ablation import claim_lines, ratio
+    unscored = summary(0.0).replace(metric="return", final_cost=None, teacher_cost=None, home_cost=None,
+                                    returns=ReturnFigures(return_episodes=0, final_return=None, teacher_return=None,
+                                                          home_return=None))
+    figures = variant_figures([unscored] * 2, [(SECONDS[:3], np.zeros(3))] * 2, [None] * 2)
+    assert figures.final is None and figures.improvement is None and figures.teacher is None
+    assert figures.unlearning is None and figures.gain is None and figures.minutes_to_95 is None
+    assert ratio(figures.final, figures.teacher) is None
+    assert claim_lines({"A": figures, "C": figures}, {}, 0.05) == [
+        "- (1) C below half of A's improvement: - (C's share of A's: -)"]

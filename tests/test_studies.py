@@ -22,13 +22,14 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
     assert lines[2].split()[:4] == ["in", "all", "126", "sessions"] and "~1.4 h" in lines[2]
     assert not (tmp_path / "study").exists()
     from dcoach.evaluation.sweep import Point, SweepFolder
-    finished = SweepFolder(tmp_path / "study" / "one").result_path(Point((("preset", "tuned"),)), "B", 29)
-    finished.parent.mkdir(parents=True)
-    finished.write_text("{}")  # what the plan counts: a finished session's result file
+    for index in range(3):  # what the plan counts: a finished session's result file
+        finished = SweepFolder(tmp_path / "study" / "car").result_path(Point(()), "A", index)
+        finished.parent.mkdir(parents=True, exist_ok=True)
+        finished.write_text("{}")
     run_study(parts, "a study", "prog", ["--out", str(tmp_path / "study"), "--plan", "--workers", "2"])
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:5] == ["one", "120", "sessions", "1", "done"] and "~1.0 h left" in lines[0]
-    assert lines[2].split()[:6] == ["in", "all", "126", "sessions", "1", "done"]
+    assert lines[1].split()[:5] == ["car", "6", "sessions", "3", "done"] and "~0.2 h left" in lines[1]  # half of 0.4
+    assert lines[2].split()[:6] == ["in", "all", "126", "sessions", "3", "done"] and "~1.2 h left" in lines[2]
     assert not (tmp_path / "study" / "one" / "sweep.json").exists()
     with pytest.raises(SystemExit):
         run_study(parts, "a study", "prog", ["--out", str(tmp_path), "--only", "nope"])
@@ -62,9 +63,10 @@ def test_the_car_study_scores_every_taught_session_held_out():
     assert "--teacher" not in car_study.plan()[0].command(Path("study"), workers=2)
 
 
-def test_stopping_a_study_stops_its_running_sweep_and_the_study_says_how_to_go_on(tmp_path):
+def test_stopping_a_study_stops_its_running_sweep_and_its_sessions(tmp_path):
     """A SIGTERM to the study (a scheduler's stop, `kill`) reaches the part's sweep: it stops its
-    sessions and says how to continue, and no process of it is left running."""
+    sessions and says how to continue, the study says so too and exits 143, and no process of it
+    (the sweep, its session workers) is left running."""
     import os
     import signal
     import subprocess
@@ -74,31 +76,37 @@ def test_stopping_a_study_stops_its_running_sweep_and_the_study_says_how_to_go_o
     script = ("from benchmarks.studies import Part, run_study\n"
               "run_study([Part('long', 'reacher', ('A',), 0, sessions=2, grid=(), minutes=30)], 'a study', 'prog',"
               f" ['--out', {str(out)!r}, '--workers', '1'])\n")
+    mark = {"STUDY_TEST_MARK": str(tmp_path)}  # inherited by every process the study starts
+    started = out / "long" / "sessions" / "defaults" / "A-0"  # a session worker has begun
     with open(log, "w") as stream:
         study = subprocess.Popen([sys.executable, "-c", script], stdout=stream, stderr=subprocess.STDOUT,
-                                 env={**os.environ, "OMP_NUM_THREADS": "1"})
+                                 env={**os.environ, "OMP_NUM_THREADS": "1", **mark})
     try:
-        deadline = time.monotonic() + 300  # only a bound for a broken run: the wait ends when the line is there
-        while "to run" not in log.read_text() and study.poll() is None and time.monotonic() < deadline:
+        deadline = time.monotonic() + 300  # only a bound for a broken run: the wait ends when the session starts
+        while not started.exists() and study.poll() is None and time.monotonic() < deadline:
             time.sleep(0.2)
         study.send_signal(signal.SIGTERM)
         assert study.wait(timeout=300) == 143, log.read_text()
-        assert "stopped (SIGTERM) after 0 more sessions; run the same command again" in log.read_text()
-        assert processes_naming(out) == []
+        text = log.read_text()
+        assert "stopped (SIGTERM) after 0 more sessions; run the same command again" in text
+        assert text.rstrip().endswith("stopped (SIGTERM); run the same command again to continue the study")
+        assert processes_with(mark) == []
     finally:
-        for pid in processes_naming(out):
+        for pid in processes_with(mark):
             os.kill(pid, signal.SIGKILL)
 
 
-def processes_naming(path) -> list[int]:
-    """The running processes whose command line names `path`."""
+def processes_with(environment: dict[str, str]) -> list[int]:
+    """The running processes whose environment has these entries."""
     import os
+    wanted = [f"{key}={value}".encode() for key, value in environment.items()]
     found = []
     for pid in filter(str.isdigit, os.listdir("/proc")):
         try:
-            with open(f"/proc/{pid}/cmdline", "rb") as stream:
-                if str(path).encode() in stream.read():
-                    found.append(int(pid))
-        except OSError:  # it ended meanwhile
-            pass
+            with open(f"/proc/{pid}/environ", "rb") as stream:
+                entries = stream.read().split(b"\0")
+        except OSError:  # it ended meanwhile, or is not ours
+            continue
+        if all(entry in entries for entry in wanted):
+            found.append(int(pid))
     return found

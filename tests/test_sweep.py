@@ -176,7 +176,7 @@ def test_the_ablation_report_reads_a_sweep_folder(local_sweep, capsys):
     assert report.startswith("### reacher (seeds 0-1, 0.05 min)")
     assert "error-magnitude=0.2:" in report and "error-magnitude=0.4:" in report
     assert report.count("| A | 2 | ") == 2
-    assert "- (1) C below half of A's improvement: - (C's share of A's: -)" in report  # no C in this sweep
+    assert "- (1)" not in report and "- (2)" not in report  # A alone tests no claim
     with pytest.raises(SystemExit):
         ablation([str(out / "sessions")])
 

@@ -1,4 +1,4 @@
-"""The paper's three claims about its ablation, measured on a set of finished sessions.
+"""The paper's claims about its ablation and its DDPG baseline, measured on a set of finished sessions.
 
 (1) A and B are well ahead of C: in the paper's Car Racing C gains less than half of A's improvement
 over the starting policy by 20 minutes. Here: C's median improvement over the home level (the home
@@ -11,9 +11,11 @@ UNLEARN_EARLY (for a return: when its shortfall from the teacher's return grows 
 unlearns when the median session does.
 (3) How fast each variant learns: minutes to 95% of its final improvement (the evaluation's figure).
 (4) DDPG, learning from the reward alone, shows no improvement in 20 minutes. Here a session's gain
-is its mean figure over the last GAIN_WINDOW minutes against its first GAIN_WINDOW minutes, as a
-share of the way from the home level to the teacher's; a variant shows no improvement when its
-median session's gain is below NO_GAIN.
+is how far its mean figure over the last GAIN_WINDOW minutes is better than the better of its first
+GAIN_WINDOW minutes and the home level (holding still; a DDPG that flails at first and then holds
+still has gained nothing), as a share of the way from the home level to the teacher's; a variant
+shows no improvement when its median session's gain is below NO_GAIN. (The evaluation's
+`sessions_without_improvement` is another, coarser figure: final no better than home.)
 """
 
 from __future__ import annotations
@@ -31,8 +33,7 @@ UNLEARN_LATE = 2.0
 UNLEARN_RISE = 0.10
 """A rise of the cost by more than this fraction counts as unlearning."""
 GAIN_WINDOW = 1.0
-"""Minutes at the start and at the end of a session compared for its gain (claim 4): the first
-minute is as near to the starting policy as a per-second curve of a minute's episodes gets."""
+"""Minutes at the start and at the end of a session compared for its gain (claim 4)."""
 NO_GAIN = 0.10
 """A gain below this share of the way from the home level to the teacher's counts as none."""
 CHECKPOINT_MINUTES = (5, 10, 15, 20)
@@ -62,9 +63,9 @@ def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: flo
 
 def gain_share(seconds: np.ndarray, values: np.ndarray, home: float, teacher: float,
                higher_is_better: bool) -> float | None:
-    """How far a session's mean figure over its last GAIN_WINDOW minutes is better than over its
-    first, as a share of the way from `home` to `teacher` (None if the session is too short or the
-    teacher is no better than home)."""
+    """How far a session's mean figure over its last GAIN_WINDOW minutes is better than the better
+    of its first GAIN_WINDOW minutes' and `home`, as a share of the way from `home` to `teacher`
+    (None if the session is too short or the teacher is no better than home)."""
     end = seconds[-1] / 60.0 if len(seconds) else 0.0
     span = teacher - home if higher_is_better else home - teacher
     if end < 2 * GAIN_WINDOW or span <= 0:
@@ -73,14 +74,17 @@ def gain_share(seconds: np.ndarray, values: np.ndarray, home: float, teacher: fl
     late = mean_cost_between(seconds, values, end - GAIN_WINDOW, end)
     if early is None or late is None:
         return None
-    return (late - early if higher_is_better else early - late) / span
+    if higher_is_better:
+        return (late - max(early, home)) / span
+    return (min(early, home) - late) / span
 
 
 @dataclass(frozen=True)
 class Levels:
     """A session's final, home and teacher figures in its task's metric, and its held-out one (the
-    policy alone after the session; None without held-out episodes). For a task scored by its
-    return a figure is None where none of its episodes ended (a session of a few seconds)."""
+    policy alone after the session; None without held-out episodes). A figure is None where it
+    could not be measured: on a real arm the teacher's and home costs, for a task scored by its
+    return any of them in a session too short for an episode to end."""
 
     final: float | None
     home: float | None
@@ -104,7 +108,8 @@ class Levels:
 @dataclass(frozen=True)
 class VariantFigures:
     """One variant's figures over its sessions (medians), in its task's metric: a cost (lower is
-    better) or a return (higher is better). A figure none of the sessions has is None."""
+    better) or a return (higher is better). Each median is over the sessions that have the figure
+    (None if none has it); the held-out figures need every session to have one."""
 
     sessions: int
     final: float | None
@@ -121,7 +126,7 @@ class VariantFigures:
     unlearning: float | None
     """Median unlearning_ratio."""
     gain: float | None
-    """Median gain_share: the session's gain from its first minutes to its last."""
+    """Median gain_share (claim 4)."""
     frozen_fraction: float | None
     first_frozen_minutes: float | None
     unfreezes: float | None
@@ -169,7 +174,7 @@ def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarr
 
 @dataclass(frozen=True)
 class Claims:
-    """The three claims for one set of variants: whether each holds, and the numbers."""
+    """The claims for one set of variants: whether each holds, and the numbers."""
 
     c_below_half_of_a: bool | None
     """Claim 1 (None without A and C)."""

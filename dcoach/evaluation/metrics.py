@@ -80,11 +80,14 @@ def trailing_mean(values: np.ndarray, window: int) -> np.ndarray:
     return (sums[1:] - sums[np.arange(len(values)) + 1 - counts]) / counts
 
 
-def minutes_to_95(seconds: np.ndarray, costs: np.ndarray, home: float, final: float,
+def minutes_to_95(seconds: np.ndarray, costs: np.ndarray, home: float | None, final: float | None,
                   higher_is_better: bool = False) -> float | None:
     """Simulated minutes until the running mean of the cost over SMOOTHING_SECONDS first reaches
-    95% of the session's final improvement over the home cost; None if it never improved.
-    higher_is_better: `costs` are returns, improving upwards from the home action's `home`."""
+    95% of the session's final improvement over the home cost; None if it never improved, or if
+    either level is unknown. higher_is_better: `costs` are returns, improving upwards from the home
+    action's `home`."""
+    if home is None or final is None:
+        return None
     if higher_is_better:
         # The same measure on the negated returns: an improvement is then a fall, as for a cost.
         return minutes_to_95(seconds, -np.asarray(costs, dtype=float), -home, -final) if len(costs) else None
