@@ -57,10 +57,8 @@ class Part:
 
     def finished_count(self, out: Path) -> int:
         """How many of its sessions have finished in the study folder `out`."""
-        folder = SweepFolder(out / self.name)
         points = grid_points([GridAxis.parse(axis) for axis in self.grid])
-        return sum(folder.result_path(point, variant, index).is_file()
-                   for point in points for variant in self.variants for index in range(self.sessions))
+        return self.session_count - len(SweepFolder(out / self.name).unfinished(points, list(self.variants), self.sessions))
 
     def command(self, out: Path, workers: int) -> list[str]:
         grid = [item for axis in self.grid for item in ("--grid", axis)]

@@ -111,15 +111,14 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as error:
         parser.error(str(error))
 
-    # Session index first: a sweep stopped halfway has every point and variant at the same depth.
-    keys = [(point, variant, index) for index in range(args.sessions) for point in points for variant in args.variants]
-    todo = [key for key in keys if folder.result(*key) is None]
+    todo = folder.unfinished(points, args.variants, args.sessions)
+    total = len(points) * len(args.variants) * args.sessions
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, folder.session_dir(point, variant, index),
                        args.demonstration_minutes, tuple([*session_options, *point.options]), args.teacher)
             for point, variant, index in todo]
     by_folder = {str(job.out): key for job, key in zip(jobs, todo)}
-    print(f"{len(points)} point(s) x {len(args.variants)} variant(s) x {args.sessions} session(s) = {len(keys)} "
-          f"sessions; {len(keys) - len(todo)} done already, {len(todo)} to run ({args.executor}, code {version})",
+    print(f"{len(points)} point(s) x {len(args.variants)} variant(s) x {args.sessions} session(s) = {total} "
+          f"sessions; {total - len(todo)} done already, {len(todo)} to run ({args.executor}, code {version})",
           flush=True)
 
     def keep(summary: SessionSummary) -> None:

@@ -143,6 +143,12 @@ class SweepFolder:
                   "error": error}
         write_atomically(path, lambda stream: json.dump(record, stream, indent=2))
 
+    def unfinished(self, points: list[Point], variants: list[str], sessions: int) -> list[tuple[Point, str, int]]:
+        """(point, variant, session index) of each of the sweep's sessions that has no result yet,
+        session index first: a sweep stopped halfway has every point and variant at the same depth."""
+        return [(point, variant, index) for index in range(sessions) for point in points for variant in variants
+                if not self.result_path(point, variant, index).is_file()]
+
     def result(self, point: Point, variant: str, index: int) -> SessionSummary | None:
         path = self.result_path(point, variant, index)
         if not path.exists():
