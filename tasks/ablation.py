@@ -127,9 +127,9 @@ def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | N
                   f"{found.b_unlearns}, A: {found.a_unlearns})"]
     if "ddpg" in figures:
         lines += [f"- (4) DDPG without improvement in {minutes:g} min: {mark(found.ddpg_without_improvement)} "
-                  f"(its last {GAIN_WINDOW:g} minutes' gain over the better of its first and holding still: "
-                  f"{number(found.ddpg_gain, '.2f')} of the way from home to the teacher; below {NO_GAIN:g} counts "
-                  "as none)"]
+                  f"(the gain of its last {GAIN_WINDOW:g} min over the better of its first {GAIN_WINDOW:g} min and "
+                  f"holding still: {number(found.ddpg_gain, '.2f')} of the way from home to the teacher; below "
+                  f"{NO_GAIN:g} counts as none)"]
     return lines
 
 
@@ -143,9 +143,9 @@ def main(argv: list[str] | None = None) -> None:
                            formatter_class=argparse.RawDescriptionHelpFormatter,
                            epilog=f"Unlearning: mean cost over the last {UNLEARN_LATE:g} minutes / over minutes "
                                   f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts. "
-                                  f"DDPG without improvement: its last {GAIN_WINDOW:g} minute(s) better than the better "
-                                  f"of its first and holding still by less than {NO_GAIN:g} of the way from home to "
-                                  "the teacher.")
+                                  f"DDPG without improvement: its last {GAIN_WINDOW:g} min better than the better of "
+                                  f"its first {GAIN_WINDOW:g} min and holding still by less than {NO_GAIN:g} of the way "
+                                  "from home to the teacher.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="tasks.sweep folders")
     parser.add_argument("--out", type=Path, help="also write the report to this Markdown file")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="draw every point's curves, a panel each")
