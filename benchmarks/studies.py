@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from dcoach.evaluation.sweep import GridAxis, SweepFolder, grid_points
+from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
@@ -47,8 +47,13 @@ class Part:
     """Who teaches its sessions (tasks.sweep --teacher: sim, or policy[:PATH])."""
 
     @property
+    def points(self) -> list[Point]:
+        """Its grid's points (one of no option without a grid)."""
+        return grid_points([GridAxis.parse(axis) for axis in self.grid])
+
+    @property
     def session_count(self) -> int:
-        return len(grid_points([GridAxis.parse(axis) for axis in self.grid])) * len(self.variants) * self.sessions
+        return len(self.points) * len(self.variants) * self.sessions
 
     @property
     def wall_minutes(self) -> float:
@@ -57,8 +62,8 @@ class Part:
 
     def finished_count(self, out: Path) -> int:
         """How many of its sessions have finished in the study folder `out`."""
-        points = grid_points([GridAxis.parse(axis) for axis in self.grid])
-        return self.session_count - len(SweepFolder(out / self.name).unfinished(points, list(self.variants), self.sessions))
+        return self.session_count - len(SweepFolder(out / self.name).unfinished(self.points, list(self.variants),
+                                                                                 self.sessions))
 
     def command(self, out: Path, workers: int) -> list[str]:
         grid = [item for axis in self.grid for item in ("--grid", axis)]

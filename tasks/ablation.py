@@ -28,8 +28,8 @@ from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, GAIN_WINDOW, NO_GAIN, 
 from dcoach.evaluation.figure import CurvePanel, plot_panels
 from dcoach.evaluation.metrics import minutes_to_95, session_curve
 from dcoach.evaluation.sweep import MANIFEST_DEFAULTS, MANIFEST_FILE, SweepFolder
-from dcoach.session.cli_config import CommandParser
 from dcoach.policy_teacher import TeacherSource
+from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
 from tasks.jobs import BATCH_TEACHERS

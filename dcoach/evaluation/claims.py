@@ -61,11 +61,13 @@ def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: flo
     return None if early <= 0 else late / early
 
 
-def gain_share(seconds: np.ndarray, values: np.ndarray, home: float, teacher: float,
+def gain_share(seconds: np.ndarray, values: np.ndarray, home: float | None, teacher: float | None,
                higher_is_better: bool) -> float | None:
     """How far a session's mean figure over its last GAIN_WINDOW minutes is better than the better
     of its first GAIN_WINDOW minutes' and `home`, as a share of the way from `home` to `teacher`
-    (None if the session is too short or the teacher is no better than home)."""
+    (None if the session is too short, either level is unknown or the teacher is no better than home)."""
+    if home is None or teacher is None:
+        return None
     end = seconds[-1] / 60.0 if len(seconds) else 0.0
     span = teacher - home if higher_is_better else home - teacher
     if end < 2 * GAIN_WINDOW or span <= 0:
@@ -162,8 +164,7 @@ def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarr
         unlearning=median_or_none([None if higher and level.teacher is None else
                                    unlearning_ratio(s, c, level.teacher if higher else None)
                                    for (s, c), level in zip(curves, levels)]),
-        gain=median_or_none([None if level.home is None or level.teacher is None else
-                             gain_share(s, c, level.home, level.teacher, higher)
+        gain=median_or_none([gain_share(s, c, level.home, level.teacher, higher)
                              for (s, c), level in zip(curves, levels)]),
         frozen_fraction=median_or_none([s.frozen_fraction for s in summaries]),
         first_frozen_minutes=median_or_none([s.first_frozen_minutes for s in summaries]),
