@@ -20,6 +20,10 @@ from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
 CLUTTERED_EPSILON = {"tuned": "0.012", "paper": "0.0065"}
 """epsilon on the cluttered reacher: above the error B settles at there (tuned 0.009-0.013, paper
 0.0048-0.0058 over minutes 2-10; each episode a new scene)."""
+CLUTTERED_EPSILONS_TUNED = "0.016,0.020,0.025"
+"""The tuned preset's epsilon sweep on the cluttered reacher (A, the first seed set): at 0.012 A
+froze within a minute and unfroze at nearly every new scene, frozen at least half of only 3 of 7
+sessions."""
 
 
 def plan() -> list[Part]:
@@ -30,7 +34,9 @@ def plan() -> list[Part]:
                # 0.006, the default then, which froze one of its 7 sessions for 9% of the time.
                Part("reacher-epsilon-tuned-7", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.007")),
                Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
-                    grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007"))]
+                    grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007")),
+               Part("reacher-cluttered-epsilon-tuned", "reacher", ("A",), 0,
+                    grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILONS_TUNED}"), options=("--scene", "cluttered"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),
