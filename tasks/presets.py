@@ -36,7 +36,7 @@ def presets_markdown() -> str:
              "this testbed has it, and the reference code's choices it does not follow: docs/hyperparameters.md.",
              "Written by `python -m tasks.presets > docs/presets.md`; the values live in `dcoach/tasks/presets.py`",
              "(common to every task) and each task's entry in `dcoach/tasks/registry.py` (`option_defaults`: tuned;",
-             "`paper_choices`).", ""]
+             "`paper_choices`; `scene_choices`: what differs in another `--scene`).", ""]
     for name, spec in TASKS.items():
         tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
         base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}), "tuned")
@@ -48,6 +48,14 @@ def presets_markdown() -> str:
             source = paper[dest].source if dest in paper else ""
             lines.append(f"| `{option_of(tuned_parser, dest)}` | `{base.get_default(dest)}` | "
                          f"`{tuned_parser.get_default(dest)}` | `{paper_parser.get_default(dest)}` | {source} |")
+        for scene, by_preset in spec.scene_choices.items():
+            tuned_there, paper_there = build_parser(spec, "tuned", scene=scene), build_parser(spec, "paper", scene=scene)
+            for dest in dict.fromkeys(dest for table in by_preset.values() for dest in table):
+                sources = dict.fromkeys(entry.source for table in by_preset.values()
+                                        for key, entry in table.items() if key == dest)
+                lines.append(f"| `{option_of(tuned_parser, dest)}` with `--scene {scene}` | `{base.get_default(dest)}` | "
+                             f"`{tuned_there.get_default(dest)}` | `{paper_there.get_default(dest)}` | "
+                             f"{'; '.join(sources)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

@@ -36,10 +36,11 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 """Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
-def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: str = "ideal") -> argparse.ArgumentParser:
+def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: str = "ideal",
+                 scene: str = "plain") -> argparse.ArgumentParser:
     """The task's command line, its options grouped by what they set, with the defaults of `preset`
-    for the task (`spec.preset_table`) and of the simulated teacher's `teacher_preset` over the
-    dataclasses'."""
+    for the task in `scene` (`spec.preset_table`) and of the simulated teacher's `teacher_preset`
+    over the dataclasses'."""
     task_name, env_config_cls, task_config_cls = spec.name, spec.env_config, spec.task_config
     guides = ["Teaching by hand, sessions and resuming: docs/teaching.md"]
     if spec.guide is not None:
@@ -98,7 +99,7 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
                                 "and the camera images to the network, unauthenticated (default: %(default)s)")
     recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
                            help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
-    parser.set_defaults(**preset_defaults(spec.preset_table(preset)))
+    parser.set_defaults(**preset_defaults(spec.preset_table(preset, scene)))
     parser.set_defaults(**{f"TeacherConfig.{name}": value
                            for name, (value, _) in TEACHER_PRESETS[teacher_preset].items()})
     return parser
@@ -121,10 +122,11 @@ def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
                         help="the arm's calibration, TOML (default: the example, which matches the emulator)")
 
 
-def preset_of(argv: Sequence[str] | None, option: str = "--preset", choices: Sequence[str] = PRESETS,
-              default: str = DEFAULT_PRESET) -> str:
-    """The value of a preset option a command line gives (`default` if none, or one that is not a
-    choice: the full parse then refuses it)."""
+def choice_given(argv: Sequence[str] | None, option: str = "--preset", choices: Sequence[str] = PRESETS,
+                 default: str = DEFAULT_PRESET) -> str:
+    """The value a command line gives an option that decides the other options' defaults (--preset,
+    --teacher-preset, --scene): `default` if none, or one that is not a choice (the full parse then
+    refuses it)."""
     finder = argparse.ArgumentParser(add_help=False)
     finder.add_argument(option, default=default)
     found, _ = finder.parse_known_args(argv)
@@ -133,10 +135,10 @@ def preset_of(argv: Sequence[str] | None, option: str = "--preset", choices: Seq
 
 
 def teaching_parser(spec: TaskSpec, argv: Sequence[str] | None) -> argparse.ArgumentParser:
-    """The parser of a teaching command line, its defaults those of the line's --preset and
-    --teacher-preset."""
-    teacher_preset = preset_of(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
-    return build_parser(spec, preset_of(argv), teacher_preset)
+    """The parser of a teaching command line, its defaults those of the line's --preset,
+    --teacher-preset and --scene."""
+    teacher_preset = choice_given(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
+    return build_parser(spec, choice_given(argv), teacher_preset, choice_given(argv, "--scene", SCENES, "plain"))
 
 
 def parse_teaching_options(spec: TaskSpec, argv: Sequence[str] | None) -> tuple[argparse.ArgumentParser,

@@ -42,6 +42,10 @@ SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
 """An image policy that D-COACH A learnt from the state-based expert (how it was made and its
 return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
 
+CLUTTERED_EPSILON_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's error "
+                         "settles higher than on the plain table; epsilon above the error this preset's B settles "
+                         "at there (docs/results.md, the cluttered reacher)")
+
 CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
                    "errors of grey 64x64 images")
 
@@ -87,14 +91,18 @@ class TaskSpec:
     paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
     """The paper preset's choices for this task that neither the paper nor the reference code fix
     (e, epsilon), each with why; over `dcoach.tasks.presets.PAPER_COMMON`."""
+    scene_choices: Mapping[str, Mapping[str, Mapping[str, PresetValue]]] = field(default_factory=dict)
+    """Choices that depend on the scene (--scene) as well, by scene, then preset: laid over that
+    preset's table when the command line names the scene (epsilon on the cluttered scene)."""
 
-    def preset_table(self, preset: str) -> dict[str, PresetValue]:
-        """What preset `preset` lays over the dataclasses' defaults for this task: tuned is the
-        task's own table (`option_defaults`), paper that with the paper's values over it."""
-        tuned = {dest: PresetValue(value, "tuned") for dest, value in self.option_defaults.items()}
-        if check_preset(preset) == "tuned":
-            return tuned
-        return {**tuned, **PAPER_COMMON, **self.paper_choices}
+    def preset_table(self, preset: str, scene: str = "plain") -> dict[str, PresetValue]:
+        """What preset `preset` lays over the dataclasses' defaults for this task in `scene`: tuned
+        is the task's own table (`option_defaults`), paper that with the paper's values over it;
+        then the scene's own choices for the preset, if it has any."""
+        table = {dest: PresetValue(value, "tuned") for dest, value in self.option_defaults.items()}
+        if check_preset(preset) == "paper":
+            table = {**table, **PAPER_COMMON, **self.paper_choices}
+        return {**table, **self.scene_choices.get(scene, {}).get(preset, {})}
 
     @property
     def higher_is_better(self) -> bool:
@@ -120,7 +128,9 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.ae_threshold": 0.007},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
-                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
+                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
+             scene_choices={"cluttered": {"tuned": {"AgentConfig.ae_threshold": PresetValue(0.012, CLUTTERED_EPSILON_WHY)},
+                                          "paper": {"AgentConfig.ae_threshold": PresetValue(0.0065, CLUTTERED_EPSILON_WHY)}}}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
              task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
