@@ -36,7 +36,10 @@ def plan() -> list[Part]:
                Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
                     grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007")),
                Part("reacher-cluttered-epsilon-tuned", "reacher", ("A",), 0,
-                    grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILONS_TUNED}"), options=("--scene", "cluttered"))]
+                    grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILONS_TUNED}"), options=("--scene", "cluttered")),
+               # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
+               Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
+               Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),
