@@ -37,6 +37,10 @@ def plan() -> list[Part]:
                     grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007")),
                Part("reacher-cluttered-epsilon-tuned", "reacher", ("A",), 0,
                     grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILONS_TUNED}"), options=("--scene", "cluttered")),
+               # The reference's window of 50 batch updates (paper) in place of the tuned 10: the mean
+               # over several scenes, where 10 follow each new scene's rise in the error.
+               Part("reacher-cluttered-window-tuned", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.012,0.016"),
+                    options=("--scene", "cluttered", "--ae-window", "50")),
                # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
                Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
                Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006"))]
