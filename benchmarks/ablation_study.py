@@ -17,13 +17,15 @@ from pathlib import Path
 
 from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
 
-CLUTTERED_EPSILON = {"tuned": "0.012", "paper": "0.0065"}
-"""epsilon on the cluttered reacher: above the error B settles at there (tuned 0.009-0.013, paper
-0.0048-0.0058 over minutes 2-10; each episode a new scene)."""
+CLUTTERED_EPSILON = {"tuned": "0.016", "paper": "0.0065"}
+"""epsilon on the cluttered reacher (the scene's defaults in dcoach/tasks/registry.py): above the
+error B settles at there (tuned 0.009-0.013, paper 0.0048-0.0058 over minutes 2-10; each episode a
+new scene); tuned the smallest of its sweep that froze A for at least half of 6 of 7 sessions."""
+FIRST_CLUTTERED_EPSILON_TUNED = "0.012"
+"""The tuned epsilon reacher-cluttered-tuned-s0 ran at, the first choice: A froze at least half of
+only 3 of its 7 sessions (B and C do not use it)."""
 CLUTTERED_EPSILONS_TUNED = "0.016,0.020,0.025"
-"""The tuned preset's epsilon sweep on the cluttered reacher (A, the first seed set): at 0.012 A
-froze within a minute and unfroze at nearly every new scene, frozen at least half of only 3 of 7
-sessions."""
+"""The tuned preset's epsilon sweep on the cluttered reacher (A, the first seed set)."""
 
 
 def plan() -> list[Part]:
@@ -50,9 +52,10 @@ def plan() -> list[Part]:
                   Part(f"pusher-s{seed}", "pusher", ("A", "B", "C"), seed)]
         if seed == 0:
             parts += epsilon
+        epsilons = {**CLUTTERED_EPSILON, "tuned": FIRST_CLUTTERED_EPSILON_TUNED} if seed == 0 else CLUTTERED_EPSILON
         parts += [Part(f"reacher-cluttered-{preset}-s{seed}", "reacher", ("A", "B", "C"), seed,
                        grid=(f"preset={preset}",), options=("--scene", "cluttered", "--ae-threshold", epsilon))
-                  for preset, epsilon in CLUTTERED_EPSILON.items()]
+                  for preset, epsilon in epsilons.items()]
     # DDPG learns from the env's reward alone: the plain scenes only (the baselines take no session options).
     parts += [Part(f"{task}-ddpg", task, ("ddpg",), 0, grid=(), pace=ARM_DDPG_PACE) for task in ("reacher", "pusher")]
     return parts

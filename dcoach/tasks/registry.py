@@ -129,7 +129,9 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
-             scene_choices={"cluttered": {"tuned": {"AgentConfig.ae_threshold": PresetValue(0.012, CLUTTERED_EPSILON_WHY)},
+             # The cluttered tuned epsilon: the smallest of its sweep (0.016-0.025) that froze A for at
+             # least half of 6 of 7 sessions; 0.012 froze 3 of 7 (docs/results.md, the cluttered reacher).
+             scene_choices={"cluttered": {"tuned": {"AgentConfig.ae_threshold": PresetValue(0.016, CLUTTERED_EPSILON_WHY)},
                                           "paper": {"AgentConfig.ae_threshold": PresetValue(0.0065, CLUTTERED_EPSILON_WHY)}}}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
