@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dcoach.arm.clutter import DISTRACTOR_RADIUS, distractor_name
+from benchmarks.scene_errors import scene_errors
+from dcoach import AgentConfig, DCoachAgent, save_policy
+from dcoach.arm.clutter import DISTRACTOR_RADIUS, LOOKS, distractor_name
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.env import EnvConfig
 from dcoach.arm.model import OBJECT_BODY
@@ -201,3 +203,14 @@ def test_both_tasks_teach_in_the_cluttered_scene(task, tmp_path):
     assert summary["task"] == task and summary["steps"] == 30 and summary["teacher_cost"] is not None
     manifest = json.loads((tmp_path / "session" / "session.json").read_text())
     assert manifest["settings"]["env"]["scene"] == "cluttered"  # a resumed session keeps its scene
+
+
+def test_scene_errors_measure_each_new_scene_and_repeat_under_their_seeds(tmp_path):
+    save_policy(tmp_path / "policy.pt", DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=1).network, "reacher")
+    errors, looks = scene_errors(tmp_path / "policy.pt", scenes=4, steps=2)
+    assert errors.shape == (4,) and np.all(np.isfinite(errors)) and np.all(errors > 0)
+    assert len(set(errors.round(6))) == 4  # each episode a scene of its own
+    assert set(looks) <= set(LOOKS)
+    again, looks_again = scene_errors(tmp_path / "policy.pt", scenes=4, steps=2)
+    np.testing.assert_array_equal(errors, again)
+    assert looks == looks_again

@@ -1,0 +1,78 @@
+"""How much a trained autoencoder's reconstruction error depends on the cluttered scene it sees.
+
+    python -m benchmarks.scene_errors POLICY.pt [POLICY.pt ...] [--scenes 40] [--steps 20]
+
+For each policy (a session's policy.pt, trained with the autoencoder: A or B, reacher), `--scenes`
+new cluttered episodes (seeds 1000 on, none a session has seen), each `--steps` steps of small
+random actions from its reset: the mean squared reconstruction error over each episode's frames,
+as the freezing decision measures it (the network's input against its reconstruction). Prints the
+median, the 10-90% range and the extremes over the scenes, and the median by the workspace's
+look (plain, checkered, grained). A fixed epsilon freezes A in the scenes below it and unfreezes
+it in the others, so this spread says how much of A's time frozen the scenes decide.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
+from dcoach.arm.env import EnvConfig  # noqa: E402
+from dcoach.arm.tasks.reacher import make_env  # noqa: E402
+from dcoach.checkpoint import load_policy  # noqa: E402
+from dcoach.networks import observations_to_tensor  # noqa: E402
+
+FIRST_SEED = 1000
+"""The scenes' first episode seed (sessions use seeds below 1000)."""
+ACTION_SCALE = 0.3
+"""The random actions' share of the action range: the arm moves about, as in a session."""
+
+
+def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, list[str]]:
+    """(each scene's mean reconstruction error (scenes,), each scene's workspace look)."""
+    network, _ = load_policy(policy, task="reacher")
+    env = make_env(EnvConfig(scene="cluttered"))
+    model = env.unwrapped.scene.model
+    rng = np.random.default_rng(0)
+    errors, looks = [], []
+    for seed in range(FIRST_SEED, FIRST_SEED + scenes):
+        observation, _ = env.reset(seed=seed)
+        frames = [observation]
+        for _ in range(steps):
+            action = rng.uniform(-ACTION_SCALE, ACTION_SCALE, env.action_space.shape).astype(np.float32)
+            observation, *_ = env.step(action)
+            frames.append(observation)
+        images = observations_to_tensor(np.stack(frames))
+        with torch.no_grad():
+            errors.append(float(torch.nn.functional.mse_loss(network.reconstruct(images), images)))
+        material = model.geom_matid[model.geom(WORKSPACE_GEOM).id]
+        looks.append(model.material(material).name.rsplit("_", 1)[-1])
+    env.close()
+    return np.array(errors), looks
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.scene_errors", description=__doc__.split("\n\n")[0])
+    parser.add_argument("policies", nargs="+", type=Path, metavar="POLICY.pt")
+    parser.add_argument("--scenes", type=int, default=40, help="new cluttered episodes a policy (default: 40)")
+    parser.add_argument("--steps", type=int, default=20, help="steps of each episode (default: 20)")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    for policy in args.policies:
+        errors, looks = scene_errors(policy, args.scenes, args.steps)
+        low, high = np.percentile(errors, [10, 90])
+        by_look = {look: float(np.median([e for e, kind in zip(errors, looks) if kind == look]))
+                   for look in sorted(set(looks))}
+        print(f"{policy}: median {np.median(errors):.4f}, 10-90% {low:.4f}-{high:.4f}, "
+              f"min {errors.min():.4f}, max {errors.max():.4f}; by the workspace's look: "
+              + ", ".join(f"{look} {value:.4f}" for look, value in by_look.items()))
+
+
+if __name__ == "__main__":
+    main()
