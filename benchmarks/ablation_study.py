@@ -21,38 +21,40 @@ CLUTTERED_EPSILON = {"tuned": "0.016", "paper": "0.0065"}
 """epsilon on the cluttered reacher (the scene's defaults in dcoach/tasks/registry.py): above the
 error B settles at there (tuned 0.009-0.013, paper 0.0048-0.0058 over minutes 2-10; each episode a
 new scene); tuned the smallest of its sweep that froze A for at least half of 6 of 7 sessions."""
-FIRST_CLUTTERED_EPSILON_TUNED = "0.012"
-"""The tuned epsilon reacher-cluttered-tuned-s0 ran at, the first choice: A froze at least half of
+CLUTTERED_S0_EPSILON_TUNED = "0.012"
+"""The tuned epsilon reacher-cluttered-tuned-s0 (the first seed set) ran at, the first choice: A froze at least half of
 only 3 of its 7 sessions (B and C do not use it)."""
-CLUTTERED_EPSILONS_TUNED = "0.016,0.020,0.025"
+CLUTTERED_EPSILON_SWEEP_TUNED = "0.016,0.020,0.025"
 """The tuned preset's epsilon sweep on the cluttered reacher (A, the first seed set)."""
 
 
 def plan() -> list[Part]:
     """The study, most telling first: the first seed set of each part before the second."""
-    epsilon = [Part("reacher-epsilon-tuned", "reacher", ("A",), 0, sessions=4,
-                    grid=("preset=tuned", "ae-threshold=0.005,0.008,0.010")),
-               # The chosen tuned epsilon over the whole first seed set: reacher-s0's tuned A ran at
-               # 0.006, the default then, which froze one of its 7 sessions for 9% of the time.
-               Part("reacher-epsilon-tuned-7", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.007")),
-               Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
-                    grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007")),
-               Part("reacher-cluttered-epsilon-tuned", "reacher", ("A",), 0,
-                    grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILONS_TUNED}"), options=("--scene", "cluttered")),
-               # The reference's window of 50 batch updates (paper) in place of the tuned 10: the mean
-               # over several scenes, where 10 follow each new scene's rise in the error.
-               Part("reacher-cluttered-window-tuned", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.012,0.016"),
-                    options=("--scene", "cluttered", "--ae-window", "50")),
-               # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
-               Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
-               Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006"))]
+    window_epsilons = f"{CLUTTERED_S0_EPSILON_TUNED},{CLUTTERED_EPSILON['tuned']}"
+    epsilon_parts = [
+        Part("reacher-epsilon-tuned", "reacher", ("A",), 0, sessions=4,
+             grid=("preset=tuned", "ae-threshold=0.005,0.008,0.010")),
+        # The chosen tuned epsilon over the whole first seed set: reacher-s0's tuned A ran at
+        # 0.006, the default then, which froze one of its 7 sessions for 9% of the time.
+        Part("reacher-epsilon-tuned-7", "reacher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.007")),
+        Part("reacher-epsilon-paper", "reacher", ("A",), 0, sessions=4,
+             grid=("preset=paper", "ae-threshold=0.0035,0.005,0.007")),
+        Part("reacher-cluttered-epsilon-tuned", "reacher", ("A",), 0,
+             grid=("preset=tuned", f"ae-threshold={CLUTTERED_EPSILON_SWEEP_TUNED}"), options=("--scene", "cluttered")),
+        # The reference's window of 50 batch updates (paper) in place of the tuned 10: the mean
+        # over several scenes, where 10 follow each new scene's rise in the error.
+        Part("reacher-cluttered-window-tuned", "reacher", ("A",), 0, grid=("preset=tuned", f"ae-threshold={window_epsilons}"),
+             options=("--scene", "cluttered", "--ae-window", "50")),
+        # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
+        Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
+        Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),
                   Part(f"pusher-s{seed}", "pusher", ("A", "B", "C"), seed)]
         if seed == 0:
-            parts += epsilon
-        epsilons = {**CLUTTERED_EPSILON, "tuned": FIRST_CLUTTERED_EPSILON_TUNED} if seed == 0 else CLUTTERED_EPSILON
+            parts += epsilon_parts
+        epsilons = {**CLUTTERED_EPSILON, "tuned": CLUTTERED_S0_EPSILON_TUNED} if seed == 0 else CLUTTERED_EPSILON
         parts += [Part(f"reacher-cluttered-{preset}-s{seed}", "reacher", ("A", "B", "C"), seed,
                        grid=(f"preset={preset}",), options=("--scene", "cluttered", "--ae-threshold", epsilon))
                   for preset, epsilon in epsilons.items()]

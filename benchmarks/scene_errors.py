@@ -3,12 +3,13 @@
     python -m benchmarks.scene_errors POLICY.pt [POLICY.pt ...] [--scenes 40] [--steps 20]
 
 For each policy (a session's policy.pt, trained with the autoencoder: A or B, reacher), `--scenes`
-new cluttered episodes (seeds 1000 on, none a session has seen), each `--steps` steps of small
-random actions from its reset: the mean squared reconstruction error over each episode's frames,
-as the freezing decision measures it (the network's input against its reconstruction). Prints the
-median, the 10-90% range and the extremes over the scenes, and the median by the workspace's
-look (plain, checkered, grained). A fixed epsilon freezes A in the scenes below it and unfreezes
-it in the others, so this spread says how much of A's time frozen the scenes decide.
+new cluttered episodes (the held-out episodes' seeds, which no teaching session uses), each
+`--steps` steps of small random actions from its reset (fewer where the episode ends): the mean
+squared reconstruction error over each episode's frames, as the freezing decision measures it (the
+network's input against its reconstruction). Prints the median, the 10-90% range and the extremes
+over the scenes, and the median by the workspace's look (plain, checkered, grained). A fixed epsilon
+freezes A in the scenes below it and unfreezes it in the others, so this spread says how much of A's
+time frozen the scenes decide.
 """
 
 from __future__ import annotations
@@ -26,28 +27,35 @@ from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
 from dcoach.arm.env import EnvConfig  # noqa: E402
 from dcoach.arm.tasks.reacher import make_env  # noqa: E402
 from dcoach.checkpoint import load_policy  # noqa: E402
-from dcoach.networks import observations_to_tensor  # noqa: E402
+from dcoach.errors import ConfigError, DCoachError  # noqa: E402
+from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
+from dcoach.session.record import episode_seed  # noqa: E402
+from dcoach.session.replays import HELD_OUT_SEED  # noqa: E402
 
-FIRST_SEED = 1000
-"""The scenes' first episode seed (sessions use seeds below 1000)."""
 ACTION_SCALE = 0.3
 """The random actions' share of the action range: the arm moves about, as in a session."""
 
 
 def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, list[str]]:
     """(each scene's mean reconstruction error (scenes,), each scene's workspace look)."""
-    network, _ = load_policy(policy, task="reacher")
+    network, metadata = load_policy(policy, task="reacher")
+    taught_with_autoencoder = metadata.get("variant") in (None, "A", "B")  # None: a policy saved by hand
+    if not isinstance(network, DCoachNetwork) or network.decoder is None or not taught_with_autoencoder:
+        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; scene errors need "
+                          "an image policy taught with its autoencoder (variant A or B)")
     env = make_env(EnvConfig(scene="cluttered"))
     model = env.unwrapped.scene.model
     rng = np.random.default_rng(0)
     errors, looks = [], []
-    for seed in range(FIRST_SEED, FIRST_SEED + scenes):
-        observation, _ = env.reset(seed=seed)
+    for scene in range(scenes):
+        observation, _ = env.reset(seed=episode_seed(HELD_OUT_SEED, scene))
         frames = [observation]
         for _ in range(steps):
             action = rng.uniform(-ACTION_SCALE, ACTION_SCALE, env.action_space.shape).astype(np.float32)
-            observation, *_ = env.step(action)
+            observation, _, terminated, truncated, _ = env.step(action)
             frames.append(observation)
+            if terminated or truncated:
+                break
         images = observations_to_tensor(np.stack(frames))
         with torch.no_grad():
             errors.append(float(torch.nn.functional.mse_loss(network.reconstruct(images), images)))
@@ -65,7 +73,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     for policy in args.policies:
-        errors, looks = scene_errors(policy, args.scenes, args.steps)
+        try:
+            errors, looks = scene_errors(policy, args.scenes, args.steps)
+        except DCoachError as error:
+            parser.error(str(error))
         low, high = np.percentile(errors, [10, 90])
         by_look = {look: float(np.median([e for e, kind in zip(errors, looks) if kind == look]))
                    for look in sorted(set(looks))}

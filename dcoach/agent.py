@@ -106,7 +106,7 @@ class AgentConfig:
     """N: pairs sampled per batch update (paper: 8)."""
     ae_threshold: float = 0.005
     """epsilon: the encoder is frozen while the mean reconstruction error of the last ae_window
-    batch updates is below this (A only; MSE per pixel in [0, 1] units; chosen per task)."""
+    batch updates is below this (A only; MSE per pixel in [0, 1] units; chosen per task and scene)."""
     ae_window: int = 10
     """Batch updates whose reconstruction errors are averaged for the freezing decision (1: each
     batch's error alone, as the paper states it; the reference averages 50)."""

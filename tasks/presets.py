@@ -3,7 +3,8 @@
     python -m tasks.presets > docs/presets.md
 
 Each row is a setting a preset changes: the dataclass default, what `tuned` and `paper` set it to
-for each task, and where the paper's value comes from. The suite checks that docs/presets.md is current.
+for each task, and where the paper's value comes from; then what a task's other scene (`--scene`)
+changes, with each preset's reason. The suite checks that docs/presets.md is current.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def presets_markdown() -> str:
              "`paper_choices`; `scene_choices`: what differs in another `--scene`).", ""]
     for name, spec in TASKS.items():
         tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
-        base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}), "tuned")
+        base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}, scene_choices={}), "tuned")
         paper = spec.preset_table("paper")
         dests = list(dict.fromkeys([*spec.option_defaults, *PAPER_COMMON, *spec.paper_choices]))
         lines += [f"## {name}", "", "| option | class default | tuned | paper | paper's source |",
@@ -51,8 +52,7 @@ def presets_markdown() -> str:
         for scene, by_preset in spec.scene_choices.items():
             tuned_there, paper_there = build_parser(spec, "tuned", scene=scene), build_parser(spec, "paper", scene=scene)
             for dest in dict.fromkeys(dest for table in by_preset.values() for dest in table):
-                sources = dict.fromkeys(entry.source for table in by_preset.values()
-                                        for key, entry in table.items() if key == dest)
+                sources = [f"{preset}: {table[dest].source}" for preset, table in by_preset.items() if dest in table]
                 lines.append(f"| `{option_of(tuned_parser, dest)}` with `--scene {scene}` | `{base.get_default(dest)}` | "
                              f"`{tuned_there.get_default(dest)}` | `{paper_there.get_default(dest)}` | "
                              f"{'; '.join(sources)} |")

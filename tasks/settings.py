@@ -4,7 +4,9 @@ in one place before anything starts (`plan_session`)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import io
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -122,23 +124,38 @@ def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
                         help="the arm's calibration, TOML (default: the example, which matches the emulator)")
 
 
-def choice_given(argv: Sequence[str] | None, option: str = "--preset", choices: Sequence[str] = PRESETS,
-                 default: str = DEFAULT_PRESET) -> str:
-    """The value a command line gives an option that decides the other options' defaults (--preset,
-    --teacher-preset, --scene): `default` if none, or one that is not a choice (the full parse then
-    refuses it)."""
+@dataclass(frozen=True)
+class DefaultsChoice:
+    """The options of a command line that decide the other options' defaults."""
+
+    preset: str = DEFAULT_PRESET
+    teacher_preset: str = "ideal"
+    scene: str = "plain"
+
+
+def defaults_choice(argv: Sequence[str] | None) -> DefaultsChoice:
+    """What a command line gives --preset, --teacher-preset and --scene; the default for one it
+    does not give, or gives a value that is not a choice (the full parse then refuses it)."""
     finder = argparse.ArgumentParser(add_help=False)
-    finder.add_argument(option, default=default)
-    found, _ = finder.parse_known_args(argv)
-    value = getattr(found, option.lstrip("-").replace("-", "_"))
-    return value if value in choices else default
+    # --teacher too, so that it is not read as an abbreviation of --teacher-preset.
+    finder.add_argument("--teacher")
+    for option, default in (("--preset", DEFAULT_PRESET), ("--teacher-preset", "ideal"), ("--scene", "plain")):
+        finder.add_argument(option, default=default)
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            found, _ = finder.parse_known_args(argv)
+    except SystemExit:  # e.g. --scene without a value: the full parse says what is wrong
+        return DefaultsChoice()
+    return DefaultsChoice(preset=found.preset if found.preset in PRESETS else DEFAULT_PRESET,
+                          teacher_preset=found.teacher_preset if found.teacher_preset in TEACHER_PRESETS else "ideal",
+                          scene=found.scene if found.scene in SCENES else "plain")
 
 
 def teaching_parser(spec: TaskSpec, argv: Sequence[str] | None) -> argparse.ArgumentParser:
     """The parser of a teaching command line, its defaults those of the line's --preset,
     --teacher-preset and --scene."""
-    teacher_preset = choice_given(argv, "--teacher-preset", tuple(TEACHER_PRESETS), "ideal")
-    return build_parser(spec, choice_given(argv), teacher_preset, choice_given(argv, "--scene", SCENES, "plain"))
+    choice = defaults_choice(argv)
+    return build_parser(spec, choice.preset, choice.teacher_preset, choice.scene)
 
 
 def parse_teaching_options(spec: TaskSpec, argv: Sequence[str] | None) -> tuple[argparse.ArgumentParser,

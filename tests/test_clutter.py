@@ -214,3 +214,7 @@ def test_scene_errors_measure_each_new_scene_and_repeat_under_their_seeds(tmp_pa
     again, looks_again = scene_errors(tmp_path / "policy.pt", scenes=4, steps=2)
     np.testing.assert_array_equal(errors, again)
     assert looks == looks_again
+    save_policy(tmp_path / "c.pt", DCoachAgent((64, 64, 3), 2, AgentConfig(variant="C"), seed=1).network, "reacher",
+                metadata={"variant": "C"})
+    with pytest.raises(ConfigError, match="variant A or B"):
+        scene_errors(tmp_path / "c.pt", scenes=1, steps=1)

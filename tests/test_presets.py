@@ -127,3 +127,22 @@ def test_the_human_teacher_preset_sets_its_values_and_an_explicit_option_wins():
     assert all(len(source) > 20 for _, source in HUMAN_TEACHER.values())  # each value says where it comes from
     assert settings("reacher", "--teacher-preset", "human", "--teacher-delay", "0.2").teacher.delay == 0.2
     assert settings("reacher").teacher.delay == 0 and not settings("reacher").teacher.one_dimension
+
+
+def test_the_options_that_choose_defaults_are_read_wherever_they_stand():
+    from dcoach.teachers import HUMAN_TEACHER
+    # --teacher after --teacher-preset is not an abbreviation of it.
+    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher-preset", "human", "--teacher", "sim",
+                                                            "--sc", "cluttered"])
+    resolved = settings_from_args(args, task_spec("reacher"))
+    teacher, agent = resolved.teacher, resolved.agent
+    assert all(getattr(teacher, name) == value for name, (value, _) in HUMAN_TEACHER.items())
+    assert agent.ae_threshold == task_spec("reacher").scene_choices["cluttered"]["tuned"]["AgentConfig.ae_threshold"].value
+
+
+def test_an_option_that_chooses_defaults_without_its_value_gets_the_commands_own_error(capsys):
+    with pytest.raises(SystemExit) as stop:
+        run_teaching_command("reacher", ["--teacher", "sim", "--scene"])
+    assert stop.value.code == 2
+    error = capsys.readouterr().err
+    assert "python -m tasks.reacher" in error and "argument --scene: expected one argument" in error

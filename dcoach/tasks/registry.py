@@ -42,9 +42,13 @@ SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
 """An image policy that D-COACH A learnt from the state-based expert (how it was made and its
 return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
 
-CLUTTERED_EPSILON_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's error "
-                         "settles higher than on the plain table; epsilon above the error this preset's B settles "
-                         "at there (docs/results.md, the cluttered reacher)")
+CLUTTERED_EPSILON_TUNED_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's "
+                               "error settles higher (B 0.009-0.013) and differs 2.3-3.9x from scene to scene; the "
+                               "smallest tried that froze A for at least half of 6 of 7 sessions (0.012: 3 of 7; each "
+                               "step higher costs learning: docs/results.md, the cluttered reacher)")
+CLUTTERED_EPSILON_PAPER_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's "
+                               "error settles higher than on the plain table (B 0.0048-0.0058); epsilon above it "
+                               "(docs/results.md, the cluttered reacher)")
 
 CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
                    "errors of grey 64x64 images")
@@ -129,10 +133,9 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
-             # The cluttered tuned epsilon: the smallest of its sweep (0.016-0.025) that froze A for at
-             # least half of 6 of 7 sessions; 0.012 froze 3 of 7 (docs/results.md, the cluttered reacher).
-             scene_choices={"cluttered": {"tuned": {"AgentConfig.ae_threshold": PresetValue(0.016, CLUTTERED_EPSILON_WHY)},
-                                          "paper": {"AgentConfig.ae_threshold": PresetValue(0.0065, CLUTTERED_EPSILON_WHY)}}}),
+             scene_choices={"cluttered": {
+                 "tuned": {"AgentConfig.ae_threshold": PresetValue(0.016, CLUTTERED_EPSILON_TUNED_WHY)},
+                 "paper": {"AgentConfig.ae_threshold": PresetValue(0.0065, CLUTTERED_EPSILON_PAPER_WHY)}}}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
              task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
