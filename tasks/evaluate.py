@@ -4,7 +4,7 @@ teacher time, against the teacher's and the home pose's levels.
     python -m tasks.evaluate --task reacher|pusher|car_racing --variants A B C basic coach --sessions 7 --minutes 15
                              --out DIR [--workers W] [--seed S] [--demonstration-minutes M] [--teacher sim|policy[:PATH]]
                              [-- SESSION OPTIONS]
-    python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S]
+    python -m tasks.evaluate --task reacher --policy PATH [--episodes N] [--seed S] [-- --scene cluttered]
 
 Writes DIR/curves.csv (variant, session, simulated second, cost averaged over that second; for
 car_racing, whose figure is the episode return, the return of the last episode ended by then),
@@ -20,7 +20,8 @@ one); the teacher baseline is then that policy acting.
 
 Options after `--` go to every teaching session (not to the ddpg, teacher and home baselines), as
 `python -m tasks.TASK` takes them: `-- --error-magnitude 0.4 --dead-zone 0.02` evaluates those
-settings; summary.json keeps them. The options this script sets itself are refused there.
+settings; summary.json keeps them. The options this script sets itself are refused there. With
+`--policy`, the environment's options there (`-- --scene cluttered`) set where it is evaluated.
 
 Teacher time is the session's whole simulated time: basic D-COACH's demonstration counts in it
 (its curve starts after the demonstration); COACH runs on the state observation (--obs state).
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import os
 import sys
@@ -87,12 +89,18 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
     from dcoach.session import held_out_performance, held_out_returns
     spec = task_spec(args.task)
     network, metadata = load_policy(args.policy, task=args.task)
+    env_config = spec.env_config()
+    if args.session_options:  # the environment's options after '--', e.g. --scene cluttered
+        from tasks.settings import parse_teaching_options, settings_from_args
+        _, options = parse_teaching_options(spec, ["--teacher", "sim", *args.session_options])
+        env_config = settings_from_args(options, spec).env
     # A policy of a state (D,) acts on the state observation.
-    env = spec.make_env(config=spec.env_config(obs="state" if len(network.obs_shape) == 1 else "image"))
+    env = spec.make_env(config=dataclasses.replace(env_config, obs="state" if len(network.obs_shape) == 1 else "image"))
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):
         raise CheckpointError(f"{args.policy} expects images of shape {network.obs_shape}, the {args.task} "
                               f"gives {env.observation_space.shape}")
-    result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes}
+    result = {"task": args.task, "policy": str(args.policy), "episodes": args.episodes,
+              "session_options": list(args.session_options)}
     success_rate = None
     if spec.metric == "return":
         result["mean_return"] = held_out_returns(env, network.act, args.episodes, args.seed)

@@ -81,6 +81,13 @@ def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["episodes"] == 1 and 0 < report["mean_cost"] < 1 and report["variant"] == "A"
+    # The environment's options after '--' set the scene it is evaluated in.
+    cluttered = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
+                         "--episodes", "1", "--json", "--", "--scene", "cluttered")
+    assert cluttered.returncode == 0, cluttered.stderr
+    report_cluttered = json.loads(cluttered.stdout)
+    assert report_cluttered["session_options"] == ["--scene", "cluttered"] and report["session_options"] == []
+    assert report_cluttered["mean_cost"] != report["mean_cost"]
 
 
 def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
