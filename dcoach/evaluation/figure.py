@@ -149,7 +149,8 @@ def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
     import matplotlib.pyplot as plt
     columns = max(1, min(columns, len(panels)))
     rows = max(1, -(-len(panels) // columns))
-    figure, axes = plt.subplots(rows, columns, figsize=(6.5 * columns, 4.2 * rows), squeeze=False)
+    # constrained: leaves the suptitle its own room above the panels' titles
+    figure, axes = plt.subplots(rows, columns, figsize=(6.5 * columns, 4.2 * rows), squeeze=False, layout="constrained")
     for axis, panel in zip(axes.flat, panels):
         for variant, curves in panel.curves.items():
             draw_median_curve(axis, variant, curves)
@@ -163,6 +164,5 @@ def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
     for axis in list(axes.flat)[len(panels):]:
         axis.set_visible(False)
     figure.suptitle(f"median over sessions of a {SMOOTHING_SECONDS} s running mean; band: central 60%", fontsize=9)
-    figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
