@@ -45,6 +45,7 @@ def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, lis
                           "an image policy taught with its autoencoder (variant A or B)")
     env = make_env(EnvConfig(scene="cluttered"))
     model = env.unwrapped.scene.model
+    look_of = {material: look for look, material in env.unwrapped.clutter.materials[WORKSPACE_GEOM].items()}
     rng = np.random.default_rng(0)
     errors, looks = [], []
     for scene in range(scenes):
@@ -59,8 +60,7 @@ def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, lis
         images = observations_to_tensor(np.stack(frames))
         with torch.no_grad():
             errors.append(float(torch.nn.functional.mse_loss(network.reconstruct(images), images)))
-        material = model.geom_matid[model.geom(WORKSPACE_GEOM).id]
-        looks.append(model.material(material).name.rsplit("_", 1)[-1])
+        looks.append(look_of[int(model.geom_matid[model.geom(WORKSPACE_GEOM).id])])
     env.close()
     return np.array(errors), looks
 

@@ -136,19 +136,20 @@ class DefaultsChoice:
 def defaults_choice(argv: Sequence[str] | None) -> DefaultsChoice:
     """What a command line gives --preset, --teacher-preset and --scene; the default for one it
     does not give, or gives a value that is not a choice (the full parse then refuses it)."""
+    defaults = DefaultsChoice()
+    choices = {"preset": PRESETS, "teacher_preset": tuple(TEACHER_PRESETS), "scene": SCENES}
     finder = argparse.ArgumentParser(add_help=False)
     # --teacher too, so that it is not read as an abbreviation of --teacher-preset.
     finder.add_argument("--teacher")
-    for option, default in (("--preset", DEFAULT_PRESET), ("--teacher-preset", "ideal"), ("--scene", "plain")):
-        finder.add_argument(option, default=default)
+    for name in choices:
+        finder.add_argument("--" + name.replace("_", "-"), default=getattr(defaults, name))
     try:
         with contextlib.redirect_stderr(io.StringIO()):
             found, _ = finder.parse_known_args(argv)
     except SystemExit:  # e.g. --scene without a value: the full parse says what is wrong
-        return DefaultsChoice()
-    return DefaultsChoice(preset=found.preset if found.preset in PRESETS else DEFAULT_PRESET,
-                          teacher_preset=found.teacher_preset if found.teacher_preset in TEACHER_PRESETS else "ideal",
-                          scene=found.scene if found.scene in SCENES else "plain")
+        return defaults
+    return DefaultsChoice(**{name: getattr(found, name) if getattr(found, name) in allowed else getattr(defaults, name)
+                             for name, allowed in choices.items()})
 
 
 def teaching_parser(spec: TaskSpec, argv: Sequence[str] | None) -> argparse.ArgumentParser:
