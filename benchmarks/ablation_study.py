@@ -47,7 +47,9 @@ def plan() -> list[Part]:
              options=("--scene", "cluttered", "--ae-window", "50")),
         # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
         Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
-        Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006"))]
+        Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006")),
+        # The error B settles at on the cluttered pusher, to set the scene's epsilon from.
+        Part("pusher-cluttered-b", "pusher", ("B",), 0, sessions=4, options=("--scene", "cluttered"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),
