@@ -48,8 +48,13 @@ def plan() -> list[Part]:
         # Around the pusher's chosen 0.008 / 0.004 (pusher-s0 has them over 7 seeds).
         Part("pusher-epsilon-tuned", "pusher", ("A",), 0, sessions=4, grid=("preset=tuned", "ae-threshold=0.007,0.010")),
         Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006")),
-        # The error B settles at on the cluttered pusher, to set the scene's epsilon from.
-        Part("pusher-cluttered-b", "pusher", ("B",), 0, sessions=4, options=("--scene", "cluttered"))]
+        # The cluttered pusher's epsilon: B's error there (benchmarks.scene_errors on its policies),
+        # then A at the plain table's epsilon and one above it a preset.
+        Part("pusher-cluttered-b", "pusher", ("B",), 0, options=("--scene", "cluttered")),
+        Part("pusher-cluttered-epsilon-tuned", "pusher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.008,0.012"),
+             options=("--scene", "cluttered")),
+        Part("pusher-cluttered-epsilon-paper", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.004,0.006"),
+             options=("--scene", "cluttered"))]
     parts = []
     for seed in (0, 100):
         parts += [Part(f"reacher-s{seed}", "reacher", ("A", "B", "C"), seed),

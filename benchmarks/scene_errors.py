@@ -2,8 +2,8 @@
 
     python -m benchmarks.scene_errors POLICY.pt [POLICY.pt ...] [--scenes 40] [--steps 20]
 
-For each policy (a session's policy.pt, trained with the autoencoder: A or B, reacher), `--scenes`
-new cluttered episodes (the held-out episodes' seeds, which no teaching session uses), each
+For each policy (a session's policy.pt, trained with the autoencoder: A or B, on an arm task), `--scenes`
+new cluttered episodes of its task (the held-out episodes' seeds, which no teaching session uses), each
 `--steps` steps of small random actions from its reset (fewer where the episode ends): the mean
 squared reconstruction error over each episode's frames, as the freezing decision measures it (the
 network's input against its reconstruction). Prints the median, the 10-90% range and the extremes
@@ -25,12 +25,12 @@ import torch  # noqa: E402
 
 from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
 from dcoach.arm.env import EnvConfig  # noqa: E402
-from dcoach.arm.tasks.reacher import make_env  # noqa: E402
 from dcoach.checkpoint import load_policy  # noqa: E402
 from dcoach.errors import ConfigError, DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 from dcoach.session.replays import HELD_OUT_SEED  # noqa: E402
+from dcoach.tasks.registry import task_spec  # noqa: E402
 
 ACTION_SCALE = 0.3
 """The random actions' share of the action range: the arm moves about, as in a session."""
@@ -38,12 +38,16 @@ ACTION_SCALE = 0.3
 
 def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, list[str]]:
     """(each scene's mean reconstruction error (scenes,), each scene's workspace look)."""
-    network, metadata = load_policy(policy, task="reacher")
+    network, metadata = load_policy(policy)
+    spec = task_spec(metadata["task"])
+    if spec.env_config is not EnvConfig:
+        raise ConfigError(f"{policy} holds a policy for task {spec.name!r}, which has no cluttered scene; "
+                          "scene errors need a policy of an arm task (reacher or pusher)")
     taught_with_autoencoder = metadata.get("variant") in (None, "A", "B")  # None: a policy saved by hand
     if not isinstance(network, DCoachNetwork) or network.decoder is None or not taught_with_autoencoder:
         raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; scene errors need "
                           "an image policy taught with its autoencoder (variant A or B)")
-    env = make_env(EnvConfig(scene="cluttered"))
+    env = spec.make_env(config=EnvConfig(scene="cluttered"))
     model = env.unwrapped.scene.model
     look_of = {material: look for look, material in env.unwrapped.clutter.materials[WORKSPACE_GEOM].items()}
     rng = np.random.default_rng(0)
