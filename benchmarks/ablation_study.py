@@ -53,6 +53,9 @@ def plan() -> list[Part]:
         Part("pusher-cluttered-b", "pusher", ("B",), 0, sessions=4, options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-tuned", "pusher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.008,0.012"),
              options=("--scene", "cluttered")),
+        # 0.012 froze 5 of 7 for at least half: one step up, as on the cluttered reacher.
+        Part("pusher-cluttered-epsilon-tuned-16", "pusher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.016"),
+             options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-paper", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.004,0.006"),
              options=("--scene", "cluttered"))]
     parts = []
