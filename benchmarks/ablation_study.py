@@ -57,6 +57,9 @@ def plan() -> list[Part]:
         Part("pusher-cluttered-epsilon-tuned-16", "pusher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.016"),
              options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-paper", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.004,0.006"),
+             options=("--scene", "cluttered")),
+        # 0.006 froze 5 of 7 for at least half: one step up.
+        Part("pusher-cluttered-epsilon-paper-8", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.008"),
              options=("--scene", "cluttered"))]
     parts = []
     for seed in (0, 100):
