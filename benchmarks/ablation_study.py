@@ -58,7 +58,7 @@ def plan() -> list[Part]:
              options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-paper", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.004,0.006"),
              options=("--scene", "cluttered")),
-        # 0.006 froze 5 of 7 for at least half: one step up.
+        # 0.006 froze 6 of 7 for at least half (seed 0: 44%): one step up.
         Part("pusher-cluttered-epsilon-paper-8", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.008"),
              options=("--scene", "cluttered"))]
     parts = []
