@@ -53,19 +53,21 @@ def test_tuned_is_the_default_and_an_explicit_option_wins_over_either_preset(tas
     assert given_first.agent.replay_interval == 7 and given_first.agent.optimizer == "reference"
 
 
-def test_the_cluttered_scene_has_its_own_epsilon_under_each_preset_and_an_explicit_one_wins():
-    choices = task_spec("reacher").scene_choices["cluttered"]
-    plain = {preset: settings("reacher", "--preset", preset).agent.ae_threshold for preset in PRESETS}
+@pytest.mark.parametrize("task", ["reacher", "pusher"])
+def test_the_cluttered_scene_has_its_own_epsilon_under_each_preset_and_an_explicit_one_wins(task):
+    choices = task_spec(task).scene_choices["cluttered"]
+    plain = {preset: settings(task, "--preset", preset).agent.ae_threshold for preset in PRESETS}
     for preset in PRESETS:
         chosen = choices[preset]["AgentConfig.ae_threshold"].value
         assert chosen > plain[preset]  # the changing scene's error settles higher than the plain table's
         for scene in (["--scene", "cluttered"], ["--scene=cluttered"]):
-            assert settings("reacher", "--preset", preset, *scene).agent.ae_threshold == chosen
-            assert settings("reacher", *scene, "--preset", preset, "--ae-threshold", "0.03").agent.ae_threshold == 0.03
-        assert settings("reacher", "--preset", preset, "--scene", "plain").agent.ae_threshold == plain[preset]
+            assert settings(task, "--preset", preset, *scene).agent.ae_threshold == chosen
+            assert settings(task, *scene, "--preset", preset, "--ae-threshold", "0.03").agent.ae_threshold == 0.03
+        assert settings(task, "--preset", preset, "--scene", "plain").agent.ae_threshold == plain[preset]
     # Only what the scene changes: the rest of the preset stays.
-    paper = settings("reacher", "--preset", "paper", "--scene", "cluttered")
+    paper = settings(task, "--preset", "paper", "--scene", "cluttered")
     assert paper.agent.replay_interval == 10 and paper.agent.optimizer == "reference" and paper.env.scene == "cluttered"
+    assert paper.agent.learning_rate == settings(task, "--preset", "paper").agent.learning_rate
 
 
 def test_a_bad_preset_is_refused_naming_the_presets(capsys):

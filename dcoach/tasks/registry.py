@@ -50,6 +50,16 @@ CLUTTERED_EPSILON_PAPER_WHY = ("per scene: each episode a new table, light and d
                                "error settles higher than on the plain table (B 0.0048-0.0058); epsilon above it "
                                "(docs/results.md, the cluttered reacher)")
 
+PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: among the changing scenes B's error settles at 0.007-0.009 (median over "
+                                      "new scenes; 10-90% 0.005-0.017), where the plain table's 0.008 froze no session "
+                                      "for half its time; the smallest tried that froze A for at least half of every "
+                                      "session (0.012: 5 of 7), at a cost in success rate (docs/results.md, the "
+                                      "cluttered pusher)")
+PUSHER_CLUTTERED_EPSILON_PAPER_WHY = ("per scene: among the changing scenes B's error settles at 0.004-0.005 (10-90% "
+                                      "0.0025-0.008), where the plain table's 0.004 froze 1 of 7 sessions for half "
+                                      "its time; the smallest tried that froze 6 of 7 (0.008 froze all 7 and the "
+                                      "success rate fell to 0.03: docs/results.md, the cluttered pusher)")
+
 CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
                    "errors of grey 64x64 images")
 
@@ -150,7 +160,10 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
                               "AgentConfig.ae_threshold": 0.008},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
-                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)}),
+                            "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
+             scene_choices={"cluttered": {
+                 "tuned": {"AgentConfig.ae_threshold": PresetValue(0.016, PUSHER_CLUTTERED_EPSILON_TUNED_WHY)},
+                 "paper": {"AgentConfig.ae_threshold": PresetValue(0.006, PUSHER_CLUTTERED_EPSILON_PAPER_WHY)}}}),
     TaskSpec(name="car_racing", summary="drive laps of random tracks from a 64x64 grey view (gymnasium's CarRacing-v3)",
              env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
              task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
