@@ -1,6 +1,6 @@
 """The ablation study: A, B and C under both presets over 20 minutes, two seed sets of 7, on the
-reacher, the pusher and the cluttered reacher, DDPG once per task, and the epsilon sweeps; then the
-claims report.
+reacher, the pusher and the cluttered reacher, DDPG once per task, and the epsilon sweeps (the
+cluttered pusher's among them); then the claims report.
 
     python -m benchmarks.ablation_study --out DIR [--only NAME ...] [--workers W] [--plan]
 
@@ -58,7 +58,8 @@ def plan() -> list[Part]:
              options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-paper", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.004,0.006"),
              options=("--scene", "cluttered")),
-        # 0.006 froze 6 of 7 for at least half (seed 0: 44%): one step up.
+        # 0.006 froze 6 of 7 for at least half (seed 0: 44%): one step up, to see whether all 7
+        # freeze and what that costs.
         Part("pusher-cluttered-epsilon-paper-8", "pusher", ("A",), 0, grid=("preset=paper", "ae-threshold=0.008"),
              options=("--scene", "cluttered"))]
     parts = []

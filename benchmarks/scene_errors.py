@@ -15,6 +15,7 @@ time frozen the scenes decide.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 from pathlib import Path
 
@@ -24,7 +25,6 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
-from dcoach.arm.env import EnvConfig  # noqa: E402
 from dcoach.checkpoint import load_policy  # noqa: E402
 from dcoach.errors import ConfigError, DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
@@ -40,14 +40,14 @@ def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, lis
     """(each scene's mean reconstruction error (scenes,), each scene's workspace look)."""
     network, metadata = load_policy(policy)
     spec = task_spec(metadata["task"])
-    if spec.env_config is not EnvConfig:
+    if "scene" not in {option.name for option in dataclasses.fields(spec.env_config)}:
         raise ConfigError(f"{policy} holds a policy for task {spec.name!r}, which has no cluttered scene; "
-                          "scene errors need a policy of an arm task (reacher or pusher)")
+                          "scene errors need a policy of a task that has one (reacher or pusher)")
     taught_with_autoencoder = metadata.get("variant") in (None, "A", "B")  # None: a policy saved by hand
     if not isinstance(network, DCoachNetwork) or network.decoder is None or not taught_with_autoencoder:
         raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; scene errors need "
                           "an image policy taught with its autoencoder (variant A or B)")
-    env = spec.make_env(config=EnvConfig(scene="cluttered"))
+    env = spec.make_env(config=spec.env_config(scene="cluttered"))
     model = env.unwrapped.scene.model
     look_of = {material: look for look, material in env.unwrapped.clutter.materials[WORKSPACE_GEOM].items()}
     rng = np.random.default_rng(0)

@@ -223,6 +223,7 @@ def test_scene_errors_measure_each_new_scene_and_repeat_under_their_seeds(tmp_pa
 def test_scene_errors_measure_the_policy_s_own_task_and_refuse_one_without_clutter(tmp_path):
     save_policy(tmp_path / "pusher.pt", DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=1).network, "pusher")
     errors, looks = scene_errors(tmp_path / "pusher.pt", scenes=2, steps=1)
+    assert errors.shape == (2,) and len(looks) == 2
     reacher_policy = tmp_path / "reacher.pt"
     save_policy(reacher_policy, DCoachAgent((64, 64, 3), 2, AgentConfig(), seed=1).network, "reacher")
     assert not np.allclose(errors, scene_errors(reacher_policy, scenes=2, steps=1)[0])  # the puck is in view
