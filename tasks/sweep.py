@@ -10,7 +10,8 @@ Writes DIR/sweep.csv (per point and variant: the median final cost and its centr
 the command that reruns the point alone), DIR/sweep.md (the table), DIR/plot-OPTION.png (the final
 cost against each swept option) and every session's files under DIR/sessions/. Each finished
 session's result is written as it ends (DIR/results/): the same command on the same DIR skips what
-is done and runs the rest; a different grid or option set is refused. Guide: docs/evaluation.md.
+is done and runs the rest; the same command with a larger --sessions grows the sweep by the new
+seeds; a different grid or option set, or fewer sessions, is refused. Guide: docs/evaluation.md.
 """
 
 from __future__ import annotations
@@ -104,13 +105,16 @@ def main(argv: list[str] | None = None) -> None:
         executor = make_executor(args.executor, args.workers, retries=args.retries)
         folder = SweepFolder(args.out)
         version = code_version()
-        folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions, "minutes": args.minutes,
+        grown_from = folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions, "minutes": args.minutes,
                      "seed": args.seed, "grid": {axis.option: list(axis.values) for axis in axes},
                      "session_options": session_options, "demonstration_minutes": args.demonstration_minutes,
                      "teacher": args.teacher, "code_version": version})
     except ConfigError as error:
         parser.error(str(error))
 
+    if grown_from is not None:
+        print(f"growing the sweep in {args.out} from {grown_from} to {args.sessions} sessions a variant "
+              f"(seeds {args.seed + grown_from}-{args.seed + args.sessions - 1} added)", flush=True)
     todo = folder.unfinished(points, args.variants, args.sessions)
     total = len(points) * len(args.variants) * args.sessions
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, folder.session_dir(point, variant, index),

@@ -80,6 +80,27 @@ def test_running_it_again_skips_what_is_done_and_a_changed_grid_is_refused(local
     assert other.returncode == 2 and "session_options" in other.stderr
 
 
+def test_a_larger_session_count_grows_the_sweep_and_keeps_what_is_done(tmp_path):
+    out = tmp_path / "grown"
+    args = ["--task", "reacher", "--variants", "A", "--minutes", "0.05", "--workers", "1", "--out", str(out)]
+    assert sweep(*args, "--sessions", "1").returncode == 0
+    first = out / "results" / "defaults" / "A-0.json"
+    kept = first.stat().st_mtime_ns
+    grown = sweep(*args, "--sessions", "2")
+    assert grown.returncode == 0, grown.stderr
+    assert "from 1 to 2 sessions a variant (seeds 1-1 added)" in grown.stdout and "1 done already, 1 to run" in grown.stdout
+    assert first.stat().st_mtime_ns == kept  # not run again
+    assert json.loads((out / "results" / "defaults" / "A-1.json").read_text())["summary"]["seed"] == 1
+    assert json.loads((out / "sweep.json").read_text())["sessions"] == 2
+    assert [row["sessions"] for row in read_csv(out / "sweep.csv")] == ["2"]
+    shrunk = sweep(*args, "--sessions", "1")
+    assert shrunk.returncode == 2 and "sessions: the folder has 2, this command 1" in shrunk.stderr
+    assert "grows by more sessions but does not shrink" in shrunk.stderr
+    other = sweep(*args, "--sessions", "3", "--seed", "5")  # growing does not excuse another difference
+    assert other.returncode == 2 and "seed: the folder has 0, this command 5" in other.stderr
+    assert json.loads((out / "sweep.json").read_text())["sessions"] == 2
+
+
 def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path):
     out = tmp_path / "killed"
     args = ["--task", "reacher", "--variants", "A", "--sessions", "3", "--minutes", "0.3", "--grid",

@@ -104,19 +104,29 @@ class SweepFolder:
     def __init__(self, directory: Path):
         self.directory = Path(directory)
 
-    def open(self, manifest: dict[str, Any]) -> None:
-        """Start the sweep in the folder, or continue the one there; a different one is refused
-        (ConfigError naming what differs)."""
+    def open(self, manifest: dict[str, Any]) -> int | None:
+        """Start the sweep in the folder, or continue the one there, or grow it by more sessions a
+        variant (session i keeps its seed, so the finished ones stay valid). Returns the session
+        count the folder had when it grows, else None. A different sweep, or fewer sessions, is
+        refused (ConfigError naming what differs)."""
         path = self.directory / MANIFEST_FILE
         if path.exists():
             saved = json.loads(path.read_text())
-            differences = manifest_differences(saved, manifest)
+            had, asked = saved.get("sessions"), manifest.get("sessions")
+            grows = isinstance(had, int) and isinstance(asked, int) and asked > had
+            differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest)
             if differences:
+                shrinks = any(difference.startswith("sessions:") for difference in differences)
                 raise ConfigError(f"{self.directory} holds another sweep; " + "; ".join(differences)
+                                  + (" (a sweep grows by more sessions but does not shrink)" if shrinks else "")
                                   + ". Give another --out, or the same settings to continue it")
-            return
+            if not grows:
+                return None
+            write_atomically(path, lambda stream: json.dump({**saved, "sessions": asked}, stream, indent=2))
+            return had
         self.directory.mkdir(parents=True, exist_ok=True)
         write_atomically(path, lambda stream: json.dump(manifest, stream, indent=2))
+        return None
 
     def session_dir(self, point: Point, variant: str, index: int) -> Path:
         return self.directory / SESSIONS_FOLDER / point.folder / f"{variant}-{index}"
