@@ -50,7 +50,7 @@ def plan() -> list[Part]:
         Part("pusher-epsilon-paper", "pusher", ("A",), 0, sessions=4, grid=("preset=paper", "ae-threshold=0.003,0.006")),
         # The cluttered pusher's epsilon: B's error there (benchmarks.scene_errors on its policies),
         # then A at the plain table's epsilon and one above it a preset.
-        Part("pusher-cluttered-b", "pusher", ("B",), 0, sessions=4, options=("--scene", "cluttered")),
+        Part("pusher-cluttered-b", "pusher", ("B",), 0, options=("--scene", "cluttered")),
         Part("pusher-cluttered-epsilon-tuned", "pusher", ("A",), 0, grid=("preset=tuned", "ae-threshold=0.008,0.012"),
              options=("--scene", "cluttered")),
         # 0.012 froze 5 of 7 for at least half: one step up, as on the cluttered reacher.
