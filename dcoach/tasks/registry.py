@@ -50,13 +50,13 @@ CLUTTERED_EPSILON_PAPER_WHY = ("per scene: each episode a new table, light and d
                                "error settles higher than on the plain table (B 0.0048-0.0058); epsilon above it "
                                "(docs/results.md, the cluttered reacher)")
 
-PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: among the changing scenes B's error settles at 0.007-0.009 (median over "
+PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: among the changing scenes B's error settles at 0.007-0.010 (median over "
                                       "new scenes; 10-90% 0.005-0.017), so the plain table's 0.008 lies within it and "
                                       "froze no session for half its time; the smallest tried that froze A for at "
                                       "least half of 6 of 7 sessions (here all 7; 0.012: 5 of 7), at a cost in success "
                                       "rate (docs/results.md, the cluttered pusher)")
 PUSHER_CLUTTERED_EPSILON_PAPER_WHY = ("per scene: among the changing scenes B's error settles at 0.004-0.005 (10-90% "
-                                      "0.0025-0.008), so the plain table's 0.004 lies within it and froze 1 of 7 "
+                                      "0.0025-0.010), so the plain table's 0.004 lies within it and froze 1 of 7 "
                                       "sessions for half their time; the smallest tried that froze A for at least half "
                                       "of 6 of 7 sessions (seed 0: 44%; 0.008 froze all 7 and the success rate fell to "
                                       "0.03: docs/results.md, the cluttered pusher)")
