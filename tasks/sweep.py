@@ -105,10 +105,12 @@ def main(argv: list[str] | None = None) -> None:
         executor = make_executor(args.executor, args.workers, retries=args.retries)
         folder = SweepFolder(args.out)
         version = code_version()
-        grown_from = folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions, "minutes": args.minutes,
-                     "seed": args.seed, "grid": {axis.option: list(axis.values) for axis in axes},
-                     "session_options": session_options, "demonstration_minutes": args.demonstration_minutes,
-                     "teacher": args.teacher, "code_version": version})
+        grown_from = folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions,
+                                  "minutes": args.minutes, "seed": args.seed,
+                                  "grid": {axis.option: list(axis.values) for axis in axes},
+                                  "session_options": session_options,
+                                  "demonstration_minutes": args.demonstration_minutes,
+                                  "teacher": args.teacher, "code_version": version})
     except ConfigError as error:
         parser.error(str(error))
 

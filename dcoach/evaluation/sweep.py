@@ -113,10 +113,10 @@ class SweepFolder:
         if path.exists():
             saved = json.loads(path.read_text())
             had, asked = saved.get("sessions"), manifest.get("sessions")
-            grows = isinstance(had, int) and isinstance(asked, int) and asked > had
+            counted = isinstance(had, int) and isinstance(asked, int)
+            grows, shrinks = counted and asked > had, counted and asked < had
             differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest)
             if differences:
-                shrinks = any(difference.startswith("sessions:") for difference in differences)
                 raise ConfigError(f"{self.directory} holds another sweep; " + "; ".join(differences)
                                   + (" (a sweep grows by more sessions but does not shrink)" if shrinks else "")
                                   + ". Give another --out, or the same settings to continue it")
