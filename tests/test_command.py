@@ -59,7 +59,8 @@ def test_unknown_teacher_is_refused():
 
 
 def test_the_learner_layer_imports_no_simulator():
-    code = "import sys, dcoach; bad = [m for m in ('mujoco', 'mink', 'rerun', 'dm_control') if m in sys.modules]; print(bad)"
+    code = ("import sys, dcoach; from dcoach import DCoachAgent, CoachAgent, make_agent, load_policy, SimulatedTeacher; "
+            "bad = [m for m in ('mujoco', 'mink', 'rerun', 'dm_control') if m in sys.modules]; print(bad)")
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                             env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert result.stdout.strip() == "[]", result.stdout + result.stderr

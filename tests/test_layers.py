@@ -1,0 +1,29 @@
+"""The layering that imports show: the environments load no learner."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("module", ["dcoach.arm", "dcoach.arm.env", "dcoach.arm.emulator", "dcoach.arm.real",
+                                    "dcoach.arm.dynamixel.driver", "dcoach.tasks"])
+def test_an_environment_loads_no_torch(module):
+    code = f"import sys, {module}; print('torch' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT), MUJOCO_GL="egl"))
+    assert result.stdout.strip() == "False", result.stdout + result.stderr
+
+
+def test_the_package_facade_still_gives_the_learner():
+    import dcoach
+    from dcoach.agent import DCoachAgent
+    assert dcoach.DCoachAgent is DCoachAgent and "load_policy" in dir(dcoach)
+    with pytest.raises(AttributeError, match="no attribute 'Nonsense'"):
+        dcoach.Nonsense  # noqa: B018
