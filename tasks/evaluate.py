@@ -34,6 +34,7 @@ import csv
 import dataclasses
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -50,6 +51,15 @@ from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_op
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
+
+
+EVALUATION_FILES = ("summary.json", "curves.csv", "curves.png", SESSION_FOLDER)
+"""What an evaluation writes to its --out folder."""
+
+
+def earlier_evaluation(out: Path) -> list[str]:
+    """The files and folders of an earlier evaluation in `out` (none: the folder is new or unrelated)."""
+    return [name for name in EVALUATION_FILES if (out / name).exists()]
 
 
 def evaluate_sessions(args: argparse.Namespace) -> dict:
@@ -125,7 +135,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant (default: %(default)s)")
     parser.add_argument("--minutes", type=float, default=15.0,
                         help="simulated teacher minutes per session (default: %(default)s)")
-    parser.add_argument("--out", type=Path, help="folder for summary.json, curves.csv, curves.png and the sessions")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="folder for summary.json, curves and the sessions")
+    parser.add_argument("--force", action="store_true",
+                        help="let --out replace an earlier evaluation in DIR")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                         help="sessions run in parallel, one PyTorch thread each (default: one per core, %(default)s)")
     add_preset_option(parser)
@@ -159,6 +171,14 @@ def main(argv: list[str] | None = None) -> None:
             return
         if args.out is None:
             raise ConfigError("--out DIR is needed to evaluate teaching sessions")
+        earlier = earlier_evaluation(args.out)
+        if earlier and not args.force:
+            raise ConfigError(f"--out {args.out} already holds an earlier evaluation ({', '.join(earlier)}): give "
+                              "--out a new folder, or add --force to replace it")
+        if earlier:  # replaced whole, so that no session folder of the earlier one is left beside the new summary
+            for name in earlier:
+                path = args.out / name
+                shutil.rmtree(path) if path.is_dir() else path.unlink()
         args.out.mkdir(parents=True, exist_ok=True)
     except (ConfigError, CheckpointError) as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
@@ -173,7 +193,7 @@ def main(argv: list[str] | None = None) -> None:
     except Stopped as stop:
         print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} of "
               f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "
-              f"files are in {args.out / SESSION_FOLDER}", file=sys.stderr)
+              f"files are in {args.out / SESSION_FOLDER} (--force starts the evaluation there again)", file=sys.stderr)
         raise SystemExit(130 if stop.signal_name == "SIGINT" else 143)
     print(json.dumps(summary, indent=2) if args.json else summary_table(summary))
     print(f"wrote {args.out / 'summary.json'} (every figure), {args.out / 'curves.csv'}, {args.out / 'curves.png'}; "

@@ -63,7 +63,7 @@ VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
 """Options a variant's sessions take beside the shared ones: COACH learns on the state."""
 
 
-EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--session", "--resume",
+EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--force", "--session", "--resume",
                       "--torch-threads", "--quiet", "--demonstration-minutes", "--backend", "--keyboard")
 """Session options this script sets itself (or that a batch of simulated sessions cannot take)."""
 
@@ -125,9 +125,11 @@ def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] 
     return args
 
 
-def check_session_options(task: str, variants: list[str], options: list[str]) -> None:
+def check_session_options(task: str, variants: list[str], options: list[str],
+                          where: str = "options after '--'") -> None:
     """Raise ConfigError unless `options` are valid options of `python -m tasks.TASK` for every
-    taught variant and none of them is one this script sets itself."""
+    taught variant and none of them is one this script sets itself; `where` names where the
+    command line gave them."""
     refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
     if refused:
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself (--teacher, "
@@ -146,10 +148,10 @@ def check_session_options(task: str, variants: list[str], options: list[str]) ->
             settings_from_args(args, spec).check()
         except SystemExit:
             lines = errors.getvalue().strip().splitlines()
-            raise ConfigError(f"bad session options after '--' ({' '.join(options)}): "
+            raise ConfigError(f"bad session {where} ({' '.join(options)}): "
                               f"{lines[-1] if lines else 'invalid'}") from None
         except DCoachError as error:
-            raise ConfigError(f"session options after '--' ({' '.join(options)}) are not valid for variant "
+            raise ConfigError(f"session {where} ({' '.join(options)}) are not valid for variant "
                               f"{variant}: {error}") from None
 
 
@@ -186,6 +188,7 @@ def run_session_job(job: SessionJob) -> SessionSummary:
         return summary.replace(session_dir=str(out))
     argv = ["--teacher", job.teacher, "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
             "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
+    argv.append("--force")  # the batch owns its session folders: a session run again replaces its own files
     if variant == "basic":
         argv += ["--demonstration-minutes", str(demonstration_minutes)]
     argv += list(session_options)

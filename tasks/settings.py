@@ -24,6 +24,7 @@ from dcoach.errors import ConfigError, DCoachError, SessionError
 from dcoach.networks import NetworkConfig
 from dcoach.session import SessionConfig, SessionStore, add_config_options, config_from_args
 from dcoach.session.cli_config import CommandParser
+from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
 from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
@@ -61,7 +62,9 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
                               + ("; policy alone: the image policy this task ships (the paper's teacher)"
                                  if spec.shipped_teacher is not None else ""))
     session.add_argument("--out", type=Path, default=None, metavar="DIR",
-                         help="write summary.json, costs.csv and policy.pt to DIR")
+                         help=f"write summary.json, {steps_file(spec.metric)} and policy.pt to DIR")
+    session.add_argument("--force", action="store_true",
+                         help="let --out overwrite an earlier run's files in DIR")
     folder = session.add_mutually_exclusive_group()
     folder.add_argument("--session", type=Path, default=None, metavar="DIR",
                         help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
@@ -343,10 +346,27 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
         backend = real_backend(args) if args.backend == "real" else None
         if args.session is not None:
             SessionStore.refuse_existing(args.session)
+        if args.out is not None and not args.force:
+            refuse_used_out(args.out, store.directory if store is not None else args.session)
     except DCoachError as error:
         parser.error(str(error))
     return SessionPlan(spec=spec, args=args, settings=settings, resumed=store, saved_state=saved_state,
                        rerun=rerun, backend=backend, key_map=key_map, parser=parser, teacher=teacher)
+
+
+RUN_FILES = (SUMMARY_FILE, COSTS_FILE, REWARDS_FILE, POLICY_FILE)
+"""What a session writes to --out: a folder holding any of them holds an earlier run."""
+
+
+def refuse_used_out(out: Path, session_folder: Path | None = None) -> None:
+    """Raise ConfigError if --out `out` holds an earlier run's files (a session's own folder, which
+    it rewrites as it goes, is not an earlier run)."""
+    if session_folder is not None and out.resolve() == Path(session_folder).resolve():
+        return
+    found = [name for name in RUN_FILES if (out / name).exists()]
+    if found:
+        raise ConfigError(f"--out {out} already holds an earlier run ({', '.join(found)}): give --out a new "
+                          "folder, or add --force to overwrite it")
 
 
 def check_teacher_policy(saved: dict[str, str] | None, teacher: TeacherSource) -> None:

@@ -27,11 +27,11 @@ from pathlib import Path
 from dcoach.agent import VARIANTS, AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
-from dcoach.evaluation.sweep import (GridAxis, SweepFolder, grid_points, markdown_table, plot_option, sweep_rows,
-                                     write_csv)
+from dcoach.evaluation.sweep import (GridAxis, SweepFolder, check_grid_options, grid_points, markdown_table,
+                                     plot_option, sweep_rows, write_csv)
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import TASKS
+from dcoach.tasks import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
                         parse_with_session_options, run_session_job, stop_if_signalled)
 
@@ -82,6 +82,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def session_option_names(task: str, session_options: list[str]) -> list[str]:
+    """The options a teaching session of `task` takes, without their dashes ('error-magnitude')."""
+    from tasks.settings import teaching_parser
+    parser = teaching_parser(task_spec(task), session_options)
+    return [option[2:] for action in parser._actions for option in action.option_strings
+            if option.startswith("--") and option != "--help"]
+
+
 def rerun_command(args: argparse.Namespace, point_options: list[str], variant: str) -> str:
     """The command that reruns one point of the sweep alone, as an evaluation."""
     options = [*args.session_options, *point_options]
@@ -99,9 +107,12 @@ def main(argv: list[str] | None = None) -> None:
         if args.sessions < 1 or args.workers < 1 or args.retries < 0 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers and --minutes must be positive, --retries >= 0")
         axes = [GridAxis.parse(text) for text in args.grid]
+        check_grid_options(axes, session_option_names(args.task, session_options), args.task)
         points = grid_points(axes)
+        check_session_options(args.task, args.variants, session_options)
         for point in points:
-            check_session_options(args.task, args.variants, [*session_options, *point.options])
+            check_session_options(args.task, args.variants, [*session_options, *point.options],
+                                  where=f"options of --grid {point.label}")
         executor = make_executor(args.executor, args.workers, retries=args.retries)
         folder = SweepFolder(args.out)
         version = code_version()

@@ -133,7 +133,24 @@ def test_grid_points_options_and_bad_grids():
         with pytest.raises(ConfigError, match="--grid"):
             GridAxis.parse(bad)
     result = sweep("--task", "reacher", "--out", "x", "--grid", "bogus-option=1,2")
-    assert result.returncode == 2 and "unrecognized arguments: --bogus-option" in result.stderr
+    assert result.returncode == 2 and "--grid bogus-option: no session option has that name" in result.stderr
+    assert "after '--'" not in result.stderr  # the grid's typo, not the options after '--'
+
+
+
+def test_a_grid_option_must_be_named_in_full(tmp_path, capsys):
+    from tasks.sweep import main
+    for abbreviation in ("error-magnitud", "err"):  # argparse would take either for --error-magnitude
+        with pytest.raises(SystemExit) as stop:
+            main(["--task", "reacher", "--out", str(tmp_path / "s"), "--grid", f"{abbreviation}=0.1"])
+        error = capsys.readouterr().err
+        assert stop.value.code == 2 and f"--grid {abbreviation}: no session option has that name" in error
+        assert "did you mean error-magnitude" in error
+    with pytest.raises(SystemExit):  # a bad value names the grid point, not the options after '--'
+        main(["--task", "reacher", "--out", str(tmp_path / "s"), "--grid", "error-magnitude=abc"])
+    error = capsys.readouterr().err
+    assert "--grid error-magnitude=abc" in error and "after '--'" not in error
+    assert not (tmp_path / "s").exists()
 
 
 def square(x: int) -> int:

@@ -5,10 +5,12 @@ sweep resumes), and the figures per point and variant (a CSV, a Markdown table, 
 from __future__ import annotations
 
 import csv
+import difflib
 import io
 import itertools
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,6 +76,19 @@ class Point:
     def folder(self) -> str:
         """The point's folder name under results/ and sessions/."""
         return ",".join(f"{option}={value}" for option, value in self.values).replace("/", "_") or "defaults"
+
+
+def check_grid_options(axes: list[GridAxis], options: Iterable[str], task: str = "TASK") -> None:
+    """Raise ConfigError for an axis that does not name one of the session `options` exactly
+    (names without dashes): an abbreviation would sweep the right option under a wrong key."""
+    options = sorted(set(options))
+    for axis in axes:
+        if axis.option not in options:
+            close = difflib.get_close_matches(axis.option, options, n=3, cutoff=0.6)
+            close = close or [option for option in options if option.startswith(axis.option)][:3]
+            raise ConfigError(f"--grid {axis.option}: no session option has that name (give it in full, without "
+                              "dashes" + (f"; did you mean {' or '.join(close)}?" if close else
+                                         f"; python -m tasks.{task} --help lists them") + ")")
 
 
 def grid_points(axes: list[GridAxis]) -> list[Point]:
