@@ -1,0 +1,120 @@
+"""The tuned default's freezing: A on the reacher at the epsilons and windows that freeze late,
+against B, two seed sets of 7 over 10 minutes (the default command's length), every session
+scored by 10 held-out episodes of its policy alone; then the chosen default against B on seeds
+that chose nothing.
+
+    python -m benchmarks.default_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
+    python -m benchmarks.default_study --table CSV      # the docs' table from a published sessions.csv
+
+Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
+the cost). DIR/report.md is written over what has finished, from DIR/sessions.csv, by the same
+function that writes docs/presets-study.md's table from docs/data.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.studies import Part, run_study
+
+MINUTES = 10.0
+"""The default command's teacher time (tasks.reacher --minutes)."""
+HELD_OUT = ("--held-out-episodes", "10")
+CANDIDATES = ("ae-threshold=0.005", "ae-window=10,50")
+"""At B's settled error on the reacher (tuned: 0.0044 at minutes 5-10, 0.0058 at 3), where A
+freezes from minute 5 or so (0.007, the ablation's tuned epsilon, froze it from minute 2; 0.004
+froze no session of seed 0 in 10 minutes: it is B), with the tuned window of 10 batch updates
+and the reference's 50 (fewer unfreezes)."""
+CHECK_SEED = 200
+"""The seed set the chosen default is checked on: neither of the sets it was chosen on."""
+
+
+def plan() -> list[Part]:
+    """The candidates and B on both seed sets, then the chosen default and B on unseen seeds."""
+    parts = []
+    for seed in (0, 100):
+        parts += [Part(f"tuned-freezing-s{seed}", "reacher", ("A",), seed, grid=CANDIDATES, options=HELD_OUT,
+                       minutes=MINUTES),
+                  Part(f"tuned-freezing-b-s{seed}", "reacher", ("B",), seed, grid=(), options=HELD_OUT,
+                       minutes=MINUTES)]
+    parts.append(Part(f"default-s{CHECK_SEED}", "reacher", ("A", "B"), CHECK_SEED, grid=(), options=HELD_OUT,
+                      minutes=MINUTES))
+    return parts
+
+
+def bootstrap_interval(values: np.ndarray, statistic, rng_seed: int = 0, draws: int = 2000,
+                       level: float = 0.9) -> tuple[float, float]:
+    """The `level` percentile bootstrap interval of `statistic` over `values` (seeded: the same data
+    give the same interval)."""
+    rng = np.random.default_rng(rng_seed)
+    samples = rng.choice(values, size=(draws, len(values)), replace=True)
+    estimates = statistic(samples, axis=1)
+    tail = (1 - level) / 2 * 100
+    return float(np.percentile(estimates, tail)), float(np.percentile(estimates, 100 - tail))
+
+
+def _float(text: str) -> float | None:
+    return float(text) if text not in ("", None) else None
+
+
+def read_rows(path: Path) -> dict[tuple[str, str, str], list[dict[str, float | None]]]:
+    """A sessions.csv's finished sessions, grouped by (part, point, variant)."""
+    groups: dict[tuple[str, str, str], list[dict[str, float | None]]] = defaultdict(list)
+    with open(path, newline="") as stream:
+        for row in csv.DictReader(stream):
+            groups[(row["part"], row["point"], row["variant"])].append(
+                {name: _float(row[name]) for name in ("final_cost", "held_out_cost", "teacher_cost",
+                                                      "frozen_fraction", "first_frozen_minutes")})
+    return groups
+
+
+def _figure(values: np.ndarray) -> str:
+    """'median [90% interval] / mean [90% interval]' of per-session ratios."""
+    if len(values) == 0:
+        return "-"
+    low, high = bootstrap_interval(values, np.median)
+    mean_low, mean_high = bootstrap_interval(values, np.mean)
+    return (f"{np.median(values):.2f} [{low:.2f}-{high:.2f}] / "
+            f"{np.mean(values):.2f} [{mean_low:.2f}-{mean_high:.2f}]")
+
+
+def table(path: Path) -> str:
+    """The study's table: per part, point and variant, the held-out and the taught cost against the
+    teacher's (per session, then median and mean, each with its 90% bootstrap interval), and how
+    long A was frozen."""
+    lines = ["| part | point | variant | sessions | held out / teacher: median / mean | taught / teacher: median / "
+             "mean | frozen (median) | first frozen [min] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (part, point, variant), rows in read_rows(path).items():
+        def ratios(name: str) -> np.ndarray:
+            return np.array([row[name] / row["teacher_cost"] for row in rows if row[name] is not None])
+        frozen = [row["frozen_fraction"] for row in rows if row["frozen_fraction"] is not None]
+        first = [row["first_frozen_minutes"] for row in rows if row["first_frozen_minutes"] is not None]
+        lines.append(f"| {part} | {point or 'defaults'} | {variant} | {len(rows)} | {_figure(ratios('held_out_cost'))} | "
+                     f"{_figure(ratios('final_cost'))} | {f'{np.median(frozen):.0%}' if frozen else '-'} | "
+                     f"{f'{np.median(first):.1f}' if first else '-'} |")
+    return "\n".join(lines) + "\n"
+
+
+def report(out: Path, folders: list[Path]) -> None:
+    (out / "report.md").write_text("# The tuned default's freezing\n\n" + table(out / "sessions.csv"))
+    print(f"wrote {out / 'report.md'}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--table"]:
+        if len(argv) != 2 or not Path(argv[1]).is_file():
+            raise SystemExit("usage: python -m benchmarks.default_study --table SESSIONS_CSV (an existing file)")
+        sys.stdout.write(table(Path(argv[1])))
+        return
+    run_study(plan(), __doc__.split("\n\n")[0], "python -m benchmarks.default_study", argv, report)
+
+
+if __name__ == "__main__":
+    main()
