@@ -80,6 +80,9 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
     metadata, with its kind.
     """
     path = Path(path)
+    if path.is_dir():  # a session's folder, most likely: its checkpoint is the policy.pt in it
+        raise CheckpointError(f"policy checkpoint {path} is a folder, not a file: give the checkpoint in it, "
+                              f"{path / 'policy.pt'}")
     if not path.is_file():
         raise CheckpointError(f"policy checkpoint {path} does not exist")
     payload = read_torch_file(path, CheckpointError,

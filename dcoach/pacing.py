@@ -19,7 +19,10 @@ WARN_EVERY_SECONDS = 5.0
 
 
 def warn_on_stderr(message: str) -> None:
-    print(f"\n{message}", file=sys.stderr, flush=True)
+    """The warning on a line of its own: on a terminal it replaces the line a status may hold
+    (redrawn at its next update), elsewhere it follows the previous line without a blank one."""
+    prefix = "\r\x1b[K" if sys.stderr.isatty() else ""
+    print(f"{prefix}{message}", file=sys.stderr, flush=True)
 
 
 @dataclass(frozen=True)

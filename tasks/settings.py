@@ -324,6 +324,7 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
             store, saved_state = SessionStore.open(args.resume, task=spec.name)
             settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest, spec)
             check_teacher_policy(settings.teacher_policy, teacher)
+            refuse_finished(store.directory, saved_state, settings.session)
         else:
             settings = settings_from_args(args, spec)
             if teacher.kind == "policy":
@@ -338,8 +339,9 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
         if teacher.kind == "keyboard":
             key_map = (KeyMap.from_file(args.key_map) if args.key_map is not None
                        else KeyMap.from_file(spec.key_map) if spec.key_map is not None else KeyMap.arrows())
-        elif args.key_map is not None:
-            KeyMap.from_file(args.key_map)  # a bad file is refused whatever the teacher
+        elif args.key_map is not None:  # else it would be ignored without a word
+            raise ConfigError(f"--key-map sets the keys of --teacher keyboard; this session's teacher is "
+                              f"{args.teacher}: drop --key-map, or teach with --teacher keyboard")
         if args.backend == "real" and getattr(settings.env, "scene", "plain") != "plain":
             raise ConfigError(f"--scene {settings.env.scene} exists in simulation only: a real arm's scene is what "
                               "its camera sees; use --scene plain (the default) with --backend real")
@@ -367,6 +369,19 @@ def refuse_used_out(out: Path, session_folder: Path | None = None) -> None:
     if found:
         raise ConfigError(f"--out {out} already holds an earlier run ({', '.join(found)}): give --out a new "
                           "folder, or add --force to overwrite it")
+
+
+def refuse_finished(directory: Path, saved_state: dict | None, config: SessionConfig) -> None:
+    """Raise ConfigError if the saved session has `config.minutes` of teacher time already: resuming
+    it would run no step."""
+    times = (saved_state or {}).get("record", {}).get("time") or []
+    if not times:
+        return
+    period = times[0]  # the end of the first step
+    if len(times) >= max(1, round(config.seconds / period)):
+        raise ConfigError(f"{directory} holds {times[-1] / 60:.2f} minutes of teacher time already and --minutes "
+                          f"{config.minutes:g} asks for no more: nothing to do; give --minutes above "
+                          f"{times[-1] / 60:.2f} to continue it")
 
 
 def check_teacher_policy(saved: dict[str, str] | None, teacher: TeacherSource) -> None:

@@ -53,13 +53,14 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float, me
             print(f"{label}  demonstrating  {figure}  {speed(sim_seconds, wall_seconds)}",
                   flush=True)
             return
-        encoder = "-"
-        if agent.has_autoencoder:
+        autoencoder = ""  # C and hg-dagger train no autoencoder: nothing to show of it
+        if agent.has_autoencoder and (agent.config.uses_autoencoder or agent.config.demonstrates):
             share = np.mean(record.frozen) if record.frozen else 0.0
             encoder = f"{'frozen' if agent.encoder_frozen else 'training'} ({100 * share:.0f}% frozen)"
-        ae = "  ae_error -" if np.isnan(agent.ae_error) else f"  ae_error {agent.ae_error:.5f}"
+            ae = "ae_error -" if np.isnan(agent.ae_error) else f"ae_error {agent.ae_error:.5f}"
+            autoencoder = f"  {ae}  encoder {encoder}"
         print(f"{label}  {figure}  corrections {int(np.sum(record.corrected)):5d}"
-              f"{ae}  encoder {encoder}  {speed(sim_seconds, wall_seconds)}", flush=True)
+              f"{autoencoder}  {speed(sim_seconds, wall_seconds)}", flush=True)
     return report
 
 
@@ -86,8 +87,9 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
             print(f"[{spec.name}] stopped ({result.stopped_by}) after {result.simulated_seconds / 60:.2f} "
                   "simulated minutes: writing what was done", file=sys.stderr)
             if parts.store is not None:
+                # --minutes too: a resume's own default (10) may be less than the session was asked for
                 print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {args.teacher} "
-                      f"--resume {parts.store.directory}", file=sys.stderr)
+                      f"--resume {parts.store.directory} --minutes {config.minutes:g}", file=sys.stderr)
         return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs)
 
 

@@ -123,7 +123,8 @@ def summary_table(summary: dict) -> str:
     teacher, home = summary.get(f"teacher_{name}"), summary.get(f"home_{name}")
     home_name = "home action" if name == "return" else "home pose"
     lines.append(f"references: teacher {number(teacher and teacher['median'])}, {home_name} "
-                 f"{number(home and home['median'])}; {summary['sessions']} sessions a variant of "
+                 f"{number(home and home['median'])}; {summary['sessions']} "
+                 f"session{'' if summary['sessions'] == 1 else 's'} a variant of "
                  f"{summary['minutes']:g} min, {summary['wall_s']:.0f} s wall")
     return "\n".join(lines)
 
