@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.studies import Part, run_study
+from dcoach.evaluation.figure import tidy_log_axis
 
 MINUTES = 15.0
 HELD_OUT = ("--held-out-episodes", "10")
@@ -179,6 +180,7 @@ def plot(path: Path, cells: list[Cell]) -> None:
         axis.set_title(f"--{option}")
         axis.set_yscale("log")
         axis.grid(True, alpha=0.3)
+    tidy_log_axis(axes[0])  # the axes share y: one locator serves all
     axes[0].set_ylabel("held-out cost (median, central 60%)")
     handles = [plt.Line2D([], [], color=colour, marker="o", label=method) for method, colour in colours.items()]
     figure.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8)
@@ -194,18 +196,27 @@ def plot_effort(path: Path, cells: list[Cell]) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    figure, axis = plt.subplots(figsize=(9, 4))
+    figure, axis = plt.subplots(figsize=(9, 4.4))
+    colours = {method: f"C{index}" for index, method in enumerate(sorted({cell.method for cell in cells}))}
     for cell in cells:
         ideal = panel_of(cell.part) == "delay" and cell.level == "0"
         if not (ideal or panel_of(cell.part) == "human") or len(cell.held_out) != len(cell.corrections):
             continue
-        axis.scatter(cell.corrections, cell.held_out, marker="o" if ideal else "^", alpha=0.7,
+        axis.scatter(cell.corrections, cell.held_out, marker="o" if ideal else "^", alpha=0.7, color=colours[cell.method],
                      label=f"{cell.method}, {'ideal' if ideal else 'human'} teacher")
     axis.set_xlabel("corrections, or steps the teacher drove, in 15 min")
-    axis.set_ylabel("held-out cost")
+    axis.set_ylabel("held-out cost, log scale")
     axis.set_yscale("log")
+    tidy_log_axis(axis)
     axis.grid(True, alpha=0.3)
-    axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the axes: no point under it
+    figure.suptitle("reacher, 15 min: each session's teacher effort and its policy's held-out cost\n"
+                    "(circles: the ideal teacher, delay 0; triangles: the human-like teacher; a colour a method)",
+                    fontsize=9)
+    if axis.get_legend_handles_labels()[0]:  # a study that has run neither part yet has no point
+        axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1))  # beside the axes: no point under it
+    else:
+        axis.text(0.5, 0.5, "no finished session of the ideal or the human-like teacher yet", ha="center",
+                  va="center", transform=axis.transAxes)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)

@@ -55,6 +55,34 @@ def taught_by(manifest: dict) -> str:
     return f", taught by the image policy {source.path}"
 
 
+def panel_title(manifest: dict, label: str) -> str:
+    """A plot panel's title in words: 'cluttered reacher, seeds 100-106, paper preset' over
+    '20 min, 7 sessions a variant' (a sweep point's other options as given, '--epsilon 0.008')."""
+    options = list(manifest.get("session_options", []))
+
+    def take(option: str) -> str | None:
+        if option in options and options.index(option) + 1 < len(options):
+            at = options.index(option)
+            value = options[at + 1]
+            del options[at:at + 2]
+            return value
+        return None
+    scene, preset = take("--scene"), take("--preset")
+    words = []
+    for pair in ([] if label == "defaults" else label.split(" ")):
+        option, _, value = pair.partition("=")
+        if option == "preset":
+            preset = value
+        else:
+            words.append(f"--{option} {value}")
+    words.insert(0, f"{preset or 'tuned'} preset")  # the default preset unless the sweep set one
+    first = ", ".join([f"{scene + ' ' if scene else ''}{manifest['task']}", f"seeds {manifest['seed']}-{manifest['seed'] + manifest['sessions'] - 1}",
+                       *words])
+    rest = " ".join(options)
+    return (f"{first}\n{manifest['minutes']:g} min, {manifest['sessions']} sessions a variant{taught_by(manifest)}"
+            + (f", {rest}" if rest else ""))
+
+
 def mark(value: bool | None) -> str:
     return "-" if value is None else ("reproduced" if value else "not reproduced")
 
@@ -89,7 +117,7 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
                       for curve, level in zip(curves, levels)]
             figures[variant] = variant_figures(summaries, curves, speeds)
         name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
-        panels.append(CurvePanel(f"{folder.name}: {label}\n{heading}", metric, point_curves,
+        panels.append(CurvePanel(panel_title(manifest, label), metric, point_curves,
                                  median_or_none([level.teacher for level in references]),
                                  median_or_none([level.home for level in references])))
         lines += [f"{label}:", "",

@@ -35,8 +35,9 @@ def write_outputs(out: Path, summary: SessionSummary, record: SessionRecord, net
 
 
 def finish_session(task_name: str, env: gym.Env, session: TeachingSession, settings: SessionSettings,
-                   result: SessionResult, outs: Sequence[Path]) -> SessionSummary:
-    """Measure the references, print the summary and write the output files of a session."""
+                   result: SessionResult, outs: Sequence[Path], recording: Path | None = None) -> SessionSummary:
+    """Measure the references, print the summary and write the output files of a session
+    (`recording`: the rerun file the session is recorded to, if any)."""
     agent, config = session.agent, settings.session
     metric = task_spec(task_name).metric
     world = teachable(env)
@@ -95,7 +96,8 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
     if outs:
         print(" and ".join(f"wrote {out}/ (summary.json, {steps}, {POLICY_FILE})" for out in outs), flush=True)
     elif not config.quiet:
-        print(f"nothing was saved: add --out DIR to keep summary.json, {steps} and {POLICY_FILE}, or --session DIR "
+        kept = "nothing was saved" if recording is None else f"only the recording {recording} was saved"
+        print(f"{kept}: add --out DIR to keep summary.json, {steps} and {POLICY_FILE}, or --session DIR "
               "to keep the whole session (resumable with --resume DIR)", flush=True)
     return summary
 

@@ -90,7 +90,9 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                 # --minutes too: a resume's own default (10) may be less than the session was asked for
                 print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {args.teacher} "
                       f"--resume {parts.store.directory} --minutes {config.minutes:g}", file=sys.stderr)
-        return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs)
+        recording = plan.rerun.path if plan.rerun is not None and plan.rerun.kind == "save" else None
+        return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs,
+                              recording=recording)
 
 
 EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}

@@ -28,7 +28,7 @@ def recorded(tmp_path_factory):
         batch = chunk.to_record_batch()
         entity = columns.setdefault(chunk.entity_path, {})
         for name in batch.schema.names:
-            if name in ("step",) or ":" in name:
+            if name in ("step", "sim_time") or ":" in name:
                 entity.setdefault(name, []).extend(batch.column(name).to_pylist())
     with open(folder / "out" / "costs.csv") as stream:
         rows = list(csv.DictReader(stream))
@@ -89,7 +89,8 @@ def test_running_without_rerun_imports_no_rerun_module():
     assert result.stdout.strip().splitlines()[-1] == "[]"
 
 
-@pytest.mark.parametrize("target, message", [("save:run.txt", "ending in .rrd"), ("cloud", "allowed: save:PATH.rrd, spawn, serve")])
+@pytest.mark.parametrize("target, message", [("save:run.txt", "ending in .rrd"), ("cloud", "allowed: save:PATH.rrd, spawn, serve"),
+                                             ("save:/proc/x.rrd", "cannot be written")])
 def test_bad_rerun_targets_exit_2(target, message):
     result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--rerun", target],
                             cwd=ROOT, capture_output=True, text=True,
@@ -142,3 +143,95 @@ def test_a_bind_address_that_is_not_an_ip_is_refused():
                             env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
     assert result.returncode == 2 and "--rerun-bind must be an IP address" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 2  # one usage line and the error
+
+
+def test_the_full_frame_and_its_markers_share_their_time_stamps(recorded):
+    """The viewer shows the latest frame with the latest markers: they line up only when both are
+    logged at the same steps and simulated times."""
+    _, columns, _ = recorded
+
+    def stamps(entity: str) -> list[tuple[int, object]]:
+        return sorted(zip(columns[entity]["step"], columns[entity]["sim_time"]))
+    frame = stamps("/camera/full")
+    assert len(frame) == STEPS // 10
+    assert stamps("/camera/full/ee") == frame
+    assert stamps("/camera/full/object") == frame
+
+
+def test_the_recording_is_compact_as_written(recorded, tmp_path):
+    """rerun's own check: no 'may be unoptimized' warning (many small chunks), and the file verifies."""
+    reader, _, _ = recorded
+    rrd = Path(reader.path)
+    rerun_cli = Path(sys.executable).parent / "rerun"
+    stats = subprocess.run([str(rerun_cli), "rrd", "stats", str(rrd)], capture_output=True, text=True, timeout=120,
+                           env=dict(os.environ, RERUN_ANALYTICS="false"))
+    assert stats.returncode == 0, stats.stderr
+    output = stats.stdout + stats.stderr
+    assert "unoptimized" not in output, output[-600:]
+    # A short session is never flagged (too few chunks to matter), so compare with the floor too:
+    # sending every 20 steps gave 6x the floor here, and 32x (flagged) over a minute.
+    import re
+    floor = int(re.search(r"theoretical lower bound:\s*([\d ]+) chunks", output).group(1).replace(" ", ""))
+    effective = int(re.search(r"effective:\s*([\d ]+) chunks", output).group(1).replace(" ", ""))
+    assert effective <= 1.5 * floor, output[-600:]
+    verify = subprocess.run([str(rerun_cli), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
+def test_the_corrections_log_gives_labels_to_three_decimals(recorded):
+    import re
+    _, columns, _ = recorded
+    _, texts = series(columns, "/feedback/events")
+    for (text,) in texts:
+        assert re.fullmatch(r"step \d+: h = \[(?:[+-]1|0)(?:, (?:[+-]1|0))*\], "
+                            r"label = \[[+-]\d\.\d{3}(?:, [+-]\d\.\d{3})*\]", text), text
+
+
+def test_a_file_buffer_sends_an_entity_once_it_fills_a_chunk():
+    from dcoach.viz.recorder import SeriesBuffer
+
+    class Sent:
+        def __init__(self):
+            self.calls: list[tuple[str, int]] = []
+
+        def send_columns(self, entity, indexes, columns):
+            self.calls.append((entity, len(indexes[0].as_arrow_array())))
+    sent = Sent()
+    buffer = SeriesBuffer(sent, chunk_bytes=10 * (16 + 8))  # ten scalar rows a chunk
+    for step in range(25):
+        buffer.add("scalars", "a", step, 0.1 * step, float(step))
+        buffer.add("scalars", "b", step, 0.1 * step, float(step))
+    assert sent.calls == [("a", 10), ("b", 10), ("a", 10), ("b", 10)]
+    buffer.flush()
+    assert sent.calls[4:] == [("a", 5), ("b", 5)]
+
+
+def test_the_blueprint_plots_each_quantity_on_its_own_axis():
+    """h (+-1) and the corrections per second (0-10) in separate plots, and no legend drawn over a plot."""
+    import rerun.blueprint as rrb
+    from dcoach.viz.recorder import default_blueprint
+
+    def views(container) -> list:
+        found = []
+        for item in container.contents:
+            found.extend(views(item) if isinstance(item, rrb.Container) else [item])
+        return found
+    plots = [view for view in views(default_blueprint(("x", "y")).root_container)
+             if isinstance(view, rrb.TimeSeriesView)]
+    contents = [view.contents if isinstance(view.contents, str) else tuple(view.contents) for view in plots]
+    assert "feedback/h" in contents and "feedback/rate" in contents, contents
+    assert len(set(contents)) == len(contents)
+    assert all(view.name for view in plots)  # the title names the series, in place of a legend
+
+
+def test_a_save_path_is_checked_without_creating_folders(tmp_path):
+    from dcoach.errors import ConfigError
+    from dcoach.viz import parse_rerun_target
+    missing = tmp_path / "no" / "such" / "folder" / "x.rrd"
+    with pytest.raises(ConfigError, match="does not exist"):
+        parse_rerun_target(f"save:{missing}")
+    assert not (tmp_path / "no").exists()
+    with pytest.raises(ConfigError, match="cannot be written"):
+        parse_rerun_target("save:/proc/x.rrd")
+    good = tmp_path / "x.rrd"
+    assert parse_rerun_target(f"save:{good}").path == good and not good.exists()  # the probe leaves nothing

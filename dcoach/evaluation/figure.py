@@ -10,10 +10,35 @@ import numpy as np
 from dcoach.evaluation.metrics import SMOOTHING_SECONDS, levels, trailing_mean
 
 
-def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarray]]) -> None:
+LINE_STYLES = (dict(linestyle="-", marker="o", fillstyle="none", markersize=8), dict(linestyle="--", marker="s"),
+               dict(linestyle=":", marker="^", fillstyle="none", markersize=8), dict(linestyle="-.", marker="D"),
+               dict(linestyle=(0, (5, 1, 1, 1)), marker="v", fillstyle="none", markersize=8),
+               dict(linestyle=(0, (1, 2)), marker="P"))
+"""One style per variant, colour aside: two variants with equal curves (A never freezing is B)
+still show as two lines, one dashed over the other, large open markers around small filled ones."""
+
+
+def line_style(index: int) -> dict:
+    """The matplotlib style of the index-th variant: colour, line style and marker."""
+    return dict(color=f"C{index % 10}", **LINE_STYLES[index % len(LINE_STYLES)])
+
+
+def tidy_log_axis(axis) -> None:
+    """Label a log y axis at 1, 2 and 5 of each decade only, as plain numbers: matplotlib labels
+    every minor tick of an axis spanning less than a decade, and the labels run into each other."""
+    from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
+    low, high = axis.get_ylim()
+    decades = np.log10(high / low) if low > 0 and high > low else 1.0
+    axis.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0) if decades < 2.5 else (1.0,)))
+    axis.yaxis.set_major_formatter(StrMethodFormatter("{x:.3g}"))
+    axis.yaxis.set_minor_formatter(NullFormatter())
+
+
+def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarray]], index: int = 0) -> None:
     """On `axis`: the median over sessions of their (seconds, values) curves, each a running mean
     over SMOOTHING_SECONDS, against simulated minutes, with the central 60% as a band (over the
-    seconds all sessions have; an empty curve, a return before any episode ended, is left out)."""
+    seconds all sessions have; an empty curve, a return before any episode ended, is left out).
+    `index`: the variant's place in the figure, which picks its colour, line style and marker."""
     series = [(seconds, values) for seconds, values in curves if len(seconds)]
     if not series:
         return
@@ -24,8 +49,14 @@ def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarra
     stack = np.stack([trailing_mean(values[np.isin(seconds, common)], SMOOTHING_SECONDS)
                       for seconds, values in series])
     minutes = common / 60.0
-    axis.plot(minutes, np.median(stack, axis=0), label=f"{label} (median of {len(series)})")
-    axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.2)
+    # About 12 markers a line, each variant's shifted by a point, so that lines drawn one over the
+    # other still show every variant's markers.
+    every = max(1, len(minutes) // 12)
+    style = {"markersize": 5, **line_style(index)}
+    line, = axis.plot(minutes, np.median(stack, axis=0), label=f"{label} (median of {len(series)})", linewidth=1.6,
+                      markevery=(index % every, every), alpha=0.9, **style)
+    axis.fill_between(minutes, np.percentile(stack, 20, axis=0), np.percentile(stack, 80, axis=0), alpha=0.15,
+                      color=line.get_color())
 
 
 def draw_references(axis, metric: str, teacher: float | None, home: float | None) -> None:
@@ -40,16 +71,22 @@ def draw_references(axis, metric: str, teacher: float | None, home: float | None
 def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: tuple[str, ...] = ()) -> None:
     """The cost (or return) curves (left: the median over sessions, as the summary's figures, with
     the central 60% as a band) and the teacher minutes to reach the levels of the teacher's figure
-    (right, for the variants not in `baselines`; a level that the median session never reached gets
-    no bar but a mark saying so). summary["metric"] 'return': returns, higher is better."""
+    (right, for the variants not in `baselines`: a horizontal bar a variant and level, or, for a
+    level the median session never reached, the words "not reached in N min" on its row).
+    summary["metric"] 'return': returns, higher is better."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     metric = summary.get("metric", "cost")
     name = "return" if metric == "return" else "cost"
-    figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
-    for variant in summary["variants"]:
-        draw_median_curve(axis, variant, [curve for (v, _), curve in sorted(curves.items()) if v == variant])
+    variants = list(summary["variants"])
+    taught = [v for v in variants if v not in baselines]
+    factors = levels(metric)
+    rows = len(taught) * len(factors)
+    figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, max(5.5, 1.6 + 0.32 * rows)),
+                                        gridspec_kw={"width_ratios": [3, 2]})
+    for index, variant in enumerate(variants):
+        draw_median_curve(axis, variant, [curve for (v, _), curve in sorted(curves.items()) if v == variant], index)
     draw_references(axis, metric, *((summary.get(f"{reference}_{name}") or {}).get("median")
                                     for reference in ("teacher", "home")))
     after = " (basic: after its demonstration)" if "basic" in summary["variants"] else ""
@@ -58,35 +95,52 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
         axis.set_ylabel("episode return (of the last episode ended), higher is better")
     else:
         axis.set_yscale("log")
+        tidy_log_axis(axis)
         axis.set_ylabel("cost (image distance / diagonal), log scale")
+    axis.grid(True, alpha=0.3)
     axis.set_title(f"{task}: {name} while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60%)",
                    fontsize=10)
     # Below the plot, so that it covers no curve and no reference line.
-    axis.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8, frameon=False)
-
-    taught = [v for v in summary["variants"] if v not in baselines]
-    width = 0.8 / max(1, len(taught))
-    factors = levels(metric)
-    keys = [f"{factor:g}x_teacher" for factor in factors]
-    for index, variant in enumerate(taught):
-        figures = [summary["variants"][variant]["teacher_minutes_to"][key] for key in keys]
-        x = np.arange(len(keys)) + (index - (len(taught) - 1) / 2) * width
-        heights = [f["median"] if f["median"] is not None else 0.0 for f in figures]
-        drawn = bars.bar(x, heights, width, label=variant)
-        for position, f in zip(x, figures):
-            if f["median"] is None:
-                bars.plot(position, 0, marker="x", color=drawn.patches[0].get_facecolor(), markersize=8)
-                bars.text(position, 0, f"not reached\n({f['sessions_reaching']} of {summary['sessions']})",
-                          ha="center", va="bottom", fontsize=7, rotation=90)
-    bars.set_xticks(np.arange(len(keys)), [f"{factor:g}x teacher {name}" for factor in factors])
-    bars.set_ylabel("teacher minutes to reach (median of sessions)")
-    bars.set_ylim(0, max(1.0, float(summary.get("minutes") or 1.0)))
-    bars.set_title(f"human effort: teacher time to reach a {name} level", fontsize=10)
-    if taught:
-        bars.legend(loc="upper left", fontsize=8)
+    if axis.get_legend_handles_labels()[0]:
+        axis.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8, frameon=False)
+    draw_effort(bars, summary, taught, variants, name, factors)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
+
+
+def draw_effort(bars, summary: dict, taught: list[str], variants: list[str], name: str,
+                factors: tuple[float, ...]) -> None:
+    """On `bars`: the median teacher minutes to reach each level, a row a (level, variant), grouped
+    by level; a level not reached is said in words on its row, so that an empty chart still reads."""
+    minutes = float(summary.get("minutes") or 1.0)
+    sessions = summary["sessions"]
+    labels, y = [], 0.0
+    for factor in factors:
+        key = f"{factor:g}x_teacher"
+        for variant in taught:
+            figure = summary["variants"][variant]["teacher_minutes_to"][key]
+            index = variants.index(variant)
+            colour = line_style(index)["color"]
+            if figure["median"] is None:
+                reached = figure["sessions_reaching"]
+                bars.barh(y, minutes, height=0.7, color="none", edgecolor=colour, hatch="//", alpha=0.35)
+                bars.text(0.02 * minutes, y, f"not reached in {minutes:g} min ({reached} of {sessions} sessions did)",
+                          va="center", ha="left", fontsize=8)
+            else:
+                bars.barh(y, figure["median"], height=0.7, color=colour)
+                bars.text(figure["median"] + 0.01 * minutes, y, f"{figure['median']:.1f} min", va="center",
+                          ha="left", fontsize=8)
+            labels.append(f"{variant}: {factor:g}x teacher {name}")
+            y += 1.0
+        y += 0.5  # a gap between levels
+    positions = [i + 0.5 * (i // max(1, len(taught))) for i in range(len(labels))]
+    bars.set_yticks(positions, labels, fontsize=8)
+    bars.invert_yaxis()  # the first level on top
+    bars.set_xlim(0, minutes * 1.15)
+    bars.set_xlabel("teacher minutes to reach the level (median of sessions)")
+    bars.set_title(f"human effort: teacher time to reach a {name} level", fontsize=10)
+    bars.grid(True, axis="x", alpha=0.3)
 
 
 def summary_table(summary: dict) -> str:
@@ -152,16 +206,20 @@ def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
     rows = max(1, -(-len(panels) // columns))
     # constrained: leaves the suptitle its own room above the panels' titles
     figure, axes = plt.subplots(rows, columns, figsize=(6.5 * columns, 4.2 * rows), squeeze=False, layout="constrained")
+    variants = sorted({variant for panel in panels for variant in panel.curves})
     for axis, panel in zip(axes.flat, panels):
         for variant, curves in panel.curves.items():
-            draw_median_curve(axis, variant, curves)
+            draw_median_curve(axis, variant, curves, variants.index(variant))  # one style a variant in every panel
         draw_references(axis, panel.metric, panel.teacher, panel.home)
         if panel.metric == "cost":
             axis.set_yscale("log")
+            tidy_log_axis(axis)
         axis.set_xlabel("teacher time [simulated min]")
         axis.set_ylabel("episode return (higher is better)" if panel.metric == "return" else "cost, log scale")
         axis.set_title(panel.title, fontsize=9)
-        axis.legend(fontsize=7, loc="best")
+        axis.grid(True, alpha=0.3)
+        if axis.get_legend_handles_labels()[0]:  # a panel with no finished session has nothing to name
+            axis.legend(fontsize=7, loc="best")
     for axis in list(axes.flat)[len(panels):]:
         axis.set_visible(False)
     figure.suptitle(f"median over sessions of a {SMOOTHING_SECONDS} s running mean; band: central 60%", fontsize=9)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,5 +40,29 @@ def parse_rerun_target(text: str, bind: str = LOOPBACK) -> RerunTarget:
         path = Path(text[len("save:"):])
         if path.suffix != ".rrd":
             raise ConfigError(f"--rerun save: needs a file ending in .rrd, got {path}")
+        check_writable(path)
         return RerunTarget(kind="save", path=path)
     raise ConfigError(f"unknown --rerun target {text!r}; allowed: {', '.join(RERUN_TARGETS)}")
+
+
+def check_writable(path: Path) -> None:
+    """Raise ConfigError unless `path` can be written as a file in a folder that exists already:
+    a recording creates no folders, and a file that cannot be written is refused before the
+    session starts rather than when rerun first writes to it."""
+    folder = path.parent
+    if path.is_dir():
+        raise ConfigError(f"--rerun save:{path} is a folder; give a file name such as save:{path / 'session.rrd'}")
+    if not folder.is_dir():
+        raise ConfigError(f"--rerun save:{path}: the folder {folder} does not exist; create it first or save "
+                          "into an existing folder")
+    existed = path.exists()
+    try:
+        # Opening is the only test that holds for every file system (/proc, read-only mounts, and
+        # root, whom os.access grants everything); append mode leaves an existing file as it is.
+        with open(path, "ab"):
+            pass
+    except OSError as error:
+        raise ConfigError(f"--rerun save:{path} cannot be written ({error.strerror or error}); "
+                          "save into a folder you can write to") from None
+    if not existed:
+        os.unlink(path)
