@@ -9,7 +9,6 @@ DIR/sessions.csv (each finished session's figures, a row each) and the study's r
 
 from __future__ import annotations
 
-import argparse
 import signal
 import subprocess
 import sys
@@ -18,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points
+from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
@@ -78,10 +78,11 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
               report: Callable[[Path, list[Path]], None] | None = None) -> None:
     """Parse the study's command line, print its plan, run the chosen parts in order, then call
     report(DIR, the folders of the parts that have finished sessions)."""
-    parser = argparse.ArgumentParser(prog=prog, description=description)
-    parser.add_argument("--out", type=Path, required=True, help="the study's folder (one sweep folder per part)")
+    parser = CommandParser(prog=prog, description=description,
+                           short_usage="--out DIR [--only NAME ...] [--workers W] [--plan | --report-only]")
+    parser.add_argument("--out", type=folder_path, required=True, help="the study's folder (one sweep folder per part)")
     parser.add_argument("--only", nargs="+", default=None, metavar="NAME", help="run only these parts")
-    parser.add_argument("--workers", type=int, default=2, help="sessions in parallel (default: %(default)s)")
+    parser.add_argument("--workers", type=integer_in(1), default=2, help="sessions in parallel (default: %(default)s)")
     parser.add_argument("--plan", action="store_true", help="print the parts and their cost, run nothing")
     parser.add_argument("--report-only", action="store_true", help="run nothing, write the report of what is done")
     args = parser.parse_args(argv)
@@ -89,6 +90,9 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
     if unknown:
         parser.error(f"unknown part(s) {', '.join(unknown)}; the parts: {', '.join(part.name for part in parts)}")
     chosen = [part for part in parts if args.only is None or part.name in args.only]
+    if args.report_only and not finished_folders(parts, args.out):
+        parser.error(f"--report-only: no session of this study has finished in {args.out} yet, so there is nothing "
+                     f"to report; run the study first: {prog} --out {args.out} (--plan prints what it costs)")
     done = {part.name: part.finished_count(args.out) for part in chosen}
 
     def hours_left(part: Part) -> float:
@@ -106,10 +110,15 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
             returncode = run_part(part.command(args.out, args.workers))
             if returncode != 0:
                 raise SystemExit(returncode)
-    folders = [args.out / part.name for part in parts if (args.out / part.name / "results").is_dir()]
+    folders = finished_folders(parts, args.out)
     write_sessions_csv(args.out / "sessions.csv", folders)
     if report is not None:
         report(args.out, folders)
+
+
+def finished_folders(parts: Sequence[Part], out: Path) -> list[Path]:
+    """The sweep folders of the parts that have finished sessions in the study folder `out`."""
+    return [out / part.name for part in parts if SweepFolder(out / part.name).finished()]
 
 
 STOP_HINT = "run the same command again to continue the study"

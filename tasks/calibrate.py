@@ -24,10 +24,11 @@ from typing import TextIO
 import numpy as np
 
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration, JointCalibration
+from dcoach.arm.dynamixel.control_table import BAUD_RATES
 from dcoach.arm.dynamixel.driver import DynamixelArm
 from dcoach.arm.model import JOINT_NAMES, load_arm_model
 from dcoach.errors import ConfigError, DCoachError
-from dcoach.session.cli_config import CommandParser
+from dcoach.session.cli_config import CommandParser, file_path, given_path, integer_in
 
 LIMIT_MARGIN = 0.05
 """The limits are kept this far inside the range shown [rad]."""
@@ -77,21 +78,35 @@ def sample_until(arm: DynamixelArm, done: Callable[[], bool], poll: float = 0.01
 
 def calibrate(arm: DynamixelArm, like: Calibration, wait: Callable[[str], Callable[[], bool]],
               say: Callable[[str], None]) -> Calibration:
-    """Walk the user through the ranges and the home pose; the new calibration.
+    """Walk the user through the ranges and the home pose; the new calibration. A joint that
+    hardly moved is asked for again.
 
-    wait(prompt) shows the prompt and returns done(): True once the user confirmed."""
+    wait(prompt) shows the prompt and returns done(): True once the user confirmed; done()
+    raises EOFError once the user's input has ended (then ConfigError says what was missing)."""
     arm.set_torque(False)
     model = load_arm_model()
     home_q = model.key("home").qpos
     ranges = []
     for index, name in enumerate(JOINT_NAMES):
-        ticks = sample_until(arm, wait(f"Move the {name} joint slowly through its whole range, then press Enter"))
-        ranges.append((int(ticks[:, index].min()), int(ticks[:, index].max())))
-        if ranges[-1][1] - ranges[-1][0] < MIN_RANGE_TICKS:
-            raise ConfigError(f"the {name} joint hardly moved (ticks {ranges[-1][0]} .. {ranges[-1][1]}): "
-                              "move it by hand through its whole range before pressing Enter")
-        say(f"  {name}: ticks {ranges[-1][0]} .. {ranges[-1][1]}")
-    home = sample_until(arm, wait("Put the arm in its home pose, then press Enter"))[-1]
+        prompt = f"Move the {name} joint slowly through its whole range, then press Enter"
+        problem = f"the input ended before the {name} joint was moved: nothing was written"
+        while True:
+            try:
+                ticks = sample_until(arm, wait(prompt))
+            except EOFError:
+                raise ConfigError(problem) from None
+            low, high = int(ticks[:, index].min()), int(ticks[:, index].max())
+            if high - low >= MIN_RANGE_TICKS:
+                break
+            hint = f"the {name} joint hardly moved (ticks {low} .. {high})"
+            problem = f"{hint}: move it by hand through its whole range before pressing Enter; nothing was written"
+            say(f"  {hint}: move it by hand through its whole range, then press Enter again (Ctrl-C stops)")
+        ranges.append((low, high))
+        say(f"  {name}: ticks {low} .. {high}")
+    try:
+        home = sample_until(arm, wait("Put the arm in its home pose, then press Enter"))[-1]
+    except EOFError:
+        raise ConfigError("the input ended before the arm was put in its home pose: nothing was written") from None
     joints = []
     for index, (name, template) in enumerate(zip(JOINT_NAMES, like.joints)):
         per_radian = template.ticks_per_revolution / (2 * math.pi)
@@ -106,12 +121,19 @@ def calibrate(arm: DynamixelArm, like: Calibration, wait: Callable[[str], Callab
 
 
 def line_waiter(stream: TextIO, out: TextIO) -> Callable[[str], Callable[[], bool]]:
-    """wait(prompt) for `calibrate`: done once a line is read from `stream`."""
+    """wait(prompt) for `calibrate`: done once a line is read from `stream`; EOFError once the
+    stream has ended."""
     def wait(prompt: str) -> Callable[[], bool]:
         print(prompt, file=out, flush=True)
         entered = threading.Event()
-        threading.Thread(target=lambda: (stream.readline(), entered.set()), daemon=True).start()
-        return entered.is_set
+        line: list[str] = []
+        threading.Thread(target=lambda: (line.append(stream.readline()), entered.set()), daemon=True).start()
+
+        def done() -> bool:
+            if entered.is_set() and line == [""]:
+                raise EOFError("the input ended")
+            return entered.is_set()
+        return done
     return wait
 
 
@@ -120,13 +142,17 @@ def main(argv: list[str] | None = None, stdin: TextIO | None = None) -> None:
                            short_usage="--port PORT [--out FILE] [options]", epilog=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--port", required=True, help="the servo bus (e.g. /dev/ttyUSB0)")
-    parser.add_argument("--baud", type=int, default=None, help="baud rate (default: --like's)")
-    parser.add_argument("--ids", type=int, nargs=3, default=None, metavar="ID",
+    parser.add_argument("--baud", type=int, default=None, choices=sorted(BAUD_RATES.values()), metavar="BAUD",
+                        help=f"baud rate: {', '.join(map(str, sorted(BAUD_RATES.values())))} (default: --like's)")
+    parser.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252"), nargs=3, default=None,
+                        metavar="ID",
                         help=f"servo ids of {', '.join(JOINT_NAMES)} (default: --like's)")
-    parser.add_argument("--like", type=Path, default=EXAMPLE_CALIBRATION,
+    parser.add_argument("--like", type=given_path, default=EXAMPLE_CALIBRATION,
                         help="take directions, ticks per revolution, safety and colours from this file")
-    parser.add_argument("--out", type=Path, default=Path("calibration.toml"), help="file to write")
+    parser.add_argument("--out", type=file_path, default=Path("calibration.toml"), help="file to write")
     args = parser.parse_args(argv)
+    if args.ids is not None and len(set(args.ids)) != len(args.ids):
+        parser.error(f"argument --ids: each joint's servo needs its own id, got {' '.join(map(str, args.ids))}")
     try:
         like = Calibration.load(args.like)
         ids = args.ids or [joint.id for joint in like.joints]
@@ -136,6 +162,11 @@ def main(argv: list[str] | None = None, stdin: TextIO | None = None) -> None:
     try:
         calibration = calibrate(arm, dataclasses.replace(like, baud=args.baud or like.baud),
                                 line_waiter(stdin or sys.stdin, sys.stdout), print)
+    except DCoachError as error:
+        parser.error(str(error))
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: stopped (Ctrl-C): nothing was written", file=sys.stderr)
+        raise SystemExit(130) from None
     finally:
         arm.close()
     args.out.write_text(calibration.to_toml())

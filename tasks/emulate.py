@@ -1,14 +1,17 @@
 """An emulated arm to teach with --backend real when there is no hardware.
 
-    python -m tasks.emulate [--scene reacher|pusher] [--fps 20] [fault flags]
+    python -m tasks.emulate [--scene reacher|pusher] [--fps 20] [--hand] [fault flags]
     python -m tasks.emulate --bench [--ids 1 2 3] [--baud 57600] [fault flags]
 
 Opens a pseudo-terminal that answers Dynamixel Protocol 2.0 packets as a chain of three servos
 would, moving the MuJoCo arm of the scene with the goal positions it receives, and serves the
 scene's overhead camera as an MJPEG stream on a loopback port. It prints what to pass to
 --port and --camera, and runs until Ctrl-C. Its servos are calibrated as
-dcoach/arm/assets/calibration.example.toml says. With --bench, servos alone on the pty (no arm, no
-camera) at their factory settings: for ROBOTIS's example programs and your own tools.
+dcoach/arm/assets/calibration.example.toml says. With --hand, each line typed on its standard input
+moves the arm by hand while the servos' torque is off ('sweep JOINT': the joint through its whole
+range; 'home': the home pose), so that tasks.calibrate can be tried without hardware. With --bench,
+servos alone on the pty (no arm, no camera) at their factory settings: for ROBOTIS's example
+programs and your own tools.
 """
 
 from __future__ import annotations
@@ -18,18 +21,23 @@ import signal
 import sys
 import threading
 import time
+from typing import TextIO
 
 from dcoach.arm.dynamixel.bench import ServoBench
 from dcoach.arm.dynamixel.control_table import BAUD_RATES
 from dcoach.arm.dynamixel.protocol import HARDWARE_ERROR_BITS
 from dcoach.arm.dynamixel.servo_chain import Faults
-from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
+from dcoach.arm.emulator import HAND_SPEED, ArmEmulator, EmulatorConfig
 from dcoach.arm.model import JOINT_NAMES
-from dcoach.session.cli_config import CommandParser
+from dcoach.errors import ConfigError
+from dcoach.session.cli_config import CommandParser, integer_in, number_above
 from dcoach.tasks import TASKS, task_spec
 
 FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
 """--servo-error fault names: input, overheating, motor, electrical, overload."""
+
+HAND_USAGE = f"type 'sweep JOINT' (JOINT: {', '.join(JOINT_NAMES)}) or 'home', then Enter"
+"""What --hand reads on standard input."""
 
 
 def parse_servo_error(text: str) -> tuple[str, int, float]:
@@ -60,12 +68,18 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scene", choices=[name for name, spec in TASKS.items() if spec.make_task is not None],
                         default="reacher", help="the task's scene (default: reacher)")
-    parser.add_argument("--fps", type=float, default=20.0, help="camera frames per second (default: 20)")
-    parser.add_argument("--http-port", type=int, default=0, help="the stream's loopback port (default: any free one)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the object's motion and of the faults")
+    parser.add_argument("--fps", type=number_above(0), default=20.0, help="camera frames per second (default: 20)")
+    parser.add_argument("--http-port", type=integer_in(0, 65535, "a port from 0 to 65535 (0: any free one)"), default=0,
+                        help="the stream's loopback port (default: any free one)")
+    parser.add_argument("--seed", type=integer_in(0), default=0, help="seed of the object's motion and of the faults")
+    parser.add_argument("--hand", action="store_true",
+                        help=f"move the arm by hand from standard input with torque off: {HAND_USAGE}")
+    parser.add_argument("--hand-speed", type=number_above(0), default=HAND_SPEED, metavar="RAD_PER_S",
+                        help="how fast the hand turns a joint (default: %(default)s rad/s)")
     bench = parser.add_argument_group("servos on a bench (no arm, no camera)")
     bench.add_argument("--bench", action="store_true", help="emulate the servos alone, free to turn")
-    bench.add_argument("--ids", type=int, nargs="+", default=[1, 2, 3], metavar="ID",
+    bench.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252"), nargs="+", default=[1, 2, 3],
+                       metavar="ID",
                        help="the bench's servo ids (default: 1 2 3; --servo-error names them by position "
                             "as base_yaw, shoulder, elbow)")
     bench.add_argument("--baud", type=int, default=57600, choices=sorted(BAUD_RATES.values()),
@@ -77,18 +91,42 @@ def build_parser() -> argparse.ArgumentParser:
                         help="send each status packet with a wrong CRC with probability P")
     faults.add_argument("--late-replies", type=probability, default=0.0, metavar="P",
                         help="answer late (--late-seconds) with probability P")
-    faults.add_argument("--late-seconds", type=float, default=0.1, help="how late a late reply is (default: 0.1)")
+    faults.add_argument("--late-seconds", type=number_above(0, inclusive=True), default=0.1,
+                        help="how late a late reply is (default: 0.1)")
     faults.add_argument("--servo-error", type=parse_servo_error, action="append", default=[],
                         metavar="JOINT:FAULT[@SECONDS]",
                         help=f"raise a hardware error on a joint's servo (faults: {', '.join(FAULT_NAMES)}), "
                              "at once or SECONDS after the start")
-    faults.add_argument("--hang-up-after", type=float, default=None, metavar="SECONDS",
+    faults.add_argument("--hang-up-after", type=number_above(0, inclusive=True), default=None, metavar="SECONDS",
                         help="close the port after SECONDS, as an unplugged adapter would")
     return parser
 
 
+def read_hand_moves(emulator: ArmEmulator, speed: float, stream: TextIO) -> None:
+    """--hand: make each line of `stream` a hand's move of the arm ('sweep JOINT' or 'home'), saying
+    what was done or why not, until the stream ends."""
+    for line in stream:
+        words = line.split()
+        try:
+            if len(words) == 2 and words[0] == "sweep":
+                low, high = emulator.sweep_by_hand(words[1], speed)
+                print(f"hand: swept {words[1]} through {low:+.2f} .. {high:+.2f} rad and put the arm back", flush=True)
+            elif words == ["home"]:
+                emulator.home_by_hand(speed)
+                print("hand: the arm is in its home pose", flush=True)
+            elif words:
+                print(f"hand: unknown move {line.strip()!r}; {HAND_USAGE}", flush=True)
+        except ConfigError as error:
+            print(f"hand: {error}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> None:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.bench and len(set(args.ids)) != len(args.ids):
+        parser.error(f"argument --ids: each servo needs its own id, got {' '.join(map(str, args.ids))}")
+    if args.bench and args.hand:
+        parser.error("--hand moves the arm, and --bench has none: use one or the other")
     faults = Faults(drop_probability=args.drop_replies, corrupt_probability=args.corrupt_replies,
                     late_probability=args.late_replies, late_seconds=args.late_seconds)
     if args.bench:
@@ -98,15 +136,25 @@ def main(argv: list[str] | None = None) -> None:
               "Ctrl-C stops it.", flush=True)
     else:
         spec = task_spec(args.scene)
-        emulator = ArmEmulator(spec.make_task(spec.task_config()), faults=faults, config=EmulatorConfig(fps=args.fps, http_port=args.http_port,
-                                                                          seed=args.seed)).start()
+        emulator = ArmEmulator(spec.make_task(spec.task_config()), faults=faults,
+                               config=EmulatorConfig(fps=args.fps, http_port=args.http_port, seed=args.seed))
+        try:
+            emulator.start()
+        except OSError as error:  # the port is taken, or needs privileges
+            emulator.stop()
+            parser.error(f"argument --http-port: cannot listen on {args.http_port} ({error.strerror}): give another "
+                         "port, or 0 for any free one")
         ids = [joint.id for joint in emulator.calibration.joints]
         print(f"emulated arm ({args.scene}): servos on {emulator.port_path}, camera at {emulator.stream_url}\n"
               f"  python -m tasks.{args.scene} --backend real --port {emulator.port_path} "
               f"--camera {emulator.stream_url} --teacher sim\nCtrl-C stops it.", flush=True)
+        if args.hand:
+            print(f"hand: {HAND_USAGE}", flush=True)
+            threading.Thread(target=read_hand_moves, args=(emulator, args.hand_speed, sys.stdin), daemon=True).start()
     stop = threading.Event()
-    # Both stop it, even where the shell started it in the background with SIGINT ignored.
-    for number in (signal.SIGINT, signal.SIGTERM):
+    # Each stops it (SIGHUP: its terminal closed), even where the shell started it in the
+    # background with SIGINT ignored; its threads, port and stream end with it.
+    for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(number, lambda *_: stop.set())
     start = time.monotonic()
     pending = sorted(args.servo_error, key=lambda item: item[2])

@@ -28,7 +28,7 @@ from dcoach.checkpoint import save_policy
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
-from dcoach.session.cli_config import CommandParser
+from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 from dcoach.tasks import task_spec
 
 
@@ -115,9 +115,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
     parser.add_argument("--variant", choices=REPLAYABLE, default=None,
                         help="the variant to train (default: the session's own)")
-    parser.add_argument("--seed", type=int, default=None,
+    parser.add_argument("--seed", type=integer_in(0), default=None,
                         help="seed of the new network and its buffer sampling (default: the session's)")
-    parser.add_argument("--out", type=Path, default=None, help="folder for policy.pt and summary.json "
+    parser.add_argument("--out", type=folder_path, default=None, help="folder for policy.pt and summary.json "
                         "(default: DIR/replay-VARIANT)")
     parser.add_argument("--episodes", type=int, default=5, help="held-out episodes to score the policies on "
                         "(default: 5)")

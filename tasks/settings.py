@@ -7,6 +7,7 @@ import argparse
 import contextlib
 import dataclasses
 import io
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError, DCoachError, SessionError
 from dcoach.networks import NetworkConfig
 from dcoach.session import SessionConfig, SessionStore, add_config_options, config_from_args
-from dcoach.session.cli_config import CommandParser
+from dcoach.session.cli_config import CommandParser, folder_path, given_path
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
@@ -61,14 +62,14 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
                                  "expert)" if "policy" in spec.teachers else "")
                               + ("; policy alone: the image policy this task ships (the paper's teacher)"
                                  if spec.shipped_teacher is not None else ""))
-    session.add_argument("--out", type=Path, default=None, metavar="DIR",
+    session.add_argument("--out", type=folder_path, default=None, metavar="DIR",
                          help=f"write summary.json, {steps_file(spec.metric)} and policy.pt to DIR")
     session.add_argument("--force", action="store_true",
                          help="let --out overwrite an earlier run's files in DIR")
     folder = session.add_mutually_exclusive_group()
-    folder.add_argument("--session", type=Path, default=None, metavar="DIR",
+    folder.add_argument("--session", type=folder_path, default=None, metavar="DIR",
                         help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
-    folder.add_argument("--resume", type=Path, default=None, metavar="DIR",
+    folder.add_argument("--resume", type=given_path, default=None, metavar="DIR",
                         help="continue the session kept in DIR up to --minutes of teacher time in all")
     session.add_argument("--preset", choices=PRESETS, default=DEFAULT_PRESET,
                          help="the settings' defaults: this testbed's or the paper's (docs/presets.md) "
@@ -337,6 +338,9 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")
         key_map = None
         if teacher.kind == "keyboard":
+            if args.keyboard == "window" and not display_set():  # else the session runs, then fails at its end
+                raise ConfigError("--keyboard window needs a display and none is set (DISPLAY and WAYLAND_DISPLAY are "
+                                  "empty): use --keyboard terminal, or set DISPLAY")
             key_map = (KeyMap.from_file(args.key_map) if args.key_map is not None
                        else KeyMap.from_file(spec.key_map) if spec.key_map is not None else KeyMap.arrows())
         elif args.key_map is not None:  # else it would be ignored without a word
@@ -382,6 +386,12 @@ def refuse_finished(directory: Path, saved_state: dict | None, config: SessionCo
         raise ConfigError(f"{directory} holds {times[-1] / 60:.2f} minutes of teacher time already and --minutes "
                           f"{config.minutes:g} asks for no more: nothing to do; give --minutes above "
                           f"{times[-1] / 60:.2f} to continue it")
+
+
+def display_set() -> bool:
+    """Whether a window can open here: a display is set, or SDL draws offscreen (SDL_VIDEODRIVER=dummy)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("SDL_VIDEODRIVER") == "dummy")
 
 
 def check_teacher_policy(saved: dict[str, str] | None, teacher: TeacherSource) -> None:

@@ -29,7 +29,7 @@ from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
 from dcoach.evaluation.sweep import (GridAxis, SweepFolder, check_grid_options, grid_points, markdown_table,
                                      plot_option, sweep_rows, write_csv)
-from dcoach.session.cli_config import CommandParser
+from dcoach.session.cli_config import CommandParser, folder_path
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--sessions", type=int, default=7, help="sessions per point and variant (default: %(default)s)")
     parser.add_argument("--minutes", type=float, default=15.0, help="simulated teacher minutes a session "
                         "(default: %(default)s)")
-    parser.add_argument("--out", type=Path, required=True, help="the sweep's folder (run again to resume)")
+    parser.add_argument("--out", type=folder_path, required=True, help="the sweep's folder (run again to resume)")
     parser.add_argument("--executor", default="local", metavar="local|ray|ray:ADDRESS",
                         help="this machine's processes, a local Ray instance, or a Ray cluster: ray:auto or "
                              "ray:HOST:PORT (default: local)")

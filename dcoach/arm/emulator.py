@@ -6,7 +6,9 @@ table, every Protocol 2.0 instruction), set up as a careful builder would (the c
 and baud rate, position limits at the joints' ends); they drive the simulated joints (in real
 time) and report what the joints do. It can inject faults: dropped replies, corrupt CRCs, late replies, a
 servo's hardware error bits, a port that hangs up. The task's world goes on by itself (the
-reacher's object keeps moving; a pushed-out puck is put back), as a real table's would.
+reacher's object keeps moving; a pushed-out puck is put back), as a real table's would. With the
+servos' torque off, a hand can turn the joints (`move_by_hand`, `sweep_by_hand`, `home_by_hand`),
+as a person calibrating the arm does.
 """
 
 from __future__ import annotations
@@ -29,7 +31,14 @@ from dcoach.arm.tasks.base import ArmTask
 from dcoach.arm.model import JOINT_NAMES, OBJECT_BODY, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace
+from dcoach.errors import ConfigError
 
+HAND_SPEED = 1.0
+"""How fast a hand turns a joint [rad/s] (sweep_by_hand, home_by_hand)."""
+HAND_PAUSE_SECONDS = 0.3
+"""A hand rests this long at each end of a joint's range [s]."""
+HAND_STEP_SECONDS = 0.01
+"""Wall time between the hand's small moves [s]."""
 
 
 @dataclass(frozen=True)
@@ -128,10 +137,61 @@ class ArmEmulator:
         with self.lock:
             self._held[:] = q
             self.sim.data.qpos[self.sim.qpos_index] = q
-            self.sim.data.qvel[:] = 0
+            self.sim.data.qvel[self.sim.dof_index] = 0  # the arm's: the task's objects move on
             self.sim.command(q)
             mujoco.mj_forward(self.sim.model, self.sim.data)
             self._write_present()
+
+    def _limp(self) -> None:
+        """Raise ConfigError unless every servo has its torque off (a servo holding its position
+        cannot be turned by hand)."""
+        held = [name for name, servo in zip(JOINT_NAMES, self.chain.bus) if servo.torque]
+        if held:
+            raise ConfigError(f"the {', '.join(held)} servo(s) hold their position (torque on): a hand cannot turn "
+                              "them; turn torque off first (tasks.calibrate does)")
+
+    def _move_by_hand_to(self, q: np.ndarray, speed: float, pause: float = 0.0) -> None:
+        """Move the joints by hand from where they are to q (3,) [rad] in a straight line at
+        `speed` [rad/s] for the joint that travels farthest, timed by the wall clock (as a hand
+        moves, whatever the load), then hold them there for `pause` [s]."""
+        with self.lock:
+            start = self.sim.joint_positions().copy()
+        seconds = float(np.max(np.abs(q - start))) / speed
+        begin = time.monotonic()
+        while (elapsed := time.monotonic() - begin) < seconds:
+            self.move_by_hand(start + (q - start) * (elapsed / seconds))
+            time.sleep(HAND_STEP_SECONDS)
+        self.move_by_hand(q)
+        time.sleep(pause)
+
+    def sweep_by_hand(self, joint: str, speed: float = HAND_SPEED) -> tuple[float, float]:
+        """Turn `joint` by hand through its whole range, as a person calibrating the arm does:
+        the other joints out of the table's way first (folded as at home for base_yaw, upright
+        for the others), then the joint to one end and the other, resting a moment at each, then
+        the arm back where it was. Needs every servo's torque off (ConfigError otherwise).
+        Returns the range (low, high) [rad] it went through (the model's)."""
+        if joint not in JOINT_NAMES:
+            raise ConfigError(f"unknown joint {joint!r}; joints: {', '.join(JOINT_NAMES)}")
+        self._limp()
+        index = JOINT_NAMES.index(joint)
+        low, high = (float(end) for end in self.scene.model.jnt_range[self.sim.qpos_index[index]])
+        with self.lock:
+            start = self.sim.joint_positions().copy()
+        clear = self.scene.home_q.copy() if index == 0 else np.zeros(len(JOINT_NAMES))
+        clear[index] = start[index]
+        self._move_by_hand_to(clear, speed)
+        for angle, pause in ((low, HAND_PAUSE_SECONDS), (high, HAND_PAUSE_SECONDS), (start[index], 0.0)):
+            q = clear.copy()
+            q[index] = angle
+            self._move_by_hand_to(q, speed, pause)
+        self._move_by_hand_to(start, speed)
+        return low, high
+
+    def home_by_hand(self, speed: float = HAND_SPEED) -> None:
+        """Put the arm in its home pose by hand (the model's `home` keyframe); needs every servo's
+        torque off (ConfigError otherwise)."""
+        self._limp()
+        self._move_by_hand_to(self.scene.home_q.copy(), speed)
 
     def exact_pixels(self) -> tuple[np.ndarray, np.ndarray]:
         """Where the marker and the object project in the full frame now: (ee_px, object_px)."""
@@ -279,4 +339,4 @@ class ArmEmulator:
         self.stop()
 
 
-__all__ = ["ArmEmulator", "EmulatorConfig"]
+__all__ = ["ArmEmulator", "EmulatorConfig", "HAND_SPEED"]

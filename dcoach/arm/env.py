@@ -24,7 +24,7 @@ from dcoach.arm.clutter import SCENES, Clutter, add_clutter, clutter_generator
 from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.ik import ArmIK, IKConfig
 from dcoach.arm.model import ARM_PREFIX, EE_SITE, JOINT_NAMES, OBJECT_BODY, ArmScene, load_scene
-from dcoach.arm.sim import SimBackend
+from dcoach.arm.sim import FULL_FRAME, SimBackend
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ActionError, ConfigError, DeviceError
 from dcoach.pacing import Pacer
@@ -70,8 +70,11 @@ class EnvConfig:
             raise ConfigError(f"unknown observation {self.obs!r}; allowed: {', '.join(OBSERVATIONS)}")
         if self.scene not in SCENES:
             raise ConfigError(f"unknown scene {self.scene!r}; allowed: {', '.join(SCENES)}")
-        if self.obs_height < 8 or self.obs_width < 8:
-            raise ConfigError(f"observation size must be at least 8x8 px, got {self.obs_height}x{self.obs_width}")
+        # At most the camera's full frame: the policy's image is a view of it (and MuJoCo's
+        # offscreen buffer fails far beyond it).
+        if not (8 <= self.obs_height <= FULL_FRAME[0] and 8 <= self.obs_width <= FULL_FRAME[1]):
+            raise ConfigError(f"obs_height must lie in 8..{FULL_FRAME[0]} px and obs_width in 8..{FULL_FRAME[1]} px "
+                              f"(at most the camera's full frame), got {self.obs_height}x{self.obs_width}")
         if not (math.isfinite(self.control_hz) and self.control_hz > 0):
             raise ConfigError(f"control_hz must be a positive number of Hz, got {self.control_hz}")
         if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):

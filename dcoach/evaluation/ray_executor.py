@@ -6,7 +6,10 @@ Ray is an optional extra (`pip install .[cluster]`), imported only when this exe
 
 from __future__ import annotations
 
+import ipaddress
 import os
+import re
+import socket
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -28,6 +31,39 @@ def import_ray():
     return ray
 
 
+CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a cluster's address to answer before giving up on it."""
+HOST_NAME = re.compile(r"(?=.{1,253}$)[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+                       r"(\.[A-Za-z0-9]([A-Za-z0-9-]{0,61}[A-Za-z0-9])?)*")
+"""A DNS host name (labels of letters, digits and inner hyphens)."""
+
+
+def check_address(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Raise ConfigError unless `address` is 'auto' or HOST:PORT (ray://HOST:PORT for Ray Client)
+    and something listens there within `timeout` [s]: ray.init would wait for a wrong one for
+    minutes without a word."""
+    if address == "auto":
+        return
+    allowed = "ray:auto or ray:HOST:PORT (HOST a host name or an IP address, PORT 1-65535, e.g. ray:10.0.0.5:6379)"
+    host, colon, port = address.removeprefix("ray://").rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
+    if not (colon and port.isdigit() and 1 <= int(port) <= 65535):
+        raise ConfigError(f"--executor ray:{address}: not HOST:PORT with a port from 1 to 65535; allowed: {allowed}")
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        # All digits and dots is a mistyped IPv4 address (999.1.1.1), never a host name.
+        if not HOST_NAME.fullmatch(host) or host.replace(".", "").isdigit():
+            raise ConfigError(f"--executor ray:{address}: {host!r} is neither a host name nor an IP address; "
+                              f"allowed: {allowed}") from None
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as error:
+        reason = error.strerror or str(error) or type(error).__name__
+        raise ConfigError(f"--executor ray:{address}: no Ray cluster answers there within {timeout:g} s ({reason}); "
+                          "start one with `ray start --head` or give its address") from None
+
+
 class RayExecutor:
     """Each job a Ray task of one CPU. `address` None starts a local Ray instance for the run (with
     `workers` CPUs); 'auto' or HOST:PORT joins a running cluster, whose nodes must have the project
@@ -35,6 +71,9 @@ class RayExecutor:
     dies, is tried again up to `retries` times, then reported as failed."""
 
     def __init__(self, address: str | None, workers: int, retries: int = 0, progress: bool = True):
+        """A cluster's address is checked now (ConfigError if it is malformed or nothing answers)."""
+        if address is not None:
+            check_address(address)
         self.address = address
         self.workers = workers
         self.retries = retries
@@ -86,4 +125,4 @@ class RayExecutor:
         return tally.results
 
 
-__all__ = ["RayExecutor", "import_ray"]
+__all__ = ["RayExecutor", "check_address", "import_ray"]

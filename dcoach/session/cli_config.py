@@ -6,10 +6,13 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import math
 import shutil
 import textwrap
 import typing
+from collections.abc import Callable
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 
@@ -76,6 +79,61 @@ class CommandParser(argparse.ArgumentParser):
     def error(self, message: str) -> typing.NoReturn:
         self.exit(2, f"usage: {self.prog} {self.short_usage}   (--help lists the options)\n"
                      f"{self.prog}: error: {message}\n")
+
+
+def integer_in(low: int, high: int | None = None, allowed: str | None = None) -> Callable[[str], int]:
+    """An argparse `type=` for an integer in [low, high] (no upper bound when high is None): any
+    other text is refused with a usage error that says what is allowed (`allowed`, if given)."""
+    allowed = allowed or (f"an integer from {low} to {high}" if high is not None else f"an integer >= {low}")
+
+    def integer(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}") from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {value}")
+        return value
+    return integer
+
+
+def number_above(low: float, inclusive: bool = False, allowed: str | None = None) -> Callable[[str], float]:
+    """An argparse `type=` for a finite number > low (>= low if inclusive)."""
+    allowed = allowed or f"a number {'>=' if inclusive else '>'} {low:g}"
+
+    def number(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {text!r}") from None
+        if not (math.isfinite(value) and (value >= low if inclusive else value > low)):
+            raise argparse.ArgumentTypeError(f"must be {allowed}, got {value:g}")
+        return value
+    return number
+
+
+def given_path(text: str) -> Path:
+    """An argparse `type=` for a path that must not be empty (an empty one would mean the current
+    folder without saying so)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("needs a path, got an empty one (for the current folder, give '.')")
+    return Path(text)
+
+
+def folder_path(text: str) -> Path:
+    """An argparse `type=` for a folder to write into: not empty, and not an existing file."""
+    path = given_path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder: give a folder (it is made if missing)")
+    return path
+
+
+def file_path(text: str) -> Path:
+    """An argparse `type=` for a file to write: not empty, and not an existing folder."""
+    path = given_path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder: give the file's name (e.g. {path / 'arm.toml'})")
+    return path
 
 
 def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup, cls: type, title: str | None = None,

@@ -36,6 +36,8 @@ class SessionConfig:
     held_out_return in summary.json); 0: none. No teacher and no learning in them."""
 
     def __post_init__(self) -> None:
+        if self.seed < 0:  # numpy's generators take no negative seed
+            raise ConfigError(f"seed must be an integer >= 0, got {self.seed}")
         if not (math.isfinite(self.minutes) and self.minutes > 0):
             raise ConfigError(f"minutes must be a positive number, got {self.minutes}")
         if min(self.progress_seconds, self.final_seconds, self.success_seconds, self.save_seconds) <= 0:
