@@ -59,13 +59,51 @@ class CorrectionsBuffer:
         return self.images[index], self.labels[index], self.weights[index]
 
     def state_dict(self) -> dict:
-        """The buffer's contents, for checkpoints."""
-        order = self._order()
-        return {"capacity": self.capacity, "images": self.images[order], "labels": self.labels[order],
-                "weights": self.weights[order]}
+        """The buffer's contents as its slots are laid out, for checkpoints: images (size, ...),
+        labels (size, A), weights (size,) of slots 0 to size - 1, and where the next pair goes.
+
+        Slots rather than oldest first, because `draw` picks slots: a buffer restored from this
+        draws the same pairs from the same generator as the one it was saved from. Only the
+        `size` slots in use are kept (a buffer that has not filled uses slots 0 to size - 1).
+        """
+        return {"layout": "slots", "capacity": self.capacity, "size": self.size, "next_index": self.next_index,
+                "images": self.images[:self.size].copy(), "labels": self.labels[:self.size].copy(),
+                "weights": self.weights[:self.size].copy()}
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore contents saved by `state_dict` (oldest first; a buffer saved without weights has 1s)."""
+        """Restore contents saved by `state_dict` into a buffer of the same capacity and shapes.
+
+        A state saved oldest first (without a layout, as buffers were saved before; weights 1 if
+        it has none) is re-appended in that order: its pairs and their eviction order come back,
+        though not the slots they were in, so draws after it differ from the saved buffer's once
+        it had filled.
+        """
+        if state.get("layout") != "slots":
+            self._load_oldest_first(state)
+            return
+        size, next_index = int(state["size"]), int(state["next_index"])
+        images, labels, weights = (np.asarray(state[name]) for name in ("images", "labels", "weights"))
+        if int(state["capacity"]) != self.capacity:
+            raise ConfigError(f"the saved corrections buffer has capacity {state['capacity']}, this one "
+                              f"{self.capacity}: restore it into a buffer of the same capacity (buffer_capacity)")
+        if not (0 <= size <= self.capacity and 0 <= next_index < self.capacity
+                and (size == self.capacity or next_index == size)):
+            raise ConfigError(f"the saved corrections buffer is inconsistent: size {size}, next index {next_index} "
+                              f"in a buffer of capacity {self.capacity}")
+        shapes = {"images": (images.shape, (size, *self.images.shape[1:])),
+                  "labels": (labels.shape, (size, *self.labels.shape[1:])), "weights": (weights.shape, (size,))}
+        for name, (got, wanted) in shapes.items():
+            if tuple(got) != wanted:
+                raise ConfigError(f"the saved corrections buffer's {name} have shape {tuple(got)}, this buffer "
+                                  f"needs {wanted}")
+        self.images[:size], self.labels[:size], self.weights[:size] = images, labels, weights
+        # Slots this buffer used beyond the saved ones are cleared; untouched ones are left
+        # alone, so that a large buffer's unused memory is never written.
+        stale = slice(size, max(size, self.size))
+        self.images[stale], self.labels[stale], self.weights[stale] = 0, 0.0, 1.0
+        self.size, self.next_index = size, next_index
+
+    def _load_oldest_first(self, state: dict) -> None:
         self.size = 0
         self.next_index = 0
         weights = state.get("weights", np.ones(len(state["labels"]), dtype=np.float32))

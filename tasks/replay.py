@@ -1,13 +1,16 @@
 """Train a fresh policy offline from a teaching session's recorded corrections.
 
-    python -m tasks.replay DIR [--variant A|B|C] [--seed S] [--out OUT] [--episodes N]
+    python -m tasks.replay DIR [--variant A|B|C|hg-dagger|coach] [--seed S] [--out OUT] [--episodes N]
 
 The corrections of DIR's log (the images, and the labels the teacher's h made of the actions it
 saw) are fed to a new agent in the order and at the steps they were given, with the batch updates
 in between, as Algorithm 2 had them. So variants can be compared on the same human's data: with
-the session's own variant and seed the replay rebuilds the session's policy exactly. The new
-policy is written to OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's
-policy on held-out episodes.
+the session's own variant and seed the replay rebuilds the session's policy exactly. A, B, C and
+hg-dagger learn from the labels (hg-dagger's are the teacher's own actions); COACH learns from
+h, so a COACH session replays into COACH. Basic D-COACH is not replayed: its autoencoder was
+pre-trained on a demonstration whose images the log does not keep. The new policy is written to
+OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's policy on held-out
+episodes.
 """
 
 from __future__ import annotations
@@ -25,26 +28,35 @@ import torch
 
 from dcoach.agent import AgentConfig, DCoachAgent
 from dcoach.checkpoint import save_policy
+from dcoach.coach import CoachAgent, CoachConfig
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
+from dcoach.folders import check_writable
+from dcoach.learners import make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 from dcoach.tasks import task_spec
 
 
-REPLAYABLE = ("A", "B", "C")
+LABEL_VARIANTS = ("A", "B", "C", "hg-dagger")
+"""Variants that learn from a log's labels: a session of any of them replays into any of them."""
+REPLAYABLE = (*LABEL_VARIANTS, "coach")
 """Variants a corrections log can be replayed into (and sessions of which it can be replayed from)."""
 
 
-def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], agent_steps: int,
+def replay_corrections(agent: DCoachAgent | CoachAgent, corrections: dict[str, np.ndarray], agent_steps: int,
                        credited: bool = False) -> int:
     """Feed a session's corrections log to `agent`, step by step for `agent_steps` agent steps
     (the uncorrected steps between them take their periodic batch updates). `credited`: the
     session assigned credit, so each correction's rows (the steps it was given to, with their
-    weights) are learnt together. Returns the number of corrections fed."""
+    weights) are learnt together. A `CoachAgent` learns from each row's h and action instead of
+    its label. Returns the number of corrections fed."""
     by_step: dict[int, list[int]] = {}
     for index, step in enumerate(corrections.get("agent_step", [])):
         by_step.setdefault(int(step), []).append(index)
+    if isinstance(agent, CoachAgent):
+        _replay_coach(agent, corrections, by_step, agent_steps)
+        return len(by_step)
     for step in range(agent_steps):
         rows = by_step.get(step)
         if rows is None:
@@ -56,12 +68,28 @@ def replay_corrections(agent: DCoachAgent, corrections: dict[str, np.ndarray], a
     return len(by_step)
 
 
+def _replay_coach(agent: CoachAgent, corrections: dict[str, np.ndarray], by_step: dict[int, list[int]],
+                  agent_steps: int) -> None:
+    """COACH's steps: each logged correction's h on its state and action; an uncorrected step
+    (h = 0) learns nothing, its observation unused."""
+    idle_observation = np.zeros(agent.obs_shape, dtype=np.float32)
+    idle = np.zeros(agent.action_size, dtype=np.float32)
+    for step in range(agent_steps):
+        rows = by_step.get(step)
+        if rows is None:
+            agent.learn(idle_observation, idle, idle)
+        else:
+            row = rows[0]
+            agent.learn(corrections["image"][row], corrections["action"][row], corrections["h"][row])
+
+
 def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
                    episodes: int = 5) -> dict[str, Any]:
     """Replay the session in `directory` into a fresh agent; write and score its policy."""
     store, state = SessionStore.open(directory)
     try:
         saved_config = config_from_dict(AgentConfig, store.manifest["settings"]["agent"])
+        coach = config_from_dict(CoachConfig, store.manifest["settings"].get("coach", {}))
         spec = task_spec(store.task)
         env_settings = store.manifest["settings"]
     except (KeyError, DCoachError) as error:
@@ -69,25 +97,27 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     for which, name in (("the session's variant", saved_config.variant), ("--variant", variant)):
         if name is not None and name not in REPLAYABLE:
             raise SessionError(f"{directory}: {which} is {name}; replay trains variants {', '.join(REPLAYABLE)} from "
-                               "a session of one of them (basic needs its demonstration, COACH learns from h, "
-                               "not labels)")
-    config = dataclasses.replace(saved_config, variant=variant or saved_config.variant)
+                               "a session of one of them (basic's autoencoder was pre-trained on a demonstration "
+                               "the log does not keep)")
+    target = variant or saved_config.variant
+    if (target == "coach") != (saved_config.variant == "coach"):
+        raise SessionError(f"{directory}: the session's variant is {saved_config.variant}, --variant {target}: COACH "
+                           "learns from h on its RBF features, the others from labels; replay a COACH session into "
+                           f"coach, and a session of {', '.join(LABEL_VARIANTS)} into one of them")
+    config = dataclasses.replace(saved_config, variant=target)
     env = spec.make_env(config=config_from_dict(spec.env_config, env_settings["env"]),
                         task=config_from_dict(spec.task_config, env_settings["task"]))
-    space = env.action_space
-    agent = DCoachAgent(env.observation_space.shape, space.shape[0], config,
-                        seed=store.manifest["agent_seed"] if seed is None else seed,
-                        action_low=space.low, action_high=space.high)
+    agent = make_agent(env.observation_space, env.action_space, config, coach,
+                       seed=store.manifest["agent_seed"] if seed is None else seed)
     corrections = store.corrections()
     agent_steps = int(state["agent"]["step"])
     fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
 
     out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
     out.mkdir(parents=True, exist_ok=True)
-    save_policy(out / POLICY_FILE, agent.network, store.task,
+    save_policy(out / POLICY_FILE, agent.policy, store.task,
                 metadata={"variant": config.variant, "replayed_from": str(store.directory)})
-    session_agent = DCoachAgent(env.observation_space.shape, space.shape[0], saved_config,
-                                action_low=space.low, action_high=space.high)
+    session_agent = make_agent(env.observation_space, env.action_space, saved_config, coach)
     session_agent.load_state_dict(state["agent"])
     result = {"task": store.task, "session": str(store.directory), "variant": config.variant,
               "session_variant": saved_config.variant, "corrections": fed, "agent_steps": agent_steps,
@@ -110,7 +140,7 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
 
 def main(argv: list[str] | None = None) -> None:
     parser = CommandParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
-                           short_usage="DIR [--variant A|B|C] [options]", epilog=__doc__,
+                           short_usage="DIR [--variant A|B|C|hg-dagger|coach] [options]", epilog=__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
     parser.add_argument("--variant", choices=REPLAYABLE, default=None,
@@ -129,6 +159,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--torch-threads must be >= 0 (0: one per core), got {args.torch_threads}")
     torch.set_num_threads(args.torch_threads or os.cpu_count() or 1)
     try:
+        check_writable(args.out or args.directory, "--out" if args.out else "the session folder",
+                       "give --out a folder you can write in")
         result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes)
     except DCoachError as error:
         parser.error(str(error))
