@@ -229,8 +229,8 @@ def test_a_coach_session_on_states_resumes_exactly(tmp_path):
     assert metadata["kind"] == "coach-rbf" and np.array_equal(first.weights, second.weights)
     log = SessionStore.open(part)[0].corrections()
     assert log["image"].dtype == np.float32 and log["image"].shape[1:] == (7,)  # the states, unrounded
-    with pytest.raises(SessionError, match="the session's variant is coach; replay trains variants A, B, C"):
-        replay_session(part)
+    with pytest.raises(SessionError, match="the session's variant is coach, --variant C: COACH learns from h"):
+        replay_session(part, variant="C")
 
 
 def test_a_session_taught_by_the_human_like_teacher_resumes_exactly(tmp_path):
