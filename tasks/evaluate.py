@@ -39,12 +39,12 @@ import sys
 import time
 from pathlib import Path
 
-from dcoach.agent import VARIANTS, AgentConfig
+from dcoach.agent import AgentConfig
 from dcoach.errors import CheckpointError, ConfigError
 from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
-from dcoach.session.cli_config import CommandParser
+from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter
 from dcoach.tasks import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
                         parse_with_session_options, run_session_job, stop_if_signalled)
@@ -127,26 +127,26 @@ def main(argv: list[str] | None = None) -> None:
     parser = CommandParser(prog="python -m tasks.evaluate", description=__doc__,
                            short_usage="--task TASK (--out DIR [--variants V ...] | --policy PATH) [options] "
                                        "[-- SESSION OPTIONS]",
-                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           formatter_class=CompactRawDescriptionHelpFormatter,
                            epilog="The figures and how they are measured: docs/evaluation.md.")
     parser.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
-    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"],
-                        help=f"of {', '.join(VARIANTS + BASELINES)} (default: A B C)")
+    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"], metavar="V",
+                        help="e.g. A B C, or the baselines ddpg teacher home (default: A B C)")
     parser.add_argument("--sessions", type=int, default=7, help="teaching sessions per variant (default: %(default)s)")
     parser.add_argument("--minutes", type=float, default=15.0,
                         help="simulated teacher minutes per session (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR", help="folder for summary.json, curves and the sessions")
     parser.add_argument("--force", action="store_true",
                         help="let --out replace an earlier evaluation in DIR")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="sessions run in parallel, one PyTorch thread each (default: one per core, %(default)s)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                        help="sessions at once, one PyTorch thread each (default: %(default)s)")
     add_preset_option(parser)
     add_teacher_option(parser)
     parser.add_argument("--seed", type=int, default=0,
                         help="session i of every variant uses seed S + i (default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
-                        help="basic: the demonstration's share of --minutes (default: %(default)s)")
-    parser.add_argument("--policy", type=Path, help="evaluate this checkpoint without learning")
+                        metavar="M", help="basic: the demonstration's share of --minutes (default: %(default)s)")
+    parser.add_argument("--policy", type=Path, metavar="PATH", help="evaluate this checkpoint without learning")
     parser.add_argument("--episodes", type=int, default=10, help="held-out episodes for --policy (default: %(default)s)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON instead of a table")
     args = parse_with_session_options(parser, argv)

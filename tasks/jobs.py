@@ -79,15 +79,14 @@ def split_session_options(argv: list[str]) -> tuple[list[str], list[str]]:
 def add_preset_option(parser: argparse.ArgumentParser) -> None:
     """--preset for a command that runs sessions: it becomes every taught session's --preset."""
     parser.add_argument("--preset", choices=PRESETS, default=None,
-                        help="the teaching sessions' preset: tuned or paper (docs/presets.md; default: tuned)")
+                        help="the sessions' preset: tuned or paper (default: tuned)")
 
 
 def add_teacher_option(parser: argparse.ArgumentParser) -> None:
     """--teacher for a command that runs a batch of sessions: every taught session's, and the
     'teacher' baseline's, teacher."""
     parser.add_argument("--teacher", default="sim", metavar="sim|policy[:PATH]",
-                        help="who teaches every session: the task's state-based expert (sim), or an image policy's "
-                             "checkpoint (policy:PATH; policy alone: the task's shipped one) (default: sim)")
+                        help="who teaches: sim (the expert) or an image policy (default: sim)")
 
 
 def resolve_batch_teacher(task: str, text: str) -> str:

@@ -2,7 +2,7 @@
 
     python -m tasks.presets > docs/presets.md
 
-Each row is a setting a preset changes: the dataclass default, what `tuned` and `paper` set it to
+Each row is a setting a preset changes: the built-in (dataclass) default, what `tuned` and `paper` set it to
 for each task, and where the paper's value comes from; then what a task's other scene (`--scene`)
 changes, with each preset's reason. The suite checks that docs/presets.md is current.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 
 from dcoach.tasks import TASKS
 from dcoach.tasks.presets import PAPER_COMMON
@@ -25,6 +26,11 @@ def option_of(parser: argparse.ArgumentParser, dest: str) -> str:
     raise KeyError(dest)
 
 
+def source_text(source: str) -> str:
+    """A paper value's source as the table says it: 'tuned' is this testbed's choice, not the tuned preset."""
+    return re.sub(r"^tuned\b", "this testbed's choice", source)
+
+
 def presets_markdown() -> str:
     lines = ["# Presets", "",
              "`--preset tuned` (the default) or `--preset paper` on every teaching command, `tasks.evaluate` and",
@@ -37,22 +43,26 @@ def presets_markdown() -> str:
              "this testbed has it, and the reference code's choices it does not follow: docs/hyperparameters.md.",
              "Written by `python -m tasks.presets > docs/presets.md`; the values live in `dcoach/tasks/presets.py`",
              "(common to every task) and each task's entry in `dcoach/tasks/registry.py` (`option_defaults`: tuned;",
-             "`paper_choices`; `scene_choices`: what differs in another `--scene`).", ""]
+             "`paper_choices`; `scene_choices`: what differs in another `--scene`).", "",
+             "The *built-in default* is the setting's value before any preset or task changes it (its dataclass's",
+             "default); *paper's source* says where the paper preset's value comes from: `paper` (the paper),",
+             "`reference` (the authors' code), or this testbed's choice where neither gives one.", ""]
     for name, spec in TASKS.items():
         tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
         base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}, scene_choices={}), "tuned")
         paper = spec.preset_table("paper")
         dests = list(dict.fromkeys([*spec.option_defaults, *PAPER_COMMON, *spec.paper_choices]))
-        lines += [f"## {name}", "", "| option | class default | tuned | paper | paper's source |",
+        lines += [f"## {name}", "", "| option | built-in default | tuned | paper | paper's source |",
                   "| --- | --- | --- | --- | --- |"]
         for dest in dests:
-            source = paper[dest].source if dest in paper else ""
+            source = source_text(paper[dest].source) if dest in paper else ""
             lines.append(f"| `{option_of(tuned_parser, dest)}` | `{base.get_default(dest)}` | "
                          f"`{tuned_parser.get_default(dest)}` | `{paper_parser.get_default(dest)}` | {source} |")
         for scene, by_preset in spec.scene_choices.items():
             tuned_there, paper_there = build_parser(spec, "tuned", scene=scene), build_parser(spec, "paper", scene=scene)
             for dest in dict.fromkeys(dest for table in by_preset.values() for dest in table):
-                sources = [f"{preset}: {table[dest].source}" for preset, table in by_preset.items() if dest in table]
+                sources = [f"{preset}: {source_text(table[dest].source)}" for preset, table in by_preset.items()
+                           if dest in table]
                 lines.append(f"| `{option_of(tuned_parser, dest)}` with `--scene {scene}` | `{base.get_default(dest)}` | "
                              f"`{tuned_there.get_default(dest)}` | `{paper_there.get_default(dest)}` | "
                              f"{'; '.join(sources)} |")

@@ -40,6 +40,29 @@ RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", 
 """Settings that a resumed session may change (the others are the session's own, kept from its start)."""
 
 
+FULL_HELP = {
+    "--teacher": "Who corrects the policy: sim (the simulated teacher), keyboard (you, in real time), or, where the "
+                 "task has it, policy:PATH (the simulated teacher with an image policy's checkpoint as its expert); "
+                 "policy alone: the image policy the task ships (the paper's teacher).",
+    "--session": "Keep the whole teaching state in DIR (saved throughout; --resume DIR continues it).",
+    "--resume": "Continue the session kept in DIR up to --minutes of teacher time in all.",
+    "--preset": "The settings' defaults: this testbed's (tuned) or the paper's (docs/presets.md).",
+    "--teacher-preset": "--teacher sim: ideal (the paper's) or human (a delay, one key at a time, bursts, "
+                        "mistakes: docs/teaching.md).",
+    "--keyboard": "--teacher keyboard: a window, the terminal, or auto (a window if one opens).",
+    "--key-map": "--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals (default: the "
+                 "task's own map, or the arrow keys in image axes).",
+    "--rerun": "Record with rerun: save:PATH.rrd, spawn a viewer, or serve a web viewer.",
+    "--rerun-bind": "--rerun serve: the address to listen on; another than 127.0.0.1 opens the viewer and the "
+                    "camera images to the network, unauthenticated.",
+    "--rerun-frame-every": "Log the full camera frame and the reconstruction every STEPS steps.",
+    "--backend": "sim: the MuJoCo simulation; real: servos on --port, the camera --camera.",
+    "--camera": "The overhead camera: a device index, a device path, a video file or a stream URL.",
+    "--calibration": "The arm's calibration, TOML (default: the example, which matches the emulator).",
+}
+"""The long help of options whose --help line is short (docs/options.md shows these)."""
+
+
 def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: str = "ideal",
                  scene: str = "plain") -> argparse.ArgumentParser:
     """The task's command line, its options grouped by what they set, with the defaults of `preset`
@@ -57,23 +80,19 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
         epilog=f"Every option in full: docs/options.md. {'; '.join(guides)}.")
     session = parser.add_argument_group("session")
     session.add_argument("--teacher", required=True, metavar=teacher_usage(spec),
-                         help="who corrects the policy: sim (the simulated teacher), keyboard (you, in real time)"
-                              + (", or policy:PATH (the simulated teacher with an image policy's checkpoint as its "
-                                 "expert)" if "policy" in spec.teachers else "")
-                              + ("; policy alone: the image policy this task ships (the paper's teacher)"
-                                 if spec.shipped_teacher is not None else ""))
+                         help="who corrects: sim, keyboard (you)" + (" or an image policy" if "policy" in spec.teachers
+                                                                     else ""))
     session.add_argument("--out", type=folder_path, default=None, metavar="DIR",
                          help=f"write summary.json, {steps_file(spec.metric)} and policy.pt to DIR")
     session.add_argument("--force", action="store_true",
                          help="let --out overwrite an earlier run's files in DIR")
     folder = session.add_mutually_exclusive_group()
     folder.add_argument("--session", type=folder_path, default=None, metavar="DIR",
-                        help="keep the whole teaching state in DIR (saved throughout; --resume DIR continues it)")
+                        help="keep the whole teaching state in DIR, resumable")
     folder.add_argument("--resume", type=given_path, default=None, metavar="DIR",
-                        help="continue the session kept in DIR up to --minutes of teacher time in all")
+                        help="continue the session kept in DIR up to --minutes")
     session.add_argument("--preset", choices=PRESETS, default=DEFAULT_PRESET,
-                         help="the settings' defaults: this testbed's or the paper's (docs/presets.md) "
-                              "(default: %(default)s)")
+                         help="the defaults: this testbed's or the paper's (default: %(default)s)")
     add_config_options(session, SessionConfig)
     agent = parser.add_argument_group("agent")
     add_config_options(agent, AgentConfig, choices={"variant": VARIANTS})
@@ -81,15 +100,12 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
     add_config_options(agent, CoachConfig)
     teacher = parser.add_argument_group("teacher")
     teacher.add_argument("--teacher-preset", choices=tuple(TEACHER_PRESETS), default="ideal",
-                         help="--teacher sim: ideal (the paper's) or human (a delay, one key at a time, "
-                              "bursts, mistakes: docs/teaching.md) (default: %(default)s)")
+                         help="--teacher sim: ideal (the paper's) or human (default: %(default)s)")
     add_config_options(teacher, TeacherConfig)
     teacher.add_argument("--keyboard", choices=KEYBOARD_MODES, default="auto",
-                         help="--teacher keyboard: a window, the terminal, or auto (a window if one opens) "
-                              "(default: auto)")
+                         help="--teacher keyboard: window, terminal or auto (default: auto)")
     teacher.add_argument("--key-map", type=Path, default=None, metavar="FILE",
-                         help="--teacher keyboard: a TOML key map or the name of a shipped one, e.g. diagonals "
-                              f"(default: {spec.key_map or 'the arrow keys in image axes'})")
+                         help=f"keyboard keys: a TOML file or shipped map (default: {spec.key_map or 'arrows'})")
     add_config_options(parser, env_config_cls, "environment",
                        choices={"obs": OBSERVATIONS, "scene": SCENES})
     add_config_options(parser, task_config_cls, f"task ({task_name})")
@@ -99,12 +115,14 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
         add_device_options(parser, spec)
     recording = parser.add_argument_group("recording")
     recording.add_argument("--rerun", default=None, metavar="|".join(RERUN_TARGETS),
-                           help="record with rerun: save:PATH.rrd, spawn a viewer, or serve a web viewer")
+                           help="record with rerun: save to a file, spawn or serve a viewer")
     recording.add_argument("--rerun-bind", default=LOOPBACK, metavar="ADDRESS",
-                           help="--rerun serve: the address to listen on; another than 127.0.0.1 opens the viewer "
-                                "and the camera images to the network, unauthenticated (default: %(default)s)")
+                           help="--rerun serve: the address to listen on (default: %(default)s)")
     recording.add_argument("--rerun-frame-every", type=int, default=10, metavar="STEPS",
-                           help="log the full camera frame and the reconstruction every STEPS steps (default: 10)")
+                           help="steps between full frames in the recording (default: 10)")
+    for action in parser._actions:  # docs/options.md has these in full (tasks.options)
+        if action.option_strings and action.option_strings[0] in FULL_HELP:
+            action.full_help = FULL_HELP[action.option_strings[0]]
     parser.set_defaults(**preset_defaults(spec.preset_table(preset, scene)))
     parser.set_defaults(**{f"TeacherConfig.{name}": value
                            for name, (value, _) in TEACHER_PRESETS[teacher_preset].items()})
@@ -120,12 +138,12 @@ def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
     """--backend and the real arm's devices, for a task that runs on one."""
     device = parser.add_argument_group("device (--backend real)")
     device.add_argument("--backend", choices=spec.backends, default="sim",
-                        help="sim: the MuJoCo simulation; real: servos on --port, the camera --camera (default: sim)")
+                        help="sim (MuJoCo) or real (servos and a camera) (default: sim)")
     device.add_argument("--port", default=None, help="the servo bus, e.g. /dev/ttyUSB0 (default: the calibration's)")
     device.add_argument("--camera", default=None, metavar="SOURCE",
-                        help="the overhead camera: a device index, a device path, a video file or a stream URL")
+                        help="the overhead camera: device index or path, video file, URL")
     device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
-                        help="the arm's calibration, TOML (default: the example, which matches the emulator)")
+                        help="the arm's calibration, TOML (default: the emulator's example)")
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from dcoach.agent import VARIANTS, AgentConfig
+from dcoach.agent import AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
 from dcoach.evaluation.sweep import (GridAxis, SweepFolder, check_grid_options, grid_points, markdown_table,
@@ -58,27 +58,26 @@ def build_parser() -> argparse.ArgumentParser:
                            short_usage="--task TASK --out DIR [--grid OPTION=V,V ...] [options] [-- SESSION OPTIONS]",
                            epilog="How sweeps resume, and running them on a Ray cluster: docs/evaluation.md.")
     parser.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
-    parser.add_argument("--variants", nargs="+", default=["A"], help=f"of {', '.join(VARIANTS + BASELINES)} "
-                        "(default: A)")
+    parser.add_argument("--variants", nargs="+", default=["A"], metavar="V",
+                        help="variants, e.g. A C, or baselines: ddpg teacher home (default: A)")
     parser.add_argument("--grid", action="append", default=[], metavar="OPTION=V,V",
-                        help="a session option and its values (repeat for a grid of several options)")
+                        help="a session option and its values (repeat for a grid)")
     parser.add_argument("--sessions", type=int, default=7, help="sessions per point and variant (default: %(default)s)")
     parser.add_argument("--minutes", type=float, default=15.0, help="simulated teacher minutes a session "
                         "(default: %(default)s)")
     parser.add_argument("--out", type=folder_path, required=True, help="the sweep's folder (run again to resume)")
     parser.add_argument("--executor", default="local", metavar="local|ray|ray:ADDRESS",
-                        help="this machine's processes, a local Ray instance, or a Ray cluster: ray:auto or "
-                             "ray:HOST:PORT (default: local)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="sessions at once, one PyTorch thread each (local, and a local Ray; default: %(default)s)")
+                        help="this machine, a local Ray, or ray:ADDRESS (default: local)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                        help="sessions at once, one PyTorch thread each (default: %(default)s)")
     parser.add_argument("--retries", type=int, default=2, help="times a failed session is tried again "
                         "(default: %(default)s)")
     add_preset_option(parser)
     add_teacher_option(parser)
-    parser.add_argument("--seed", type=int, default=0, help="session i of every point and variant uses seed S + i "
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="session i of every point uses seed S + i "
                         "(default: %(default)s)")
     parser.add_argument("--demonstration-minutes", type=float, default=AgentConfig.demonstration_minutes,
-                        help="basic: the demonstration's share of --minutes (default: %(default)s)")
+                        metavar="M", help="basic: the demonstration's share of --minutes (default: %(default)s)")
     return parser
 
 

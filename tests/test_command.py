@@ -129,8 +129,8 @@ def test_help_shows_the_defaults_in_force_for_each_task():
              for task in ("reacher", "pusher")}
     assert option_help(helps["reacher"], "--error-magnitude").endswith("(default: 0.3)")
     assert option_help(helps["pusher"], "--error-magnitude").endswith("(default: 0.1)")
-    assert option_help(helps["reacher"], "--centred-input").endswith("(default: True)")
-    assert option_help(helps["pusher"], "--centred-input").endswith("(default: False)")
+    assert option_help(helps["reacher"], "--[no-]centred-input").endswith("(default: True)")
+    assert option_help(helps["pusher"], "--[no-]centred-input").endswith("(default: False)")
     # A short usage line, the options grouped by what they set, and where to read them in full.
     text = helps["reacher"]
     assert text.startswith("usage: python -m tasks.reacher --teacher sim|keyboard|policy:PATH [options]\n")

@@ -106,3 +106,26 @@ def test_falling_behind_warnings_come_without_blank_lines(capsys):
     warn_on_stderr("falling behind real time: one")
     warn_on_stderr("falling behind real time: two")
     assert capsys.readouterr().err == "falling behind real time: one\nfalling behind real time: two\n"
+
+
+HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.evaluate", "tasks.sweep",
+                 "benchmarks.ablation_study", "benchmarks.teacher_study", "benchmarks.car_study")
+
+
+@pytest.mark.parametrize("command", HELP_COMMANDS)
+def test_help_gives_each_option_one_line_at_100_columns(command, monkeypatch, capsys):
+    import importlib
+    monkeypatch.setenv("COLUMNS", "100")
+    monkeypatch.setattr(sys, "argv", [command, "--help"])
+    with pytest.raises(SystemExit) as stop:
+        importlib.import_module(command).main()
+    assert stop.value.code == 0
+    lines = capsys.readouterr().out.splitlines()
+    wrapped, in_options = [], False
+    for previous, line in zip(lines, lines[1:]):
+        if line and not line.startswith(" "):  # a group's title
+            in_options = line.endswith(":") and not line.startswith("usage")
+        elif in_options and line.strip() and not line.lstrip().startswith("-"):
+            wrapped.append(previous)  # a continuation line of the option above
+    assert not wrapped
+    assert all(len(line) <= 100 for line in lines if line.startswith("  -"))

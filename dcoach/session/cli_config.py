@@ -6,6 +6,7 @@ import argparse
 import ast
 import dataclasses
 import inspect
+import re
 import math
 import shutil
 import textwrap
@@ -44,11 +45,9 @@ def option_name(field: dataclasses.Field) -> str:
 
 
 def first_sentence(text: str) -> str:
-    """The first sentence of a field's docstring: what `--help` shows (the rest is in docs/options.md)."""
-    for end in (". ", "; "):
-        if end in text:
-            text = text.split(end, 1)[0]
-    return text.rstrip(".")
+    """The first sentence of a field's docstring: what `--help` shows, on one line (the rest is in
+    docs/options.md). It ends at the first '. ' that is not part of 'e.g. ' or 'i.e. '."""
+    return re.split(r"(?<!e\.g)(?<!i\.e)\.\s", text, maxsplit=1)[0].rstrip(".")
 
 
 METAVARS = {int: "N", float: "X", str: "TEXT"}
@@ -56,14 +55,35 @@ METAVARS = {int: "N", float: "X", str: "TEXT"}
 
 
 class CompactHelpFormatter(argparse.HelpFormatter):
-    """--help with each option and its one-line help side by side."""
+    """--help with each option and its one-line help side by side (at least 100 columns wide)."""
 
     def __init__(self, prog: str):
         super().__init__(prog, max_help_position=36, width=max(100, min(shutil.get_terminal_size().columns, 150)))
 
+    def _format_action_invocation(self, action: argparse.Action) -> str:
+        """--[no-]name for a boolean option (its two spellings in full take a line of their own)."""
+        if isinstance(action, argparse.BooleanOptionalAction) and len(action.option_strings) == 2:
+            return action.option_strings[0].replace("--", "--[no-]", 1)
+        return super()._format_action_invocation(action)
+
+    def _format_action(self, action: argparse.Action) -> str:
+        """An option whose name is longer than the help column: its help after it on the same line
+        where both fit (argparse would start the help on the next line)."""
+        text = super()._format_action(action)
+        lines = text.splitlines()
+        if len(lines) == 2 and lines[0].strip() == self._format_action_invocation(action):
+            joined = f"{lines[0]}  {lines[1].strip()}"
+            if len(joined) <= self._width:
+                return joined + "\n"
+        return text
+
     def _split_lines(self, text: str, width: int) -> list[str]:
         """Wrap at spaces only: an option's name or a value such as hg-dagger stays whole."""
         return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
+
+class CompactRawDescriptionHelpFormatter(argparse.RawDescriptionHelpFormatter, CompactHelpFormatter):
+    """CompactHelpFormatter that prints the description as written (a command's docstring)."""
 
 
 class CommandParser(argparse.ArgumentParser):
