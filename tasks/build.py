@@ -8,6 +8,7 @@ import copy
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -29,6 +30,9 @@ from dcoach.tasks import task_spec
 from tasks.settings import SessionPlan, SessionSettings
 from tasks.summaries import pretraining_line, write_outputs
 
+if TYPE_CHECKING:
+    from dcoach.viz.recorder import SessionRecorder
+
 
 @dataclass
 class SessionParts:
@@ -44,6 +48,8 @@ class SessionParts:
     interaction: contextlib.ExitStack = field(default_factory=contextlib.ExitStack)
     """The resources a person interacts with (the keyboard's window or terminal): closed right after
     the session's loop, before the summary is printed; the caller's stack closes them otherwise."""
+    recorder: "SessionRecorder | None" = None
+    """The rerun recorder (--rerun), entered on the caller's stack."""
 
 
 def make_teacher(plan: SessionPlan, env) -> Teacher:
@@ -139,13 +145,15 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
         save = session_saver(store, log, spec.name, settings)
         save(session, True)  # the folder holds a resumable session from the first step on
     observers: list[StepObserver] = [log]
+    recorder = None
     if plan.rerun is not None:
-        recorder = open_recorder(plan.rerun, teachable(env), frame_every=args.rerun_frame_every)
-        observers.append(resources.enter_context(recorder))
+        recorder = resources.enter_context(open_recorder(plan.rerun, teachable(env),
+                                                         frame_every=args.rerun_frame_every))
+        observers.append(recorder)
     if human is not None:
         observers.append(human)
     return SessionParts(session=session, store=store, save=save, observers=observers, human=human,
-                        interaction=interaction)
+                        interaction=interaction, recorder=recorder)
 
 
 __all__ = ["SessionParts", "build_session", "make_teacher", "session_saver"]

@@ -80,6 +80,8 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
         with parts.interaction:  # the terminal is back to normal before the summary is printed
             result = run_session(parts.session, config, progress, observers=parts.observers, controls=parts.human,
                                  pace=parts.human is not None, save=parts.save)
+        if parts.recorder is not None and result.stopped_by == "SIGTERM":
+            parts.recorder.keep_serving = False  # asked to end, not to wait for viewers
         if result.steps == 0:
             print(f"[{spec.name}] stopped before the first step: nothing to write", file=sys.stderr)
             raise SystemExit(130)

@@ -111,14 +111,15 @@ def test_body_poses_follow_the_arm(recorded):
 
 
 def test_a_served_session_listens_on_loopback_only_and_its_viewer_answers():
+    """...and Ctrl-C ends it with its server: nothing it started is left running (`started` kills
+    whatever is, should the test fail half way)."""
     import ipaddress
     import signal
     import urllib.request
-    session = subprocess.Popen([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--minutes", "0.1",
-                                "--quiet", "--torch-threads", "1", "--rerun", "serve"], cwd=ROOT, text=True,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)))
-    try:
+    from processes import started, tree, wait_until_ended
+    with started([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--minutes", "0.1", "--quiet",
+                  "--torch-threads", "1", "--rerun", "serve"], cwd=ROOT, text=True, stdout=subprocess.PIPE,
+                 stderr=subprocess.PIPE, env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))) as (session, seen):
         lines = []
         for line in session.stdout:  # the session runs, then keeps serving until Ctrl-C
             lines.append(line)
@@ -131,10 +132,11 @@ def test_a_served_session_listens_on_loopback_only_and_its_viewer_answers():
         assert all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
         with urllib.request.urlopen(url, timeout=30) as page:
             assert page.status == 200 and b"<html" in page.read(4096).lower()
-    finally:
+        seen |= tree(session.pid)
         session.send_signal(signal.SIGINT)
-        session.wait(timeout=60)
-    assert session.returncode == 0, session.stderr.read()
+        _, stderr = session.communicate(timeout=60)
+        assert session.returncode == 0, stderr
+        assert seen and not wait_until_ended(seen), "the rerun server outlived the session"
 
 
 def test_a_bind_address_that_is_not_an_ip_is_refused():

@@ -8,6 +8,7 @@ on a Ray cluster (or a local Ray instance), with the same `run`.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import time
 import traceback
 from collections import deque
@@ -17,6 +18,7 @@ from multiprocessing.connection import wait
 from typing import Any, Protocol, TypeVar
 
 from dcoach.errors import ConfigError
+from dcoach.processes import die_with_parent
 from dcoach.session.loop import on_stop_signals
 
 Job = TypeVar("Job")
@@ -117,8 +119,11 @@ class Tally:
         return Stopped(error.signal_name, len(self.results)) if isinstance(error, Signalled) else error
 
 
-def _serve(function: Callable[[Any], Any], connection) -> None:
-    """A worker: run function(job) for each (index, job) received; send (index, ok, result or error)."""
+def _serve(function: Callable[[Any], Any], connection, parent_pid: int) -> None:
+    """A worker: run function(job) for each (index, job) received; send (index, ok, result or error).
+    It is killed when the process that started it dies, however that dies: a job can run for minutes
+    after its result can no longer be sent."""
+    die_with_parent(parent_pid)
     while True:
         try:
             message = connection.recv()
@@ -138,7 +143,7 @@ class _Worker:
 
     def __init__(self, context, function: Callable[[Any], Any]):
         self.connection, child = context.Pipe()
-        self.process = context.Process(target=_serve, args=(function, child), daemon=True)
+        self.process = context.Process(target=_serve, args=(function, child, os.getpid()), daemon=True)
         self.process.start()
         child.close()
         self.index: int | None = None

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import io
 import ipaddress
-import time
+import signal
+import threading
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -17,7 +18,7 @@ import rerun.blueprint as rrb
 from dcoach.arm.env import ArmEnv
 from dcoach.session.loop import StepEvent
 from dcoach.viz.scene3d import SceneGeometry
-from dcoach.viz.server import ViewerServer
+from dcoach.viz.server import RerunProcess, ViewerServer, ViewerWindow, running_viewer
 from dcoach.viz.target import RerunTarget
 
 
@@ -208,7 +209,12 @@ class SessionRecorder:
         self.env = env
         self.target = target
         self.recording = rr.RecordingStream(application_id)
-        self.server: ViewerServer | None = None
+        self.server: RerunProcess | None = None
+        """The viewer's process when this recorder started it (ended with the recorder, or with
+        this process however it ends)."""
+        self.keep_serving = True
+        """Whether close() keeps a served recording (or the viewer's window) open until a stop
+        signal; a command stopped by SIGTERM clears it, since it was asked to end."""
         self.arm = isinstance(env, ArmEnv)
         """The arm's 3D scene, full frame and marks are logged; for another env (Car Racing) the
         policy's images, the actions per dimension (`env.action_names`), feedback and metrics."""
@@ -218,13 +224,21 @@ class SessionRecorder:
         if target.kind == "save":  # parse_rerun_target checked that the file can be written
             self.recording.save(target.path, default_blueprint=blueprint)
         elif target.kind == "spawn":
-            self.recording.spawn(default_blueprint=blueprint)
+            # rerun's own spawn() starts a viewer that outlives this process; this one does not.
+            url = running_viewer()  # one the user started: recordings go to it, and it stays theirs
+            if url is None:
+                self.server = ViewerWindow()
+                url = self.server.grpc_url
+            self.recording.connect_grpc(url, default_blueprint=blueprint)
         else:
             self.server = ViewerServer(target.bind)
             self.recording.connect_grpc(self.server.grpc_url, default_blueprint=blueprint)
+            bind = ipaddress.ip_address(target.bind)
             print(f"rerun: open the web viewer at {self.server.viewer_url}"
-                  + ("" if ipaddress.ip_address(target.bind).is_loopback else
-                     f" (listening on {target.bind}: anyone who reaches this machine can watch)"), flush=True)
+                  + ("" if bind.is_loopback else
+                     f" (listening on {target.bind}: anyone who reaches this machine can watch"
+                     + (", at this machine's address in place of the loopback one)" if bind.is_unspecified
+                        else ")")), flush=True)
         if self.arm:
             self.scene = SceneGeometry.from_model(env.backend.model)
             self.body_entities = [self.scene.body_entity("world/scene", body) for body in self.scene.body_ids]
@@ -314,18 +328,41 @@ class SessionRecorder:
         self.close(keep_serving=exc_type is None)  # a failed session's recording is not kept served
 
     def close(self, keep_serving: bool = True) -> None:
-        """Flush and close the recording (the .rrd file is complete after this). A served
-        recording is kept served until Ctrl-C, so that it can still be watched, unless
-        keep_serving is False (the session failed)."""
-        self.series.flush()
-        self.recording.flush()
-        if self.target.kind == "serve" and keep_serving:
-            print("rerun: the session is over; still serving the recording, Ctrl-C to stop", flush=True)
-            try:
-                while True:
-                    time.sleep(1.0)
-            except KeyboardInterrupt:
+        """Flush and close the recording (the .rrd file is complete after this). A served recording,
+        or the viewer window this recorder started, is kept open until SIGINT (Ctrl-C), SIGTERM or
+        SIGHUP (or the window is closed), so that it can still be watched, unless keep_serving or
+        the attribute of that name is False."""
+        try:
+            self.series.flush()
+            self.recording.flush()
+            if self.server is not None and keep_serving and self.keep_serving:
+                self._wait_for_stop()
+        finally:
+            self._disconnect()
+
+    def _wait_for_stop(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return  # signals reach the main thread only: nothing could end the wait
+        what = "still serving the recording" if self.target.kind == "serve" else \
+            "the viewer keeps the recording until its window is closed"
+        print(f"rerun: the session is over; {what}, Ctrl-C to stop", flush=True)
+        stop = threading.Event()
+        # Set here whatever they were: a shell starts a background job with SIGINT ignored.
+        numbers = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+        previous = {number: signal.getsignal(number) for number in numbers}
+        for number in numbers:
+            signal.signal(number, lambda *_: stop.set())
+        try:
+            while self.server.running and not stop.wait(0.5):
                 pass
+        finally:
+            for number, handler in previous.items():
+                signal.signal(number, handler)
+
+    def _disconnect(self) -> None:
+        """Close the recording's connection before its server ends, so that the SDK's sender has
+        nothing in flight (it reports a lost server as a transport error)."""
         self.recording.disconnect()
         if self.server is not None:
             self.server.close()
+            self.server = None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import socket
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,14 +27,26 @@ class RerunTarget:
     """For 'serve': the IP address the viewer's servers listen on."""
 
 
-def parse_rerun_target(text: str, bind: str = LOOPBACK) -> RerunTarget:
-    """'save:PATH.rrd' | 'spawn' | 'serve' -> a RerunTarget; anything else, or a `bind` that is not
-    an IP address, raises ConfigError."""
+def check_bind_address(address: str) -> None:
+    """Raise ConfigError unless `address` is an IP address of this machine or a wildcard (0.0.0.0, ::)."""
     try:
-        ipaddress.ip_address(bind)
+        ip = ipaddress.ip_address(address)
     except ValueError:
         raise ConfigError(f"--rerun-bind must be an IP address such as {LOOPBACK} (this machine only) or 0.0.0.0 "
-                          f"(every network interface), got {bind!r}") from None
+                          f"(every network interface), got {address!r}") from None
+    try:
+        with socket.socket(socket.AF_INET6 if ip.version == 6 else socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.bind((address, 0))  # bound, not listening: nothing can connect to it
+    except OSError as error:
+        raise ConfigError(f"--rerun-bind {address} is not an address of this machine ({error.strerror}); allowed: "
+                          f"one of its addresses ({LOOPBACK} or ::1: this machine only), or 0.0.0.0 or :: "
+                          "(every network interface)") from None
+
+
+def parse_rerun_target(text: str, bind: str = LOOPBACK) -> RerunTarget:
+    """'save:PATH.rrd' | 'spawn' | 'serve' -> a RerunTarget; anything else, or a `bind` that is
+    not an address of this machine (nor a wildcard), raises ConfigError."""
+    check_bind_address(bind)
     if text in ("spawn", "serve"):
         return RerunTarget(kind=text, bind=bind)
     if text.startswith("save:") and len(text) > len("save:"):
