@@ -6,9 +6,11 @@ A checkpoint records its kind: "dcoach-network" (a `DCoachNetwork`, for images o
 
 from __future__ import annotations
 
+import io
 import os
 import pickle
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +33,34 @@ Policy = DCoachNetwork | RBFPolicy
 """A loaded policy: `act(observation) -> action`, with `obs_shape` and `action_size`."""
 
 
+def verify_archive(path: Path, kind: str = "a PyTorch file") -> str | None:
+    """Why the zip archive at `path` (what torch.save and numpy.savez write; `kind` names which) is
+    not whole, or None if every member's CRC-32 matches its bytes (torch.load does not check them)."""
+    try:
+        if not zipfile.is_zipfile(path):
+            return f"it is truncated or not {kind}"
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error, NotImplementedError) as reason:
+        return f"it is damaged ({reason})"
+    if damaged is not None:
+        return f"it is damaged (the checksum of its part {damaged} does not match its contents)"
+    return None
+
+
 def read_torch_file(path: Path, error: type[DCoachError], what: str) -> Any:
-    """torch.load of a file of tensors and plain values (no pickled code); a file that cannot be
-    read so raises `error` with `what` and a short reason (PyTorch's own message would advise
-    loading it with weights_only=False, which is wrong for a file that is not ours)."""
+    """torch.load of a file of tensors and plain values (no pickled code), its archive's checksums
+    checked first; a file that cannot be read so raises `error` with `what` and a short reason
+    (PyTorch's own message would advise loading it with weights_only=False, which is wrong for a
+    file that is not ours)."""
+    damage = verify_archive(path)
+    if damage is not None:
+        raise error(f"{what}: {damage}")
     try:
         return torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError) as reason:
+    # KeyError, IndexError: what torch's unpickler raises for some byte strings that are no pickle
+    except (RuntimeError, EOFError, pickle.UnpicklingError, zipfile.BadZipFile, ValueError, KeyError, IndexError,
+            TypeError, AttributeError) as reason:
         if isinstance(reason, EOFError) or "failed finding central directory" in str(reason):
             cause = "it is truncated or not a PyTorch file"
         elif isinstance(reason, pickle.UnpicklingError):
@@ -70,7 +93,16 @@ def save_policy(path: str | os.PathLike, network: Policy, task: str,
         payload["state_dict"] = network.state_dict()
         if network.bounded:  # a checkpoint without them acts in [-1, 1]
             payload["action_low"], payload["action_high"] = network.action_low.tolist(), network.action_high.tolist()
-    write_atomically(path, lambda stream: torch.save(payload, stream), binary=True)
+    data = torch_bytes(payload)
+    write_atomically(path, lambda stream: stream.write(data), binary=True)
+
+
+def torch_bytes(payload: Any) -> bytes:
+    """`payload` as torch.save writes it (serialised in memory, so that a failed file write raises
+    the OSError that says why, where torch.save to a file would raise an obscure RuntimeError)."""
+    stream = io.BytesIO()
+    torch.save(payload, stream)
+    return stream.getvalue()
 
 
 def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Policy, dict[str, Any]]:

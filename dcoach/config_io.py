@@ -16,12 +16,22 @@ def config_to_dict(config: Any) -> dict[str, Any]:
     return dataclasses.asdict(config)
 
 
+PLAIN_KINDS: dict[type, Any] = {
+    bool: lambda value: isinstance(value, bool),
+    int: lambda value: isinstance(value, int) and not isinstance(value, bool),
+    float: lambda value: isinstance(value, (int, float)) and not isinstance(value, bool),
+    str: lambda value: isinstance(value, str),
+}
+"""A plain field's type, and which values read back from a file are of it."""
+
+
 def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     """An instance of dataclass `cls` from `config_to_dict`'s output.
 
     Missing fields take the value `cls.LEGACY_DEFAULTS` names for them (what files written before
     the field existed had), else their defaults; a field `cls` does not have raises ConfigError,
-    naming it and the fields allowed (a file written by another version of the class).
+    naming it and the fields allowed (a file written by another version of the class), and so
+    does a plain field (bool, int, float, str) given a value of another kind.
     """
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__} settings must be a mapping, got {type(values).__name__}")
@@ -34,6 +44,9 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     kwargs = {name: value for name, value in getattr(cls, "LEGACY_DEFAULTS", {}).items() if name not in values}
     for name, value in values.items():
         kind = hints[name]
+        if kind in PLAIN_KINDS and not PLAIN_KINDS[kind](value):  # else a comparison in the class fails obscurely
+            raise ConfigError(f"{cls.__name__}.{name} must be {'a' if kind is not int else 'an'} {kind.__name__}, "
+                              f"got {value!r}")
         if dataclasses.is_dataclass(kind):
             value = config_from_dict(kind, value)
         elif typing.get_origin(kind) is tuple:

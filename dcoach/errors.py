@@ -23,6 +23,16 @@ class SessionError(DCoachError):
     """A session folder is missing, corrupt, from another task or version, or already in use."""
 
 
+class FolderError(DCoachError):
+    """A folder to write into cannot be used: it is read-only, full or not writable, or it holds
+    files of another kind (a sweep where a session is expected, a session where an evaluation is)."""
+
+
+class SaveError(DCoachError):
+    """Writing a session's files failed (a full disk, a folder made read-only, a file in the way):
+    the session stops at once, its folder holding the last good save."""
+
+
 class DeviceError(DCoachError):
     """A device (servo bus, camera) failed: the port is gone, it stopped answering, or it faulted."""
 

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from dcoach.agent import PretrainStats
-from dcoach.errors import ConfigError, DCoachError, DeviceError
+from dcoach.errors import ConfigError, DCoachError, DeviceError, SaveError
 from dcoach.learners import Agent, make_agent
 from dcoach.session import (CorrectionLog, SessionRecord, SessionResult, SessionStore, StepObserver,
                             TeachingSession)
@@ -41,7 +41,8 @@ class SessionParts:
     session: TeachingSession
     store: SessionStore | None
     """The session folder (--session or --resume), saved throughout."""
-    save: Callable[[TeachingSession, bool], None] | None
+    save: SessionSaver | None
+    """Saves the session to `store` (None without a folder)."""
     observers: list[StepObserver]
     human: KeyboardTeacher | None
     """The teacher when a person teaches: the session then shows them the steps and is paced."""
@@ -65,33 +66,84 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
     return KeyboardTeacher(key_map, open_front_end(plan.args.keyboard, env.unwrapped, key_map))
 
 
-def session_saver(store: SessionStore, log: CorrectionLog, task_name: str,
-                  settings: SessionSettings) -> Callable[[TeachingSession, bool], None]:
-    """save(session, final) for run_session: a snapshot of the session is taken at once; its
-    files (state, new corrections, summary, costs, policy) are written in the background, or
-    before returning when final."""
-    writer = BackgroundWriter()
-    metric = task_spec(task_name).metric
+class SessionSaver:
+    """save(session, final) for run_session: a snapshot of the session is taken at once; its files
+    (state, new corrections, summary, costs, policy) are written in the background, or before
+    returning when final. The first write that fails is kept as a SaveError (`failure`) naming what
+    failed, the last good save and how to continue; every later call raises it, and nothing more is
+    written. Corrections whose state was not committed are given back to the log, so each is
+    written once whatever fails when."""
 
-    def save(session: TeachingSession, final: bool) -> None:
+    def __init__(self, store: SessionStore, log: CorrectionLog, task_name: str, settings: SessionSettings,
+                 teacher: str = "sim"):
+        self.store, self.log, self.task_name, self.settings = store, log, task_name, settings
+        self.teacher = teacher
+        """--teacher, for the command that continues the session."""
+        self.metric = task_spec(task_name).metric
+        self.writer = BackgroundWriter()
+        self.saved: tuple[int, float] | None = None
+        """(steps, simulated seconds) of the last state committed by this run."""
+        self._failure: SaveError | None = None
+
+    def failure(self) -> SaveError | None:
+        """The first save that failed, as the error that stops the session (None: none has)."""
+        return self._failure
+
+    def last_good(self) -> str:
+        """Where the folder stands: the last state committed, by this run or an earlier one."""
+        if self.saved is not None:
+            steps, seconds = self.saved
+            return f"the last good save is at {seconds / 60:.2f} simulated minutes ({steps} steps)"
+        if (self.store.directory / "state.pt").is_file():
+            return "the last good save is the one this session was resumed from"
+        return "nothing was saved yet"
+
+    def _failed(self, error: BaseException) -> None:
+        directory, config = self.store.directory, self.settings.session
+        what = (f"{str(error.filename).removesuffix('.tmp')}: {error.strerror}"
+                if isinstance(error, OSError) and error.filename and error.strerror else f"{type(error).__name__}: {error}")
+        self._failure = SaveError(
+            f"saving the session in {directory} failed ({what}); {self.last_good()}; free space or make the "
+            f"folder writable, then continue with: python -m tasks.{self.task_name} --teacher {self.teacher} "
+            f"--resume {directory} --minutes {config.minutes:g}")
+
+    def __call__(self, session: TeachingSession, final: bool) -> None:
+        if self._failure is not None:
+            raise self._failure
+        settings, store, log = self.settings, self.store, self.log
         state = session.state_dict()  # a deep copy: the loop may go on while it is written
         corrections = log.take()
         record = SessionRecord.from_state(session.record.state_dict())
         network = copy.deepcopy(session.agent.policy)
         result = SessionResult(record=record, wall_seconds=session.wall_seconds)
-        running = summarise(task_name, session.agent, settings.session, session.period, result, None, None,
-                            preset=settings.preset, settings=settings.resolved(), metric=metric,
+        running = summarise(self.task_name, session.agent, settings.session, session.period, result, None, None,
+                            preset=settings.preset, settings=settings.resolved(), metric=self.metric,
                             returns=return_figures(session.env, settings.session, record, references=False)
-                            if metric == "return" else None)
+                            if self.metric == "return" else None)
+        saved = (session.steps, session.steps * session.period)
 
         def write() -> None:
-            store.save(state, corrections)
+            committed = store.log_chunks
+            try:
+                store.save(state, corrections)
+            except BaseException:
+                if store.log_chunks == committed:  # not part of the saved session: the next state takes them
+                    log.give_back(corrections)
+                raise
+            self.saved = saved
             write_outputs(store.directory, running, record, network)
 
-        writer.submit(write, on_error=lambda error: log.give_back(corrections))
+        self.writer.submit(write, on_error=self._failed)
         if final:
-            writer.wait()
-    return save
+            self.writer.wait()
+            if self._failure is not None:
+                raise self._failure
+
+
+def session_saver(store: SessionStore, log: CorrectionLog, task_name: str, settings: SessionSettings,
+                  teacher: str = "sim") -> SessionSaver:
+    """The saver of a session kept in `store` (see SessionSaver)."""
+    return SessionSaver(store, log, task_name, settings, teacher)
 
 
 def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> SessionParts:
@@ -138,12 +190,15 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
         session.load_state_dict(plan.saved_state)
         print(f"[{spec.name}] resumed {store.directory} at {session.steps * session.period / 60:.2f} of "
               f"{config.minutes:g} minutes, {session.corrections} corrections", flush=True)
+    elif plan.resumed is not None:  # stopped between its session.json and its first state.pt
+        print(f"[{spec.name}] {store.directory} stopped before its first save: starting it from the beginning "
+              f"with its own settings", flush=True)
 
     log = CorrectionLog()
     save = None
     if store is not None:
-        save = session_saver(store, log, spec.name, settings)
-        save(session, True)  # the folder holds a resumable session from the first step on
+        save = session_saver(store, log, spec.name, settings, args.teacher)
+        save(session, True)  # the folder holds a resumable session from the first step on (SaveError if not)
     observers: list[StepObserver] = [log]
     recorder = None
     if plan.rerun is not None:
@@ -156,4 +211,4 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
                         interaction=interaction, recorder=recorder)
 
 
-__all__ = ["SessionParts", "build_session", "make_teacher", "session_saver"]
+__all__ = ["SessionParts", "SessionSaver", "build_session", "make_teacher", "session_saver"]

@@ -40,7 +40,8 @@ import time
 from pathlib import Path
 
 from dcoach.agent import AgentConfig
-from dcoach.errors import CheckpointError, ConfigError
+from dcoach.errors import CheckpointError, ConfigError, FolderError
+from dcoach.folders import check_writable, refuse_kind
 from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
@@ -171,6 +172,8 @@ def main(argv: list[str] | None = None) -> None:
             return
         if args.out is None:
             raise ConfigError("--out DIR is needed to evaluate teaching sessions")
+        refuse_kind(args.out, "a folder for an evaluation", "--out", "curves.csv")
+        check_writable(args.out, "--out")
         earlier = earlier_evaluation(args.out)
         if earlier and not args.force:
             raise ConfigError(f"--out {args.out} already holds an earlier evaluation ({', '.join(earlier)}): give "
@@ -180,7 +183,7 @@ def main(argv: list[str] | None = None) -> None:
                 path = args.out / name
                 shutil.rmtree(path) if path.is_dir() else path.unlink()
         args.out.mkdir(parents=True, exist_ok=True)
-    except (ConfigError, CheckpointError) as error:
+    except (ConfigError, CheckpointError, FolderError) as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         raise SystemExit(2)
     try:

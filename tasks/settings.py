@@ -29,6 +29,7 @@ from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMAR
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
 from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS, preset_defaults
+from dcoach.folders import check_writable, refuse_kind
 from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.policy_teacher import usage as teacher_kind_usage
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
@@ -340,7 +341,9 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
     try:
         teacher = TeacherSource.parse(args.teacher, spec.teachers, spec.shipped_teacher)
         if args.resume is not None:
-            store, saved_state = SessionStore.open(args.resume, task=spec.name)
+            store, saved_state = SessionStore.open(args.resume, task=spec.name, unsaved=True)
+            check_writable(store.directory, "--resume", "a session continues in its own folder: copy it to a "
+                           "writable place and resume the copy")
             settings = settings_for_resume(args, explicit_options(parser, argv), store.manifest, spec)
             check_teacher_policy(settings.teacher_policy, teacher)
             refuse_finished(store.directory, saved_state, settings.session)
@@ -372,6 +375,9 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
             SessionStore.refuse_existing(args.session)
         if args.out is not None and not args.force:
             refuse_used_out(args.out, store.directory if store is not None else args.session)
+        if args.out is not None:
+            refuse_kind(args.out, "a folder for a session's files", "--out")
+            check_writable(args.out, "--out")
     except DCoachError as error:
         parser.error(str(error))
     return SessionPlan(spec=spec, args=args, settings=settings, resumed=store, saved_state=saved_state,

@@ -8,7 +8,7 @@ import sys
 from collections.abc import Callable, Sequence
 import numpy as np
 
-from dcoach.errors import DeviceError
+from dcoach.errors import DeviceError, FolderError, SaveError
 from dcoach.learners import Agent
 from dcoach.session import SessionRecord, run_session
 from dcoach.session.summary import SessionSummary
@@ -79,7 +79,8 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                                                               config.minutes, spec.metric)
         with parts.interaction:  # the terminal is back to normal before the summary is printed
             result = run_session(parts.session, config, progress, observers=parts.observers, controls=parts.human,
-                                 pace=parts.human is not None, save=parts.save)
+                                 pace=parts.human is not None, save=parts.save,
+                                 save_failure=parts.save.failure if parts.save is not None else None)
         if parts.recorder is not None and result.stopped_by == "SIGTERM":
             parts.recorder.keep_serving = False  # asked to end, not to wait for viewers
         if result.steps == 0:
@@ -93,12 +94,21 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                 print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {args.teacher} "
                       f"--resume {parts.store.directory} --minutes {config.minutes:g}", file=sys.stderr)
         recording = plan.rerun.path if plan.rerun is not None and plan.rerun.kind == "save" else None
-        return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs,
-                              recording=recording)
+        try:
+            return finish_session(spec.name, parts.session.env, parts.session, plan.settings, result, plan.outs,
+                                  recording=recording)
+        except OSError as error:  # the final files: a disk that filled up, a folder made read-only
+            where = (f"; {parts.save.last_good()}, continue with: python -m tasks.{spec.name} --teacher "
+                     f"{args.teacher} --resume {parts.store.directory} --minutes {config.minutes:g}"
+                     if parts.save is not None else "")
+            raise SaveError(f"writing the session's files failed ({error.filename or ''}: "
+                            f"{error.strerror or error}){where}") from None
 
 
 EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}
 """Exit status by what ended the session."""
+SAVE_FAILED_STATUS = 3
+"""Exit status of a session stopped because writing its files failed (docs/teaching.md)."""
 
 
 def main_for(task: str) -> Callable[[Sequence[str] | None], None]:
@@ -112,10 +122,16 @@ def main_for(task: str) -> Callable[[Sequence[str] | None], None]:
         except DeviceError as error:  # the arm is stopped (torque off), the session saved if kept
             print(f"\nerror: {error}", file=sys.stderr)
             raise SystemExit(1)
+        except SaveError as error:  # the folder keeps its last good save
+            print(f"\nerror: {error}", file=sys.stderr)
+            raise SystemExit(SAVE_FAILED_STATUS)
+        except FolderError as error:  # found only when the folder was made: nothing was taught
+            print(f"error: {error}", file=sys.stderr)
+            raise SystemExit(2)
         status = EXIT_STATUS[summary.stopped_by]
         if status:
             raise SystemExit(status)
     return main
 
 
-__all__ = ["EXIT_STATUS", "main_for", "progress_printer", "run_teaching_command"]
+__all__ = ["EXIT_STATUS", "SAVE_FAILED_STATUS", "main_for", "progress_printer", "run_teaching_command"]

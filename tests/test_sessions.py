@@ -86,19 +86,16 @@ def test_a_save_killed_halfway_leaves_the_last_save_loadable(tmp_path):
     directory = tmp_path / "session"
     teach("--minutes", "0.05", "--session", str(directory))
     before = (directory / "state.pt").read_bytes()
-    # Another process saves again but dies halfway through writing the state.
+    # Another process saves again but dies halfway through writing the state (the only file it writes).
     script = f"""
-import os, torch
+import os
 from dcoach.session import SessionStore
 store, state = SessionStore.open({str(directory)!r})
 state["corrections"] = -1
-real_save = torch.save
-def dying_save(obj, stream):
-    real_save(obj, stream)
-    stream.truncate(stream.tell() // 2)
-    stream.flush()
+def dying_fsync(fd):
+    os.ftruncate(fd, os.fstat(fd).st_size // 2)
     os._exit(9)
-torch.save = dying_save
+os.fsync = dying_fsync
 store.save(state, None)
 """
     result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)),

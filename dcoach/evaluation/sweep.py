@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from dcoach.atomic_files import write_atomically
-from dcoach.errors import ConfigError
+from dcoach.errors import ConfigError, FolderError
+from dcoach.folders import refuse_kind
 from dcoach.evaluation.metrics import final_value, levels, session_curve, summarise_variants
 from dcoach.session.summary import SessionSummary
 
@@ -125,8 +126,15 @@ class SweepFolder:
         count the folder had when it grows, else None. A different sweep, or fewer sessions, is
         refused (ConfigError naming what differs)."""
         path = self.directory / MANIFEST_FILE
+        try:
+            refuse_kind(self.directory, "a sweep", "--out", MANIFEST_FILE)
+        except FolderError as error:
+            raise ConfigError(str(error)) from None
         if path.exists():
-            saved = json.loads(path.read_text())
+            saved = _read_record(path)
+            if saved is None:
+                raise ConfigError(f"{path} is damaged (not the JSON this testbed writes): give another --out, or "
+                                  "remove the folder to start the sweep again")
             had, asked = saved.get("sessions"), manifest.get("sessions")
             counted = isinstance(had, int) and isinstance(asked, int)
             grows, shrinks = counted and asked > had, counted and asked < had
@@ -169,27 +177,45 @@ class SweepFolder:
         write_atomically(path, lambda stream: json.dump(record, stream, indent=2))
 
     def unfinished(self, points: list[Point], variants: list[str], sessions: int) -> list[tuple[Point, str, int]]:
-        """(point, variant, session index) of each of the sweep's sessions that has no result yet,
-        session index first: a sweep stopped halfway has every point and variant at the same depth."""
+        """(point, variant, session index) of each of the sweep's sessions that has no readable result
+        yet (a damaged result file counts as not done: the session runs again), session index first:
+        a sweep stopped halfway has every point and variant at the same depth."""
         return [(point, variant, index) for index in range(sessions) for point in points for variant in variants
-                if not self.result_path(point, variant, index).is_file()]
+                if self.result(point, variant, index) is None]
 
     def result(self, point: Point, variant: str, index: int) -> SessionSummary | None:
-        path = self.result_path(point, variant, index)
-        if not path.exists():
-            return None
-        return SessionSummary.from_dict(json.loads(path.read_text())["summary"])
+        """The finished session's summary; None if it has none, or its file is damaged."""
+        record = _read_record(self.result_path(point, variant, index))
+        finished = _finished(record) if record is not None else None
+        return None if finished is None else finished.summary
 
     def finished(self) -> list["FinishedSession"]:
-        """Every finished session in the folder (whatever its grid), in the order of their result files."""
-        records = [json.loads(path.read_text()) for path in sorted((self.directory / RESULTS_FOLDER).glob("*/*.json"))]
-        return [FinishedSession(Point(tuple(record["point"].items())), record["variant"],
-                                record.get("code_version", ""), SessionSummary.from_dict(record["summary"]))
-                for record in records]
+        """Every finished session in the folder (whatever its grid), in the order of their result
+        files; a damaged file is left out (as `unfinished` counts it)."""
+        records = [_read_record(path) for path in sorted((self.directory / RESULTS_FOLDER).glob("*/*.json"))]
+        return [session for record in records if record is not None and (session := _finished(record)) is not None]
 
     def failure(self, point: Point, variant: str, index: int) -> dict | None:
-        path = self.failure_path(point, variant, index)
-        return json.loads(path.read_text()) if path.exists() else None
+        return _read_record(self.failure_path(point, variant, index))
+
+
+def _read_record(path: Path) -> dict[str, Any] | None:
+    """The JSON object in `path`; None if the file is missing or is not one (cut short by a full
+    disk, overwritten: the result or failure it held is as if never written)."""
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def _finished(record: dict[str, Any]) -> "FinishedSession | None":
+    """The finished session a result record holds; None if the record is damaged."""
+    try:
+        return FinishedSession(Point(tuple(record["point"].items())), record["variant"],
+                               record.get("code_version", ""), SessionSummary.from_dict(record["summary"]))
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,8 @@ from collections.abc import Callable
 class BackgroundWriter:
     """Runs `write()` calls one at a time on a worker thread, so that a save (about 0.1 s of
     file writes at a full buffer) does not hold up a paced control step. `submit` waits for the
-    previous write first; `wait` waits for the last one. A failed write is reported on stderr and
-    handed to its `on_error`."""
+    previous write first; `wait` waits for the last one. A failed write is handed to its
+    `on_error`, or reported on stderr without one."""
 
     def __init__(self) -> None:
         self._thread: threading.Thread | None = None
@@ -23,9 +23,10 @@ class BackgroundWriter:
             try:
                 write()
             except Exception as error:  # a thread's exception would otherwise vanish
-                print(f"\nsaving failed: {error}", file=sys.stderr)
                 if on_error is not None:
                     on_error(error)
+                else:
+                    print(f"\nsaving failed: {error}", file=sys.stderr)
 
         self._thread = threading.Thread(target=run, name="session-save")
         self._thread.start()

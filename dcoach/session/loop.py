@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from dcoach.agent import DCoachAgent, LabelledSteps, PretrainStats
-from dcoach.errors import ConfigError
+from dcoach.errors import ConfigError, SaveError
 from dcoach.credit import CreditHistory, CreditWindow
 from dcoach.learners import Agent
 from dcoach.pacing import Pacer, SelfPaced
@@ -386,7 +386,8 @@ def _status(session: TeachingSession, total_seconds: float, paused: bool, messag
 
 def run_session(session: TeachingSession, config: SessionConfig, on_progress: ProgressCallback | None = None,
                 observers: Sequence[StepObserver] = (), controls: Controls | None = None, pace: bool = False,
-                save: Callable[[TeachingSession, bool], None] | None = None) -> SessionResult:
+                save: Callable[[TeachingSession, bool], None] | None = None,
+                save_failure: Callable[[], SaveError | None] | None = None) -> SessionResult:
     """Run `session` until it holds config.minutes of teacher time (a resumed session runs the rest).
 
     pace: hold every step to the control period in wall time (a human teaches). An environment
@@ -397,6 +398,9 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
     config.save_seconds of wall time (final False: it may write in the background) and, with
     final True, at every exit: the end, the quit key, Ctrl-C or SIGTERM (which end the
     session at the end of the step they arrive in), and an exception (which is then re-raised).
+    A save that fails raises SaveError, from `save` itself or, for one written in the background,
+    from `save_failure()` (asked after every step): the session stops there, and no further save
+    is tried (the folder keeps its last good one).
     """
     period = session.period
     total_steps = max(1, round(config.seconds / period))
@@ -451,6 +455,8 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                     observer.on_step(event)
                 step_seconds = time.perf_counter() - step_start
                 session.record.step_seconds.append(step_seconds)
+                if save_failure is not None and (failure := save_failure()) is not None:
+                    raise failure
                 if on_progress is not None and (session.steps % progress_steps == 0 or session.steps == total_steps):
                     on_progress(session.record.time[-1], session.record, session.agent,
                                 wall_before + time.perf_counter() - start)
@@ -462,10 +468,13 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                 if pacer() is not None and pacer().overruns > overruns_before:
                     session.record.overruns.append((event.step, step_seconds))
             completed = True
+        except SaveError:
+            save = None  # writing failed: another try would only fail again or leave a half-written folder
+            raise
         finally:
             if completed:
                 save_now(final=True)
-            else:  # an exception is ending the session: save what was done, without hiding it
+            elif save is not None:  # an exception is ending the session: save what was done, without hiding it
                 try:
                     save_now(final=True)
                 except Exception as error:

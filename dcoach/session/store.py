@@ -7,10 +7,14 @@
 
 state.pt is the commit point: it names how many log chunks belong to it, so a chunk written
 by a save that was killed before its state.pt landed is ignored (and rewritten by the next save).
+It also holds each chunk's SHA-256, and its own zip archive's checksums are checked on load, so a
+damaged state or log is refused on resume instead of being taught on and saved over.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -21,8 +25,9 @@ import numpy as np
 import torch
 
 from dcoach.atomic_files import write_atomically
-from dcoach.checkpoint import read_torch_file
-from dcoach.errors import SessionError
+from dcoach.checkpoint import read_torch_file, torch_bytes, verify_archive
+from dcoach.errors import FolderError, SessionError
+from dcoach.folders import check_writable, refuse_kind
 from dcoach.session.loop import StepEvent
 
 SESSION_FORMAT = "dcoach-session"
@@ -30,6 +35,9 @@ SESSION_VERSION = 1
 MANIFEST_FILE = "session.json"
 STATE_FILE = "state.pt"
 LOG_DIR = "corrections"
+MANIFEST_FIELDS: dict[str, type | tuple[type, ...]] = {"task": str, "seed": int, "agent_seed": int,
+                                                       "teacher_seed": int, "settings": dict}
+"""What every session.json holds, and of which type."""
 
 
 @dataclass
@@ -104,11 +112,14 @@ def _from_saveable(value: Any) -> Any:
 class SessionStore:
     """The folder of one teaching session. Create with `create`, reopen with `open`."""
 
-    def __init__(self, directory: Path, manifest: dict[str, Any], log_chunks: int):
+    def __init__(self, directory: Path, manifest: dict[str, Any], log_chunks: int,
+                 log_digests: list[str] | None = None):
         self.directory = directory
         self.manifest = manifest
         self.log_chunks = log_chunks
         """Chunks of the corrections log that the last saved state includes."""
+        self.log_digests: list[str] = list(log_digests or [])
+        """Their SHA-256 digests (hex), for the next state (empty for a state written without them)."""
 
     @property
     def task(self) -> str:
@@ -116,11 +127,14 @@ class SessionStore:
 
     @staticmethod
     def refuse_existing(directory: str | Path) -> None:
-        """Raise SessionError if `directory` already holds a session (which must not be overwritten)."""
+        """Raise SessionError if `directory` already holds a session (which must not be overwritten),
+        FolderError if it holds a sweep or an evaluation, or cannot be written in (read-only, full)."""
         directory = Path(directory)
         if (directory / MANIFEST_FILE).exists() or (directory / STATE_FILE).exists():
             raise SessionError(f"{directory} already holds a teaching session: continue it with "
                                f"--resume {directory}, or give --session a new folder")
+        refuse_kind(directory, "a teaching session", "--session")
+        check_writable(directory, "--session")
 
     @classmethod
     def create(cls, directory: str | Path, task: str, manifest: dict[str, Any]) -> "SessionStore":
@@ -128,22 +142,30 @@ class SessionStore:
         settings. A folder that already holds a session is refused, and left unchanged."""
         directory = Path(directory)
         cls.refuse_existing(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        (directory / LOG_DIR).mkdir(exist_ok=True)
         manifest = {"format": SESSION_FORMAT, "version": SESSION_VERSION, "task": task, **manifest}
-        write_atomically(directory / MANIFEST_FILE, lambda stream: json.dump(manifest, stream, indent=2))
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            (directory / LOG_DIR).mkdir(exist_ok=True)
+            write_atomically(directory / MANIFEST_FILE, lambda stream: json.dump(manifest, stream, indent=2))
+        except OSError as error:
+            raise FolderError(f"--session {directory}: cannot write {MANIFEST_FILE} there: "
+                              f"{error.strerror or error}") from None
         return cls(directory, manifest, log_chunks=0)
 
     @classmethod
-    def open(cls, directory: str | Path, task: str | None = None) -> tuple["SessionStore", dict[str, Any]]:
+    def open(cls, directory: str | Path, task: str | None = None,
+             unsaved: bool = False) -> tuple["SessionStore", dict[str, Any] | None]:
         """Reopen a session folder and read its last saved state: (store, state).
 
-        A folder that is missing, corrupt, of another version or (with `task`) of another task
-        raises SessionError saying which, and nothing in it is changed.
+        A folder that is missing, corrupt or damaged (the state's archive checksums, each log
+        chunk's SHA-256), of another version or (with `task`) of another task raises SessionError
+        saying which, and nothing in it is changed. With `unsaved`, a folder stopped before its
+        first save (a session.json, no state.pt) gives state None: the session starts afresh.
         """
         directory = Path(directory)
         manifest_path = directory / MANIFEST_FILE
         if not manifest_path.is_file():
+            refuse_kind(directory, "a teaching session", "", MANIFEST_FILE)
             raise SessionError(f"{directory} holds no teaching session (no {MANIFEST_FILE}); start one "
                                f"with --session {directory}")
         try:
@@ -155,47 +177,82 @@ class SessionStore:
         if manifest.get("version") != SESSION_VERSION:
             raise SessionError(f"{directory} is a session of format version {manifest.get('version')}; "
                                f"this testbed reads version {SESSION_VERSION}")
+        for name, kind in MANIFEST_FIELDS.items():
+            if not isinstance(manifest.get(name), kind) or isinstance(manifest.get(name), bool):
+                raise SessionError(f"{manifest_path} is damaged: its {name!r} is "
+                                   f"{'missing' if name not in manifest else repr(manifest[name])}, where a "
+                                   f"session file has a {getattr(kind, '__name__', kind)}")
         if task is not None and manifest.get("task") != task:
             raise SessionError(f"{directory} is a session of the {manifest.get('task')!r} task, not {task!r}: "
                                f"resume it with python -m tasks.{manifest.get('task')}")
         state_path = directory / STATE_FILE
         if not state_path.is_file():
-            raise SessionError(f"{directory} has no saved state ({STATE_FILE} is missing)")
+            if unsaved:
+                return cls(directory, manifest, log_chunks=0), None
+            raise SessionError(f"{directory} has no saved state ({STATE_FILE} is missing: it stopped before its "
+                               f"first save); --resume {directory} starts it afresh with its own settings")
         payload = read_torch_file(state_path, SessionError, f"{state_path} is corrupt")
         if not isinstance(payload, dict) or payload.get("format") != SESSION_FORMAT \
-                or payload.get("task") != manifest["task"]:
+                or payload.get("task") != manifest["task"] or not isinstance(payload.get("log_chunks"), int):
             raise SessionError(f"{state_path} is not the state of this session")
-        store = cls(directory, manifest, log_chunks=payload["log_chunks"])
-        for chunk in range(store.log_chunks):
-            if not store._chunk_path(chunk).is_file():
-                raise SessionError(f"{directory}: corrections log chunk {store._chunk_path(chunk).name} is missing")
+        digests = payload.get("log_digests")
+        if digests is not None and (not isinstance(digests, list) or len(digests) != payload["log_chunks"]):
+            raise SessionError(f"{state_path} is not the state of this session (its log digests do not match)")
+        store = cls(directory, manifest, log_chunks=payload["log_chunks"], log_digests=digests)
+        store._verify_log(digests)
         return store, _from_saveable(payload["state"])
+
+    def _verify_log(self, digests: list[str] | None) -> None:
+        """Raise SessionError if a chunk of the saved log is missing or damaged: against its SHA-256
+        in the state (`digests`), or, for a state written without them, its archive's checksums."""
+        for chunk in range(self.log_chunks):
+            path = self._chunk_path(chunk)
+            if not path.is_file():
+                raise SessionError(f"{self.directory}: corrections log chunk {path.name} is missing")
+            if digests is not None:
+                if hashlib.sha256(path.read_bytes()).hexdigest() != digests[chunk]:
+                    raise SessionError(f"{path} is damaged: its contents are not those that were saved "
+                                       "(SHA-256 differs)")
+            elif (damage := verify_archive(path, "a numpy archive")) is not None:
+                raise SessionError(f"{path} is corrupt: {damage}")
 
     def _chunk_path(self, chunk: int) -> Path:
         return self.directory / LOG_DIR / f"{chunk:06d}.npz"
 
     def save(self, state: dict[str, Any], corrections: dict[str, np.ndarray] | None) -> None:
         """Write the corrections made since the last save (`CorrectionLog.take`) as a new chunk of
-        the log, then `state` (the commit point)."""
-        chunks = self.log_chunks
+        the log, then `state` (the commit point, with every chunk's SHA-256). `log_chunks` grows
+        only once the state is committed: after a failure the chunk is not part of the session."""
+        chunks, digests = self.log_chunks, list(self.log_digests)
         if corrections is not None:
-            write_atomically(self._chunk_path(chunks), lambda stream: np.savez(stream, **corrections), binary=True)
+            stream = io.BytesIO()
+            np.savez(stream, **corrections)
+            data = stream.getvalue()
+            write_atomically(self._chunk_path(chunks), lambda out: out.write(data), binary=True)
+            digests.append(hashlib.sha256(data).hexdigest())
             chunks += 1
         payload = {"format": SESSION_FORMAT, "version": SESSION_VERSION, "task": self.task,
-                   "log_chunks": chunks, "state": _to_saveable(state)}
-        write_atomically(self.directory / STATE_FILE, lambda stream: torch.save(payload, stream), binary=True)
-        self.log_chunks = chunks
+                   "log_chunks": chunks, "log_digests": digests, "state": _to_saveable(state)}
+        # serialised first: torch reports a failed write (a full disk) as an obscure RuntimeError
+        state_bytes = torch_bytes(payload)
+        write_atomically(self.directory / STATE_FILE, lambda stream: stream.write(state_bytes), binary=True)
+        self.log_chunks, self.log_digests = chunks, digests
 
     def corrections(self) -> dict[str, np.ndarray]:
         """The whole corrections log of the saved state, oldest first: step, agent_step, time,
         weight (n,), h, label, action (n, A), image (n, H, W, C)."""
         chunks = []
         for chunk in range(self.log_chunks):
+            path = self._chunk_path(chunk)
             try:
-                with np.load(self._chunk_path(chunk), allow_pickle=False) as data:
+                with np.load(path, allow_pickle=False) as data:
                     chunks.append({name: data[name] for name in data.files})
-            except (OSError, ValueError, zipfile.BadZipFile) as error:
-                raise SessionError(f"{self._chunk_path(chunk)} is corrupt: {error}") from error
+            except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+                # numpy's own message for a pickled array suggests loading it with pickles allowed:
+                # wrong for a file that should hold plain arrays only
+                reason = ("it holds pickled objects, not the plain arrays a session writes"
+                          if "allow_pickle" in str(error) else f"{type(error).__name__}: {error}")
+                raise SessionError(f"{path} is corrupt: {reason}") from None
         if not chunks:
             return {}
         for chunk in chunks:  # logs written before corrections had weights: every row weighs 1
