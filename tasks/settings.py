@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from dcoach.agent import VARIANTS, AgentConfig, check_variant_observation
-from dcoach.arm.calibration import EXAMPLE_CALIBRATION
+from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
 from dcoach.arm.clutter import SCENES
 from dcoach.arm.env import OBSERVATIONS
 from dcoach.coach import CoachConfig
@@ -145,6 +145,8 @@ def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
                         help="the overhead camera: device index or path, video file, URL")
     device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
                         help="the arm's calibration, TOML (default: the emulator's example)")
+    device.add_argument("--bus-retries", type=int, default=None, metavar="N",
+                        help="retries of a failed servo exchange (default: the calibration's)")
 
 
 @dataclass(frozen=True)
@@ -292,15 +294,22 @@ def settings_for_resume(args: argparse.Namespace, given: set[str], manifest: dic
     return settings
 
 
+def arm_calibration(args: argparse.Namespace) -> Calibration:
+    """The real arm's calibration: --calibration's file, with --bus-retries over its retries."""
+    calibration = Calibration.load(args.calibration)
+    if args.bus_retries is not None:
+        calibration = dataclasses.replace(calibration, retries=args.bus_retries)  # ConfigError below 0
+    return calibration
+
+
 def real_backend(args: argparse.Namespace) -> Callable:
     """The backend factory of --backend real (the calibration is read now, the devices opened
     when the env is made)."""
-    from dcoach.arm.calibration import Calibration
     from dcoach.arm.real import RealBackend
     if args.camera is None:
         raise ConfigError("--backend real needs --camera SOURCE (a device index, a device path, a video file "
                           "or a stream URL; python -m tasks.emulate prints one)")
-    calibration = Calibration.load(args.calibration)
+    calibration = arm_calibration(args)
     return lambda scene, ee_height: RealBackend(scene, calibration, ee_height, args.camera, args.port)
 
 

@@ -20,7 +20,7 @@ from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
-from dcoach.errors import DeviceError, ServoFault
+from dcoach.errors import ConfigError, DeviceError, ServoFault
 from sockets import listening_addresses
 from dcoach.arm.tasks import reacher
 
@@ -247,3 +247,19 @@ def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulat
     assert report.steps == 2 and report.overruns >= 1 and report.behind_s >= 0.19
     assert "falling behind real time" in capsys.readouterr().err
 
+
+
+def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
+    from dcoach.tasks import task_spec
+    from tasks.settings import arm_calibration, parse_teaching_options
+    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "1"])
+    calibration = dataclasses.replace(arm_calibration(args), reply_timeout=CALIBRATION.reply_timeout)
+    assert calibration.retries == 1
+    arm = DynamixelArm(calibration, emulator.port_path)
+    emulator.faults.drop_probability = 1.0
+    with pytest.raises(DeviceError, match="after 2 tries of 100 ms .*--bus-retries N"):
+        arm.read_positions()
+    arm.close()
+    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "-1"])
+    with pytest.raises(ConfigError, match="retries >= 0"):
+        arm_calibration(args)

@@ -124,8 +124,9 @@ class DynamixelArm:
             if tries < self.calibration.retries:
                 self.counters.retries += 1
                 self._discard_input()
-        raise DeviceError(f"could not {what} on {self.port_name}: "
-                          f"{self.packets.getTxRxResult(result)} after {self.calibration.retries + 1} tries")
+        raise DeviceError(f"could not {what} on {self.port_name}: {self.packets.getTxRxResult(result)} after "
+                          f"{self.calibration.retries + 1} tries of {1000 * self.calibration.reply_timeout:.0f} ms "
+                          "(more: --bus-retries N, or the calibration's retries and reply_timeout)")
 
     def _discard_input(self, quiet: float = 0.005, longest: float = 0.1) -> None:
         """Drop what still arrives from a failed exchange (the rest of a corrupt reply, a late one)
