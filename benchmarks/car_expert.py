@@ -21,7 +21,7 @@ from dcoach.car import CarRacingConfig, ExpertConfig, make_env
 from dcoach.errors import DCoachError
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
 from dcoach.tasks.registry import SHIPPED_CAR_TEACHER
-from dcoach.session.cli_config import add_config_options, config_from_args
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, add_config_options, config_from_args
 
 
 def run_track(env, seed: int) -> tuple[float, int, int, int]:
@@ -37,11 +37,12 @@ def run_track(env, seed: int) -> tuple[float, int, int, int]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.car_expert", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--tracks", type=int, default=20, help="tracks to drive (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="track i is reset with seed S + i (default: %(default)s)")
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--tracks", type=int, default=20, metavar="N", help="tracks to drive (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="track i is reset with seed S + i (default: %(default)s)")
     parser.add_argument("--policy", type=Path, nargs="?", const=SHIPPED_CAR_TEACHER, default=None, metavar="PATH",
-                        help="drive with this policy checkpoint instead of the expert (no PATH: the shipped one)")
+                        help="drive with this policy instead of the expert (no PATH: the shipped one)")
     add_config_options(parser, ExpertConfig, "expert")
     args = parser.parse_args(argv)
     env = make_env(CarRacingConfig(), config_from_args(ExpertConfig, args))

@@ -37,11 +37,18 @@ def main() -> None:
     if "--" in argv:
         extra = argv[argv.index("--") + 1:]
         argv = argv[:argv.index("--")]
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"])
-    parser.add_argument("--seeds", default="0-6", help="e.g. 0-6 or 0,3,5")
-    parser.add_argument("--minutes", type=float, default=10.0)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.reacher_learning", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--variants", nargs="+", default=["A", "B", "C"], metavar="VARIANT",
+                        help="the variants to run (default: A B C)")
+    parser.add_argument("--seeds", default="0-6", metavar="SEEDS",
+                        help="the seeds, a range or a list: 0-6 or 0,3,5 (default: %(default)s)")
+    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+                        help="simulated minutes per session (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+                        help="sessions in parallel (default: one per core, %(default)s here)")
     args = parser.parse_args(argv)
     if "--variant" in extra:
         parser.error("choose variants with --variants, not --variant after --")

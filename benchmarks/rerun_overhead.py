@@ -17,9 +17,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=10.0)
-    parser.add_argument("--frame-every", type=int, default=10)
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.rerun_overhead", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+                        help="simulated minutes of each session (default: %(default)s)")
+    parser.add_argument("--frame-every", type=int, default=10, metavar="N",
+                        help="the recording's --rerun-frame-every (default: %(default)s)")
     args = parser.parse_args()
     from tasks.teach import run_teaching_command
 

@@ -28,6 +28,7 @@ from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
 from dcoach.checkpoint import load_policy  # noqa: E402
 from dcoach.errors import ConfigError, DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
+from dcoach.session.cli_config import CompactHelpFormatter  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 from dcoach.session.replays import HELD_OUT_SEED  # noqa: E402
 from dcoach.tasks.registry import task_spec  # noqa: E402
@@ -70,10 +71,13 @@ def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, lis
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.scene_errors", description=__doc__.split("\n\n")[0])
-    parser.add_argument("policies", nargs="+", type=Path, metavar="POLICY.pt")
-    parser.add_argument("--scenes", type=int, default=40, help="new cluttered episodes a policy (default: 40)")
-    parser.add_argument("--steps", type=int, default=20, help="steps of each episode (default: 20)")
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.scene_errors", description=__doc__.split("\n\n")[0],
+                                     formatter_class=CompactHelpFormatter)
+    parser.add_argument("policies", nargs="+", type=Path, metavar="POLICY.pt",
+                        help="a session's policy.pt trained with the autoencoder (A or B)")
+    parser.add_argument("--scenes", type=int, default=40, metavar="N",
+                        help="new cluttered episodes a policy (default: %(default)s)")
+    parser.add_argument("--steps", type=int, default=20, metavar="N", help="steps of each episode (default: %(default)s)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     for policy in args.policies:

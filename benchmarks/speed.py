@@ -20,6 +20,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # noqa: E402
+
 
 def timed(fn, repeats: int) -> np.ndarray:
     """Wall times [ms] of `repeats` calls of fn, after 20 warm-up calls."""
@@ -82,9 +84,11 @@ def time_session_parts(parts: dict[str, tuple[type, str]]) -> Iterator[dict[str,
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=10.0, help="simulated minutes of the session")
-    parser.add_argument("--variant", default="A")
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.speed", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+                        help="simulated minutes of the whole session (default: %(default)s)")
+    parser.add_argument("--variant", default="A", help="the whole session's variant (default: %(default)s)")
     args = parser.parse_args()
     torch.set_num_threads(1)
 

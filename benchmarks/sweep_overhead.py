@@ -53,11 +53,17 @@ def swept(executor: str, sessions: int, minutes: float, workers: int, out: Path)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sessions", type=int, default=4)
-    parser.add_argument("--minutes", type=float, default=10.0, help="simulated minutes a session (default: 10)")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--executors", nargs="+", default=["local", "ray"])
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.sweep_overhead", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--sessions", type=int, default=4, metavar="N",
+                        help="reacher sessions, run alone and as a sweep (default: %(default)s)")
+    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+                        help="simulated minutes a session (default: %(default)s)")
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="sessions in parallel (default: %(default)s)")
+    parser.add_argument("--executors", nargs="+", default=["local", "ray"], metavar="EXECUTOR",
+                        help="the sweep executors to time (default: local ray)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:
         base = baseline(args.sessions, args.minutes, args.workers, Path(scratch) / "baseline")

@@ -70,13 +70,19 @@ def emulator_recipe(minutes: float, threads: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=1.0, help="simulated minutes per session (default: 1)")
-    parser.add_argument("--hogs", type=int, default=2, help="busy processes beside the session (default: 2)")
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="PyTorch threads to try")
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.under_load", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--minutes", type=float, default=1.0, metavar="X",
+                        help="simulated minutes per session (default: %(default)s)")
+    parser.add_argument("--hogs", type=int, default=2, metavar="N",
+                        help="busy processes beside the session (default: %(default)s)")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], metavar="N",
+                        help="PyTorch threads to try (default: 1 2)")
     parser.add_argument("--omp-active", action="store_true", help="also try OMP_WAIT_POLICY=ACTIVE")
-    parser.add_argument("--emulator-minutes", type=float, default=0.5,
-                        help="minutes of the emulator recipe (real time; 0: skip it)")
+    parser.add_argument("--emulator-minutes", type=float, default=0.5, metavar="X",
+                        help="real minutes of the emulator recipe, 0: skip it (default: %(default)s)")
     args = parser.parse_args()
 
     print(f"reacher, variant A, {args.minutes:g} simulated min; real-time factor quiet / with {args.hogs} hogs")

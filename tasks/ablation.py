@@ -18,7 +18,6 @@ figure, a panel a point.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 from pathlib import Path
@@ -168,14 +167,13 @@ def ratio(value: float | None, reference: float | None) -> float | None:
 def main(argv: list[str] | None = None) -> None:
     parser = CommandParser(prog="python -m tasks.ablation", description=__doc__.split("\n\n")[0],
                            short_usage="DIR [DIR ...] [--out FILE.md]",
-                           formatter_class=argparse.RawDescriptionHelpFormatter,
                            epilog=f"Unlearning: mean cost over the last {UNLEARN_LATE:g} minutes / over minutes "
                                   f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts. "
                                   f"DDPG without improvement: its last {GAIN_WINDOW:g} min better than the better of "
                                   f"its first {GAIN_WINDOW:g} min and holding still by less than {NO_GAIN:g} of the way "
                                   "from home to the teacher.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="tasks.sweep folders")
-    parser.add_argument("--out", type=Path, help="also write the report to this Markdown file")
+    parser.add_argument("--out", type=Path, metavar="FILE.md", help="also write the report to this Markdown file")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="draw every point's curves, a panel each")
     args = parser.parse_args(argv)
     for folder in args.folders:

@@ -15,7 +15,6 @@ episodes.
 
 from __future__ import annotations
 
-import argparse
 import os
 import dataclasses
 import json
@@ -34,7 +33,7 @@ from dcoach.errors import DCoachError, SessionError
 from dcoach.folders import check_writable
 from dcoach.learners import make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
-from dcoach.session.cli_config import CommandParser, folder_path, integer_in
+from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
 from dcoach.tasks import task_spec
 
 
@@ -139,19 +138,21 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = CommandParser(prog="python -m tasks.replay", description=__doc__.split("\n\n")[0],
-                           short_usage="DIR [--variant A|B|C|hg-dagger|coach] [options]", epilog=__doc__,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    summary, details = __doc__.split("\n\n", 1)  # the summary once, above the options; the rest below
+    parser = CommandParser(prog="python -m tasks.replay", description=summary, epilog=details,
+                           short_usage="DIR [--variant A|B|C|hg-dagger|coach] [options]",
+                           formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
-    parser.add_argument("--variant", choices=REPLAYABLE, default=None,
-                        help="the variant to train (default: the session's own)")
-    parser.add_argument("--seed", type=integer_in(0), default=None,
+    parser.add_argument("--variant", choices=REPLAYABLE, default=None, metavar="VARIANT",
+                        help=f"the variant to train: {', '.join(REPLAYABLE)} (default: the session's own)")
+    parser.add_argument("--seed", type=integer_in(0), default=None, metavar="N",
                         help="seed of the new network and its buffer sampling (default: the session's)")
-    parser.add_argument("--out", type=folder_path, default=None, help="folder for policy.pt and summary.json "
-                        "(default: DIR/replay-VARIANT)")
-    parser.add_argument("--episodes", type=int, default=5, help="held-out episodes to score the policies on "
-                        "(default: 5)")
-    parser.add_argument("--torch-threads", type=int, default=1, help="PyTorch threads, 0: one per core (default: 1)")
+    parser.add_argument("--out", type=folder_path, default=None, metavar="OUT",
+                        help="folder for policy.pt and summary.json (default: DIR/replay-VARIANT)")
+    parser.add_argument("--episodes", type=int, default=5, metavar="N",
+                        help="held-out episodes to score the policies on (default: 5)")
+    parser.add_argument("--torch-threads", type=int, default=1, metavar="N",
+                        help="PyTorch threads, 0: one per core (default: 1)")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be >= 1, got {args.episodes}")
