@@ -49,6 +49,23 @@ def test_a_coupled_key_map_from_a_file_corrects_several_dimensions(tmp_path):
         KeyMap.from_file(tmp_path / "missing.toml")
 
 
+def test_the_legend_names_the_action_dimensions_where_the_task_names_them(monkeypatch):
+    import dcoach.session.terminal
+    from dcoach.car.env import CarRacingEnv
+    from dcoach.viz import open_front_end
+    car = KeyMap.from_file("car_racing")
+    assert car.named(CarRacingEnv.action_names).describe() == \
+        "up +gas -brake   down -gas +brake   left -steer -gas   right +steer -gas"
+    assert KeyMap.from_file("diagonals").describe().startswith("left -x   right +x   up +y   down -y   7 -x +y")
+    with pytest.raises(ConfigError, match="corrects 3 action dimensions, but 2 are named"):
+        car.named(("x", "y"))
+    shown = []
+    monkeypatch.setattr(dcoach.session.terminal, "TerminalFrontEnd", lambda key_map: shown.append(key_map.describe()))
+    monkeypatch.setattr(sys.stdin, "isatty", lambda: True, raising=False)
+    open_front_end("terminal", CarRacingEnv.__new__(CarRacingEnv), car)
+    assert shown == [car.named(CarRacingEnv.action_names).describe()]
+
+
 def test_escape_sequences_decode_even_when_split_across_reads():
     decoder = KeyDecoder()
     assert decoder.feed(b"\x1b[A\x1b[B\x1bOC\x1b[D") == ["up", "down", "right", "left"]

@@ -6,8 +6,9 @@ draws the status; `KeyboardTeacher` maps the events to corrections and commands.
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -43,6 +44,8 @@ class KeyMap:
     """
 
     keys: dict[str, tuple[int, ...]]
+    names: tuple[str, ...] = ()
+    """What each action dimension is, for the legend (empty: x, y, z, w, the image axes)."""
 
     def __post_init__(self) -> None:
         if not self.keys:
@@ -56,6 +59,9 @@ class KeyMap:
                                   f"must be another (commands: {', '.join(COMMAND_KEYS)})")
             if any(value not in (-1, 0, 1) for value in h) or not any(h):
                 raise ConfigError(f"key {key!r} must give h in {{-1, 0, 1}} per dimension, not all 0, got {list(h)}")
+        if self.names and len(self.names) != self.action_size:
+            raise ConfigError(f"the key map corrects {self.action_size} action dimensions, but "
+                              f"{len(self.names)} are named: {', '.join(self.names)}")
 
     @property
     def action_size(self) -> int:
@@ -69,12 +75,17 @@ class KeyMap:
                 total += self.keys[key]
         return np.sign(total).astype(np.int8)
 
+    def named(self, names: Sequence[str]) -> "KeyMap":
+        """This map with its action dimensions named (an environment's `action_names`)."""
+        return dataclasses.replace(self, names=tuple(names))
+
     def describe(self) -> str:
-        """One line of help: 'left -x  right +x ...' for an image-axes map."""
-        axes = "xyzw"
+        """One line of help, each key with the dimensions it moves: 'left -x   right +x ...' in image
+        axes, or with the dimensions' names: 'up +gas -brake   down -gas +brake ...'."""
+        names = self.names or tuple("xyzw"[i] if i < 4 else str(i) for i in range(self.action_size))
 
         def name(h: tuple[int, ...]) -> str:
-            return "".join(f"{'+' if v > 0 else '-'}{axes[i] if i < 4 else i}" for i, v in enumerate(h) if v)
+            return " ".join(f"{'+' if v > 0 else '-'}{names[i]}" for i, v in enumerate(h) if v)
         return "   ".join(f"{key} {name(h)}" for key, h in self.keys.items())
 
     @classmethod

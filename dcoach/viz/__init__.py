@@ -33,6 +33,9 @@ def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     from dcoach.errors import ConfigError
     if mode not in KEYBOARD_MODES:
         raise ConfigError(f"unknown keyboard mode {mode!r}; allowed: {', '.join(KEYBOARD_MODES)}")
+    names = getattr(env, "action_names", ())
+    if names:  # the legend says 'up +gas -brake' rather than 'up +y -z'
+        key_map = key_map.named(names)
     display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") \
         or os.environ.get("SDL_VIDEODRIVER") == "dummy"
     if mode == "window" or (mode == "auto" and display):
