@@ -35,6 +35,9 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float, me
     """The progress line every --progress-seconds: cost (or return), corrections, the autoencoder,
     and the real-time factor since the last line (which shows a slowdown) and overall."""
     previous = {"sim": None, "wall": None}
+    # elapsed minutes with two decimals in a short session and at least as many as the total has
+    # (0.03/0.05 min, not 0.0/0.05)
+    decimals = min(3, max(1 if minutes >= 10 else 2, len(f"{minutes:g}".partition(".")[2])))
 
     def speed(sim_seconds: float, wall_seconds: float) -> str:
         overall = sim_seconds / max(wall_seconds, 1e-9)
@@ -48,7 +51,7 @@ def progress_printer(task_name: str, variant: str, seed: int, minutes: float, me
 
     def report(sim_seconds: float, record: SessionRecord, agent: Agent, wall_seconds: float) -> None:
         figure = recent_figure(record, metric)
-        label = f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.1f}/{minutes:g} min"
+        label = f"[{task_name} {variant} seed {seed}] {sim_seconds / 60:5.{decimals}f}/{minutes:g} min"
         if record.demonstration and record.demonstration[-1]:
             print(f"{label}  demonstrating  {figure}  {speed(sim_seconds, wall_seconds)}",
                   flush=True)
