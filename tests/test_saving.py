@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -201,14 +202,19 @@ def test_a_write_failing_after_the_state_committed_duplicates_no_correction(tmp_
     def blocking_step(self, action):  # a folder in the way of summary.json's temporary file, from step 60 on
         calls["n"] += 1
         if calls["n"] == 60:
-            (directory / "summary.json.tmp").mkdir()
+            while True:  # once a save writing that file now (in the background) has renamed it away
+                try:
+                    (directory / "summary.json.tmp").mkdir()
+                    break
+                except FileExistsError:
+                    time.sleep(0.01)
         return real_step(self, action)
 
     monkeypatch.setattr(ArmEnv, "step", blocking_step)
     code, err = reacher(capsys, "--minutes", "0.2", "--save-seconds", "0.05", "--session", str(directory))
     assert code == SAVE_FAILED_STATUS and "summary.json" in one_line(err), err
     _, state = SessionStore.open(directory)
-    assert 60 <= len(state["record"]["time"]) < 120  # stopped at the first save that failed
+    assert 40 < len(state["record"]["time"]) < 120  # stopped at the first save that failed, not at the end
     monkeypatch.setattr(ArmEnv, "step", real_step)
     (directory / "summary.json.tmp").rmdir()
     code, err = reacher(capsys, "--minutes", "0.2", "--resume", str(directory))
