@@ -71,92 +71,73 @@ class AgentConfig:
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
-    """The method: A, B, C or another.
-    The method: A, B or C (the paper's ablation), basic (basic D-COACH), coach (the original COACH,
-    with --obs state) or hg-dagger (HG-DAgger: the teacher takes over). A: policy + AE costs with
-    encoder freezing; B: both costs, never frozen; C: policy cost only; basic: demonstration,
-    autoencoder pre-trained on it, then the head alone; coach: RBF features of the state (its
-    settings are the --coach-* options); hg-dagger: the teacher takes over while the agent strays
-    (--teacher-takeover) and the network, without the autoencoder, learns the teacher's actions,
-    every one kept (Kelly et al. 2019)."""
+    """The method: A, B, C or another. A, B and C are the paper's ablation: A, policy + AE costs with
+    encoder freezing; B, both costs, never frozen; C, policy cost only. basic: basic D-COACH, a
+    demonstration, the autoencoder pre-trained on it, then the head alone; coach: the original COACH,
+    on RBF features of the state (with --obs state; its settings are the --coach-* options);
+    hg-dagger: HG-DAgger, the teacher takes over while the agent strays (--teacher-takeover) and the
+    network, without the autoencoder, learns the teacher's actions, every one kept (Kelly et al.
+    2019)."""
     error_magnitude: float | tuple[float, ...] = field(default=0.3, metadata={"parse": parse_per_dimension})
-    """e: how far a correction moves the label.
-    e: how far a correction moves the label, in action units: one value for every dimension
+    """e: how far a correction moves the label. In action units: one value for every dimension
     (--error-magnitude 0.3), or one per dimension, comma-separated (--error-magnitude 1,1,1)."""
     optimizer: str = "adam"
-    """How the costs are minimised: adam or reference.
-    How the costs are minimised: adam (one Adam step on the sum of the policy and autoencoder
-    costs) or reference (as the authors' code: plain SGD on the policy cost, half the mean square
-    error, and a separate Adam step on the autoencoder cost, both at the learning rate)."""
+    """How the costs are minimised: adam or reference. adam: one Adam step on the sum of the policy
+    and autoencoder costs; reference, as the authors' code: plain SGD on the policy cost (half the
+    mean square error) and a separate Adam step on the autoencoder cost, both at the learning rate."""
     learning_rate: float = 2.5e-3
-    """Learning rate at step 0.
-    Learning rate at step 0 (why not the reference's 3e-3 with adam: docs/hyperparameters.md)."""
+    """Learning rate at step 0. Why not the reference's 3e-3 with adam: docs/hyperparameters.md."""
     ae_learning_rate: float = 0.0
-    """The autoencoder's Adam rate (optimizer reference).
-    With optimizer reference: the autoencoder's Adam learning rate (0: learning_rate, as the
-    reference code), on the same schedule."""
+    """The autoencoder's Adam rate (optimizer reference). It follows the same schedule; 0:
+    learning_rate, as in the reference code."""
     learning_rate_hold: float = 1200.0
-    """Steps at the initial learning rate.
-    Steps at the initial learning rate before it starts halving (1200: 2 minutes at 10 Hz)."""
+    """Steps at the initial learning rate. Then it starts halving (1200: 2 minutes at 10 Hz)."""
     learning_rate_half_life: float = 400.0
-    """Steps over which the learning rate halves.
-    Steps over which the learning rate halves once the hold is over (0: constant)."""
+    """Steps over which the learning rate halves. Halving starts once the hold is over (0: constant)."""
     learning_rate_floor: float = 5e-5
-    """The lowest the learning rate decays to.
-    The learning rate never decays below this, so that a long session keeps learning."""
+    """The lowest the learning rate decays to. It stops there so that a long session keeps learning."""
     buffer_capacity: int = 1000
-    """K: the most pairs the buffer keeps.
-    K: the most (image, label) pairs the buffer keeps (paper: 1000)."""
+    """K: the most pairs the buffer keeps. A pair is an image and its label (paper: 1000)."""
     buffer_min_size: int = 20
-    """k: batch updates start at this many pairs.
-    k: batch updates start once the buffer holds this many pairs (paper: 20)."""
+    """k: batch updates start at this many pairs. The paper's: 20."""
     replay_interval: int = 5
-    """b: a batch update every this many steps.
-    b: a batch update every this many steps, corrected or not (paper: 10)."""
+    """b: a batch update every this many steps. Every step counts, corrected or not (paper: 10)."""
     batch_size: int = 8
-    """N: pairs sampled per batch update.
-    N: pairs sampled per batch update (paper: 8)."""
+    """N: pairs sampled per batch update. The paper's: 8."""
     ae_threshold: float = 0.005
-    """epsilon: the encoder freezes below this error.
-    epsilon: the encoder is frozen while the mean reconstruction error of the last ae_window
-    batch updates is below this (A only; MSE per pixel in [0, 1] units; chosen per task and scene)."""
+    """epsilon: the encoder freezes below this error. The error is the mean reconstruction error of
+    the last ae_window batch updates, MSE per pixel in [0, 1] units; A only; chosen per task and
+    scene."""
     ae_window: int = 10
-    """Batch updates averaged for the freezing decision.
-    Batch updates whose reconstruction errors are averaged for the freezing decision (1: each
-    batch's error alone, as the paper states it; the reference averages 50)."""
+    """Batch updates averaged for the freezing decision. 1: each batch's error alone, as the paper
+    states it; the reference averages 50."""
     ae_check_interval: int = 0
-    """Steps between freezing decisions (0: every update).
-    0: decide whether to freeze after every batch update (the paper); N: every N steps instead
-    (the reference's 40)."""
+    """Steps between freezing decisions (0: every update). 0 decides after every batch update, as the
+    paper; the reference decides every 40 steps."""
     credit_window: float = field(default=0.0, metadata={"flag": "--credit-window"})
-    """Credit assignment window [s] (0: none).
-    Credit assignment [s]: each correction is given to the steps between credit_start and this
-    long before it, alike (the original COACH's answer to a teacher's reaction delay); 0: to the
-    step it is given at alone, as D-COACH."""
+    """Credit assignment window [s] (0: none). Each correction is given alike to the steps between
+    credit_start and this long before it, the original COACH's answer to a teacher's reaction delay;
+    0: to the step it is given at alone, as D-COACH."""
     credit_start: float = field(default=0.2, metadata={"flag": "--credit-start"})
-    """The shortest delay credit assignment credits [s].
-    The shortest delay credit assignment credits [s] (TAMER's 0.2: no one reacts faster)."""
+    """The shortest delay credit assignment credits [s]. TAMER's 0.2: no one reacts faster."""
     basic_learning_rate: float = 5e-4
-    """basic: the head's learning rate at step 0.
-    basic: the head's Adam learning rate at step 0 of the interactive phase (same half-life and
-    floor as learning_rate)."""
+    """basic: the head's learning rate at step 0. Its Adam rate in the interactive phase, with the
+    half-life and floor of learning_rate."""
     demonstration_minutes: float = 2.0
-    """basic: the opening demonstration [simulated min].
-    basic: teacher time of the demonstration that opens the session [simulated min], part of
-    --minutes (the teacher drives the arm; its images pre-train the autoencoder)."""
+    """basic: the opening demonstration [simulated min]. Teacher time, part of --minutes: the teacher
+    drives the arm, and its images pre-train the autoencoder."""
     pretrain_batch_size: int = 32
-    """basic: images per pre-training update.
-    basic: images per autoencoder pre-training update."""
+    """basic: images per pre-training update. The autoencoder is pre-trained on the demonstration's
+    images."""
     pretrain_window: int = 100
-    """basic: updates per window of the settling test.
-    basic: pre-training stops when the mean error of the last this many updates improved on
-    the window before by less than pretrain_tolerance (the error has settled)."""
+    """basic: updates per window of the settling test. Pre-training stops when the mean error of the
+    last window improved on the window before by less than pretrain_tolerance."""
     pretrain_tolerance: float = 0.02
-    """basic: relative improvement deemed settled.
-    basic: relative improvement between two windows under which the error counts as settled."""
+    """basic: relative improvement deemed settled. Measured between two windows of pretrain_window
+    updates."""
     pretrain_max_updates: int = 4000
-    """basic: the most pre-training updates.
-    basic: pre-training stops after this many updates even if the error has not settled."""
+    """basic: the most pre-training updates. Pre-training stops there even if the error has not
+    settled."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Sizes of the networks."""
 

@@ -39,19 +39,15 @@ class CoachConfig:
     normalised features of a 4-D grid have |f|^2 of about 0.05, hence e well above 1 (reacher,
     10 min, 2 seeds: e = 1: 0.024 final cost, 3: 0.019, 5 (width 0.5): 0.013, 10: 0.017)."""
     human_learning_rate: float = field(default=0.3, metadata={"flag": "--coach-human-learning-rate"})
-    """beta: learning rate of the feedback model H(s).
-    beta: learning rate of the human-feedback model H(s)."""
+    """beta: learning rate of the feedback model H(s). H(s) predicts the teacher's feedback at s."""
     rbf_per_dimension: int = field(default=5, metadata={"flag": "--coach-rbf-per-dimension"})
-    """Gaussian centres per covered state dimension.
-    Gaussian centres per covered state dimension, evenly spaced over the observation space's
-    bounds (F = this ** covered dimensions features)."""
+    """Gaussian centres per covered state dimension. Evenly spaced over the observation space's
+    bounds: F = this ** covered dimensions features."""
     rbf_width: float = field(default=0.5, metadata={"flag": "--coach-rbf-width"})
-    """Width of each Gaussian, in centre spacings.
-    Standard deviation of each Gaussian, in units of the spacing of the centres."""
+    """Width of each Gaussian, in centre spacings. The width is its standard deviation."""
     rbf_dimensions: str = field(default="", metadata={"flag": "--coach-rbf-dimensions"})
-    """State dimensions the grid covers ('': all).
-    Comma-separated indices of the state dimensions the RBF grid covers ('' : all); the arm
-    tasks default to the four positions, 3,4,5,6, so the grid stays small."""
+    """State dimensions the grid covers ('': all). Comma-separated indices; the arm tasks default to
+    the four positions, 3,4,5,6, so the grid stays small."""
 
     def __post_init__(self) -> None:
         for name in ("error_magnitude", "human_learning_rate", "rbf_width"):

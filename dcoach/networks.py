@@ -32,13 +32,11 @@ class NetworkConfig:
     hidden_units: tuple[int, ...] = (300, 300)
     """Units of each tanh layer of the policy head."""
     negative_slope: float = 0.1
-    """Slope of the encoder's leaky ReLUs below 0.
-    Slope of the encoder's leaky rectifiers below 0 (0: plain ReLU, whose channels can die while
-    teaching: docs/hyperparameters.md)."""
+    """Slope of the encoder's leaky ReLUs below 0. 0 makes them plain ReLUs, whose channels can die
+    while teaching (docs/hyperparameters.md)."""
     centred_input: bool = True
-    """Encoder input in [-1, 1] (True) or [0, 1].
-    The encoder sees an image's pixels as 2 p - 1 in [-1, 1] (True) or as p in [0, 1] (False, the
-    reference's); the decoder reconstructs p either way."""
+    """Encoder input in [-1, 1] (True) or [0, 1]. A pixel p is seen as 2 p - 1 (True) or as p (False,
+    the reference's); the decoder reconstructs p either way."""
 
     LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False}
     """What a stored network made before a setting existed had instead of today's default."""

@@ -22,42 +22,37 @@ class TeacherConfig:
     alpha: float = 0.6
     """Feedback probability at step 0 (paper: 0.6)."""
     tau: float = 0.000015
-    """Decay of the feedback probability per step.
-    Decay rate of the feedback probability per step (paper: 0.000015)."""
+    """Decay of the feedback probability per step. The paper's: 0.000015."""
     dead_zone: float = 0.0
-    """No correction where the error is below this.
-    No correction on a dimension where |a_teacher - a_agent| is below this (0: none, as the paper)."""
+    """No correction where the error is below this. Per dimension, on |a_teacher - a_agent| (0: none,
+    as the paper)."""
     flip_probability: float = 0.0
-    """Probability that each given sign is flipped.
-    Probability that each given sign is flipped, modelling teacher mistakes."""
+    """Probability that each given sign is flipped. It models teacher mistakes."""
     delay: float = field(default=0.0, metadata={"flag": "--teacher-delay"})
-    """Reaction delay of each correction [s].
-    Reaction delay [s] of each correction: it is computed from what the teacher saw (the agent's
-    and the oracle's actions) this long before it arrives; 0: at once, as the paper's teacher."""
+    """Reaction delay of each correction [s]. A correction is computed from what the teacher saw (the
+    agent's and the oracle's actions) this long before it arrives; 0: at once, as the paper's teacher."""
     delay_spread: float = field(default=0.0, metadata={"flag": "--teacher-delay-spread"})
-    """Sigma of the log-normal delay (0: fixed).
-    Spread of the delay: sigma of the log-normal each correction's delay is drawn from (0: fixed)."""
+    """Sigma of the log-normal delay (0: fixed). Each correction's delay is drawn from that
+    log-normal."""
     one_dimension: bool = field(default=False, metadata={"flag": "--teacher-one-dimension"})
-    """Correct one dimension only, the worse one.
-    Correct only the dimension with the larger error, as a person pressing one arrow key does."""
+    """Correct one dimension only, the worse one. As a person pressing one arrow key does."""
     burst_seconds: float = field(default=0.0, metadata={"flag": "--teacher-bursts"})
-    """Mean length of bursts of corrections [s].
-    Mean length of bursts of corrections [s]: a key held, then a pause, at the same mean rate as
-    P_h (a burst holds its first correction); 0: independent draws every step."""
+    """Mean length of bursts of corrections [s]. A burst is a key held, then a pause, at the same mean
+    rate as P_h (a burst holds its first correction); 0: independent draws every step."""
     fatigue: float = 0.0
-    """Fatigue: P_h falls with each correction given.
-    Fatigue: P_h falls as exp(-fatigue * corrections already given), besides tau's decay (0: none)."""
+    """Fatigue: P_h falls with each correction given. It is multiplied by exp(-fatigue * corrections
+    already given), besides tau's decay (0: none)."""
     takeover: float = field(default=0.3, metadata={"flag": "--teacher-takeover"})
-    """hg-dagger: take over beyond this difference.
-    hg-dagger: the teacher takes over when its action and the agent's differ by more than this on
-    some dimension [action units] (with a delay: as it saw them then)."""
+    """hg-dagger: take over beyond this difference. The teacher takes over when its action and the
+    agent's differ by more than this on some dimension [action units]; with a delay, as it saw them
+    then."""
     handback: float = field(default=0.1, metadata={"flag": "--teacher-handback"})
-    """hg-dagger: hand back below this difference.
-    hg-dagger: the teacher hands control back once they differ by less than this on every dimension."""
+    """hg-dagger: hand back below this difference. Control goes back to the agent once the actions
+    differ by less than this on every dimension."""
     drives_late: bool = field(default=True, metadata={"flag": "--teacher-drives-late"})
-    """hg-dagger with a delay: drive with late actions.
-    hg-dagger with a delay: in control, drive with the oracle's action seen then (a hand lags the
-    eyes). Off: with the present one, so that only taking over and handing back are late."""
+    """hg-dagger with a delay: drive with late actions. In control, the teacher drives with the
+    oracle's action it saw then (a hand lags the eyes); off: with the present one, so that only taking
+    over and handing back are late."""
 
     LEGACY_DEFAULTS: ClassVar[dict] = {"drives_late": False}
     """What a session saved before a setting existed had instead of today's default."""

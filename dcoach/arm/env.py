@@ -45,26 +45,25 @@ class EnvConfig:
     """Settings shared by every arm task."""
 
     obs: str = "image"
-    """The policy's observation: image or state.
-    The policy's observation: image (the overhead camera, uint8 H x W x 3) or state (float32:
-    3 joint angles [rad], end effector x, y and object x, y in normalised image axes)."""
+    """The policy's observation: image or state. image: the overhead camera, uint8 H x W x 3; state:
+    float32, 3 joint angles [rad], the end effector's x, y and the object's x, y in normalised image
+    axes."""
     obs_height: int = 64
     """Height of the policy's image [px]."""
     obs_width: int = 64
     """Width of the policy's image [px]."""
     control_hz: float = field(default=10.0, metadata={"flag": "--hz"})
-    """Control rate: actions per simulated second.
-    Control rate [Hz]: one action per 1 / control_hz seconds of simulated time."""
+    """Control rate: actions per simulated second. In Hz: one action every 1 / control_hz seconds of
+    simulated time."""
     episode_seconds: float = 30.0
     """Episode length in simulated time [s]."""
     scene: str = "plain"
-    """The scene: plain, or cluttered (random looks).
-    The scene: plain, or cluttered (random table, lighting and camera jitter, moving distractors).
-    Cluttered keeps the task, its cost and its teacher, and draws per episode how it looks: the
-    table and the workspace plain, checkered or grained in a random muted colour, the scene light
-    and the headlight varied in direction, intensity and colour, the camera moved by up to 3 mm and
-    0.3 deg, and 2 or 3 flat shapes in colours other than the object's red and the marker's blue
-    gliding over the workspace below the objects. In simulation only (dcoach/arm/clutter.py)."""
+    """The scene: plain, or cluttered (random looks). Cluttered keeps the task, its cost and its
+    teacher, and draws per episode how it looks: the table and the workspace plain, checkered or
+    grained in a random muted colour, the scene light and the headlight varied in direction, intensity
+    and colour, the camera moved by up to 3 mm and 0.3 deg, and 2 or 3 flat shapes in colours other
+    than the object's red and the marker's blue gliding over the workspace below the objects. In
+    simulation only (dcoach/arm/clutter.py)."""
     ik: IKConfig = field(default_factory=IKConfig)
     """The differential IK's settings."""
 

@@ -33,17 +33,16 @@ class CarRacingConfig:
     """The Car Racing environment's settings."""
 
     image_size: int = 64
-    """Side of the square image the policy sees [px].
-    Side of the square image the policy sees [px], downsampled from the 96x96 state pixels."""
+    """Side of the square image the policy sees [px]. It is downsampled from the 96x96 state pixels."""
     colour: bool = False
-    """Colour images; grey otherwise, as the paper.
-    Colour images (H, W, 3); grey (H, W, 1) otherwise, as the paper and its reference code."""
+    """Colour images; grey otherwise, as the paper. Colour: (H, W, 3); grey: (H, W, 1), as the paper
+    and its reference code."""
     episode_steps: int = 1000
-    """Frames after which an episode is truncated.
-    Frames after which an episode is truncated (gymnasium's limit for CarRacing-v3; 50 a second)."""
+    """Frames after which an episode is truncated. gymnasium's limit for CarRacing-v3; 50 frames a
+    second."""
     lap_complete_percent: float = 0.95
-    """Share of tiles visited that finishes a lap.
-    Share of the tiles to visit before the start tile counts as a finished lap."""
+    """Share of tiles visited that finishes a lap. The start tile ends a lap only once this share of
+    the track's tiles has been visited."""
 
     def __post_init__(self) -> None:
         if not 8 <= self.image_size <= box2d_car_racing.STATE_W:

@@ -20,37 +20,30 @@ class ExpertConfig:
     """The expert's gains and speed profile (lengths in the track's units, speeds in units/s)."""
 
     lookahead: float = 6.0
-    """Lookahead at standstill [track units].
-    Pure pursuit's lookahead at standstill [track units] (a tile is about 6.7 long)."""
+    """Lookahead at standstill [track units]. Of pure pursuit; a tile is about 6.7 units long."""
     lookahead_per_speed: float = 0.25
-    """Lookahead added per unit of speed [s].
-    Lookahead added per unit of speed [s]: a faster car aims further ahead."""
+    """Lookahead added per unit of speed [s]. A faster car aims further ahead."""
     steer_gain: float = 1.0
-    """Steering per radian of heading error.
-    Steering action per radian of heading error toward the lookahead point."""
+    """Steering per radian of heading error. The heading error is toward the lookahead point."""
     top_speed: float = 60.0
     """Target speed on a straight [units/s]."""
     corner_speed: float = 50.0
     """Target speed in the sharpest corners [units/s]."""
     curvature_scale: float = 1.0
-    """Heading change [rad] that means corner_speed.
-    Heading change ahead [rad] at which the target speed is down to corner_speed."""
+    """Heading change [rad] that means corner_speed. The target speed falls linearly from top_speed as
+    the largest heading change over the preview grows, and stays at corner_speed from this change on."""
     preview: float = 15.0
-    """Curve preview distance [track units].
-    How far ahead the speed profile looks for curves, plus a braking distance per unit of
-    speed of preview_per_speed [track units]."""
+    """Curve preview distance [track units]. How far ahead the speed profile looks for curves, plus
+    preview_per_speed per unit of speed as a braking distance."""
     preview_per_speed: float = 0.6
     """Preview added per unit of speed [s]."""
     slide_error: float = 0.6
-    """No gas above this heading error [rad].
-    No gas while the heading error toward the lookahead point is larger than this [rad]: gas
-    then only spins the rear-wheel drive car round."""
+    """No gas above this heading error [rad]. Measured toward the lookahead point: gas then only spins
+    the rear-wheel drive car round."""
     speed_gain: float = 0.1
-    """Gas or brake per unit/s off the target speed.
-    Gas (or brake) per unit/s of speed below (above) the target."""
+    """Gas or brake per unit/s off the target speed. Gas below the target, brake above it."""
     max_brake: float = 0.8
-    """The most brake the expert applies.
-    The most brake the expert applies (at 0.9 and more the wheels lock)."""
+    """The most brake the expert applies. At 0.9 and more the wheels lock."""
 
     def __post_init__(self) -> None:
         for name in ("lookahead", "steer_gain", "top_speed", "corner_speed", "curvature_scale", "preview",

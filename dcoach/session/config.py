@@ -16,30 +16,26 @@ class SessionConfig:
     minutes: float = 10.0
     """Teacher time: simulated minutes of interaction."""
     seed: int = 0
-    """Seed of everything random in the session.
-    Seed of everything random in the session (episodes, network, buffer sampling, teacher)."""
+    """Seed of everything random in the session. It seeds the episodes, the network, the buffer's
+    sampling and the teacher."""
     progress_seconds: float = 60.0
     """Simulated seconds between progress lines."""
     final_seconds: float = 60.0
-    """Final cost: mean over the last this many seconds.
-    The final cost is the mean cost over this last stretch of simulated time [s]."""
+    """Final cost: mean over the last this many seconds. Simulated seconds, counted back from the
+    session's end."""
     success_seconds: float = 180.0
-    """Success rate, final return: over the last [s].
-    Tasks scored by episodes: the success rate, or the final return, is over the episodes that
-    ended in this last stretch [s]."""
+    """Success rate, final return: over the last [s]. For a task scored by episodes: the episodes that
+    ended in this last stretch of simulated time."""
     torch_threads: int = 1
     """CPU threads for PyTorch (0: one per core). One is as fast on a quiet machine and keeps its
     speed beside other busy processes (docs/results.md, "Sessions under load")."""
     save_seconds: float = 30.0
-    """With --session: wall seconds between saves.
-    With --session: wall seconds between saves of the session (it is saved at every exit too)."""
+    """With --session: wall seconds between saves. The session is saved whenever it exits, too."""
     quiet: bool = False
-    """Print only the final summary line.
-    Print only the final summary line, no progress lines."""
+    """Print only the final summary line."""
     held_out_episodes: int = 0
-    """Episodes the final policy runs alone at the end.
-    In simulation: episodes the final policy runs alone at the end (held_out_cost or
-    held_out_return in summary.json); 0: none. No teacher and no learning in them."""
+    """Episodes the final policy runs alone at the end. In simulation, with no teacher and no
+    learning; their figure is held_out_cost or held_out_return in summary.json (0: none)."""
 
     def __post_init__(self) -> None:
         if self.seed < 0:  # numpy's generators take no negative seed

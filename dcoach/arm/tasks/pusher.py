@@ -28,21 +28,19 @@ class PusherConfig:
     """Where the puck starts and how the scripted expert pushes it."""
 
     start_low_y: float = 0.0
-    """Lowest start of the puck [half heights].
-    Lowest start of the puck, as a fraction of the workspace's half height above its centre."""
+    """Lowest start of the puck [half heights]. A fraction of the workspace's half height above its
+    centre."""
     start_high_y: float = 0.4
-    """Highest start of the puck [half heights].
-    Highest start of the puck, same units: above 0.4 the end effector could not get behind it
+    """Highest start of the puck [half heights]. Above 0.4 the end effector could not get behind it
     inside the workspace (the top edge is where actions of +1 reach)."""
     start_x: float = 0.6
-    """Widest start of the puck [half widths].
-    The puck starts within this fraction of the workspace's half width of its centre."""
+    """Widest start of the puck [half widths]. A fraction of the workspace's half width, either side
+    of its centre."""
     push_lead: float = 0.02
-    """The expert's aim beyond the puck's centre [m].
-    The expert aims this far beyond the puck's centre while pushing [m]."""
+    """The expert's aim beyond the puck's centre [m]."""
     max_step: float = 0.015
-    """The expert's longest step [m].
-    The expert's target lies at most this far from the end effector [m] (0.15 m/s at 10 Hz)."""
+    """The expert's longest step [m]. Its target lies at most this far from the end effector (0.15 m/s
+    at 10 Hz)."""
 
     def __post_init__(self) -> None:
         if not -1 <= self.start_low_y <= self.start_high_y <= 1:

@@ -27,8 +27,7 @@ class ReacherConfig:
     turn_radius: float = 0.03
     """Tightest turn of the object's path [m]."""
     margin: float = 0.9
-    """Share of the workspace the object stays in.
-    The object stays within this fraction of the workspace's half extents."""
+    """Share of the workspace the object stays in. A fraction of the workspace's half extents."""
 
     def __post_init__(self) -> None:
         if self.object_speed < 0:
