@@ -11,7 +11,6 @@ colours are taken from --like (default: the example calibration); check them.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
@@ -28,7 +27,7 @@ from dcoach.arm.dynamixel.control_table import BAUD_RATES
 from dcoach.arm.dynamixel.driver import DynamixelArm
 from dcoach.arm.model import JOINT_NAMES, load_arm_model
 from dcoach.errors import ConfigError, DCoachError
-from dcoach.session.cli_config import CommandParser, file_path, given_path, integer_in
+from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, file_path, given_path, integer_in
 
 LIMIT_MARGIN = 0.05
 """The limits are kept this far inside the range shown [rad]."""
@@ -138,18 +137,22 @@ def line_waiter(stream: TextIO, out: TextIO) -> Callable[[str], Callable[[], boo
 
 
 def main(argv: list[str] | None = None, stdin: TextIO | None = None) -> None:
-    parser = CommandParser(prog="python -m tasks.calibrate", description=__doc__.split("\n\n")[0],
-                           short_usage="--port PORT [--out FILE] [options]", epilog=__doc__,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    summary, details = __doc__.split("\n\n", 1)  # the summary once, above the options; the rest below
+    rates = ", ".join(map(str, sorted(BAUD_RATES.values())))
+    parser = CommandParser(prog="python -m tasks.calibrate", description=summary,
+                           epilog=f"{details}\n--baud: one of {rates}.",
+                           short_usage="--port PORT [--out FILE] [options]",
+                           formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("--port", required=True, help="the servo bus (e.g. /dev/ttyUSB0)")
     parser.add_argument("--baud", type=int, default=None, choices=sorted(BAUD_RATES.values()), metavar="BAUD",
-                        help=f"baud rate: {', '.join(map(str, sorted(BAUD_RATES.values())))} (default: --like's)")
+                        help="the bus's baud rate (default: --like's)")
     parser.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252"), nargs=3, default=None,
                         metavar="ID",
                         help=f"servo ids of {', '.join(JOINT_NAMES)} (default: --like's)")
-    parser.add_argument("--like", type=given_path, default=EXAMPLE_CALIBRATION,
-                        help="take directions, ticks per revolution, safety and colours from this file")
-    parser.add_argument("--out", type=file_path, default=Path("calibration.toml"), help="file to write")
+    parser.add_argument("--like", type=given_path, default=EXAMPLE_CALIBRATION, metavar="FILE",
+                        help="copy directions, ticks, safety and colours from it (default: the example)")
+    parser.add_argument("--out", type=file_path, default=Path("calibration.toml"), metavar="FILE",
+                        help="file to write (default: calibration.toml)")
     args = parser.parse_args(argv)
     if args.ids is not None and len(set(args.ids)) != len(args.ids):
         parser.error(f"argument --ids: each joint's servo needs its own id, got {' '.join(map(str, args.ids))}")

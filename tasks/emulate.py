@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import textwrap
 import threading
 import time
 from typing import TextIO
@@ -30,7 +31,7 @@ from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import HAND_SPEED, ArmEmulator, EmulatorConfig
 from dcoach.arm.model import JOINT_NAMES
 from dcoach.errors import ConfigError
-from dcoach.session.cli_config import CommandParser, integer_in, number_above
+from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, integer_in, number_above
 from dcoach.tasks import TASKS, task_spec
 
 FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
@@ -63,27 +64,33 @@ def probability(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = CommandParser(prog="python -m tasks.emulate", description=__doc__.split("\n\n")[0],
-                           short_usage="[--scene reacher|pusher] [options]", epilog=__doc__,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scene", choices=[name for name, spec in TASKS.items() if spec.make_task is not None],
-                        default="reacher", help="the task's scene (default: reacher)")
+    summary, details = __doc__.split("\n\n", 1)  # the summary once, above the options; the rest below
+    # what does not fit an option's one line of --help, after the description
+    notes = textwrap.fill(f"--hand: {HAND_USAGE}. --servo-error JOINT:FAULT[@SECONDS]: JOINT is one of "
+                          f"{', '.join(JOINT_NAMES)} (on a bench: the --ids in this order), FAULT one of "
+                          f"{', '.join(FAULT_NAMES)}; at once, or SECONDS after the start. --baud: one of "
+                          f"{', '.join(str(rate) for rate in sorted(BAUD_RATES.values()))}.", 99)
+    scenes = [name for name, spec in TASKS.items() if spec.make_task is not None]
+    parser = CommandParser(prog="python -m tasks.emulate", description=summary, epilog=f"{details}\n{notes}",
+                           short_usage="[--scene reacher|pusher] [options]",
+                           formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--scene", choices=scenes, default="reacher", metavar="SCENE",
+                        help=f"the task's scene: {' or '.join(scenes)} (default: reacher)")
     parser.add_argument("--fps", type=number_above(0), default=20.0, help="camera frames per second (default: 20)")
     parser.add_argument("--http-port", type=integer_in(0, 65535, "a port from 0 to 65535 (0: any free one)"), default=0,
-                        help="the stream's loopback port (default: any free one)")
-    parser.add_argument("--seed", type=integer_in(0), default=0, help="seed of the object's motion and of the faults")
+                        metavar="PORT", help="the stream's loopback port (default: any free one)")
+    parser.add_argument("--seed", type=integer_in(0), default=0, metavar="N",
+                        help="seed of the object's motion and of the faults (default: 0)")
     parser.add_argument("--hand", action="store_true",
-                        help=f"move the arm by hand from standard input with torque off: {HAND_USAGE}")
+                        help="move the arm by hand from standard input, torque off (see below)")
     parser.add_argument("--hand-speed", type=number_above(0), default=HAND_SPEED, metavar="RAD_PER_S",
                         help="how fast the hand turns a joint (default: %(default)s rad/s)")
     bench = parser.add_argument_group("servos on a bench (no arm, no camera)")
     bench.add_argument("--bench", action="store_true", help="emulate the servos alone, free to turn")
     bench.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252"), nargs="+", default=[1, 2, 3],
-                       metavar="ID",
-                       help="the bench's servo ids (default: 1 2 3; --servo-error names them by position "
-                            "as base_yaw, shoulder, elbow)")
-    bench.add_argument("--baud", type=int, default=57600, choices=sorted(BAUD_RATES.values()),
-                       help="the bench servos' baud rate (default: 57600, the factory setting)")
+                       metavar="ID", help="the bench's servo ids, base to elbow (default: 1 2 3)")
+    bench.add_argument("--baud", type=int, default=57600, choices=sorted(BAUD_RATES.values()), metavar="BAUD",
+                       help="the bench servos' baud rate (default: 57600, the factory's)")
     faults = parser.add_argument_group("fault injection")
     faults.add_argument("--drop-replies", type=probability, default=0.0, metavar="P",
                         help="drop each status packet with probability P")
@@ -91,12 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="send each status packet with a wrong CRC with probability P")
     faults.add_argument("--late-replies", type=probability, default=0.0, metavar="P",
                         help="answer late (--late-seconds) with probability P")
-    faults.add_argument("--late-seconds", type=number_above(0, inclusive=True), default=0.1,
+    faults.add_argument("--late-seconds", type=number_above(0, inclusive=True), default=0.1, metavar="SECONDS",
                         help="how late a late reply is (default: 0.1)")
     faults.add_argument("--servo-error", type=parse_servo_error, action="append", default=[],
-                        metavar="JOINT:FAULT[@SECONDS]",
-                        help=f"raise a hardware error on a joint's servo (faults: {', '.join(FAULT_NAMES)}), "
-                             "at once or SECONDS after the start")
+                        metavar="JOINT:FAULT[@SECONDS]", help="raise a hardware error on a joint's servo (see below)")
     faults.add_argument("--hang-up-after", type=number_above(0, inclusive=True), default=None, metavar="SECONDS",
                         help="close the port after SECONDS, as an unplugged adapter would")
     return parser

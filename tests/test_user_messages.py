@@ -101,6 +101,13 @@ def test_the_progress_line_shows_the_autoencoder_only_where_there_is_one(capsys)
     assert lines["hg-dagger"] and not any("encoder" in line or "ae_error" in line for line in lines["hg-dagger"])
 
 
+def test_the_progress_line_shows_a_short_sessions_minutes_with_their_decimals(capsys):
+    status, out, _ = teach(capsys, "--minutes", "0.05", "--no-quiet", "--progress-seconds", "1.5")
+    assert status == 0
+    elapsed = [line.split("] ")[1].split(" min")[0].strip() for line in out.splitlines() if " min  " in line]
+    assert elapsed[0] == "0.03/0.05" and elapsed[-1] == "0.05/0.05"
+
+
 def test_falling_behind_warnings_come_without_blank_lines(capsys):
     from dcoach.pacing import warn_on_stderr
     warn_on_stderr("falling behind real time: one")
@@ -109,23 +116,52 @@ def test_falling_behind_warnings_come_without_blank_lines(capsys):
 
 
 HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.evaluate", "tasks.sweep",
-                 "benchmarks.ablation_study", "benchmarks.teacher_study", "benchmarks.car_study")
+                 "tasks.replay", "tasks.ablation", "tasks.emulate", "tasks.calibrate",
+                 "benchmarks.ablation_study", "benchmarks.teacher_study", "benchmarks.car_study",
+                 "benchmarks.default_study", "benchmarks.speed", "benchmarks.real_backend", "benchmarks.under_load",
+                 "benchmarks.scene_errors", "benchmarks.reacher_learning", "benchmarks.car_expert",
+                 "benchmarks.contacts", "benchmarks.rerun_overhead", "benchmarks.sweep_overhead")
+"""Every command in tasks/ and benchmarks/ with its own argparse command line."""
+
+
+def help_of(command: str, monkeypatch, capsys) -> tuple[list[str], set[str]]:
+    """The lines of `python -m COMMAND --help` at 100 columns and the titles of its option groups."""
+    import argparse
+    import importlib
+    monkeypatch.setenv("COLUMNS", "100")
+    monkeypatch.setattr(sys, "argv", [command, "--help"])
+    parsers: list[argparse.ArgumentParser] = []
+    format_help = argparse.ArgumentParser.format_help
+
+    def recording_format_help(parser: argparse.ArgumentParser) -> str:
+        parsers.append(parser)
+        return format_help(parser)
+    monkeypatch.setattr(argparse.ArgumentParser, "format_help", recording_format_help)
+    with pytest.raises(SystemExit) as stop:
+        importlib.import_module(command).main()
+    assert stop.value.code == 0 and parsers
+    return capsys.readouterr().out.splitlines(), {group.title for group in parsers[-1]._action_groups}
 
 
 @pytest.mark.parametrize("command", HELP_COMMANDS)
 def test_help_gives_each_option_one_line_at_100_columns(command, monkeypatch, capsys):
-    import importlib
-    monkeypatch.setenv("COLUMNS", "100")
-    monkeypatch.setattr(sys, "argv", [command, "--help"])
-    with pytest.raises(SystemExit) as stop:
-        importlib.import_module(command).main()
-    assert stop.value.code == 0
-    lines = capsys.readouterr().out.splitlines()
-    wrapped, in_options = [], False
-    for previous, line in zip(lines, lines[1:]):
-        if line and not line.startswith(" "):  # a group's title
-            in_options = line.endswith(":") and not line.startswith("usage")
-        elif in_options and line.strip() and not line.lstrip().startswith("-"):
-            wrapped.append(previous)  # a continuation line of the option above
-    assert not wrapped
-    assert all(len(line) <= 100 for line in lines if line.startswith("  -"))
+    lines, titles = help_of(command, monkeypatch, capsys)
+    entries, wrapped, in_options = [], [], False
+    for line in lines:
+        if not line.strip():
+            in_options = False  # a group ends with a blank line; the epilog may follow
+        elif not line.startswith(" "):
+            in_options = line.endswith(":") and line[:-1] in titles
+        elif in_options and line.startswith("   "):
+            wrapped.append(entries[-1] if entries else line)  # a continuation line of the entry above
+        elif in_options:
+            entries.append(line)
+    assert entries and not wrapped
+    assert all(len(line) <= 100 for line in entries)
+
+
+@pytest.mark.parametrize("command", ("tasks.replay", "tasks.emulate", "tasks.calibrate"))
+def test_help_gives_the_description_once(command, monkeypatch, capsys):
+    lines, _ = help_of(command, monkeypatch, capsys)
+    summary = lines[2]
+    assert summary and lines.count(summary) == 1
