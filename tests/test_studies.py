@@ -22,10 +22,13 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
     assert lines[2].split()[:4] == ["in", "all", "126", "sessions"] and "~1.4 h" in lines[2]
     assert not (tmp_path / "study").exists()
     from dcoach.evaluation.sweep import Point, SweepFolder
-    for index in range(3):  # what the plan counts: a finished session's result file
-        finished = SweepFolder(tmp_path / "study" / "car").result_path(Point(()), "A", index)
-        finished.parent.mkdir(parents=True, exist_ok=True)
-        finished.write_text("{}")
+    from dcoach.session.summary import SessionSummary
+    folder = SweepFolder(tmp_path / "study" / "car")
+    for index in range(3):  # what the plan counts: a finished session's readable result file
+        summary = SessionSummary(task="car_racing", variant="A", seed=index, minutes=20, steps=60000, corrections=100,
+                                 final_cost=None, teacher_cost=None, home_cost=None, wall_s=1, realtime_factor=1)
+        folder.save_result(Point(()), "A", index, summary, "test")
+    folder.result_path(Point(()), "A", 3).write_text("{}")  # a damaged result is no finished session
     run_study(parts, "a study", "prog", ["--out", str(tmp_path / "study"), "--plan", "--workers", "2"])
     lines = capsys.readouterr().out.splitlines()
     assert lines[1].split()[:5] == ["car", "6", "sessions", "3", "done"] and "~0.2 h left" in lines[1]  # half of 0.4
