@@ -202,5 +202,5 @@ def run_session_job(job: SessionJob) -> SessionSummary:
 def stop_if_signalled(summary: SessionSummary) -> None:
     """A session that stopped on SIGINT or SIGTERM got the signal alone (sent to its worker): the
     evaluation stops too."""
-    if summary.stopped_by in ("SIGINT", "SIGTERM"):
+    if summary.stopped_by in ("SIGINT", "SIGTERM", "SIGHUP"):
         raise Signalled(summary.stopped_by)

@@ -84,7 +84,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
             result = run_session(parts.session, config, progress, observers=parts.observers, controls=parts.human,
                                  pace=parts.human is not None, save=parts.save,
                                  save_failure=parts.save.failure if parts.save is not None else None)
-        if parts.recorder is not None and result.stopped_by == "SIGTERM":
+        if parts.recorder is not None and result.stopped_by in ("SIGTERM", "SIGHUP"):
             parts.recorder.keep_serving = False  # asked to end, not to wait for viewers
         if result.steps == 0:
             print(f"[{spec.name}] stopped before the first step: nothing to write", file=sys.stderr)
@@ -108,7 +108,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                             f"{error.strerror or error}){where}") from None
 
 
-EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143}
+EXIT_STATUS = {None: 0, "teacher": 0, "SIGINT": 130, "SIGTERM": 143, "SIGHUP": 129}
 """Exit status by what ended the session."""
 SAVE_FAILED_STATUS = 3
 """Exit status of a session stopped because writing its files failed (docs/teaching.md)."""

@@ -127,7 +127,8 @@ def test_ctrl_c_during_a_session_leaves_a_resumable_folder(uninterrupted, tmp_pa
     assert same_weights(directory / "policy.pt", uninterrupted / "policy.pt")
 
 
-def test_sigterm_saves_the_session_too(tmp_path):
+@pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129)])
+def test_sigterm_and_a_closed_terminal_save_the_session_too(tmp_path, name, status):
     directory = tmp_path / "session"
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *FAST[:-1], "--minutes", "30",
@@ -135,11 +136,12 @@ def test_sigterm_saves_the_session_too(tmp_path):
                                cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert "cost" in process.stdout.readline()
     time.sleep(0.3)
-    process.send_signal(signal.SIGTERM)
+    process.send_signal(getattr(signal, name))
     _, stderr = process.communicate(timeout=120)
-    assert process.returncode == 143, stderr
+    assert process.returncode == status, stderr
     _, state = SessionStore.open(directory, task="reacher")
-    assert len(state["record"]["time"]) == json.loads((directory / "summary.json").read_text())["steps"] > 0
+    summary = json.loads((directory / "summary.json").read_text())
+    assert len(state["record"]["time"]) == summary["steps"] > 0 and summary["stopped_by"] == name
 
 
 def test_an_exception_in_the_loop_still_saves_what_was_done(tmp_path, monkeypatch):

@@ -92,7 +92,7 @@ class SessionResult:
     interrupted: bool = False
     """Whether the session stopped before its time was up (the record holds what was done)."""
     stopped_by: str | None = None
-    """What stopped it early: 'SIGINT', 'SIGTERM' or 'teacher' (the quit key); None if it ran out."""
+    """What stopped it early: 'SIGINT', 'SIGTERM', 'SIGHUP' or 'teacher' (the quit key); None if it ran out."""
     pacing: dict | None = None
     """How a real-time session kept its period in this run (`PacingReport.to_dict()`); None unpaced."""
 
@@ -341,13 +341,14 @@ class TeachingSession:
         self.demonstration = list(np.asarray(state.get("demonstration", ())))
 
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-"""Ctrl-C, and what a job scheduler or `kill` sends: both stop a session with its state kept."""
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+"""Ctrl-C, what a job scheduler or `kill` sends, and a closed terminal: each stops a session with
+its state kept."""
 
 
 @contextlib.contextmanager
 def on_stop_signals(react: Callable[[str], None]) -> Iterator[None]:
-    """Within the block, SIGINT and SIGTERM call react('SIGINT' or 'SIGTERM') instead of their
+    """Within the block, SIGINT, SIGTERM and SIGHUP call react('SIGINT', ...) instead of their
     usual handlers (which are restored after it); on the main thread only."""
     previous = {number: signal.getsignal(number) for number in STOP_SIGNALS}
     for number in STOP_SIGNALS:
@@ -361,7 +362,7 @@ def on_stop_signals(react: Callable[[str], None]) -> Iterator[None]:
 
 @contextlib.contextmanager
 def stop_on_signals() -> Iterator[dict[str, str]]:
-    """Within the block, Ctrl-C (SIGINT) and SIGTERM set the yielded dict's 'signal' entry instead
+    """Within the block, Ctrl-C (SIGINT), SIGTERM and SIGHUP set the yielded dict's 'signal' entry instead
     of ending the program, so that a loop can stop at the end of a step with its state whole.
     Elsewhere than on the main thread, a no-op."""
     caught: dict[str, str] = {}

@@ -87,7 +87,7 @@ class SessionSummary:
     encoder_frozen: bool | None = None
     interrupted: bool = False
     stopped_by: str | None = None
-    """'SIGINT', 'SIGTERM' or 'teacher' (the quit key) if it stopped early."""
+    """'SIGINT', 'SIGTERM', 'SIGHUP' or 'teacher' (the quit key) if it stopped early."""
     agent_config: dict | None = None
     preset: str | None = None
     """The preset the session's settings started from ('tuned' or 'paper'; None for the baselines)."""
