@@ -30,15 +30,19 @@ CANDIDATES = ("ae-threshold=0.005", "ae-window=10,50")
 freezes from minute 5 or so (0.007, the ablation's tuned epsilon, froze it from minute 2; 0.004
 froze no session of seed 0 in 10 minutes: it is B), with the tuned window of 10 batch updates
 and the reference's 50 (fewer unfreezes)."""
+CHOSEN = ("ae-threshold=0.005", "ae-window=50")
+"""The candidate the first seed set chose (the windows were level there; 50 unfroze less often),
+pinned so that the second seed set measures it whatever the default is."""
 CHECK_SEED = 200
 """The seed set the chosen default is checked on: neither of the sets it was chosen on."""
 
 
 def plan() -> list[Part]:
-    """The candidates and B on both seed sets, then the chosen default and B on unseen seeds."""
+    """The candidates and B on the first seed set, the chosen one and B on the second, then the
+    default command (whatever the registry's tuned default is) and B on unseen seeds."""
     parts = []
-    for seed in (0, 100):
-        parts += [Part(f"tuned-freezing-s{seed}", "reacher", ("A",), seed, grid=CANDIDATES, options=HELD_OUT,
+    for seed, grid in ((0, CANDIDATES), (100, CHOSEN)):
+        parts += [Part(f"tuned-freezing-s{seed}", "reacher", ("A",), seed, grid=grid, options=HELD_OUT,
                        minutes=MINUTES),
                   Part(f"tuned-freezing-b-s{seed}", "reacher", ("B",), seed, grid=(), options=HELD_OUT,
                        minutes=MINUTES)]

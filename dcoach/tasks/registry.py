@@ -138,9 +138,10 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
              env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
              task_config=ReacherConfig, make_task=ReacherTask,
-             # epsilon above the 0.0044 the tuned B's error settles at by minute 5: the smallest of the
-             # sweep that froze A for at least half of all 7 sessions (0.006 froze one for 9%; docs/results.md).
-             option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.ae_threshold": 0.007},
+             # Chosen for learning: at B's settled error, so A freezes late or not at all and learns as B
+             # does (0.007, which froze it from minute 2, cost 2.0x the teacher's against B's 1.3x); the
+             # reference's window of 50, fewer unfreezes (docs/results.md, the tuned default).
+             option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.ae_threshold": 0.005, "AgentConfig.ae_window": 50},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
