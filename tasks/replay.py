@@ -30,7 +30,7 @@ from dcoach.checkpoint import save_policy
 from dcoach.coach import CoachAgent, CoachConfig
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
-from dcoach.folders import check_writable
+from dcoach.folders import check_writable, refuse_kind
 from dcoach.learners import make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
@@ -160,6 +160,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--torch-threads must be >= 0 (0: one per core), got {args.torch_threads}")
     torch.set_num_threads(args.torch_threads or os.cpu_count() or 1)
     try:
+        if args.out is not None:  # a session's own folder would lose its policy.pt and summary.json
+            refuse_kind(args.out, "a folder for a replay's policy.pt and summary.json", "--out")
         check_writable(args.out or args.directory, "--out" if args.out else "the session folder",
                        "give --out a folder you can write in")
         result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes)

@@ -405,3 +405,12 @@ def test_folders_of_one_kind_are_refused_where_another_is_expected(saved, tmp_pa
         assert code == 2 and "holds a sweep" in one_line(err)
     assert sorted(path.name for path in sweep.iterdir()) == ["sweep.json"]
 
+
+
+def test_replay_refuses_to_write_into_a_session_folder(saved, tmp_path, capsys):
+    from tasks.replay import main as replay
+    session = copy_of(saved, tmp_path, "session")
+    before = digest(session)
+    code, err = command(capsys, replay, str(saved), "--out", str(session), "--episodes", "1")
+    assert code == 2 and "--out" in one_line(err) and "holds a teaching session" in err, err
+    assert digest(session) == before  # its policy.pt and summary.json are the session's still
