@@ -45,6 +45,8 @@ def reacher(argv: list[str]) -> None:
     (["--session", ""], "argument --session: needs a path, got an empty one (for the current folder, give '.')"),
     (["--out", ""], "argument --out: needs a path, got an empty one"),
     (["--resume", ""], "argument --resume: needs a path, got an empty one"),
+    (["--error-magnitude", "abc"], "argument --error-magnitude: expected a number or comma-separated numbers, "
+                                   "got 'abc'"),
 ])
 def test_a_teaching_option_out_of_its_range_is_refused(argv, message, capsys):
     assert message in refusal(reacher, ["--teacher", "sim", *argv], capsys)

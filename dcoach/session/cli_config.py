@@ -156,6 +156,17 @@ def file_path(text: str) -> Path:
     return path
 
 
+def _said_type(parse: Callable[[str], Any]) -> Callable[[str], Any]:
+    """`parse` as an argparse `type=` whose ValueError's message is the error shown (argparse
+    would show only "invalid parse_per_dimension value", the function's name)."""
+    def read(text: str) -> Any:
+        try:
+            return parse(text)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+    return read
+
+
 def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup, cls: type, title: str | None = None,
                        skip: tuple[str, ...] = (), choices: dict[str, tuple] | None = None) -> None:
     """Add one option per scalar field of dataclass `cls` (defaults and help from the class), in a
@@ -172,7 +183,8 @@ def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup
             action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
                                         action=argparse.BooleanOptionalAction, default=default, help=help_text)
         else:
-            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}", type=kind,
+            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
+                                        type=kind if kind in (int, float, str) else _said_type(kind),
                                         default=default, help=help_text,
                                         choices=(choices or {}).get(field.name),
                                         metavar=None if field.name in (choices or {}) else
