@@ -64,6 +64,10 @@ def test_the_legend_names_the_action_dimensions_where_the_task_names_them(monkey
     monkeypatch.setattr(sys.stdin, "isatty", lambda: True, raising=False)
     open_front_end("terminal", CarRacingEnv.__new__(CarRacingEnv), car)
     assert shown == [car.named(CarRacingEnv.action_names).describe()]
+    from dcoach.arm.env import ArmEnv
+    from dcoach.session.contract import action_names
+    assert action_names(CarRacingEnv.__new__(CarRacingEnv)) == ("steer", "gas", "brake")
+    assert action_names(ArmEnv.__new__(ArmEnv)) is None  # the arm's are the image axes, x and y
 
 
 def test_escape_sequences_decode_even_when_split_across_reads():

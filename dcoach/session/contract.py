@@ -43,6 +43,13 @@ class TeachableEnv(Protocol):
         """Figures of the devices behind the environment for the summary (None: simulated)."""
 
 
+def action_names(env: gym.Env) -> tuple[str, ...] | None:
+    """What each action dimension is called, where the environment says (an optional class
+    attribute `action_names`, one name a dimension: Car Racing's steer, gas, brake), else None."""
+    names = getattr(env.unwrapped, "action_names", None)  # the one place that reads it
+    return None if names is None else tuple(str(name) for name in names)
+
+
 def teachable(env: gym.Env) -> TeachableEnv:
     """env.unwrapped as a TeachableEnv; ConfigError if it does not answer the contract."""
     inner = env.unwrapped
@@ -54,4 +61,4 @@ def teachable(env: gym.Env) -> TeachableEnv:
     return inner
 
 
-__all__ = ["TeachableEnv", "teachable"]
+__all__ = ["TeachableEnv", "action_names", "teachable"]

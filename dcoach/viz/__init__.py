@@ -33,7 +33,8 @@ def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     from dcoach.errors import ConfigError
     if mode not in KEYBOARD_MODES:
         raise ConfigError(f"unknown keyboard mode {mode!r}; allowed: {', '.join(KEYBOARD_MODES)}")
-    names = getattr(env, "action_names", ())
+    from dcoach.session.contract import action_names
+    names = action_names(env)
     if names:  # the legend says 'up +gas -brake' rather than 'up +y -z'
         key_map = key_map.named(names)
     display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") \

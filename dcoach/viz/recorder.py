@@ -16,6 +16,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from dcoach.arm.env import ArmEnv
+from dcoach.session.contract import action_names
 from dcoach.session.loop import StepEvent
 from dcoach.viz.scene3d import SceneGeometry
 from dcoach.viz.server import RerunProcess, ViewerServer, ViewerWindow, running_viewer
@@ -218,8 +219,8 @@ class SessionRecorder:
         self.arm = isinstance(env, ArmEnv)
         """The arm's 3D scene, full frame and marks are logged; for another env (Car Racing) the
         policy's images, the actions per dimension (`env.action_names`), feedback and metrics."""
-        self.action_names = ("x", "y") if self.arm else tuple(
-            getattr(env, "action_names", [f"a{index}" for index in range(env.action_space.shape[0])]))
+        self.action_names = ("x", "y") if self.arm else (
+            action_names(env) or tuple(f"a{index}" for index in range(env.action_space.shape[0])))
         blueprint = default_blueprint(self.action_names, max_rate=1.0 / env.control_period)
         if target.kind == "save":  # parse_rerun_target checked that the file can be written
             self.recording.save(target.path, default_blueprint=blueprint)
