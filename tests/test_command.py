@@ -161,6 +161,11 @@ def test_a_session_without_out_says_how_to_keep_its_files_and_one_with_out_where
     assert result.stdout.strip().splitlines()[-1].startswith("nothing was saved: add --out DIR")
     quiet = run("--teacher", "sim", "--minutes", "0.02", "--quiet")
     assert "nothing was saved" not in quiet.stdout  # --quiet: the summary line only
+    recording = tmp_path / "run.rrd"
+    result = run("--teacher", "sim", "--minutes", "0.02", "--rerun", f"save:{recording}")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1].startswith(f"only the recording {recording} was saved: add --out")
+    assert recording.stat().st_size > 0
     result = run("--teacher", "sim", "--minutes", "0.02", "--quiet", "--out", str(tmp_path / "kept"))
     assert result.stdout.strip().splitlines()[-1] == f"wrote {tmp_path / 'kept'}/ (summary.json, costs.csv, policy.pt)"
 
