@@ -159,9 +159,11 @@ def emulated_arm(tmp_path_factory):
                                cwd=ROOT, env=ENV, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     try:
-        port = process.stdout.readline().split("servos on ")[1].split(",")[0]
-        while not process.stdout.readline().startswith("hand: type 'sweep JOINT'"):
-            pass
+        first = process.stdout.readline()
+        assert "servos on " in first, process.stderr.read()
+        port = first.split("servos on ")[1].split(",")[0]
+        while not (line := process.stdout.readline()).startswith("hand: type 'sweep JOINT'"):
+            assert line, process.stderr.read()  # the emulator ended: say why rather than wait for ever
         yield process, port, like
     finally:
         process.send_signal(signal.SIGINT)
