@@ -24,7 +24,7 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError, DCoachError, SessionError
 from dcoach.networks import NetworkConfig
 from dcoach.session import SessionConfig, SessionStore, add_config_options, config_from_args
-from dcoach.session.cli_config import CommandParser, folder_path, given_path
+from dcoach.session.cli_config import CommandParser, folder_path, given_path, integer_in
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file
 from dcoach.session.keys import KeyMap
 from dcoach.tasks import TaskSpec
@@ -145,7 +145,7 @@ def add_device_options(parser: argparse.ArgumentParser, spec: TaskSpec) -> None:
                         help="the overhead camera: device index or path, video file, URL")
     device.add_argument("--calibration", type=Path, default=EXAMPLE_CALIBRATION, metavar="FILE",
                         help="the arm's calibration, TOML (default: the emulator's example)")
-    device.add_argument("--bus-retries", type=int, default=None, metavar="N",
+    device.add_argument("--bus-retries", type=integer_in(0), default=None, metavar="N",
                         help="retries of a failed servo exchange (default: the calibration's)")
 
 
@@ -298,7 +298,7 @@ def arm_calibration(args: argparse.Namespace) -> Calibration:
     """The real arm's calibration: --calibration's file, with --bus-retries over its retries."""
     calibration = Calibration.load(args.calibration)
     if args.bus_retries is not None:
-        calibration = dataclasses.replace(calibration, retries=args.bus_retries)  # ConfigError below 0
+        calibration = dataclasses.replace(calibration, retries=args.bus_retries)
     return calibration
 
 

@@ -45,6 +45,7 @@ def reacher(argv: list[str]) -> None:
     (["--session", ""], "argument --session: needs a path, got an empty one (for the current folder, give '.')"),
     (["--out", ""], "argument --out: needs a path, got an empty one"),
     (["--resume", ""], "argument --resume: needs a path, got an empty one"),
+    (["--bus-retries", "-1"], "argument --bus-retries: must be an integer >= 0, got -1"),
     (["--error-magnitude", "abc"], "argument --error-magnitude: expected a number or comma-separated numbers, "
                                    "got 'abc'"),
 ])

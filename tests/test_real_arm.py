@@ -20,7 +20,7 @@ from dcoach.arm.dynamixel.servo_chain import Faults
 from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
-from dcoach.errors import ConfigError, DeviceError, ServoFault
+from dcoach.errors import DeviceError, ServoFault
 from sockets import listening_addresses
 from dcoach.arm.tasks import reacher
 
@@ -260,6 +260,6 @@ def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
     with pytest.raises(DeviceError, match="after 2 tries of 100 ms .*--bus-retries N"):
         arm.read_positions()
     arm.close()
-    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "-1"])
-    with pytest.raises(ConfigError, match="retries >= 0"):
-        arm_calibration(args)
+    with pytest.raises(SystemExit) as refused:  # one line naming the option, exit 2
+        parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "-1"])
+    assert refused.value.code == 2
