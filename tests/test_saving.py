@@ -369,9 +369,10 @@ def sweep_manifest(sessions: int = 1) -> dict:
 
 
 def test_a_corrupt_sweep_manifest_is_refused(tmp_path):
-    (tmp_path / "sweep.json").write_text('{"task": "reach')
-    with pytest.raises(ConfigError, match="sweep.json is damaged"):
-        SweepFolder(tmp_path).open(sweep_manifest())
+    for damaged in ('{"task": "reach', "{}", '{"seed": 0}'):
+        (tmp_path / "sweep.json").write_text(damaged)
+        with pytest.raises(ConfigError, match="sweep.json is damaged"):
+            SweepFolder(tmp_path).open(sweep_manifest())
 
 
 def test_a_truncated_sweep_result_counts_as_not_done(saved, tmp_path):

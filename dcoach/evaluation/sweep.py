@@ -132,7 +132,7 @@ class SweepFolder:
             raise ConfigError(str(error)) from None
         if path.exists():
             saved = _read_record(path)
-            if saved is None:
+            if saved is None or not MANIFEST_CORE <= saved.keys():
                 raise ConfigError(f"{path} is damaged (not the JSON this testbed writes): give another --out, or "
                                   "remove the folder to start the sweep again")
             had, asked = saved.get("sessions"), manifest.get("sessions")
@@ -197,6 +197,10 @@ class SweepFolder:
 
     def failure(self, point: Point, variant: str, index: int) -> dict | None:
         return _read_record(self.failure_path(point, variant, index))
+
+
+MANIFEST_CORE = frozenset({"task", "variants", "sessions", "minutes", "grid"})
+"""What every sweep.json holds: one without them is damaged, not another sweep."""
 
 
 def _read_record(path: Path) -> dict[str, Any] | None:
