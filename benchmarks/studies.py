@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points
+from dcoach.processes import child_process
 from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
@@ -125,11 +126,12 @@ STOP_HINT = "run the same command again to continue the study"
 
 
 def run_part(command: list[str]) -> int:
-    """Run one part's sweep to its end and return its exit code. A SIGTERM to the study is passed on
-    to the sweep, which stops its sessions, and the study waits for it: stopping the study never
-    leaves its sweep running on. Once stopped (SIGTERM, or Ctrl-C, which reaches both from the
-    terminal) it returns 143 or 130, whatever the sweep ended with, so no further part starts.
-    A sweep killed by a signal returns 128 + its number."""
+    """Run one part's sweep to its end and return its exit code. A SIGTERM or SIGHUP to the study is
+    passed on to the sweep, which stops its sessions, and the study waits for it: stopping the study
+    never leaves its sweep running on (and a study that dies, SIGKILL, takes its sweep with it).
+    Once stopped (SIGTERM, SIGHUP, or Ctrl-C, which reaches both from the terminal) it returns 143,
+    129 or 130, whatever the sweep ended with, so no further part starts. A sweep killed by a
+    signal returns 128 + its number."""
     child: subprocess.Popen | None = None
     stopped: list[int] = []
 
@@ -137,9 +139,10 @@ def run_part(command: list[str]) -> int:
         stopped.append(signum)
         if child is not None and child.poll() is None:
             child.send_signal(signum)
-    previous = signal.signal(signal.SIGTERM, forward)  # before the sweep starts: no SIGTERM falls between
+    # before the sweep starts: no signal falls between
+    previous = {number: signal.signal(number, forward) for number in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        child = subprocess.Popen(command)
+        child = child_process(command)
         if stopped:  # it came while the sweep was starting
             child.send_signal(stopped[0])
         try:
@@ -148,7 +151,8 @@ def run_part(command: list[str]) -> int:
             stopped.append(signal.SIGINT)
             code = child.wait()
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
     if stopped:
         print(f"\nstopped ({signal.Signals(stopped[0]).name}); {STOP_HINT}", flush=True)
         return 128 + stopped[0]

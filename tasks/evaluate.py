@@ -35,6 +35,7 @@ import dataclasses
 import json
 import os
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -197,7 +198,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} of "
               f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "
               f"files are in {args.out / SESSION_FOLDER} (--force starts the evaluation there again)", file=sys.stderr)
-        raise SystemExit(130 if stop.signal_name == "SIGINT" else 143)
+        raise SystemExit(128 + signal.Signals[stop.signal_name])  # 130, 143 or 129 (SIGHUP)
     print(json.dumps(summary, indent=2) if args.json else summary_table(summary))
     print(f"wrote {args.out / 'summary.json'} (every figure), {args.out / 'curves.csv'}, {args.out / 'curves.png'}; "
           f"each session's files in {args.out / SESSION_FOLDER}")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import shlex
+import signal
 import subprocess
 import sys
 import time
@@ -153,7 +154,7 @@ def main(argv: list[str] | None = None) -> None:
     except Stopped as stop:
         print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} more sessions; run the same command "
               "again to finish the rest", file=sys.stderr)
-        raise SystemExit(130 if stop.signal_name == "SIGINT" else 143)
+        raise SystemExit(128 + signal.Signals[stop.signal_name])  # 130, 143 or 129 (SIGHUP)
     rows = sweep_rows(folder, points, args.variants, args.sessions)
     commands = [rerun_command(args, row.point.options, row.variant) for row in rows]
     write_csv(args.out / "sweep.csv", rows, commands)

@@ -66,10 +66,12 @@ def test_the_car_study_scores_every_taught_session_held_out():
     assert "--teacher" not in car_study.plan()[0].command(Path("study"), workers=2)
 
 
-def test_stopping_a_study_stops_its_running_sweep_and_its_sessions(tmp_path):
-    """A SIGTERM to the study (a scheduler's stop, `kill`) reaches the part's sweep: it stops its
-    sessions and says how to continue, the study says so too and exits 143, and no process of it
-    (the sweep, its session workers) is left running."""
+@pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129), ("SIGKILL", -9)])
+def test_stopping_a_study_stops_its_running_sweep_and_its_sessions(tmp_path, name, status):
+    """A SIGTERM to the study (a scheduler's stop, `kill`) or a SIGHUP (its terminal closed) reaches
+    the part's sweep: it stops its sessions and says how to continue, the study says so too and
+    exits 128 + the signal's number; a study killed outright takes its sweep with it. No process of
+    it (the sweep, its session workers) is left running."""
     import os
     import signal
     import subprocess
@@ -88,11 +90,16 @@ def test_stopping_a_study_stops_its_running_sweep_and_its_sessions(tmp_path):
         deadline = time.monotonic() + 300  # only a bound for a broken run: the wait ends when the session starts
         while not started.exists() and study.poll() is None and time.monotonic() < deadline:
             time.sleep(0.2)
-        study.send_signal(signal.SIGTERM)
-        assert study.wait(timeout=300) == 143, log.read_text()
-        text = log.read_text()
-        assert "stopped (SIGTERM) after 0 more sessions; run the same command again" in text
-        assert text.rstrip().endswith("stopped (SIGTERM); run the same command again to continue the study")
+        study.send_signal(signal.Signals[name])
+        assert study.wait(timeout=300) == status, log.read_text()
+        if name == "SIGKILL":  # no handler ran: the kernel ends the sweep, and the sweep's death its workers
+            deadline = time.monotonic() + 60
+            while processes_with(mark) and time.monotonic() < deadline:
+                time.sleep(0.2)
+        else:
+            text = log.read_text()
+            assert f"stopped ({name}) after 0 more sessions; run the same command again" in text
+            assert text.rstrip().endswith(f"stopped ({name}); run the same command again to continue the study")
         assert processes_with(mark) == []
     finally:
         for pid in processes_with(mark):
