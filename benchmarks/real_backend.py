@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dcoach.processes import child_process
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -90,7 +92,7 @@ def main() -> None:
           f"({len(errors) - len(seen)} poses): max {errors[~in_view].max(initial=0):.2f} px", flush=True)
 
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    emulator = subprocess.Popen([sys.executable, "-m", "tasks.emulate", "--seed", str(args.seed)], cwd=ROOT, env=env,
+    emulator = child_process([sys.executable, "-m", "tasks.emulate", "--seed", str(args.seed)], cwd=ROOT, env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         banner = emulator.stdout.readline()

@@ -17,6 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from dcoach.processes import child_process
+
 ROOT = Path(__file__).resolve().parents[1]
 
 BASELINE = """
@@ -36,7 +38,7 @@ def environment() -> dict[str, str]:
 def baseline(sessions: int, minutes: float, workers: int, out: Path) -> float:
     start = time.perf_counter()
     shares = [list(range(worker, sessions, workers)) for worker in range(workers)]
-    processes = [subprocess.Popen([sys.executable, "-c", BASELINE, str(out), str(minutes), *map(str, share)],
+    processes = [child_process([sys.executable, "-c", BASELINE, str(out), str(minutes), *map(str, share)],
                                   cwd=ROOT, env=environment(), stdout=subprocess.DEVNULL) for share in shares if share]
     for process in processes:
         if process.wait() != 0:

@@ -23,6 +23,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from dcoach.processes import child_process
+
 ROOT = Path(__file__).resolve().parents[1]
 HOG = "while True: pass"
 
@@ -30,7 +32,7 @@ HOG = "while True: pass"
 @contextlib.contextmanager
 def hogs(count: int) -> Iterator[None]:
     """`count` processes that each keep one core busy, for the duration of the block."""
-    processes = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(count)]
+    processes = [child_process([sys.executable, "-c", HOG]) for _ in range(count)]
     try:
         yield
     finally:
@@ -57,7 +59,7 @@ def teach(args: list[str], env: dict[str, str]) -> dict:
 def emulator_recipe(minutes: float, threads: int) -> dict:
     """The emulator and a real-backend session on this machine; the session's summary."""
     env = session_env()
-    emulator = subprocess.Popen([sys.executable, "-m", "tasks.emulate"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+    emulator = child_process([sys.executable, "-m", "tasks.emulate"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.DEVNULL, text=True)
     try:
         banner = emulator.stdout.readline()
