@@ -161,6 +161,9 @@ def main(argv: list[str] | None = None) -> None:
                               f"--minutes {args.minutes:g}: basic's demonstration is part of its teacher time")
         check_session_options(args.task, args.variants, session_options)
         if args.policy is not None:
+            if args.out is not None:  # else it would be ignored without a word
+                raise ConfigError("--policy prints its figures and writes no files (--json prints them as JSON); "
+                                  "--out DIR is for an evaluation of teaching sessions: give one or the other")
             result = evaluate_policy(args)
             if args.json:
                 print(json.dumps(result, indent=2))

@@ -86,6 +86,12 @@ def test_a_folder_as_a_policy_and_a_key_map_without_the_keyboard_are_refused(tmp
     error = capsys.readouterr().err
     assert stop.value.code == 2 and f"{tmp_path} is a folder, not a file" in error
     assert str(tmp_path / "policy.pt") in error
+    (tmp_path / "policy.pt").write_text("not read: --out is refused first")
+    with pytest.raises(SystemExit) as stop:
+        main(["--task", "reacher", "--policy", str(tmp_path / "policy.pt"), "--out", str(tmp_path / "out")])
+    error = capsys.readouterr().err
+    assert stop.value.code == 2 and "--policy prints its figures and writes no files" in error
+    assert not (tmp_path / "out").exists()
     status, _, error = teach(capsys, "--minutes", "0.02", "--key-map", "diagonals")
     assert status == 2 and "--key-map sets the keys of --teacher keyboard" in error
 
