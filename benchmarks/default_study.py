@@ -33,21 +33,26 @@ and the reference's 50 (fewer unfreezes)."""
 CHOSEN = ("ae-threshold=0.005", "ae-window=50")
 """The candidate the first seed set chose (the windows were level there; 50 unfroze less often),
 pinned so that the second seed set measures it whatever the default is."""
+PREVIOUS = ("ae-threshold=0.007", "ae-window=10")
+"""The tuned default before: chosen so that A froze at least half of every session (for the ablation)."""
 CHECK_SEED = 200
 """The seed set the chosen default is checked on: neither of the sets it was chosen on."""
 
 
 def plan() -> list[Part]:
     """The candidates and B on the first seed set, the chosen one and B on the second, then the
-    default command (whatever the registry's tuned default is) and B on unseen seeds."""
+    default command (whatever the registry's tuned default is), B and the previous default on
+    unseen seeds."""
     parts = []
     for seed, grid in ((0, CANDIDATES), (100, CHOSEN)):
         parts += [Part(f"tuned-freezing-s{seed}", "reacher", ("A",), seed, grid=grid, options=HELD_OUT,
                        minutes=MINUTES),
                   Part(f"tuned-freezing-b-s{seed}", "reacher", ("B",), seed, grid=(), options=HELD_OUT,
                        minutes=MINUTES)]
-    parts.append(Part(f"default-s{CHECK_SEED}", "reacher", ("A", "B"), CHECK_SEED, grid=(), options=HELD_OUT,
-                      minutes=MINUTES))
+    parts += [Part(f"default-s{CHECK_SEED}", "reacher", ("A", "B"), CHECK_SEED, grid=(), options=HELD_OUT,
+                   minutes=MINUTES),
+              Part(f"previous-default-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED, grid=PREVIOUS, options=HELD_OUT,
+                   minutes=MINUTES)]
     return parts
 
 
