@@ -134,6 +134,12 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--hand moves the arm, and --bench has none: use one or the other")
     faults = Faults(drop_probability=args.drop_replies, corrupt_probability=args.corrupt_replies,
                     late_probability=args.late_replies, late_seconds=args.late_seconds)
+    stop = threading.Event()
+    # Each stops it (SIGHUP: its terminal closed), even where the shell started it in the
+    # background with SIGINT ignored; its threads, port and stream end with it. Installed before
+    # the banner says "Ctrl-C stops it", so that a signal sent on seeing it is never missed.
+    for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(number, lambda *_: stop.set())
     if args.bench:
         emulator = ServoBench(args.ids, args.baud, faults, args.seed).start()
         ids = args.ids
@@ -156,11 +162,6 @@ def main(argv: list[str] | None = None) -> None:
         if args.hand:
             print(f"hand: {HAND_USAGE}", flush=True)
             threading.Thread(target=read_hand_moves, args=(emulator, args.hand_speed, sys.stdin), daemon=True).start()
-    stop = threading.Event()
-    # Each stops it (SIGHUP: its terminal closed), even where the shell started it in the
-    # background with SIGINT ignored; its threads, port and stream end with it.
-    for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(number, lambda *_: stop.set())
     start = time.monotonic()
     pending = sorted(args.servo_error, key=lambda item: item[2])
     try:
