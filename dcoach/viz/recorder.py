@@ -346,14 +346,15 @@ class SessionRecorder:
             return  # signals reach the main thread only: nothing could end the wait
         what = "still serving the recording" if self.target.kind == "serve" else \
             "the viewer keeps the recording until its window is closed"
-        print(f"rerun: the session is over; {what}, Ctrl-C to stop", flush=True)
         stop = threading.Event()
-        # Set here whatever they were: a shell starts a background job with SIGINT ignored.
+        # Set here whatever they were: a shell starts a background job with SIGINT ignored. Set
+        # before the line that says Ctrl-C stops it, so that a signal sent on seeing it is not missed.
         numbers = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
         previous = {number: signal.getsignal(number) for number in numbers}
         for number in numbers:
             signal.signal(number, lambda *_: stop.set())
         try:
+            print(f"rerun: the session is over; {what}, Ctrl-C to stop", flush=True)
             while self.server.running and not stop.wait(0.5):
                 pass
         finally:
