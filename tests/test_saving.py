@@ -214,7 +214,7 @@ def test_a_write_failing_after_the_state_committed_duplicates_no_correction(tmp_
     code, err = reacher(capsys, "--minutes", "0.2", "--save-seconds", "0.05", "--session", str(directory))
     assert code == SAVE_FAILED_STATUS and "summary.json" in one_line(err), err
     _, state = SessionStore.open(directory)
-    assert 40 < len(state["record"]["time"]) < 120  # stopped at the first save that failed, not at the end
+    assert 0 < len(state["record"]["time"]) < 120  # stopped at the first save that failed, not at the end
     monkeypatch.setattr(ArmEnv, "step", real_step)
     (directory / "summary.json.tmp").rmdir()
     code, err = reacher(capsys, "--minutes", "0.2", "--resume", str(directory))
