@@ -68,11 +68,11 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
 
 class SessionSaver:
     """save(session, final) for run_session: a snapshot of the session is taken at once; its files
-    (state, new corrections, summary, costs, policy) are written in the background, or before
-    returning when final. The first write that fails is kept as a SaveError (`failure`) naming what
-    failed, the last good save and how to continue; every later call raises it, and nothing more is
-    written. Corrections whose state was not committed are given back to the log, so each is
-    written once whatever fails when."""
+    (state, new corrections, basic D-COACH's demonstration, summary, costs, policy) are written in
+    the background, or before returning when final. The first write that fails is kept as a
+    SaveError (`failure`) naming what failed, the last good save and how to continue; every later
+    call raises it, and nothing more is written. Corrections whose state was not committed are
+    given back to the log, so each is written once whatever fails when."""
 
     def __init__(self, store: SessionStore, log: CorrectionLog, task_name: str, settings: SessionSettings,
                  teacher: str = "sim"):
@@ -113,6 +113,8 @@ class SessionSaver:
         settings, store, log = self.settings, self.store, self.log
         state = session.state_dict()  # a deep copy: the loop may go on while it is written
         corrections = log.take()
+        # the store writes the demonstration only if its folder has none yet, so handing it on every save is cheap
+        demonstration = session.pretrained_on
         record = SessionRecord.from_state(session.record.state_dict())
         network = copy.deepcopy(session.agent.policy)
         result = SessionResult(record=record, wall_seconds=session.wall_seconds)
@@ -125,7 +127,7 @@ class SessionSaver:
         def write() -> None:
             committed = store.log_chunks
             try:
-                store.save(state, corrections)
+                store.save(state, corrections, demonstration)
             except BaseException:
                 if store.log_chunks == committed:  # not part of the saved session: the next state takes them
                     log.give_back(corrections)

@@ -1,14 +1,15 @@
 """Train a fresh policy offline from a teaching session's recorded corrections.
 
-    python -m tasks.replay DIR [--variant A|B|C|hg-dagger|coach] [--seed S] [--out OUT] [--episodes N]
+    python -m tasks.replay DIR [--variant A|B|C|basic|hg-dagger|coach] [--seed S] [--out OUT] [--episodes N]
 
 The corrections of DIR's log (the images, and the labels the teacher's h made of the actions it
 saw) are fed to a new agent in the order and at the steps they were given, with the batch updates
 in between, as Algorithm 2 had them. So variants can be compared on the same human's data: with
 the session's own variant and seed the replay rebuilds the session's policy exactly. A, B, C and
-hg-dagger learn from the labels (hg-dagger's are the teacher's own actions); COACH learns from
-h, so a COACH session replays into COACH. Basic D-COACH is not replayed: its autoencoder was
-pre-trained on a demonstration whose images the log does not keep. The new policy is written to
+hg-dagger learn from the labels (hg-dagger's are the teacher's own actions), and so does basic
+D-COACH, after pre-training its autoencoder on the demonstration the session folder keeps: a
+session of any of these replays into A, B, C or hg-dagger, and a basic session into basic too.
+COACH learns from h, so a COACH session replays into COACH. The new policy is written to
 OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's policy on held-out
 episodes.
 """
@@ -34,12 +35,13 @@ from dcoach.folders import check_writable, refuse_kind
 from dcoach.learners import make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
+from dcoach.session.store import DEMONSTRATION_FILE
 from dcoach.tasks import task_spec
 
 
 LABEL_VARIANTS = ("A", "B", "C", "hg-dagger")
-"""Variants that learn from a log's labels: a session of any of them replays into any of them."""
-REPLAYABLE = (*LABEL_VARIANTS, "coach")
+"""Variants that learn from a log's labels alone: a session of any of them, or of basic, replays into any of them."""
+REPLAYABLE = (*LABEL_VARIANTS, "basic", "coach")
 """Variants a corrections log can be replayed into (and sessions of which it can be replayed from)."""
 
 
@@ -82,6 +84,23 @@ def _replay_coach(agent: CoachAgent, corrections: dict[str, np.ndarray], by_step
             agent.learn(corrections["image"][row], corrections["action"][row], corrections["h"][row])
 
 
+def _demonstration(store: SessionStore, pretrained: bool, session_variant: str, target: str) -> np.ndarray | None:
+    """The images (n, H, W, C) uint8 that a basic replay pre-trains its autoencoder on: the
+    session's demonstration, or None if the session (`pretrained`: its agent was) stopped before
+    its pre-training. SessionError if the session is not a basic one, or its folder does not keep
+    the demonstration."""
+    if session_variant != target:
+        raise SessionError(f"{store.directory}: the session's variant is {session_variant}: {target} pre-trains its "
+                           "autoencoder on a demonstration, which only a basic session records; replay this one "
+                           f"into {', '.join(LABEL_VARIANTS)}")
+    demonstration = store.demonstration()
+    if pretrained and demonstration is None:
+        raise SessionError(f"{store.directory}: this basic session was saved before session folders kept the "
+                           f"demonstration its autoencoder was pre-trained on (no {DEMONSTRATION_FILE}), so its policy "
+                           f"cannot be rebuilt; replay it into {', '.join(LABEL_VARIANTS)}")
+    return demonstration if pretrained else None
+
+
 def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
                    episodes: int = 5) -> dict[str, Any]:
     """Replay the session in `directory` into a fresh agent; write and score its policy."""
@@ -96,18 +115,23 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     for which, name in (("the session's variant", saved_config.variant), ("--variant", variant)):
         if name is not None and name not in REPLAYABLE:
             raise SessionError(f"{directory}: {which} is {name}; replay trains variants {', '.join(REPLAYABLE)} from "
-                               "a session of one of them (basic's autoencoder was pre-trained on a demonstration "
-                               "the log does not keep)")
+                               "a session of one of them")
     target = variant or saved_config.variant
     if (target == "coach") != (saved_config.variant == "coach"):
         raise SessionError(f"{directory}: the session's variant is {saved_config.variant}, --variant {target}: COACH "
                            "learns from h on its RBF features, the others from labels; replay a COACH session into "
-                           f"coach, and a session of {', '.join(LABEL_VARIANTS)} into one of them")
+                           f"coach, and a session of {', '.join((*LABEL_VARIANTS, 'basic'))} into one of them")
     config = dataclasses.replace(saved_config, variant=target)
+    demonstration = (_demonstration(store, state["agent"].get("pretrained") is not None, saved_config.variant, target)
+                     if config.demonstrates else None)
     env = spec.make_env(config=config_from_dict(spec.env_config, env_settings["env"]),
                         task=config_from_dict(spec.task_config, env_settings["task"]))
     agent = make_agent(env.observation_space, env.action_space, config, coach,
                        seed=store.manifest["agent_seed"] if seed is None else seed)
+    if demonstration is not None:
+        # as the session did right after its demonstration (which took no agent steps): the
+        # pre-training draws its batches from the agent's generator before any correction is learnt
+        agent.pretrain_autoencoder(demonstration)
     corrections = store.corrections()
     agent_steps = int(state["agent"]["step"])
     fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
@@ -140,7 +164,7 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
 def main(argv: list[str] | None = None) -> None:
     summary, details = __doc__.split("\n\n", 1)  # the summary once, above the options; the rest below
     parser = CommandParser(prog="python -m tasks.replay", description=summary, epilog=details,
-                           short_usage="DIR [--variant A|B|C|hg-dagger|coach] [options]",
+                           short_usage="DIR [--variant A|B|C|basic|hg-dagger|coach] [options]",
                            formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
     parser.add_argument("--variant", choices=REPLAYABLE, default=None, metavar="VARIANT",

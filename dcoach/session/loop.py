@@ -128,6 +128,8 @@ class TeachingSession:
     session's teacher time are a demonstration, in which the teacher's own actions drive the arm
     and the images are kept; right after its last step the agent pre-trains its autoencoder on
     them (`on_pretrained` is then called with the result) and learns from corrections from then on.
+    The images it was pre-trained on are then `pretrained_on`, for the session folder to keep (a
+    replay pre-trains a fresh agent on them).
     """
 
     def __init__(self, env: gym.Env, agent: Agent, teacher: Teacher, seed: int,
@@ -154,6 +156,9 @@ class TeachingSession:
         """Steps of the demonstration that opens the session (0: none)."""
         self.demonstration: list[np.ndarray] = []
         """The demonstration's images so far (emptied once the autoencoder is pre-trained on them)."""
+        self.pretrained_on: np.ndarray | None = None
+        """The demonstration's images (n, H, W, C) uint8 the autoencoder was pre-trained on in this
+        run (None before, or in a run resumed after it: the session folder keeps them by then)."""
         config = agent.config
         if config.intervenes and not isinstance(agent, DCoachAgent):
             raise ConfigError("HG-DAgger learns the teacher's actions as labels: it needs the D-COACH network "
@@ -267,7 +272,8 @@ class TeachingSession:
                           info=next_info, corrections=self.corrections, agent=self.agent, demonstration=True)
         self.observation, self.info = next_observation, next_info
         if not self.demonstrating:
-            stats = self.agent.pretrain_autoencoder(np.stack(self.demonstration))
+            self.pretrained_on = np.stack(self.demonstration)
+            stats = self.agent.pretrain_autoencoder(self.pretrained_on)
             self.demonstration = []
             if self.on_pretrained is not None:
                 self.on_pretrained(stats)

@@ -3,12 +3,15 @@
     DIR/session.json        what the session is: task, seeds, settings (written once)
     DIR/state.pt            the whole teaching state at the last save (replaced atomically)
     DIR/corrections/N.npz   the corrections log, one chunk per save that had new corrections
+    DIR/demonstration.npz   basic D-COACH: the demonstration's images the autoencoder was pre-trained
+                            on (written once, by the first save after the pre-training)
     DIR/summary.json, costs.csv, policy.pt   the --out files, kept current
 
 state.pt is the commit point: it names how many log chunks belong to it, so a chunk written
 by a save that was killed before its state.pt landed is ignored (and rewritten by the next save).
-It also holds each chunk's SHA-256, and its own zip archive's checksums are checked on load, so a
-damaged state or log is refused on resume instead of being taught on and saved over.
+It also holds each chunk's SHA-256 (and the demonstration's), and its own zip archive's checksums
+are checked on load, so a damaged state, log or demonstration is refused on resume instead of
+being taught on and saved over.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ SESSION_VERSION = 1
 MANIFEST_FILE = "session.json"
 STATE_FILE = "state.pt"
 LOG_DIR = "corrections"
+DEMONSTRATION_FILE = "demonstration.npz"
 MANIFEST_FIELDS: dict[str, type | tuple[type, ...]] = {"task": str, "seed": int, "agent_seed": int,
                                                        "teacher_seed": int, "settings": dict}
 """What every session.json holds, and of which type."""
@@ -113,13 +117,15 @@ class SessionStore:
     """The folder of one teaching session. Create with `create`, reopen with `open`."""
 
     def __init__(self, directory: Path, manifest: dict[str, Any], log_chunks: int,
-                 log_digests: list[str] | None = None):
+                 log_digests: list[str] | None = None, demonstration_digest: str | None = None):
         self.directory = directory
         self.manifest = manifest
         self.log_chunks = log_chunks
         """Chunks of the corrections log that the last saved state includes."""
         self.log_digests: list[str] = list(log_digests or [])
         """Their SHA-256 digests (hex), for the next state (empty for a state written without them)."""
+        self.demonstration_digest = demonstration_digest
+        """SHA-256 (hex) of the demonstration file the last saved state includes (None: no such file)."""
 
     @property
     def task(self) -> str:
@@ -198,8 +204,13 @@ class SessionStore:
         digests = payload.get("log_digests")
         if digests is not None and (not isinstance(digests, list) or len(digests) != payload["log_chunks"]):
             raise SessionError(f"{state_path} is not the state of this session (its log digests do not match)")
-        store = cls(directory, manifest, log_chunks=payload["log_chunks"], log_digests=digests)
+        demonstration_digest = payload.get("demonstration_digest")
+        if demonstration_digest is not None and not isinstance(demonstration_digest, str):
+            raise SessionError(f"{state_path} is not the state of this session (its demonstration digest is not one)")
+        store = cls(directory, manifest, log_chunks=payload["log_chunks"], log_digests=digests,
+                    demonstration_digest=demonstration_digest)
         store._verify_log(digests)
+        store._verify_demonstration()
         return store, _from_saveable(payload["state"])
 
     def _verify_log(self, digests: list[str] | None) -> None:
@@ -216,14 +227,36 @@ class SessionStore:
             elif (damage := verify_archive(path, "a numpy archive")) is not None:
                 raise SessionError(f"{path} is corrupt: {damage}")
 
+    def _verify_demonstration(self) -> None:
+        """Raise SessionError if the state names a demonstration file that is missing or whose
+        SHA-256 is not the one saved."""
+        if self.demonstration_digest is None:
+            return
+        path = self.directory / DEMONSTRATION_FILE
+        if not path.is_file():
+            raise SessionError(f"{self.directory}: the demonstration the autoencoder was pre-trained on "
+                               f"({DEMONSTRATION_FILE}) is missing")
+        if hashlib.sha256(path.read_bytes()).hexdigest() != self.demonstration_digest:
+            raise SessionError(f"{path} is damaged: its contents are not those that were saved (SHA-256 differs)")
+
     def _chunk_path(self, chunk: int) -> Path:
         return self.directory / LOG_DIR / f"{chunk:06d}.npz"
 
-    def save(self, state: dict[str, Any], corrections: dict[str, np.ndarray] | None) -> None:
+    def save(self, state: dict[str, Any], corrections: dict[str, np.ndarray] | None,
+             demonstration: np.ndarray | None = None) -> None:
         """Write the corrections made since the last save (`CorrectionLog.take`) as a new chunk of
-        the log, then `state` (the commit point, with every chunk's SHA-256). `log_chunks` grows
-        only once the state is committed: after a failure the chunk is not part of the session."""
+        the log, and basic D-COACH's `demonstration` images (n, H, W, C) uint8 if the folder has
+        none yet, then `state` (the commit point, with every file's SHA-256). `log_chunks` and the
+        demonstration's digest change only once the state is committed: after a failure the files
+        written are not part of the session (the next save writes them again)."""
         chunks, digests = self.log_chunks, list(self.log_digests)
+        demonstration_digest = self.demonstration_digest
+        if demonstration is not None and demonstration_digest is None:
+            stream = io.BytesIO()
+            np.savez(stream, image=np.asarray(demonstration))
+            data = stream.getvalue()
+            write_atomically(self.directory / DEMONSTRATION_FILE, lambda out: out.write(data), binary=True)
+            demonstration_digest = hashlib.sha256(data).hexdigest()
         if corrections is not None:
             stream = io.BytesIO()
             np.savez(stream, **corrections)
@@ -232,11 +265,27 @@ class SessionStore:
             digests.append(hashlib.sha256(data).hexdigest())
             chunks += 1
         payload = {"format": SESSION_FORMAT, "version": SESSION_VERSION, "task": self.task,
-                   "log_chunks": chunks, "log_digests": digests, "state": _to_saveable(state)}
+                   "log_chunks": chunks, "log_digests": digests, "demonstration_digest": demonstration_digest,
+                   "state": _to_saveable(state)}
         # serialised first: torch reports a failed write (a full disk) as an obscure RuntimeError
         state_bytes = torch_bytes(payload)
         write_atomically(self.directory / STATE_FILE, lambda stream: stream.write(state_bytes), binary=True)
         self.log_chunks, self.log_digests = chunks, digests
+        self.demonstration_digest = demonstration_digest
+
+    def demonstration(self) -> np.ndarray | None:
+        """The demonstration's images (n, H, W, C) uint8 the saved state's autoencoder was
+        pre-trained on, or None if the saved state names none (checked against its SHA-256 on open)."""
+        if self.demonstration_digest is None:
+            return None
+        path = self.directory / DEMONSTRATION_FILE
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return data["image"]
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as error:
+            reason = ("it holds pickled objects, not the plain arrays a session writes"
+                      if "allow_pickle" in str(error) else f"{type(error).__name__}: {error}")
+            raise SessionError(f"{path} is corrupt: {reason}") from None
 
     def corrections(self) -> dict[str, np.ndarray]:
         """The whole corrections log of the saved state, oldest first: step, agent_step, time,
