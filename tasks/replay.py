@@ -102,8 +102,9 @@ def _demonstration(store: SessionStore, pretrained: bool, session_variant: str, 
 
 
 def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
-                   episodes: int = 5) -> dict[str, Any]:
-    """Replay the session in `directory` into a fresh agent; write and score its policy."""
+                   episodes: int = 5, force: bool = False) -> dict[str, Any]:
+    """Replay the session in `directory` into a fresh agent; write and score its policy (`force`:
+    over an earlier replay's files in the output folder, which is refused otherwise)."""
     store, state = SessionStore.open(directory)
     try:
         saved_config = config_from_dict(AgentConfig, store.manifest["settings"]["agent"])
@@ -137,6 +138,10 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
 
     out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
+    earlier = [name for name in (POLICY_FILE, "summary.json") if (out / name).exists()]
+    if earlier and not force:
+        raise SessionError(f"{out} holds an earlier replay ({', '.join(earlier)}): give --out a new folder, or "
+                           "add --force to overwrite it")
     out.mkdir(parents=True, exist_ok=True)
     save_policy(out / POLICY_FILE, agent.policy, store.task,
                 metadata={"variant": config.variant, "replayed_from": str(store.directory)})
@@ -168,11 +173,12 @@ def main(argv: list[str] | None = None) -> None:
                            formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
     parser.add_argument("--variant", choices=REPLAYABLE, default=None, metavar="VARIANT",
-                        help=f"the variant to train: {', '.join(REPLAYABLE)} (default: the session's own)")
+                        help=f"variant to train: {', '.join(REPLAYABLE)} (default: the session's)")
     parser.add_argument("--seed", type=integer_in(0), default=None, metavar="N",
                         help="seed of the new network and its buffer sampling (default: the session's)")
     parser.add_argument("--out", type=folder_path, default=None, metavar="OUT",
                         help="folder for policy.pt and summary.json (default: DIR/replay-VARIANT)")
+    parser.add_argument("--force", action="store_true", help="overwrite an earlier replay's files in the output folder")
     parser.add_argument("--episodes", type=int, default=5, metavar="N",
                         help="held-out episodes to score the policies on (default: 5)")
     parser.add_argument("--torch-threads", type=int, default=1, metavar="N",
@@ -188,7 +194,7 @@ def main(argv: list[str] | None = None) -> None:
             refuse_kind(args.out, "a folder for a replay's policy.pt and summary.json", "--out")
         check_writable(args.out or args.directory, "--out" if args.out else "the session folder",
                        "give --out a folder you can write in")
-        result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes)
+        result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes, args.force)
     except DCoachError as error:
         parser.error(str(error))
     print(json.dumps(result, indent=2))

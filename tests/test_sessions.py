@@ -80,6 +80,11 @@ def test_replaying_the_log_with_the_same_variant_rebuilds_the_policy_and_others_
     assert same["mean_cost"] == same["session_mean_cost"]
     other = replay_session(uninterrupted, variant="C", out=tmp_path / "C", episodes=1)
     assert other["variant"] == "C" and not same_weights(tmp_path / "C" / "policy.pt", uninterrupted / "policy.pt")
+    with pytest.raises(SessionError, match="holds an earlier replay .*add --force to overwrite it"):
+        replay_session(uninterrupted, variant="A", out=tmp_path / "C", episodes=1)  # C's policy stays
+    assert not same_weights(tmp_path / "C" / "policy.pt", uninterrupted / "policy.pt")
+    replay_session(uninterrupted, variant="A", out=tmp_path / "C", episodes=1, force=True)
+    assert same_weights(tmp_path / "C" / "policy.pt", uninterrupted / "policy.pt")
 
 
 def test_a_save_killed_halfway_leaves_the_last_save_loadable(tmp_path):
