@@ -376,6 +376,11 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
         elif args.key_map is not None:  # else it would be ignored without a word
             raise ConfigError(f"--key-map sets the keys of --teacher keyboard; this session's teacher is "
                               f"{args.teacher}: drop --key-map, or teach with --teacher keyboard")
+        real_only = [flag for flag, dest in (("--port", "port"), ("--camera", "camera"), ("--bus-retries", "bus_retries"))
+                     if vars(args).get(dest) is not None]
+        if args.backend != "real" and real_only:  # else they would be ignored without a word
+            raise ConfigError(f"{', '.join(real_only)} set the real arm's devices; this session runs in simulation "
+                              f"(--backend {args.backend}): drop them, or add --backend real")
         if args.backend == "real" and getattr(settings.env, "scene", "plain") != "plain":
             raise ConfigError(f"--scene {settings.env.scene} exists in simulation only: a real arm's scene is what "
                               "its camera sees; use --scene plain (the default) with --backend real")

@@ -94,6 +94,8 @@ def test_a_folder_as_a_policy_and_a_key_map_without_the_keyboard_are_refused(tmp
     assert not (tmp_path / "out").exists()
     status, _, error = teach(capsys, "--minutes", "0.02", "--key-map", "diagonals")
     assert status == 2 and "--key-map sets the keys of --teacher keyboard" in error
+    status, _, error = teach(capsys, "--minutes", "0.02", "--port", "/dev/ttyUSB0", "--bus-retries", "5")
+    assert status == 2 and "--port, --bus-retries set the real arm's devices" in error and "--backend real" in error
 
 
 def test_the_progress_line_shows_the_autoencoder_only_where_there_is_one(capsys):
