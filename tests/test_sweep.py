@@ -223,7 +223,8 @@ def test_the_ablation_plot_has_a_panel_a_point_with_each_variants_sessions(local
     from tasks.ablation import folder_report, main as ablation
     out, _ = local_sweep
     _, panels = folder_report(out)
-    assert [panel.title.split("\n")[0] for panel in panels] == ["local: error-magnitude=0.2", "local: error-magnitude=0.4"]
+    assert [panel.title.split("\n")[0] for panel in panels] == [  # in words, not the part's folder name
+        "reacher, seeds 0-1, tuned preset, --error-magnitude 0.2", "reacher, seeds 0-1, tuned preset, --error-magnitude 0.4"]
     summaries = [json.loads(path.read_text()) for path in sorted((out / "sessions" / "error-magnitude=0.2").glob("A-*/summary.json"))]
     first = panels[0]
     assert first.metric == "cost" and len(first.curves["A"]) == 2 and all(len(seconds) for seconds, _ in first.curves["A"])
