@@ -7,7 +7,6 @@ import argparse
 import contextlib
 import dataclasses
 import io
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +32,7 @@ from dcoach.folders import check_writable, refuse_kind
 from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.policy_teacher import usage as teacher_kind_usage
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
-from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
+from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, display_set, parse_rerun_target
 
 RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
                      "SessionConfig.torch_threads", "SessionConfig.quiet", "SessionConfig.final_seconds",
@@ -424,12 +423,6 @@ def refuse_finished(directory: Path, saved_state: dict | None, config: SessionCo
         raise ConfigError(f"{directory} holds {times[-1] / 60:.2f} minutes of teacher time already and --minutes "
                           f"{config.minutes:g} asks for no more: nothing to do; give --minutes above "
                           f"{times[-1] / 60:.2f} to continue it")
-
-
-def display_set() -> bool:
-    """Whether a window can open here: a display is set, or SDL draws offscreen (SDL_VIDEODRIVER=dummy)."""
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-                or os.environ.get("SDL_VIDEODRIVER") == "dummy")
 
 
 def check_teacher_policy(saved: dict[str, str] | None, teacher: TeacherSource) -> None:

@@ -6,6 +6,7 @@ for: importing this package imports neither.
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 from dcoach.viz.target import LOOPBACK, RERUN_TARGETS, RerunTarget, parse_rerun_target
@@ -18,6 +19,12 @@ KEYBOARD_MODES = ("auto", "window", "terminal")
 """Front ends of the keyboard teacher."""
 
 
+def display_set() -> bool:
+    """Whether a window can open here: a display is set, or SDL draws offscreen (SDL_VIDEODRIVER=dummy)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("SDL_VIDEODRIVER") == "dummy")
+
+
 def open_recorder(target: RerunTarget, env, **config) -> "SessionRecorder":
     """A SessionRecorder for `env` writing to `target` (imports rerun now)."""
     from dcoach.viz.recorder import RecorderConfig, SessionRecorder
@@ -27,7 +34,6 @@ def open_recorder(target: RerunTarget, env, **config) -> "SessionRecorder":
 def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     """The keyboard teacher's front end: 'window' (pygame), 'terminal' (stdin in raw mode), or
     'auto': a window where a display is set and one opens, else the terminal."""
-    import os
     import sys
 
     from dcoach.errors import ConfigError
@@ -37,9 +43,7 @@ def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     names = action_names(env)
     if names:  # the legend says 'up +gas -brake' rather than 'up +y -z'
         key_map = key_map.named(names)
-    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") \
-        or os.environ.get("SDL_VIDEODRIVER") == "dummy"
-    if mode == "window" or (mode == "auto" and display):
+    if mode == "window" or (mode == "auto" and display_set()):
         from dcoach.viz.window import WindowFrontEnd
         try:
             return WindowFrontEnd(env, key_map)
@@ -53,5 +57,5 @@ def open_front_end(mode: str, env, key_map: "KeyMap") -> "FrontEnd":
     return TerminalFrontEnd(key_map)
 
 
-__all__ = ["LOOPBACK", "RERUN_TARGETS", "RerunTarget", "parse_rerun_target", "open_recorder", "KEYBOARD_MODES",
+__all__ = ["display_set", "LOOPBACK", "RERUN_TARGETS", "RerunTarget", "parse_rerun_target", "open_recorder", "KEYBOARD_MODES",
            "open_front_end"]
