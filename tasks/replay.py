@@ -36,6 +36,7 @@ from dcoach.learners import make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
 from dcoach.session.store import DEMONSTRATION_FILE
+from dcoach.session.outputs import SUMMARY_FILE
 from dcoach.tasks import task_spec
 
 
@@ -138,7 +139,7 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
 
     out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
-    earlier = [name for name in (POLICY_FILE, "summary.json") if (out / name).exists()]
+    earlier = [name for name in (POLICY_FILE, SUMMARY_FILE) if (out / name).exists()]
     if earlier and not force:
         raise SessionError(f"{out} holds an earlier replay ({', '.join(earlier)}): give --out a new folder, or "
                            "add --force to overwrite it")
