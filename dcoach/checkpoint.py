@@ -70,12 +70,10 @@ def read_torch_file(path: Path, error: type[DCoachError], what: str) -> Any:
         raise error(f"{what}: {cause}") from None
 
 
-def save_policy(path: str | os.PathLike, network: Policy, task: str,
-                metadata: dict[str, Any] | None = None) -> None:
-    """Write the policy `network` (a DCoachNetwork or COACH's RBFPolicy) to `path` atomically,
-    tagged with its kind and the task it was taught on."""
-    path = Path(path)
-    payload = {
+def policy_payload(network: Policy, task: str, metadata: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a checkpoint of the policy `network` holds (tensors and plain values): its kind, the
+    task it was taught on, its shapes, configuration and weights (a copy, not the live tensors)."""
+    payload: dict[str, Any] = {
         "format": POLICY_FORMAT,
         "version": POLICY_VERSION,
         "task": task,
@@ -90,11 +88,18 @@ def save_policy(path: str | os.PathLike, network: Policy, task: str,
     else:
         payload["kind"] = NETWORK_KIND
         payload["network_config"] = config_to_dict(network.config)
-        payload["state_dict"] = network.state_dict()
+        payload["state_dict"] = {name: tensor.detach().clone() for name, tensor in network.state_dict().items()}
         if network.bounded:  # a checkpoint without them acts in [-1, 1]
             payload["action_low"], payload["action_high"] = network.action_low.tolist(), network.action_high.tolist()
-    data = torch_bytes(payload)
-    write_atomically(path, lambda stream: stream.write(data), binary=True)
+    return payload
+
+
+def save_policy(path: str | os.PathLike, network: Policy, task: str,
+                metadata: dict[str, Any] | None = None) -> None:
+    """Write the policy `network` (a DCoachNetwork or COACH's RBFPolicy) to `path` atomically,
+    tagged with its kind and the task it was taught on."""
+    data = torch_bytes(policy_payload(network, task, metadata))
+    write_atomically(Path(path), lambda stream: stream.write(data), binary=True)
 
 
 def torch_bytes(payload: Any) -> bytes:
@@ -120,16 +125,22 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
     payload = read_torch_file(path, CheckpointError,
                               f"policy checkpoint {path} is corrupt or not a checkpoint (a checkpoint is the "
                               f"policy.pt that a teaching session writes with --out or --session, or save_policy)")
+    return policy_from_payload(payload, str(path), task)
+
+
+def policy_from_payload(payload: Any, source: str, task: str | None = None) -> tuple[Policy, dict[str, Any]]:
+    """The policy a checkpoint's payload (`policy_payload`) holds, and its metadata with its kind;
+    with `task`, refuse one made for another task. `source` names where it came from in errors."""
     if not isinstance(payload, dict) or payload.get("format") != POLICY_FORMAT:
-        raise CheckpointError(f"{path} is not a D-COACH policy checkpoint")
+        raise CheckpointError(f"{source} is not a D-COACH policy checkpoint")
     if payload.get("version") != POLICY_VERSION:
-        raise CheckpointError(f"{path} has checkpoint version {payload.get('version')}; "
+        raise CheckpointError(f"{source} has checkpoint version {payload.get('version')}; "
                               f"this testbed reads version {POLICY_VERSION}")
     if task is not None and payload["task"] != task:
-        raise CheckpointError(f"{path} holds a policy for task {payload['task']!r}, not {task!r}")
+        raise CheckpointError(f"{source} holds a policy for task {payload['task']!r}, not {task!r}")
     kind = payload.get("kind", NETWORK_KIND)
     if kind not in POLICY_KINDS:
-        raise CheckpointError(f"{path} holds a policy of kind {kind!r}; this testbed loads {', '.join(POLICY_KINDS)}")
+        raise CheckpointError(f"{source} holds a policy of kind {kind!r}; this testbed loads {', '.join(POLICY_KINDS)}")
     metadata = {"task": payload["task"], "kind": kind, **payload["metadata"]}
     if kind == RBF_KIND:
         rbf = {name: value.numpy() if isinstance(value, torch.Tensor) else value
@@ -139,7 +150,7 @@ def load_policy(path: str | os.PathLike, task: str | None = None) -> tuple[Polic
     try:
         config = config_from_dict(NetworkConfig, payload["network_config"])
     except ConfigError as error:
-        raise CheckpointError(f"{path} was written by another version of the testbed: {error}") from None
+        raise CheckpointError(f"{source} was written by another version of the testbed: {error}") from None
     network = DCoachNetwork(tuple(payload["obs_shape"]), payload["action_size"], config,
                             payload.get("action_low"), payload.get("action_high"))
     network.load_state_dict(payload["state_dict"])

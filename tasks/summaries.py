@@ -11,10 +11,10 @@ import numpy as np
 
 from dcoach.agent import PretrainStats
 from dcoach.checkpoint import Policy, save_policy
-from dcoach.session import (POLICY_FILE, SessionRecord, SessionResult, TeachingSession, held_out_performance,
-                            held_out_returns, steps_file, write_steps, write_summary)
+from dcoach.session import POLICY_FILE, SessionRecord, SessionResult, TeachingSession, steps_file, write_steps, write_summary
 from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
+from dcoach.session.held_out import HELD_OUT_FILE, HeldOutEpisode, curve_points, write_held_out
 from dcoach.session.summary import SessionSummary, reference_costs, return_figures, success_figures, summarise
 from dcoach.tasks import task_spec
 from tasks.settings import SessionSettings
@@ -47,10 +47,11 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         returns = return_figures(env, config, result.record)
     else:
         teacher_cost, home_cost = reference_costs(env, config.seed, result.record, window)
+    held_out = held_out_episodes(env, session, config)
     summary = summarise(task_name, agent, config, world.control_period, result, teacher_cost, home_cost,
                         preset=settings.preset, settings=settings.resolved(), metric=metric, returns=returns).replace(
         success=success_figures(env, config, result.record) if world.episodic_success else None,
-        device=world.device_report(), **held_out_figures(env, agent.act, config, metric))
+        device=world.device_report(), **held_out_figures(held_out, config, metric))
 
     label = f"[{task_name} {agent.config.variant} seed {config.seed}]"
     if returns is None:
@@ -83,6 +84,9 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         figure = (f"mean return {summary.held_out_return:.1f}" if summary.held_out_return is not None else
                   f"mean cost {summary.held_out_cost:.4f}")
         print(f"{label} the policy alone over {summary.held_out_episodes} held-out episodes: {figure}")
+    if summary.held_out_curve:
+        print(f"{label} the policy alone over time: " + ", ".join(
+            f"{point['minute']:g} min {point[metric]:.{4 if metric == 'cost' else 1}f}" for point in summary.held_out_curve))
     if summary.pretraining is not None:
         print(f"{label} {pretraining_line(summary.demonstration_minutes, PretrainStats(**summary.pretraining))}")
     if result.pacing is not None:
@@ -92,7 +96,9 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
               f"x{pacing['realtime_factor']:.2f} real time, {pacing['behind_s']:.1f} s behind in all")
     for out in outs:
         write_outputs(out, summary, result.record, agent.policy)
-    steps = steps_file(metric)
+        if summary.held_out_curve:
+            write_held_out(out, held_out, metric)
+    steps = steps_file(metric) + (f", {HELD_OUT_FILE}" if summary.held_out_curve else "")
     if outs:
         print(" and ".join(f"wrote {out}/ (summary.json, {steps}, {POLICY_FILE})" for out in outs), flush=True)
     elif not config.quiet:
@@ -102,17 +108,31 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
     return summary
 
 
-def held_out_figures(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], config: SessionConfig,
-                     metric: str) -> dict[str, Any]:
-    """The summary's held-out fields: the policy `act` alone over config.held_out_episodes held-out
-    episodes, in a world that can run them unattended (simulation); {} otherwise."""
+def held_out_episodes(env: gym.Env, session: TeachingSession, config: SessionConfig) -> list[HeldOutEpisode]:
+    """The held-out episodes of the session's policy alone: the final policy's, and with
+    config.held_out_every those of each snapshot before it, in a world that can run them
+    unattended (simulation); [] otherwise."""
     if not config.held_out_episodes or not teachable(env).replayable:
+        return []
+    return session.snapshots.curve(env, session.steps, session.agent.policy, session.period,
+                                   config.held_out_episodes, config.seed)
+
+
+def held_out_figures(scored: list[HeldOutEpisode], config: SessionConfig, metric: str) -> dict[str, Any]:
+    """The summary's held-out fields from the scored episodes (`held_out_episodes`): the final
+    policy's figures, and the curve with --held-out-every; {} without held-out episodes."""
+    if not scored:
         return {}
+    points = curve_points(scored)
+    final = points[-1]
+    figures: dict[str, Any] = {"held_out_episodes": config.held_out_episodes}
     if metric == "return":
-        return {"held_out_episodes": config.held_out_episodes,
-                "held_out_return": held_out_returns(env, act, config.held_out_episodes, config.seed)}
-    cost, success_rate = held_out_performance(env, act, config.held_out_episodes, config.seed)
-    return {"held_out_episodes": config.held_out_episodes, "held_out_cost": cost, "held_out_success_rate": success_rate}
+        figures["held_out_return"] = final.mean_return
+    else:
+        figures.update(held_out_cost=final.cost, held_out_success_rate=final.success_rate)
+    if config.held_out_every:
+        figures["held_out_curve"] = [point.to_dict(metric) for point in points]
+    return figures
 
 
 def pretraining_line(demonstration_minutes: float, stats: PretrainStats) -> str:

@@ -36,6 +36,10 @@ class SessionConfig:
     held_out_episodes: int = 0
     """Episodes the final policy runs alone at the end. In simulation, with no teacher and no
     learning; their figure is held_out_cost or held_out_return in summary.json (0: none)."""
+    held_out_every: float = 0.0
+    """Teacher time between copies of the policy scored alone after the session, over the same
+    held-out episodes as the final policy [simulated min]: the curve of the policy alone, from
+    minute 0 to the end, in held_out.csv and summary.json's held_out_curve (0: the end only)."""
 
     def __post_init__(self) -> None:
         if self.seed < 0:  # numpy's generators take no negative seed
@@ -46,6 +50,12 @@ class SessionConfig:
             raise ConfigError("progress_seconds, final_seconds, success_seconds and save_seconds must be > 0")
         if self.held_out_episodes < 0:
             raise ConfigError(f"held_out_episodes must be >= 0 (0: none), got {self.held_out_episodes}")
+        if not (math.isfinite(self.held_out_every) and self.held_out_every >= 0):
+            raise ConfigError(f"held_out_every must be a number of minutes >= 0 (0: the end only), got "
+                              f"{self.held_out_every}")
+        if self.held_out_every and not self.held_out_episodes:
+            raise ConfigError("held_out_every (--held-out-every) scores the policy on the held-out episodes: it "
+                              "needs held_out_episodes (--held-out-episodes N) of at least 1")
         if self.torch_threads < 0:
             raise ConfigError(f"torch_threads must be >= 0 (0: one per core), got {self.torch_threads}")
 

@@ -28,6 +28,7 @@ from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
 from dcoach.session.controls import Command, Controls, LoopStatus
 from dcoach.session.episodes import SessionEpisodes
+from dcoach.session.held_out import PolicySnapshots
 from dcoach.session.record import SessionRecord
 
 
@@ -168,6 +169,8 @@ class TeachingSession:
         """With credit assignment: the current episode's recent steps a correction is credited to."""
         self.observation, self.info = self.episodes.reset()
         self._home_action = np.asarray(self.world.home_action, dtype=np.float32)
+        self.snapshots = PolicySnapshots()
+        """Copies of the policy at fixed points of teacher time, to be scored alone (--held-out-every)."""
 
     @property
     def record(self) -> SessionRecord:
@@ -311,6 +314,7 @@ class TeachingSession:
                 len(self._episode_actions), self.env.action_space.shape[0]),
             "demonstration": np.array(self.demonstration).reshape(len(self.demonstration),
                                                                   *self.env.observation_space.shape),
+            "snapshots": self.snapshots.state_dict(),
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -324,6 +328,8 @@ class TeachingSession:
         self.corrections = state["corrections"]
         self.learning = state["learning"]
         self.wall_seconds = state["wall_seconds"]
+        if "snapshots" in state:  # a state saved before snapshots existed has none
+            self.snapshots.load_state_dict(state["snapshots"])
         actions = np.asarray(state["episode_actions"], dtype=np.float32)
         if len(actions) != state["episode_step"]:
             raise ValueError(f"saved episode has {state['episode_step']} steps but {len(actions)} actions")
@@ -428,6 +434,10 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
         if save is not None:
             save(session, final)
 
+    snapshots = session.snapshots
+    snapshots.every_steps = round(60.0 * config.held_out_every / period)
+    if snapshots.due(session.steps):
+        snapshots.take(session.steps, session.agent.policy)
     completed = False
     with stop_on_signals() as caught:
         try:
@@ -462,6 +472,8 @@ def run_session(session: TeachingSession, config: SessionConfig, on_progress: Pr
                     observer.on_step(event)
                 step_seconds = time.perf_counter() - step_start
                 session.record.step_seconds.append(step_seconds)
+                if snapshots.due(session.steps):  # outside the step's time: it is not the learner's cost
+                    snapshots.take(session.steps, session.agent.policy)
                 if save_failure is not None and (failure := save_failure()) is not None:
                     raise failure
                 if on_progress is not None and (session.steps % progress_steps == 0 or session.steps == total_steps):

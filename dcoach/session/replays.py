@@ -10,6 +10,7 @@ import numpy as np
 
 from dcoach.session.contract import teachable
 from dcoach.session.episodes import SessionEpisodes
+from dcoach.session.held_out import HeldOutPoint, run_held_out
 from dcoach.session.record import SessionRecord, episode_seed
 
 
@@ -73,29 +74,15 @@ def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndar
     return float(np.mean(costs))
 
 
-HELD_OUT_SEED = 1_000_000
-"""Held-out episodes use seeds from here on, which no teaching session of a seed below it uses."""
-
-
 def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int,
                          seed: int = 0) -> tuple[float, float | None]:
     """A policy `act(observation) -> action` alone, with no learning, over `episodes` held-out
     episodes: (mean cost over every step, success rate or None for a task without success)."""
-    costs, successes = [], []
-    for episode in range(episodes):
-        observation, info = env.reset(seed=episode_seed(HELD_OUT_SEED + seed, episode))
-        done = False
-        while not done:
-            observation, _, terminated, truncated, info = env.step(act(observation))
-            costs.append(info["cost"])
-            done = terminated or truncated
-        successes.append(bool(info.get("success", False)))
-    episodic = teachable(env).episodic_success
-    return float(np.mean(costs)), (float(np.mean(successes)) if episodic else None)
+    point = HeldOutPoint.of(run_held_out(env, act, episodes, seed))
+    return float(point.cost), point.success_rate
 
 
 def held_out_returns(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int = 0) -> float:
     """A policy `act(observation) -> action` alone over `episodes` held-out episodes (the seeds of
     `held_out_performance`): its mean return, for a task scored by its return."""
-    outcomes = replay_episodes(env, HELD_OUT_SEED + seed, range(episodes), lambda observation, info: act(observation))
-    return float(np.mean([outcome.total_reward for outcome in outcomes]))
+    return HeldOutPoint.of(run_held_out(env, act, episodes, seed)).mean_return

@@ -104,6 +104,9 @@ class SessionSummary:
     held_out_return: float | None = None
     """A task scored by its return: the mean return over them."""
     held_out_success_rate: float | None = None
+    held_out_curve: list[dict] | None = None
+    """The policy alone over time (--held-out-every): per point, {minute, episodes, cost, return,
+    success_rate}, from minute 0 to the final policy (`dcoach.session.held_out.HeldOutPoint`)."""
     freezes: int | None = None
     unfreezes: int | None = None
     """Times the encoder went from frozen back to training."""

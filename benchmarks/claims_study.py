@@ -1,0 +1,36 @@
+"""The paper's claims on the arm, judged on the policy alone over time: A, B and C under both
+presets on the plain reacher and pusher, 7 sessions a variant over 20 minutes, each session's
+policy scored alone on 5 held-out episodes every 2 minutes of teacher time (`--held-out-every`),
+beside the curve the teacher steered.
+
+    python -m benchmarks.claims_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
+
+Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
+the cost); DIR/sessions.csv holds each finished session's figures.
+"""
+
+from __future__ import annotations
+
+from benchmarks.studies import Part, run_study
+
+HELD_OUT_CURVE = ("--held-out-episodes", "5", "--held-out-every", "2")
+"""The policy alone at minutes 0, 2, ..., 20, on the same 5 held-out episodes of its seed each time."""
+REACHER_PACE = 0.15
+"""Wall minutes per simulated minute of a reacher session with its held-out curve, on one core
+(the session at x10-x12 real time, and 55 held-out episodes of 30 s each)."""
+PUSHER_PACE = 0.25
+"""The same for the pusher (contacts make its physics slower; its episodes end early when the puck leaves)."""
+
+
+def plan() -> list[Part]:
+    """The reacher first (the default task), then the pusher."""
+    return [Part("reacher-s0", "reacher", ("A", "B", "C"), 0, options=HELD_OUT_CURVE, pace=REACHER_PACE),
+            Part("pusher-s0", "pusher", ("A", "B", "C"), 0, options=HELD_OUT_CURVE, pace=PUSHER_PACE)]
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_study(plan(), __doc__.split("\n\n")[0], "python -m benchmarks.claims_study", argv)
+
+
+if __name__ == "__main__":
+    main()
