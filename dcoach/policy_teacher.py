@@ -72,7 +72,7 @@ class PolicyOracle(gym.Wrapper):
 
     def __init__(self, env: gym.Env, policy: Policy):
         super().__init__(env)
-        shape = tuple(getattr(policy, "obs_shape", ()))
+        shape = tuple(policy.obs_shape)
         if shape != tuple(env.observation_space.shape):
             raise ConfigError(f"the teacher policy sees observations of shape {shape}; this environment gives "
                               f"{tuple(env.observation_space.shape)}")

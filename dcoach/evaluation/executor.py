@@ -19,7 +19,7 @@ from typing import Any, Protocol, TypeVar
 
 from dcoach.errors import ConfigError
 from dcoach.processes import die_with_parent
-from dcoach.session.loop import on_stop_signals
+from dcoach.stop_signals import on_stop_signals
 
 Job = TypeVar("Job")
 Result = TypeVar("Result")

@@ -17,7 +17,7 @@ from typing import Any
 
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Tally, _raise_signalled
-from dcoach.session.loop import on_stop_signals
+from dcoach.stop_signals import on_stop_signals
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 """Where the dcoach and tasks packages are found (the checkout, or site-packages)."""

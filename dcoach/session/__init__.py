@@ -5,8 +5,8 @@ from dcoach.session.config import SessionConfig
 from dcoach.session.controls import Command, Controls, LoopStatus
 from dcoach.session.contract import TeachableEnv, teachable
 from dcoach.session.episodes import SessionEpisodes
-from dcoach.session.loop import (SessionResult, StepEvent, StepObserver, Teacher, TeachingSession, on_stop_signals,
-                                 run_session, stop_on_signals)
+from dcoach.session.loop import SessionResult, StepEvent, StepObserver, Teacher, TeachingSession, run_session
+from dcoach.stop_signals import on_stop_signals, stop_on_signals
 from dcoach.session.outputs import (COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file, write_costs,
                                     write_rewards, write_steps, write_summary)
 from dcoach.session.record import SessionRecord, episode_seed

@@ -37,9 +37,9 @@ class SessionConfig:
     """Episodes the final policy runs alone at the end. In simulation, with no teacher and no
     learning; their figure is held_out_cost or held_out_return in summary.json (0: none)."""
     held_out_every: float = 0.0
-    """Teacher time between copies of the policy scored alone after the session, over the same
-    held-out episodes as the final policy [simulated min]: the curve of the policy alone, from
-    minute 0 to the end, in held_out.csv and summary.json's held_out_curve (0: the end only)."""
+    """Score the policy alone every this many minutes. Copies of the policy kept every so many
+    simulated minutes of teacher time, from minute 0, are scored after the session on the final
+    policy's held-out episodes: held_out.csv and summary.json's held_out_curve (0: the end only)."""
 
     def __post_init__(self) -> None:
         if self.seed < 0:  # numpy's generators take no negative seed

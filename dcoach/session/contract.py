@@ -43,11 +43,18 @@ class TeachableEnv(Protocol):
         """Figures of the devices behind the environment for the summary (None: simulated)."""
 
 
+@runtime_checkable
+class NamedActions(Protocol):
+    """An environment that names its action dimensions (Car Racing: steer, gas, brake)."""
+
+    action_names: tuple[str, ...]
+    """One name an action dimension."""
+
+
 def action_names(env: gym.Env) -> tuple[str, ...] | None:
-    """What each action dimension is called, where the environment says (an optional class
-    attribute `action_names`, one name a dimension: Car Racing's steer, gas, brake), else None."""
-    names = getattr(env.unwrapped, "action_names", None)  # the one place that reads it
-    return None if names is None else tuple(str(name) for name in names)
+    """What each action dimension is called, where the environment says (`NamedActions`), else None."""
+    inner = env.unwrapped
+    return tuple(str(name) for name in inner.action_names) if isinstance(inner, NamedActions) else None
 
 
 def teachable(env: gym.Env) -> TeachableEnv:
@@ -55,10 +62,10 @@ def teachable(env: gym.Env) -> TeachableEnv:
     inner = env.unwrapped
     if not isinstance(inner, TeachableEnv):
         missing = [name for name in ("control_period", "home_action", "replayable", "episodic_success",
-                                     "device_report") if not hasattr(inner, name)]
+                                     "device_report") if name not in dir(inner)]
         raise ConfigError(f"{type(inner).__name__} cannot be taught by a session: it lacks {', '.join(missing)} "
                           "(see dcoach.session.contract.TeachableEnv)")
     return inner
 
 
-__all__ = ["TeachableEnv", "action_names", "teachable"]
+__all__ = ["NamedActions", "TeachableEnv", "action_names", "teachable"]

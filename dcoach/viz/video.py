@@ -72,10 +72,10 @@ def record_video(env, path: Path | str, act: Callable[[np.ndarray], np.ndarray] 
     """Run `env` (made with render_mode='rgb_array') for `steps` steps, acting with `act(observation)`
     (None: random actions from the action space, seeded by `seed`), and write every rendered
     frame, the reset's first, to `path` at the env's `render_fps`. Returns the frames written."""
-    if getattr(env, "render_mode", None) != "rgb_array":
+    if env.render_mode != "rgb_array":
         raise ConfigError("record_video needs an env made with render_mode='rgb_array', e.g. "
                           "gymnasium.make('dcoach/Reacher-v0', render_mode='rgb_array')")
-    fps = (getattr(env, "metadata", None) or {}).get("render_fps") or 10
+    fps = (env.metadata or {}).get("render_fps") or 10
     observation, _ = env.reset(seed=seed)
     if act is None:
         env.action_space.seed(seed)
