@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.bootstrap import bootstrap_interval
 from benchmarks.studies import Part, run_study
 
 MINUTES = 10.0
@@ -56,17 +57,6 @@ def plan() -> list[Part]:
     return parts
 
 
-def bootstrap_interval(values: np.ndarray, statistic, rng_seed: int = 0, draws: int = 2000,
-                       level: float = 0.9) -> tuple[float, float]:
-    """The `level` percentile bootstrap interval of `statistic` over `values` (seeded: the same data
-    give the same interval)."""
-    rng = np.random.default_rng(rng_seed)
-    samples = rng.choice(values, size=(draws, len(values)), replace=True)
-    estimates = statistic(samples, axis=1)
-    tail = (1 - level) / 2 * 100
-    return float(np.percentile(estimates, tail)), float(np.percentile(estimates, 100 - tail))
-
-
 def _float(text: str) -> float | None:
     return float(text) if text not in ("", None) else None
 
@@ -86,8 +76,8 @@ def _figure(values: np.ndarray) -> str:
     """'median [90% interval] / mean [90% interval]' of per-session ratios."""
     if len(values) == 0:
         return "-"
-    low, high = bootstrap_interval(values, np.median)
-    mean_low, mean_high = bootstrap_interval(values, np.mean)
+    low, high = bootstrap_interval(values, np.median, level=0.9)
+    mean_low, mean_high = bootstrap_interval(values, np.mean, level=0.9)
     return (f"{np.median(values):.2f} [{low:.2f}-{high:.2f}] / "
             f"{np.mean(values):.2f} [{mean_low:.2f}-{mean_high:.2f}]")
 

@@ -153,6 +153,27 @@ def read_study(directory: Path) -> list[PublishedSession]:
     return list(sessions.values())
 
 
+FINALS_FIGURES = ("corrections", "frozen_fraction", "first_frozen_minutes", "unfreezes", "realtime_factor")
+"""What a finals-only file (docs/data/studies-2026-12-16*.csv) gives beside the levels, where it has the column."""
+
+
+def read_finals(path: Path) -> list[PublishedSession]:
+    """A study published before its curves were (one row a session, finals only: `code`, final_cost or
+    final_return, held_out_*, teacher_*, ...), as sessions with the figures' names of sessions.csv and
+    no curves; a study column, where the file has one, is kept as figures["study"]."""
+    with open(path, newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    sessions = []
+    for row in rows:
+        metric = "return" if row.get("final_return") or row.get("teacher_return") else "cost"
+        figures: dict[str, Any] = {"study": row.get("study", ""), "commit": row["code"], "metric": metric,
+                                   "home": None}
+        figures |= {name: _number(row.get(f"{name}_{metric}", "")) for name in ("final", "teacher", "held_out")}
+        figures |= {name: _number(row.get(name, "")) for name in FINALS_FIGURES}
+        sessions.append(PublishedSession(row["part"], row["point"], row["variant"], int(row["seed"]), figures))
+    return sessions
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.published",
                                      description="Publish a study's finished sessions as docs/data files.")

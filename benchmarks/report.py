@@ -21,6 +21,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from benchmarks.docs_tables import TABLES as RESULT_TABLES
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS, DATA = ROOT / "docs", ROOT / "docs" / "data"
 
@@ -32,6 +34,7 @@ def _default_study(data: Path) -> str:
 
 TABLES: dict[str, Callable[[Path], str]] = {
     "default-study": _default_study,
+    **RESULT_TABLES,
 }
 """Each generated block's name and the function that makes its markdown from docs/data."""
 
@@ -85,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         differing = run(check=args.check)
-    except (ReportError, OSError) as error:
+    except (ReportError, OSError, LookupError) as error:
         print(f"error: {error}", file=sys.stderr)
         raise SystemExit(2)
     if args.check:
