@@ -162,7 +162,7 @@ CAR_COLUMNS = (SESSIONS, HELD_OUT_RETURN, HELD_OUT_OVER_EXPERT, FINAL_RETURN, FR
 
 def _car_epsilon(data: Path) -> str:
     reference = select(read_published(data / TEACHERS), "car-tuned-s0", variant="A", seeds=(0, 1))
-    rows: list[Row] = [(("0.0011 (the reference's)",), reference)]
+    rows: list[Row] = [(("0.0011 (the reference's; the first `car-tuned-s0` A, commit cb25c60)",), reference)]
     rows += [((epsilon + (" (chosen)" if epsilon == "0.004" else ""),),
               select(_ablation(data), "car-epsilon-tuned", f"preset=tuned ae-threshold={epsilon}"))
              for epsilon in ("0.003", "0.004", "0.006")]

@@ -39,4 +39,4 @@ def test_the_table_gives_medians_and_means_of_per_session_ratios(tmp_path):
 
 
 def test_the_docs_hold_the_table_of_the_published_sessions():
-    assert default_study.table(PUBLISHED) in (ROOT / "docs" / "results.md").read_text()
+    assert default_study.table(PUBLISHED) in (ROOT / "docs" / "results" / "tuned-default.md").read_text()

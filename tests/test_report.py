@@ -22,16 +22,16 @@ def copy(tmp_path):
 
 
 def test_a_figure_deleted_by_hand_is_found_and_restored(copy):
-    page = copy / "results.md"
+    page = copy / "results" / "tuned-default.md"
     original = page.read_text()
     start = original.index("<!-- generated: default-study -->")
     row = original.index("| default-s200 | defaults | A |", start)
     figure_end = original.index(" / ", row)
     edited = original[:figure_end - 4] + original[figure_end:]  # the median's last digits gone
     page.write_text(edited)
-    assert report.run(copy, copy / "data", check=True) == ["docs/results.md: default-study"]
+    assert report.run(copy, copy / "data", check=True) == ["docs/results/tuned-default.md: default-study"]
     assert page.read_text() == edited  # --check changes nothing
-    assert report.run(copy, copy / "data") == ["docs/results.md: default-study"]
+    assert report.run(copy, copy / "data") == ["docs/results/tuned-default.md: default-study"]
     assert page.read_text() == original
 
 
@@ -40,3 +40,13 @@ def test_a_block_no_generator_makes_is_refused(copy):
     page.write_text(page.read_text() + "\n<!-- generated: typed-by-hand -->\n| 1 |\n<!-- end generated: typed-by-hand -->\n")
     with pytest.raises(report.ReportError, match="typed-by-hand"):
         report.run(copy, copy / "data", check=True)
+
+
+def test_a_cell_edited_by_hand_in_a_study_page_is_found(copy):
+    page = copy / "results" / "teacher-study.md"
+    original = page.read_text()
+    row = original.index("| 0.4 | credit 0.35-0.45 s | 7 | ")
+    page.write_text(original[:row] + original[row:].replace(" | 7 | ", " | 8 | ", 1))
+    assert report.run(copy, copy / "data", check=True) == ["docs/results/teacher-study.md: teachers-delay"]
+    assert report.run(copy, copy / "data") == ["docs/results/teacher-study.md: teachers-delay"]
+    assert page.read_text() == original
