@@ -12,10 +12,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from benchmarks.published import PublishedSession
-from benchmarks.published_tables import (ABLATION, ARM_COLUMNS, EPSILON_COLUMNS, FINAL_OVER_TEACHER, FIRST_FROZEN,
-                                         FROZEN, FROZEN_HALF, REALTIME, SESSIONS, TEACHERS, UNFREEZES, Column, Row,
-                                         Sessions, read_published, by_seed, by_session, figure, markdown, median,
-                                         median_range, over_same_seed, over_teacher, part_table, select, spread)
+from benchmarks.published_tables import (ABLATION, EPSILON_COLUMNS, FINAL_OVER_TEACHER, FIRST_FROZEN, FROZEN,
+                                         FROZEN_HALF, REALTIME, SESSIONS, TEACHERS, UNFREEZES, Column, Row, Sessions,
+                                         by_seed, by_session, figure, markdown, median, over_same_seed, over_teacher,
+                                         part_table, read_published, select, setting, spread)
 
 COST = "{:.4f}"
 RETURN = "{:.1f}"
@@ -34,50 +34,55 @@ def _teachers(data: Path) -> Sessions:
 def _reacher_cluttered_epsilon(data: Path) -> str:
     sessions = _ablation(data)
     rows: list[Row] = [(("0.012", "10"), select(sessions, "reacher-cluttered-tuned-s0", variant="A"))]
-    rows += [((epsilon, "10"), select(sessions, "reacher-cluttered-epsilon-tuned", f"preset=tuned ae-threshold={epsilon}"))
-             for epsilon in ("0.016", "0.020", "0.025")]
-    rows += [((epsilon, "50"), select(sessions, "reacher-cluttered-window-tuned", f"preset=tuned ae-threshold={epsilon}"))
-             for epsilon in ("0.012", "0.016")]
+    for window, part, epsilons in (("10", "reacher-cluttered-epsilon-tuned", ("0.016", "0.020", "0.025")),
+                                   ("50", "reacher-cluttered-window-tuned", ("0.012", "0.016"))):
+        rows += [((epsilon, window), select(sessions, part, f"preset=tuned ae-threshold={epsilon}"))
+                 for epsilon in epsilons]
     return markdown(("epsilon", "window"), rows, EPSILON_COLUMNS)
+
+
+CLUTTERED_PUSHER = {"tuned": (("0.008", "pusher-cluttered-epsilon-tuned"), ("0.012", "pusher-cluttered-epsilon-tuned"),
+                              ("0.016", "pusher-cluttered-epsilon-tuned-16")),
+                    "paper": (("0.004", "pusher-cluttered-epsilon-paper"), ("0.006", "pusher-cluttered-epsilon-paper"),
+                              ("0.008", "pusher-cluttered-epsilon-paper-8"))}
+"""The cluttered pusher's epsilons a preset, and the part that ran each."""
 
 
 def _pusher_cluttered_epsilon(data: Path) -> str:
     sessions = _ablation(data)
     rows: list[Row] = []
-    for preset, parts in (("tuned", (("0.008", "pusher-cluttered-epsilon-tuned"), ("0.012", "pusher-cluttered-epsilon-tuned"),
-                                     ("0.016", "pusher-cluttered-epsilon-tuned-16"))),
-                          ("paper", (("0.004", "pusher-cluttered-epsilon-paper"), ("0.006", "pusher-cluttered-epsilon-paper"),
-                                     ("0.008", "pusher-cluttered-epsilon-paper-8")))):
+    for preset, epsilons in CLUTTERED_PUSHER.items():
         rows += [((preset, "A", epsilon), select(sessions, part, f"preset={preset} ae-threshold={epsilon}"))
-                 for epsilon, part in parts]
+                 for epsilon, part in epsilons]
         rows.append(((preset, "B", "-"), select(sessions, "pusher-cluttered-b", f"preset={preset}")))
+    by_session_frozen = Column("frozen, by session", by_session(figure("frozen_fraction"), "{:.0%}"))
     return markdown(("preset", "variant", "epsilon"), rows,
-                    (SESSIONS, Column("frozen, by session", by_session(figure("frozen_fraction"), "{:.0%}")), FROZEN_HALF,
-                     FIRST_FROZEN, UNFREEZES, FINAL_OVER_TEACHER, REALTIME))
+                    (SESSIONS, by_session_frozen, FROZEN_HALF, FIRST_FROZEN, UNFREEZES, FINAL_OVER_TEACHER, REALTIME))
 
 
-FREEZING_TARGETS = (("reacher", "paper", "reacher-s100", "preset=paper"), ("reacher", "tuned", "reacher-s100", "preset=tuned"),
-                    ("pusher", "paper", "pusher-s100", "preset=paper"), ("pusher", "tuned", "pusher-s100", "preset=tuned"),
-                    ("cluttered reacher", "paper", "reacher-cluttered-paper-s0", "preset=paper"),
-                    ("cluttered reacher", "paper", "reacher-cluttered-paper-s100", "preset=paper"),
-                    ("cluttered reacher", "tuned", "reacher-cluttered-epsilon-tuned", "preset=tuned ae-threshold=0.016"),
-                    ("cluttered reacher", "tuned", "reacher-cluttered-tuned-s100", "preset=tuned"),
-                    ("cluttered pusher", "paper", "pusher-cluttered-epsilon-paper", "preset=paper ae-threshold=0.006"),
-                    ("cluttered pusher", "tuned", "pusher-cluttered-epsilon-tuned-16", "preset=tuned ae-threshold=0.016"))
-"""A at each task's and preset's chosen epsilon, in every published part that ran it."""
+FREEZING_TARGETS = (("reacher", "reacher-s100", "preset=paper"), ("reacher", "reacher-s100", "preset=tuned"),
+                    ("pusher", "pusher-s100", "preset=paper"), ("pusher", "pusher-s100", "preset=tuned"),
+                    ("cluttered reacher", "reacher-cluttered-paper-s0", "preset=paper"),
+                    ("cluttered reacher", "reacher-cluttered-paper-s100", "preset=paper"),
+                    ("cluttered reacher", "reacher-cluttered-epsilon-tuned", "preset=tuned ae-threshold=0.016"),
+                    ("cluttered reacher", "reacher-cluttered-tuned-s100", "preset=tuned"),
+                    ("cluttered pusher", "pusher-cluttered-epsilon-paper", "preset=paper ae-threshold=0.006"),
+                    ("cluttered pusher", "pusher-cluttered-epsilon-tuned-16", "preset=tuned ae-threshold=0.016"))
+"""A at each task's and preset's chosen epsilon, in every published part that ran it: task, part, point."""
 
 
 def _freezing_targets(data: Path) -> str:
     sessions = _ablation(data)
-    rows = [((task, preset, f"`{part}`"), select(sessions, part, point, "A")) for task, preset, part, point in FREEZING_TARGETS]
+    rows = [((task, setting(point, "preset"), f"`{part}`"), select(sessions, part, point, "A"))
+            for task, part, point in FREEZING_TARGETS]
     return markdown(("task", "preset", "part"), rows, (SESSIONS, FROZEN_HALF, FROZEN, FIRST_FROZEN))
 
 
 def _ddpg(data: Path) -> str:
     sessions = _ablation(data)
     rows = [((task,), select(sessions, f"{task}-ddpg")) for task in ("reacher", "pusher")]
-    return markdown(("task",), rows, (SESSIONS, FINAL_OVER_TEACHER, Column("final cost, by session", by_session(figure("final"))),
-                                      REALTIME))
+    finals = Column("final cost, by session", by_session(figure("final")))
+    return markdown(("task",), rows, (SESSIONS, FINAL_OVER_TEACHER, finals, REALTIME))
 
 
 # The teacher study (docs/results/teacher-study.md).
@@ -86,70 +91,81 @@ TEACHER_COLUMNS = (SESSIONS, Column("final cost: median / mean", spread(figure("
                    Column("held-out cost: median / mean", spread(figure("held_out"), COST)),
                    Column("frozen, median", median(figure("frozen_fraction"), "{:.0%}")),
                    Column("corrections, median", median(figure("corrections"), "{:.0f}")))
+HELD_OUT_COST = Column("held-out cost: median / mean", spread(figure("held_out"), COST))
 CREDITED = "credit 0.25-0.65 s"
-"""`--credit-window 0.65` with the default start, 0.25 s: the human preset's delays, 5-95%."""
+"""`--credit-window 0.65` from its default start, 0.25 s: the human preset's delays, 5-95%."""
+DELAYS = ("0", "0.2", "0.4", "0.8")
+
+
+def _a(sessions: Sessions, delay: str | None, credited: bool = False) -> list[PublishedSession]:
+    """A's sessions taught `delay` seconds late (None: by the human preset), with credit assignment or not."""
+    window = "0.65" if credited else "0"
+    if delay is None:
+        return select(sessions, "human-A", f"teacher-preset=human credit-window={window}")
+    return select(sessions, "delay-A", f"teacher-delay={delay} credit-window={window}")
+
+
+def _hg(sessions: Sessions, delay: str | None, present: bool = False) -> list[PublishedSession]:
+    """HG-DAgger's sessions taught `delay` seconds late (None: the human preset), driving late or on the present."""
+    suffix = "-present" if present else ""
+    if delay is None:
+        return select(sessions, f"human-hg-dagger{suffix}")
+    return select(sessions, f"delay-hg-dagger{suffix}", f"teacher-delay={delay}")
 
 
 def _delays(data: Path) -> str:
     sessions = _teachers(data)
-    rows: list[Row] = [((delay, credit), select(sessions, "delay-A", f"teacher-delay={delay} credit-window={window}"))
-                       for delay in ("0", "0.2", "0.4", "0.8") for credit, window in (("none", "0"), (CREDITED, "0.65"))]
-    rows += [(("0.4", "credit 0.3-0.5 s"), select(sessions, "delay-credit-0.3-0.5-A")),
-             (("0.4", "credit 0.35-0.45 s"), select(sessions, "delay-credit-0.35-0.45-A"))]
+    rows: list[Row] = [((delay, CREDITED if credited else "none"), _a(sessions, delay, credited))
+                       for delay in DELAYS for credited in (False, True)]
+    rows += [(("0.4", f"credit {window} s"), select(sessions, f"delay-credit-{window}-A"))
+             for window in ("0.3-0.5", "0.35-0.45")]
     return markdown(("delay [s]", "credit assignment"), rows, TEACHER_COLUMNS)
 
 
 def _credit_windows(data: Path) -> str:
     sessions = _teachers(data)
-    ideal = select(sessions, "delay-A", "teacher-delay=0 credit-window=0")
-    rows = [(("none",), select(sessions, "delay-A", "teacher-delay=0.4 credit-window=0")),
-            (("0.25-0.65 s (the human preset's delays, 5-95%)",), select(sessions, "delay-A", "teacher-delay=0.4 credit-window=0.65")),
+    ideal = _a(sessions, "0")
+    rows = [(("none",), _a(sessions, "0.4")),
+            (("0.25-0.65 s (the human preset's delays, 5-95%)",), _a(sessions, "0.4", True)),
             (("0.3-0.5 s",), select(sessions, "delay-credit-0.3-0.5-A")),
             (("0.35-0.45 s (the one step 0.4 s back)",), select(sessions, "delay-credit-0.35-0.45-A"))]
     return markdown(("credit window",), rows,
-                    (SESSIONS, Column("held out / the same seed's without delay: median / mean",
-                                      spread(over_same_seed("held_out", ideal))),
-                     Column("final / the same seed's without delay: median / mean", spread(over_same_seed("final", ideal)))))
+                    (SESSIONS, *(Column(f"{name} / the same seed's without delay: median / mean",
+                                        spread(over_same_seed(figure_name, ideal)))
+                                 for name, figure_name in (("held out", "held_out"), ("final", "final")))))
 
 
 def _human(data: Path) -> str:
     sessions = _teachers(data)
-    rows = [(("ideal", "none"), select(sessions, "delay-A", "teacher-delay=0 credit-window=0")),
-            (("ideal", CREDITED), select(sessions, "delay-A", "teacher-delay=0 credit-window=0.65")),
-            (("human preset", "none"), select(sessions, "human-A", "teacher-preset=human credit-window=0")),
-            (("human preset", CREDITED), select(sessions, "human-A", "teacher-preset=human credit-window=0.65"))]
+    rows = [((teacher, CREDITED if credited else "none"), _a(sessions, delay, credited))
+            for teacher, delay in (("ideal", "0"), ("human preset", None)) for credited in (False, True)]
     return markdown(("teacher", "credit assignment"), rows, TEACHER_COLUMNS)
 
 
 def _flips(data: Path) -> str:
     sessions = _teachers(data)
-    rows = [(("ideal",), select(sessions, "delay-A", "teacher-delay=0 credit-window=0"))]
-    rows += [((f"{share} of signs flipped",), select(sessions, "flips-A", f"flip-probability={probability}"))
-             for share, probability in (("10%", "0.1"), ("20%", "0.2"), ("30%", "0.3"))]
+    rows = [(("ideal",), _a(sessions, "0"))]
+    rows += [((f"{probability:.0%} of signs flipped",), select(sessions, "flips-A", f"flip-probability={probability}"))
+             for probability in (0.1, 0.2, 0.3)]
     rows.append((("one dimension at a time",), select(sessions, "one-dimension-A")))
     return markdown(("teacher",), rows, TEACHER_COLUMNS)
+
+
+TEACHERS_COMPARED = (("ideal", "0"), ("delay 0.2 s", "0.2"), ("delay 0.4 s", "0.4"), ("delay 0.8 s", "0.8"),
+                     ("human preset", None))
+"""The teachers HG-DAgger was taught by: a name, and the delay (None: the human preset)."""
 
 
 def _hg_dagger(data: Path) -> str:
     sessions = _teachers(data)
     rows: list[Row] = []
-    for teacher, delay, human in (("ideal", "0", False), ("delay 0.2 s", "0.2", False), ("delay 0.4 s", "0.4", False),
-                                  ("delay 0.8 s", "0.8", False), ("human preset", None, True)):
-        if human:
-            a = select(sessions, "human-A", "teacher-preset=human credit-window=0")
-            credited = select(sessions, "human-A", "teacher-preset=human credit-window=0.65")
-            late, present = (select(sessions, part) for part in ("human-hg-dagger", "human-hg-dagger-present"))
-        else:
-            a = select(sessions, "delay-A", f"teacher-delay={delay} credit-window=0")
-            credited = select(sessions, "delay-A", f"teacher-delay={delay} credit-window=0.65")
-            late, present = (select(sessions, part, f"teacher-delay={delay}")
-                             for part in ("delay-hg-dagger", "delay-hg-dagger-present"))
-        rows += [((teacher, "A"), a), ((teacher, f"A, {CREDITED}"), credited), ((teacher, "HG-DAgger, driving late"), late),
-                 ((teacher, "HG-DAgger, driving on the present"), present)]
-    return markdown(("teacher", "method"), rows,
-                    (SESSIONS, Column("held-out cost: median / mean", spread(figure("held_out"), COST)),
-                     Column("corrections (A) or steps driven of 9000 (HG-DAgger), median",
-                            median(figure("corrections"), "{:.0f}"))))
+    for teacher, delay in TEACHERS_COMPARED:
+        rows += [((teacher, "A"), _a(sessions, delay)), ((teacher, f"A, {CREDITED}"), _a(sessions, delay, True)),
+                 ((teacher, "HG-DAgger, driving late"), _hg(sessions, delay)),
+                 ((teacher, "HG-DAgger, driving on the present"), _hg(sessions, delay, present=True))]
+    effort = Column("corrections (A) or steps driven of 9000 (HG-DAgger), median",
+                    median(figure("corrections"), "{:.0f}"))
+    return markdown(("teacher", "method"), rows, (SESSIONS, HELD_OUT_COST, effort))
 
 
 # Car Racing (docs/car-racing.md).
@@ -176,8 +192,9 @@ def _car_epsilon(data: Path) -> str:
 def _car_basic_ddpg(data: Path) -> str:
     sessions = _ablation(data)
     rows = [(("basic",), select(sessions, "car-basic-s0")), (("DDPG",), select(sessions, "car-ddpg"))]
-    return markdown(("method",), rows, (SESSIONS, HELD_OUT_RETURN, HELD_OUT_OVER_EXPERT, FINAL_RETURN,
-                                        Column("final return, by session", by_session(figure("final"), RETURN)), REALTIME))
+    finals = Column("final return, by session", by_session(figure("final"), RETURN))
+    return markdown(("method",), rows,
+                    (SESSIONS, HELD_OUT_RETURN, HELD_OUT_OVER_EXPERT, FINAL_RETURN, finals, REALTIME))
 
 
 # The summary (docs/results.md).
@@ -199,8 +216,9 @@ def _against_teacher(session: PublishedSession) -> float | None:
 
 
 def _variant(variant: str) -> Column:
-    return Column(f"{variant}: median / mean",
-                  lambda sessions: spread(_against_teacher)([session for session in sessions if session.variant == variant]))
+    def cell(sessions: Sessions) -> str:
+        return spread(_against_teacher)([session for session in sessions if session.variant == variant])
+    return Column(f"{variant}: median / mean", cell)
 
 
 def _summary_ablation(data: Path) -> str:
@@ -212,15 +230,10 @@ def _summary_ablation(data: Path) -> str:
 
 def _summary_teachers(data: Path) -> str:
     sessions = _teachers(data)
-    rows = []
-    for teacher, a, credited, hg in (
-            ("ideal", "teacher-delay=0 credit-window=0", "teacher-delay=0 credit-window=0.65", "teacher-delay=0"),
-            ("late by 0.4 s", "teacher-delay=0.4 credit-window=0", "teacher-delay=0.4 credit-window=0.65", "teacher-delay=0.4")):
-        rows += [((teacher, "A"), select(sessions, "delay-A", a)), ((teacher, f"A, {CREDITED}"), select(sessions, "delay-A", credited)),
-                 ((teacher, "HG-DAgger"), select(sessions, "delay-hg-dagger", hg))]
-    rows += [(("human preset", "A"), select(sessions, "human-A", "teacher-preset=human credit-window=0")),
-             (("human preset", f"A, {CREDITED}"), select(sessions, "human-A", "teacher-preset=human credit-window=0.65")),
-             (("human preset", "HG-DAgger"), select(sessions, "human-hg-dagger"))]
+    teachers = (("ideal", "0"), ("late by 0.4 s", "0.4"), ("human preset", None))
+    rows = [((teacher, method), members) for teacher, delay in teachers
+            for method, members in (("A", _a(sessions, delay)), (f"A, {CREDITED}", _a(sessions, delay, True)),
+                                    ("HG-DAgger", _hg(sessions, delay)))]
     return markdown(("teacher", "method"), rows,
                     (SESSIONS, Column("held-out cost / teacher's: median / mean", spread(over_teacher("held_out")))))
 

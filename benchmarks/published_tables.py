@@ -66,8 +66,9 @@ def values(sessions: Sessions, of: Figure) -> np.ndarray:
 Cell = Callable[[Sessions], str]
 
 
-def _interval(low: float, high: float, form: str) -> str:
-    return f"[{form.format(low)}{' to ' if low < 0 else '-'}{form.format(high)}]"
+def _span(low: float, high: float, form: str) -> str:
+    """'low-high', or 'low to high' where a minus sign would make the dash ambiguous."""
+    return f"{form.format(low)}{' to ' if low < 0 else '-'}{form.format(high)}"
 
 
 def spread(of: Figure, form: str = "{:.2f}") -> Cell:
@@ -76,7 +77,7 @@ def spread(of: Figure, form: str = "{:.2f}") -> Cell:
         numbers = values(sessions, of)
         if not len(numbers):
             return "-"
-        return " / ".join(f"{form.format(statistic(numbers))} {_interval(*bootstrap_interval(numbers, statistic), form)}"
+        return " / ".join(f"{form.format(statistic(numbers))} [{_span(*bootstrap_interval(numbers, statistic), form)}]"
                           for statistic in (np.median, np.mean))
     return cell
 
@@ -87,8 +88,8 @@ def median_range(of: Figure, form: str = "{:.1f}") -> Cell:
         numbers = values(sessions, of)
         if not len(numbers):
             return "-"
-        low, high = form.format(numbers.min()), form.format(numbers.max())
-        return form.format(np.median(numbers)) + ("" if low == high else f" ({low}{' to ' if numbers.min() < 0 else '-'}{high})")
+        agree = form.format(numbers.min()) == form.format(numbers.max())
+        return form.format(np.median(numbers)) + ("" if agree else f" ({_span(numbers.min(), numbers.max(), form)})")
     return cell
 
 
@@ -144,7 +145,8 @@ def markdown(labels: Sequence[str], rows: Sequence[Row], columns: Sequence[Colum
         raise LookupError(f"no published session for the row(s) {empty}")
     headers = [*labels, *(column.header for column in columns)]
     lines = ["| " + " | ".join(headers) + " |", "| " + " | ".join("---" for _ in headers) + " |"]
-    lines += ["| " + " | ".join([*cells, *(column.cell(sessions) for column in columns)]) + " |" for cells, sessions in rows]
+    lines += ["| " + " | ".join([*cells, *(column.cell(sessions) for column in columns)]) + " |"
+              for cells, sessions in rows]
     return "\n".join(lines) + "\n"
 
 

@@ -4,10 +4,12 @@ worked out by hand."""
 from __future__ import annotations
 
 import csv
+import re
 
 import numpy as np
 import pytest
 
+from benchmarks import report
 from benchmarks.bootstrap import bootstrap_interval
 from benchmarks.published_tables import ABLATION, part_table, read_published
 
@@ -47,7 +49,7 @@ def test_a_part_s_table_gives_median_and_mean_of_per_session_ratios_with_their_i
     assert len(lines) == 4
     # ratios 1, 2, 4: median 2, mean 7/3; a resample's median is 1 (or 4) when two of its three are:
     # 7 of 27 each, so both 95% intervals reach 1 and 4.
-    assert lines[2] == ("| tuned | A | 3 | 2.00 [1.00-4.00] / 2.33 [1.00-4.00] | 0.0200 | 50% (20%-90%) | 2.0 | 8 | x10.0 |")
+    assert lines[2] == "| tuned | A | 3 | 2.00 [1.00-4.00] / 2.33 [1.00-4.00] | 0.0200 | 50% (20%-90%) | 2.0 | 8 | x10.0 |"
     assert lines[3] == "| tuned | B | 1 | 3.00 [3.00-3.00] / 3.00 [3.00-3.00] | 0.0300 | 0% | - | - | x8.0 |"
 
 
@@ -61,6 +63,11 @@ def test_finals_of_a_return_task_are_read_as_returns(tmp_path):
 
 def test_a_row_without_published_sessions_is_refused(tmp_path):
     write_finals(tmp_path / ABLATION, [])
-    from benchmarks.docs_tables import TABLES
     with pytest.raises(LookupError, match="no published session"):
-        TABLES["ablation-freezing"](tmp_path)
+        report.TABLES["ablation-freezing"](tmp_path)
+
+
+def test_every_generator_fills_a_block_of_the_docs():
+    used = {name for page in report.pages(report.DOCS)
+            for name in re.findall(r"<!-- generated: ([\w.-]+) -->", page.read_text())}
+    assert used == set(report.TABLES)
