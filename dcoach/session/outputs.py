@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from dcoach.atomic_files import write_atomically
+from dcoach.scoring import metric_named
 from dcoach.session.record import SessionRecord
 
 SUMMARY_FILE = "summary.json"
@@ -43,7 +44,7 @@ def write_costs(directory: Path, record: SessionRecord) -> Path:
 
 def steps_file(metric: str) -> str:
     """The per-step file of a task of `metric`: costs.csv ('cost'), rewards.csv ('return')."""
-    return REWARDS_FILE if metric == "return" else COSTS_FILE
+    return metric_named(metric).steps_file
 
 
 def write_rewards(directory: Path, record: SessionRecord) -> Path:

@@ -20,9 +20,10 @@ from dcoach.arm.tasks import reacher as reacher_module
 from dcoach.car import CarRacingConfig, ExpertConfig
 from dcoach.car import env as car_module
 from dcoach.errors import ConfigError
+from dcoach.scoring import METRICS as METRIC_RECORDS, Metric, metric_named
 from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
-METRICS = ("cost", "return")
+METRICS = tuple(METRIC_RECORDS)
 """What a task reports: 'cost' (lower is better, the arm's image distance) or 'return' (higher is better)."""
 
 ARM_COACH_DEFAULTS: Mapping[str, Any] = MappingProxyType({"CoachConfig.rbf_dimensions": "3,4,5,6"})
@@ -120,9 +121,14 @@ class TaskSpec:
         return {**table, **self.scene_choices.get(scene, {}).get(preset, {})}
 
     @property
+    def measure(self) -> Metric:
+        """The metric record of `metric` (`dcoach.scoring`): direction, unit, levels, how a curve is read."""
+        return metric_named(self.metric)
+
+    @property
     def higher_is_better(self) -> bool:
         """Whether a larger figure is better (a return) rather than a smaller (a cost)."""
-        return self.metric == "return"
+        return self.measure.higher_is_better
 
     def __post_init__(self) -> None:
         if self.metric not in METRICS:
