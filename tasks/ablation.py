@@ -8,9 +8,11 @@ teacher's, or for a task scored by its return (Car Racing) the final return and 
 teacher's, the held-out figure (the policy alone after the session, `--held-out-episodes`),
 minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the unlearning
 ratio, time frozen, real-time factor; a task scored by episodes adds the success rate) and the
-claims marked reproduced or not (dcoach/evaluation/claims.py says how each is measured; claim 1 is
-also judged on the held-out figure where the sessions have one, and for an episodic task on the
-success rate, which its per-step cost can hide; claim 4, DDPG without improvement, where DDPG
+claims, each marked reproduced, not reproduced, not separated (an interval holds 0) or "-" (the
+sessions cannot tell), with the curve it read (the held-out curve where every session has one,
+the taught curve otherwise), its statistic (means and medians, 95% bootstrap intervals) and its
+figures (dcoach/evaluation/claims.py says how each is measured; claim 1 for an episodic task also
+on the success rate, which its per-step cost can hide; claim 4, DDPG without improvement, where DDPG
 ran). Only finished sessions count; the table says how many there are. --plot draws each point's
 curves (cost or return against teacher minutes, the median of each variant's sessions) in one
 figure, a panel a point.
@@ -22,10 +24,15 @@ import json
 import statistics
 from pathlib import Path
 
+import numpy as np
+
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, GAIN_WINDOW, NO_GAIN, UNLEARN_EARLY, UNLEARN_LATE,
-                                      UNLEARN_RISE, Levels, VariantFigures, claims, median_or_none, variant_figures)
+                                      UNLEARN_RISE, claims, curve_words)
 from dcoach.evaluation.figure import CurvePanel, plot_panels
-from dcoach.evaluation.metrics import minutes_to_95, session_curve
+from dcoach.evaluation.metrics import session_curve
+from dcoach.evaluation.spread import Spread
+from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
+from dcoach.scoring import Metric
 from dcoach.evaluation.sweep import MANIFEST_DEFAULTS, MANIFEST_FILE, SweepFolder
 from dcoach.policy_teacher import TeacherSource
 from dcoach.session.cli_config import CommandParser
@@ -96,6 +103,12 @@ def median_success(summaries: list[SessionSummary]) -> float | None:
     return statistics.median(rates) if rates else None
 
 
+def variant_records(summaries: list[SessionSummary]) -> VariantRecord:
+    """The record of one variant's finished sessions (their curves read from their folders)."""
+    sessions = [SessionFigures.of(s, *session_curve(Path(s.session_dir), s.metric)) for s in summaries]
+    return variant_record(summaries[0].variant, sessions)
+
+
 def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
     """The Markdown report of a sweep folder, and a curve panel for each of its points."""
     manifest = json.loads((folder / MANIFEST_FILE).read_text())
@@ -104,59 +117,65 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
                f"{manifest['seed'] + manifest['sessions'] - 1}, {manifest['minutes']:g} min{taught_by(manifest)})")
     lines, panels = [f"### {heading}", ""], []
     for label, variants in finished_sessions(folder).items():
-        figures, success, point_curves, references = {}, {}, {}, []
-        for variant, summaries in sorted(variants.items()):
-            success[variant] = median_success(summaries)
-            metric = summaries[0].metric
-            curves = [session_curve(Path(s.session_dir), metric) for s in summaries]
-            levels = [Levels.of(s) for s in summaries]
-            point_curves[variant] = curves
-            references += levels
-            speeds = [minutes_to_95(*curve, level.home, level.final, metric == "return")
-                      for curve, level in zip(curves, levels)]
-            figures[variant] = variant_figures(summaries, curves, speeds)
-        name, digits = ("return", ".1f") if metric == "return" else ("cost", ".4f")
-        panels.append(CurvePanel(panel_title(manifest, label), metric, point_curves,
-                                 median_or_none([level.teacher for level in references]),
-                                 median_or_none([level.home for level in references])))
-        lines += [f"{label}:", "",
-                  f"| variant | sessions | final {name} (x teacher) | held-out | min to 95% | {name} at "
-                  + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
-                  "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-        for variant, entry in figures.items():
-            values = " / ".join(number(entry.values_at[m], digits) for m in CHECKPOINT_MINUTES)
-            lines.append(
-                f"| {variant} | {entry.sessions} | {number(entry.final, digits)} ({number(ratio(entry.final, entry.teacher), '.2f')}) "
-                f"| {number(entry.held_out, digits)} | {number(entry.minutes_to_95, '.1f')} | {values} | {number(success[variant], '.2f')} "
-                f"| {number(entry.unlearning, '.2f')} "
-                f"| {number(entry.frozen_fraction, '.0%')} | {number(entry.first_frozen_minutes, '.1f')} "
-                f"| {number(entry.unfreezes, '.0f')} | x{entry.realtime_factor:.1f} |")
-        lines += ["", *claim_lines(figures, success, manifest["minutes"]), ""]
+        records = {variant: variant_records(summaries) for variant, summaries in sorted(variants.items())}
+        success = {variant: median_success(summaries) for variant, summaries in variants.items()}
+        metric = next(iter(records.values())).metric
+        sessions = [s for record in records.values() for s in record.sessions]
+        panels.append(CurvePanel(panel_title(manifest, label), metric.name,
+                                 {variant: [(np.rint(s.taught.minutes * 60), metric.shown_curve(s.taught.losses))
+                                            for s in record.sessions] for variant, record in records.items()},
+                                 *(shown_median([getattr(s, level) for s in sessions], metric)
+                                   for level in ("teacher", "home"))))
+        lines += [f"{label}:", "", *variant_table(records, success), "",
+                  *claim_lines(records, success, manifest["minutes"]), ""]
     return "\n".join(lines), panels
 
 
-def claim_lines(figures: dict[str, VariantFigures], success: dict[str, float | None], minutes: float) -> list[str]:
-    """The claims a point's variants can speak to, a Markdown bullet each: 1 where A and C ran (also
-    by the success rate of an episodic task), 2 where A and B did, 4 where DDPG did."""
-    found, lines = claims(figures), []
-    if {"A", "C"} <= figures.keys():
-        lines += [f"- (1) C below half of A's improvement: {mark(found.c_below_half_of_a)} "
-                  f"(C's share of A's: {number(found.c_share_of_a, '.2f')})"]
-        if found.c_share_of_a_held_out is not None:
-            lines += [f"- (1) on the held-out figure: {mark(found.c_below_half_of_a_held_out)} (C's share of A's: "
-                      f"{found.c_share_of_a_held_out:.2f})"]
-        if success.get("A") and success.get("C") is not None:
+def shown_median(losses: list[float | None], metric: Metric) -> float | None:
+    """The median of known losses, in the metric's own values."""
+    spread = Spread.of(losses)
+    return None if spread is None else metric.shown(spread.median)
+
+
+def variant_table(records: dict[str, VariantRecord], success: dict[str, float | None]) -> list[str]:
+    """A point's table, a row a variant: medians over its sessions, in the metric's own values."""
+    metric = next(iter(records.values())).metric
+    name, digits = metric.name, f".{metric.digits}f"
+    lines = [f"| variant | sessions | final {name} (x teacher) | held-out | min to 95% | {name} at "
+             + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
+             "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+
+    def median(spread: Spread | None, shown: bool = True) -> float | None:
+        return None if spread is None else metric.shown(spread.median) if shown else spread.median
+    for variant, record in records.items():
+        taught = record.taught
+        final, teacher = median(taught.spread("final")), median(record.level_spread("teacher"))
+        held_out = median(record.held_out_final) if record.held_out_final is not None else (
+            median(record.held_out.spread("final")) if record.held_out is not None else None)
+        values = " / ".join(number(median(taught.values_at[m]), digits) for m in CHECKPOINT_MINUTES)
+        frozen = {field: median(Spread.of([getattr(s.summary, field) for s in record.sessions]), shown=False)
+                  for field in ("frozen_fraction", "first_frozen_minutes", "unfreezes", "realtime_factor")}
+        lines.append(
+            f"| {variant} | {record.count} | {number(final, digits)} ({number(ratio(final, teacher), '.2f')}) "
+            f"| {number(held_out, digits)} | {number(median(Spread.of(record.minutes_to_95), False), '.1f')} | {values} "
+            f"| {number(success[variant], '.2f')} | {number(median(taught.spread('unlearning'), False), '.2f')} "
+            f"| {number(frozen['frozen_fraction'], '.0%')} | {number(frozen['first_frozen_minutes'], '.1f')} "
+            f"| {number(frozen['unfreezes'], '.0f')} | x{frozen['realtime_factor']:.1f} |")
+    return lines
+
+
+def claim_lines(records: dict[str, VariantRecord], success: dict[str, float | None], minutes: float) -> list[str]:
+    """The claims a point's variants can speak to (`claims.claims`), a Markdown bullet each with its
+    figures indented under it; claim 1 also by the success rate of an episodic task."""
+    lines = []
+    for verdict in claims(records, minutes):
+        lines.append(f"- ({verdict.claim}) {verdict.title}: {verdict.outcome} (read on the {curve_words(verdict.curve)}; "
+                     f"{verdict.statistic})")
+        lines += [f"  - {detail}" for detail in verdict.details]
+        if verdict.claim == 1 and success.get("A") and success.get("C") is not None:
             share = success["C"] / success["A"]
             lines += [f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
-                      f"{share:.2f} of A's {success['A']:.2f})"]
-    if {"A", "B"} <= figures.keys():
-        lines += [f"- (2) B unlearns and A does not: {mark(found.unlearning_reproduced)} (B unlearns: "
-                  f"{found.b_unlearns}, A: {found.a_unlearns})"]
-    if "ddpg" in figures:
-        lines += [f"- (4) DDPG without improvement in {minutes:g} min: {mark(found.ddpg_without_improvement)} "
-                  f"(the gain of its last {GAIN_WINDOW:g} min over the better of its first {GAIN_WINDOW:g} min and "
-                  f"holding still: {number(found.ddpg_gain, '.2f')} of the way from home to the teacher; below "
-                  f"{NO_GAIN:g} counts as none)"]
+                      f"{share:.2f} of A's {success['A']:.2f}; medians of the taught sessions' last episodes)"]
     return lines
 
 
@@ -167,8 +186,9 @@ def ratio(value: float | None, reference: float | None) -> float | None:
 def main(argv: list[str] | None = None) -> None:
     parser = CommandParser(prog="python -m tasks.ablation", description=__doc__.split("\n\n")[0],
                            short_usage="DIR [DIR ...] [--out FILE.md]",
-                           epilog=f"Unlearning: mean cost over the last {UNLEARN_LATE:g} minutes / over minutes "
-                                  f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g}; above {1 + UNLEARN_RISE:g} counts. "
+                           epilog=f"Unlearning: B's rise from minutes {UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g} to the "
+                                  f"last {UNLEARN_LATE:g} minutes against A's; beside it the absolute rule (the ratio "
+                                  f"of the two above {1 + UNLEARN_RISE:g}) and dips after minute 10. "
                                   f"DDPG without improvement: its last {GAIN_WINDOW:g} min better than the better of "
                                   f"its first {GAIN_WINDOW:g} min and holding still by less than {NO_GAIN:g} of the way "
                                   "from home to the teacher.")

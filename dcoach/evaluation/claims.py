@@ -1,227 +1,268 @@
-"""The paper's claims about its ablation and its DDPG baseline, measured on a set of finished sessions.
+"""The paper's claims about its ablation and its DDPG baseline, measured on variants' records
+(`variant_figures.VariantRecord`) so that each could fail either way. Every verdict says which
+curve it read and which statistic it used.
 
-(1) A and B are well ahead of C: in the paper's Car Racing C gains less than half of A's improvement
-over the starting policy by 20 minutes. Here: C's median improvement over the home level (the home
-pose's cost - final cost; for a task scored by its return, final return - the home action's) is
-below half of A's; where the sessions scored their policies alone at the end (held-out episodes)
-it is judged on that figure too, which the teacher's corrections during the session cannot flatter.
-(2) B "unlearns" after about ten minutes and A does not. Here a session unlearns when its mean cost
-over the last UNLEARN_LATE minutes is more than UNLEARN_RISE above its mean cost over the minutes
-UNLEARN_EARLY (for a return: when its shortfall from the teacher's return grows so); a variant
-unlearns when the median session does.
-(3) How fast each variant learns: minutes to 95% of its final improvement (the evaluation's figure).
-(4) DDPG, learning from the reward alone, shows no improvement in 20 minutes. Here a session's gain
-is how far its mean figure over the last GAIN_WINDOW minutes is better than the better of its first
-GAIN_WINDOW minutes and the home level (holding still; a DDPG that flails at first and then holds
-still has gained nothing), as a share of the way from the home level to the teacher's; a variant
-shows no improvement when its median session's gain is below NO_GAIN. (The evaluation's
-`sessions_without_improvement` is another, coarser figure: final no better than home.)
+The curve: the held-out curve (the policy scored alone at fixed minutes, without the teacher) where
+every session of the compared variants has one; the taught curve (costs.csv / rewards.csv, which
+the teacher's corrections flatter) otherwise. The statistics: means (the paper plots the mean of
+its runs) and medians, each with a 95% bootstrap interval (`spread`), so a reader sees whether the
+sessions separate two variants.
+
+(1) A and B well ahead of C: C's improvement over the home level below half of A's (the paper made
+this comparison on Car Racing; on the arm it did not). By means and by medians; the interval is of
+mean(C) - mean(A)/2, which lies below 0 where the sessions show it.
+(2) B unlearns after about minute 10, A does not. The comparison: per session, the late level
+(last UNLEARN_LATE minutes) minus the level at minute 10 (UNLEARN_EARLY); B's against A's, with the
+interval of the difference of their means (reproduced when it lies above 0 and B's own rise does;
+not separated when it holds 0). Beside it the absolute rule per variant (the median session's late
+excess over the floor more than UNLEARN_RISE above its early one), and dips: per session the worst
+rise above the running best after minute 10, counted where it exceeds UNLEARN_RISE of the way from
+home to the teacher (a dip that recovers escapes both other measures).
+(3) How fast each variant learns: minutes to fixed levels (2x and 1.5x the teacher's cost; for a
+return, 50% and 80% of the way from home to the teacher), a session that never reaches one shown
+as never; the minutes to 95% of its own final gain beside, labelled (a variant that barely learns
+reaches its own small gain soonest).
+(4) DDPG, learning from the reward alone, shows no improvement in 20 minutes: its gain (the last
+GAIN_WINDOW minutes over the better of the first GAIN_WINDOW minutes and the home level, as a
+share of the way from home to the teacher) below NO_GAIN. A session whose home and teacher levels
+are not apart (span not positive, or under SPAN_APART of the teacher's level) has no ratio: it is
+counted and reported, and a task where most are so says so instead of a ratio.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from dcoach.session.summary import SessionSummary
+from dcoach.evaluation.curve import HELD_OUT, TAUGHT
+from dcoach.evaluation.spread import Spread, describe, difference_interval
+from dcoach.evaluation.variant_figures import (CHECKPOINT_MINUTES, GAIN_WINDOW, SPAN_APART, UNLEARN_EARLY,
+                                              UNLEARN_FROM, UNLEARN_LATE, UNLEARN_RISE, VariantRecord, reach_levels)
+from dcoach.scoring import Metric
 
-UNLEARN_EARLY = (9.0, 11.0)
-"""Minutes over which a session's cost is taken as what it had learnt by ten minutes."""
-UNLEARN_LATE = 2.0
-"""The last minutes of a session, compared with UNLEARN_EARLY."""
-UNLEARN_RISE = 0.10
-"""A rise of the cost by more than this fraction counts as unlearning."""
-GAIN_WINDOW = 1.0
-"""Minutes at the start and at the end of a session compared for its gain (claim 4)."""
 NO_GAIN = 0.10
 """A gain below this share of the way from the home level to the teacher's counts as none."""
-CHECKPOINT_MINUTES = (5, 10, 15, 20)
-"""Minutes at which the table gives the mean cost (over the minute before each)."""
+PAPER_ABLATION_TASKS = ("car_racing",)
+"""Where the paper compared A, B and C (its Car Racing); it made no such comparison on an arm."""
 
-
-def mean_cost_between(seconds: np.ndarray, costs: np.ndarray, start_min: float, end_min: float) -> float | None:
-    """Mean of a per-second curve over (start_min, end_min] [min]; None if no second lies there."""
-    inside = (seconds > 60 * start_min) & (seconds <= 60 * end_min)
-    return float(np.mean(costs[inside])) if inside.any() else None
-
-
-def unlearning_ratio(seconds: np.ndarray, costs: np.ndarray, teacher_return: float | None = None) -> float | None:
-    """Mean cost over the last UNLEARN_LATE minutes / over UNLEARN_EARLY (None if too short). With
-    `teacher_return`, `costs` are returns and the ratio is of their shortfalls from it."""
-    end = seconds[-1] / 60.0 if len(seconds) else 0.0
-    if end < UNLEARN_EARLY[1] + UNLEARN_LATE:
-        return None
-    early = mean_cost_between(seconds, costs, *UNLEARN_EARLY)
-    late = mean_cost_between(seconds, costs, end - UNLEARN_LATE, end)
-    if early is None or late is None:
-        return None
-    if teacher_return is not None:
-        early, late = teacher_return - early, teacher_return - late
-    return None if early <= 0 else late / early
-
-
-def gain_share(seconds: np.ndarray, values: np.ndarray, home: float | None, teacher: float | None,
-               higher_is_better: bool) -> float | None:
-    """How far a session's mean figure over its last GAIN_WINDOW minutes is better than the better
-    of its first GAIN_WINDOW minutes' and `home`, as a share of the way from `home` to `teacher`
-    (None if the session is too short, either level is unknown or the teacher is no better than home)."""
-    if home is None or teacher is None:
-        return None
-    end = seconds[-1] / 60.0 if len(seconds) else 0.0
-    span = teacher - home if higher_is_better else home - teacher
-    if end < 2 * GAIN_WINDOW or span <= 0:
-        return None
-    early = mean_cost_between(seconds, values, 0.0, GAIN_WINDOW)
-    late = mean_cost_between(seconds, values, end - GAIN_WINDOW, end)
-    if early is None or late is None:
-        return None
-    if higher_is_better:
-        return (late - max(early, home)) / span
-    return (min(early, home) - late) / span
+REPRODUCED, NOT_REPRODUCED, NOT_SEPARATED, UNKNOWN, MEASURED = (
+    "reproduced", "not reproduced", "not separated", "-", "measured")
+"""A verdict's outcomes: NOT_SEPARATED where the interval of a difference holds 0, UNKNOWN where the
+variants' sessions cannot tell (too short, levels unknown), MEASURED for claim 3 (no threshold)."""
 
 
 @dataclass(frozen=True)
-class Levels:
-    """A session's final, home and teacher figures in its task's metric, and its held-out one (the
-    policy alone after the session; None without held-out episodes). A figure is None where it
-    could not be measured: on a real arm the teacher's and home costs, for a task scored by its
-    return any of them in a session too short for an episode to end."""
+class Verdict:
+    """One claim, measured."""
 
-    final: float | None
-    home: float | None
-    teacher: float | None
-    held_out: float | None = None
-
-    @classmethod
-    def of(cls, summary: SessionSummary) -> "Levels":
-        if summary.metric == "return":
-            returns = summary.returns
-            return cls(returns.final_return, returns.home_return, returns.teacher_return, summary.held_out_return)
-        return cls(summary.final_cost, summary.home_cost, summary.teacher_cost, summary.held_out_cost)
-
-    def improvement(self, value: float | None, higher_is_better: bool) -> float | None:
-        """How far `value` is better than the home level (None where either is unknown)."""
-        if value is None or self.home is None:
-            return None
-        return value - self.home if higher_is_better else self.home - value
-
-
-@dataclass(frozen=True)
-class VariantFigures:
-    """One variant's figures over its sessions (medians), in its task's metric: a cost (lower is
-    better) or a return (higher is better). Each median is over the sessions that have the figure
-    (None if none has it); the held-out figures need every session to have one."""
-
-    sessions: int
-    final: float | None
-    improvement: float | None
-    """Median improvement over the home level (home - final for a cost, final - home for a return)."""
-    teacher: float | None
-    minutes_to_95: float | None
-    held_out: float | None
-    """Median held-out figure, where every session has one."""
-    held_out_improvement: float | None
-    """Its median improvement over the home level."""
-    values_at: dict[int, float | None]
-    """Mean cost (or return) over the minute before each of CHECKPOINT_MINUTES, median over sessions."""
-    unlearning: float | None
-    """Median unlearning_ratio."""
-    gain: float | None
-    """Median gain_share (claim 4)."""
-    frozen_fraction: float | None
-    first_frozen_minutes: float | None
-    unfreezes: float | None
-    realtime_factor: float
-    metric: str = "cost"
-
-
-def median_or_none(values: list[float | None]) -> float | None:
-    kept = [v for v in values if v is not None]
-    return float(np.median(kept)) if kept else None
-
-
-def variant_figures(summaries: list[SessionSummary], curves: list[tuple[np.ndarray, np.ndarray]],
-                    minutes_to_95: list[float | None]) -> VariantFigures:
-    """The figures of one variant's sessions: their summaries, per-second curves (costs, or
-    returns for a task scored by its return) and minutes to 95%, in the same order."""
-    metric = summaries[0].metric
-    levels = [Levels.of(s) for s in summaries]
-    values_at = {minute: median_or_none([mean_cost_between(s, c, minute - 1, minute) for s, c in curves])
-                 for minute in CHECKPOINT_MINUTES}
-    higher = metric == "return"
-    held_out = all(level.held_out is not None for level in levels)
-    return VariantFigures(
-        sessions=len(summaries),
-        final=median_or_none([level.final for level in levels]),
-        improvement=median_or_none([level.improvement(level.final, higher) for level in levels]),
-        teacher=median_or_none([level.teacher for level in levels]),
-        minutes_to_95=median_or_none(minutes_to_95),
-        held_out=median_or_none([level.held_out for level in levels]) if held_out else None,
-        held_out_improvement=(median_or_none([level.improvement(level.held_out, higher) for level in levels])
-                              if held_out else None),
-        values_at=values_at,
-        unlearning=median_or_none([None if higher and level.teacher is None else
-                                   unlearning_ratio(s, c, level.teacher if higher else None)
-                                   for (s, c), level in zip(curves, levels)]),
-        gain=median_or_none([gain_share(s, c, level.home, level.teacher, higher)
-                             for (s, c), level in zip(curves, levels)]),
-        frozen_fraction=median_or_none([s.frozen_fraction for s in summaries]),
-        first_frozen_minutes=median_or_none([s.first_frozen_minutes for s in summaries]),
-        unfreezes=median_or_none([s.unfreezes for s in summaries]),
-        realtime_factor=float(np.median([s.realtime_factor for s in summaries])),
-        metric=metric)
-
-
-@dataclass(frozen=True)
-class Claims:
-    """The claims for one set of variants: whether each holds, and the numbers."""
-
-    c_below_half_of_a: bool | None
-    """Claim 1 (None without A and C)."""
-    c_share_of_a: float | None
-    """C's improvement / A's."""
-    c_below_half_of_a_held_out: bool | None
-    """Claim 1 on the held-out figures (None unless every session of A and C has one)."""
-    c_share_of_a_held_out: float | None
-    b_unlearns: bool | None
-    a_unlearns: bool | None
-    """Claim 2 holds when B unlearns and A does not."""
-    ddpg_without_improvement: bool | None = None
-    """Claim 4 (None without DDPG, or where its sessions are too short to tell)."""
-    ddpg_gain: float | None = None
-    """DDPG's median gain_share."""
+    claim: int
+    """1-4, as the module's docstring numbers them."""
+    title: str
+    """What is claimed, in words."""
+    outcome: str
+    """REPRODUCED, NOT_REPRODUCED, NOT_SEPARATED, UNKNOWN or MEASURED."""
+    curve: str
+    """The curve it read: TAUGHT or HELD_OUT."""
+    statistic: str
+    """The statistic it used, in words."""
+    details: tuple[str, ...] = ()
+    """The figures behind it, a line each."""
 
     @property
-    def unlearning_reproduced(self) -> bool | None:
-        if self.b_unlearns is None or self.a_unlearns is None:
-            return None
-        return self.b_unlearns and not self.a_unlearns
+    def holds(self) -> bool | None:
+        """True reproduced, False not reproduced, None otherwise."""
+        return {REPRODUCED: True, NOT_REPRODUCED: False}.get(self.outcome)
 
 
-def claims(figures: dict[str, VariantFigures]) -> Claims:
-    """The claims from the figures of variants 'A', 'B', 'C' and 'ddpg' (any may be missing)."""
-    a, b, c, ddpg = figures.get("A"), figures.get("B"), figures.get("C"), figures.get("ddpg")
-
-    def c_share(improvement: str) -> float | None:
-        """C's improvement / A's, by the field `improvement` of both (None where either lacks it
-        or A did not improve)."""
-        if a is None or c is None or getattr(a, improvement) is None or getattr(c, improvement) is None:
-            return None
-        return getattr(c, improvement) / getattr(a, improvement) if getattr(a, improvement) > 0 else None
-    share, held_out = c_share("improvement"), c_share("held_out_improvement")
-
-    def unlearns(entry: VariantFigures | None) -> bool | None:
-        if entry is None or entry.unlearning is None:
-            return None
-        return entry.unlearning > 1.0 + UNLEARN_RISE
-    return Claims(c_below_half_of_a=None if share is None else share < 0.5, c_share_of_a=share,
-                  c_below_half_of_a_held_out=None if held_out is None else held_out < 0.5,
-                  c_share_of_a_held_out=held_out, b_unlearns=unlearns(b), a_unlearns=unlearns(a),
-                  ddpg_without_improvement=None if ddpg is None or ddpg.gain is None else ddpg.gain < NO_GAIN,
-                  ddpg_gain=None if ddpg is None else ddpg.gain)
+def compared_curve(*records: VariantRecord) -> str:
+    """HELD_OUT where every session of `records` has a held-out curve, TAUGHT otherwise."""
+    return HELD_OUT if all(record.held_out is not None for record in records) else TAUGHT
 
 
-__all__ = ["CHECKPOINT_MINUTES", "Claims", "GAIN_WINDOW", "Levels", "NO_GAIN", "UNLEARN_EARLY", "UNLEARN_LATE",
-           "UNLEARN_RISE", "VariantFigures",
-           "claims", "gain_share", "mean_cost_between", "unlearning_ratio", "variant_figures"]
+def curve_words(kind: str) -> str:
+    return ("held-out curve (the policy alone)" if kind == HELD_OUT else
+            "taught curve (recorded while the teacher corrects)")
+
+
+def known(values: tuple[float | None, ...]) -> list[float]:
+    return [value for value in values if value is not None]
+
+
+def amount(value: float | None, metric: Metric, unit: str = "") -> str:
+    """A difference of losses in words: the metric's digits (a return's loss is its negation)."""
+    return "-" if value is None else f"{value:.{metric.digits}f}{unit}"
+
+
+def share_of(c: Spread | None, a: Spread | None, statistic: str) -> float | None:
+    """C's statistic / A's (None where either is unknown or A did not improve)."""
+    if c is None or a is None or getattr(a, statistic) <= 0:
+        return None
+    return getattr(c, statistic) / getattr(a, statistic)
+
+
+def claim_one(a: VariantRecord, c: VariantRecord) -> Verdict:
+    """C below half of A's improvement, by means (the verdict) and by medians (beside)."""
+    kind = compared_curve(a, c)
+    a_gains, c_gains = known(a.on(kind).improvement), known(c.on(kind).improvement)
+    a_spread, c_spread = Spread.of(a_gains), Spread.of(c_gains)
+    by_mean, by_median = share_of(c_spread, a_spread, "mean"), share_of(c_spread, a_spread, "median")
+    where = ("the paper's own comparison (Car Racing)" if a.task in PAPER_ABLATION_TASKS else
+             f"the paper compared A, B and C on Car Racing only, not on the arm: {a.task} extends it")
+    details = [f"{where}",
+               f"improvement over home, A: {describe(a_spread, a.metric.digits)}",
+               f"improvement over home, C: {describe(c_spread, c.metric.digits)}",
+               f"C's share of A's: by means {format_number(by_mean, '.2f')}, by medians {format_number(by_median, '.2f')}"]
+    if by_mean is None:
+        outcome = UNKNOWN
+    else:
+        low, high = difference_interval(c_gains, [0.5 * g for g in a_gains])
+        details.append(f"mean C - mean A / 2: 95% interval [{amount(low, a.metric)}, {amount(high, a.metric)}]"
+                       + (f" (holds 0: {a.count} and {c.count} sessions do not separate them)" if low <= 0 <= high else ""))
+        outcome = REPRODUCED if by_mean < 0.5 else NOT_REPRODUCED
+        if by_median is not None and (by_median < 0.5) != (by_mean < 0.5):
+            details.append(f"means and medians disagree: by medians it is {'' if by_median < 0.5 else 'not '}reproduced")
+    return Verdict(1, "C below half of A's improvement", outcome, kind,
+                   "mean improvement over the home level (median beside), final level of the curve", tuple(details))
+
+
+def claim_two(a: VariantRecord, b: VariantRecord) -> list[Verdict]:
+    """B against A (the comparison), the absolute rule, and the dips after minute 10."""
+    kind = compared_curve(a, b)
+    metric = a.metric
+    a_rise, b_rise = known(a.on(kind).rise), known(b.on(kind).rise)
+    title = f"B unlearns after minute {UNLEARN_FROM:g} and A does not"
+    verdicts = []
+    if not a_rise or not b_rise:
+        verdicts.append(Verdict(2, title, UNKNOWN, kind, "mean rise from minute 10 to the end, B - A",
+                                (f"sessions too short: needs {UNLEARN_EARLY[1] + UNLEARN_LATE:g} min",)))
+    else:
+        low, high = difference_interval(b_rise, a_rise)
+        b_low = Spread.of(b_rise).mean_interval[0]
+        outcome = (REPRODUCED if low > 0 and b_low > 0 else NOT_SEPARATED if low <= 0 <= high else NOT_REPRODUCED)
+        worse = "a fall of the return" if metric.higher_is_better else "a rise of the cost"
+        details = (f"per session, the level over the last {UNLEARN_LATE:g} min minus the level over minutes "
+                   f"{UNLEARN_EARLY[0]:g}-{UNLEARN_EARLY[1]:g} ({worse} is positive)",
+                   f"A: {describe(Spread.of(a_rise), metric.digits)}",
+                   f"B: {describe(Spread.of(b_rise), metric.digits)}",
+                   f"mean B - mean A: {amount(np.mean(b_rise) - np.mean(a_rise), metric)}, 95% interval "
+                   f"[{amount(low, metric)}, {amount(high, metric)}]; median B - median A: "
+                   f"{amount(float(np.median(b_rise) - np.median(a_rise)), metric)}, 95% interval "
+                   + "[{}, {}]".format(*(amount(v, metric) for v in difference_interval(b_rise, a_rise, np.median))))
+        verdicts.append(Verdict(2, title + " (B against A)", outcome, kind,
+                                "difference of the mean rise after minute 10, with its 95% bootstrap interval",
+                                details))
+    a_ratio, b_ratio = Spread.of(a.on(kind).unlearning), Spread.of(b.on(kind).unlearning)
+    if a_ratio is None or b_ratio is None:
+        verdicts.append(Verdict(2, title + " (absolute rule)", UNKNOWN, kind, "median unlearning ratio"))
+    else:
+        b_unlearns, a_unlearns = b_ratio.median > 1 + UNLEARN_RISE, a_ratio.median > 1 + UNLEARN_RISE
+        verdicts.append(Verdict(
+            2, title + " (absolute rule)", REPRODUCED if b_unlearns and not a_unlearns else NOT_REPRODUCED, kind,
+            f"median unlearning ratio above {1 + UNLEARN_RISE:g}",
+            (f"unlearning ratio, A: {describe(a_ratio, 2)}; unlearns: {a_unlearns}",
+             f"unlearning ratio, B: {describe(b_ratio, 2)}; unlearns: {b_unlearns}")))
+    verdicts.append(dips(a, b, kind))
+    return verdicts
+
+
+def dips(a: VariantRecord, b: VariantRecord, kind: str) -> Verdict:
+    """Sessions whose curve dips after minute 10 by more than UNLEARN_RISE of the way from home to the
+    teacher: reproduced where B has more such sessions than A and A has none."""
+    lines, counts = [], {}
+    for record in (a, b):
+        figures = record.on(kind)
+        shares = known(figures.dip_share)
+        counts[record.variant] = sum(share > UNLEARN_RISE for share in shares)
+        lines.append(f"{record.variant}: {counts[record.variant]} of {len(shares)} sessions dip; worst dip "
+                     f"{describe(Spread.of(known(figures.dip)), record.metric.digits)}")
+    if not known(a.on(kind).dip_share) or not known(b.on(kind).dip_share):
+        outcome = UNKNOWN
+    else:
+        outcome = REPRODUCED if counts[b.variant] > counts[a.variant] == 0 else NOT_REPRODUCED
+    return Verdict(2, f"B dips after minute {UNLEARN_FROM:g} and A does not (dips)", outcome, kind,
+                   f"sessions whose worst drop from the running best after minute {UNLEARN_FROM:g} exceeds "
+                   f"{UNLEARN_RISE:.0%} of the way from home to the teacher", tuple(lines))
+
+
+def reach_words(spread: Spread | None, minutes: tuple[float | None, ...]) -> str:
+    """'median 4.5 min [3.0, 6.0], 6 of 7 reached' or 'never (0 of 7 reached)'."""
+    reached = sum(m is not None for m in minutes)
+    if spread is None or not math.isfinite(spread.median):
+        return f"never (the median session did not reach it; {reached} of {len(minutes)} reached)"
+    low, high = spread.median_interval
+    bound = ("never" if math.isinf(value) else f"{value:.1f}" for value in (low, high))
+    return f"median {spread.median:.1f} min [{next(bound)}, {next(bound)}], {reached} of {len(minutes)} reached"
+
+
+def claim_three(records: dict[str, VariantRecord]) -> Verdict:
+    """Minutes to fixed levels per variant, and (labelled) minutes to 95% of its own final gain."""
+    kind = compared_curve(*records.values())
+    metric = next(iter(records.values())).metric
+    lines = []
+    for level in reach_levels(metric):
+        for variant, record in records.items():
+            figures = record.on(kind)
+            lines.append(f"{level.label}, {variant}: {reach_words(figures.reach_spread(level), figures.reach[level])}")
+    for variant, record in records.items():
+        lines.append(f"{variant}, minutes to 95% of its own final gain (taught curve; not comparable across "
+                     f"variants: a small gain is reached soon): {describe(Spread.of(known(record.minutes_to_95)), 1)}")
+    return Verdict(3, "how fast each variant learns", MEASURED, kind,
+                   "median minutes to a fixed level (never counting as slowest), with its 95% bootstrap interval",
+                   tuple(lines))
+
+
+def claim_four(ddpg: VariantRecord, minutes: float) -> Verdict:
+    """DDPG without improvement, on the sessions whose home and teacher levels are apart."""
+    kind = compared_curve(ddpg)
+    figures = ddpg.on(kind)
+    spans = [s.span for s in ddpg.sessions]
+    not_positive = sum(span is not None and span <= 0 for span in spans)
+    apart = [s.levels_apart for s in ddpg.sessions]
+    narrow = sum(flag is False for flag in apart) - not_positive
+    gains = [gain for gain, flag in zip(figures.gain, apart) if flag and gain is not None]
+    title = f"DDPG without improvement in {minutes:g} min"
+    statistic = (f"median gain of the last {GAIN_WINDOW:g} min over the better of the first {GAIN_WINDOW:g} min and "
+                 f"home, as a share of the way from home to the teacher; below {NO_GAIN:g} counts as none")
+    span_line = (f"{not_positive} of {len(spans)} sessions with a span (home - teacher) not positive, {narrow} under "
+                 f"{SPAN_APART:.0%} of the teacher's level: no ratio for them")
+    if sum(flag is True for flag in apart) * 2 < len(apart):
+        median_span = Spread.of([span for span in spans if span is not None])
+        teacher = Spread.of([s.teacher for s in ddpg.sessions])
+        where = ("" if median_span is None or teacher is None else
+                 f" (median span {amount(median_span.median, ddpg.metric)} against a teacher of "
+                 f"{amount(abs(teacher.median), ddpg.metric)})")
+        return Verdict(4, title, UNKNOWN, kind, statistic,
+                       (f"the home and teacher levels are not apart on {ddpg.task}{where}: no ratio", span_line))
+    spread = Spread.of(gains)
+    if spread is None:
+        return Verdict(4, title, UNKNOWN, kind, statistic, ("sessions too short to tell", span_line))
+    outcome = REPRODUCED if spread.median < NO_GAIN else NOT_REPRODUCED
+    return Verdict(4, title, outcome, kind, statistic, (f"gain: {describe(spread, 2)}", span_line))
+
+
+def claims(records: dict[str, VariantRecord], minutes: float = 20.0) -> list[Verdict]:
+    """The claims the variants 'A', 'B', 'C' and 'ddpg' among `records` can speak to, in order: 1
+    where A and C ran, 2 where A and B did, 3 where two of A, B, C did, 4 where DDPG did."""
+    a, b, c, ddpg = (records.get(name) for name in ("A", "B", "C", "ddpg"))
+    verdicts = []
+    if a is not None and c is not None:
+        verdicts.append(claim_one(a, c))
+    if a is not None and b is not None:
+        verdicts += claim_two(a, b)
+    ablation = {name: record for name in ("A", "B", "C") if (record := records.get(name)) is not None}
+    if len(ablation) >= 2:
+        verdicts.append(claim_three(ablation))
+    if ddpg is not None:
+        verdicts.append(claim_four(ddpg, minutes))
+    return verdicts
+
+
+def format_number(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+__all__ = ["CHECKPOINT_MINUTES", "GAIN_WINDOW", "HELD_OUT", "MEASURED", "NOT_REPRODUCED", "NOT_SEPARATED", "NO_GAIN",
+           "PAPER_ABLATION_TASKS", "REPRODUCED", "TAUGHT", "UNKNOWN", "UNLEARN_EARLY", "UNLEARN_LATE", "UNLEARN_RISE", "Verdict",
+           "claim_four", "claim_one", "claim_three", "claim_two", "claims", "compared_curve"]

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dcoach.evaluation.metrics import SMOOTHING_SECONDS, levels, trailing_mean
+from dcoach.evaluation.curve import SMOOTHING_SECONDS, trailing_mean
+from dcoach.scoring import Metric, metric_named
 
 
 LINE_STYLES = (dict(linestyle="-", marker="o", fillstyle="none", markersize=8), dict(linestyle="--", marker="s"),
@@ -59,13 +60,22 @@ def draw_median_curve(axis, label: str, curves: list[tuple[np.ndarray, np.ndarra
                       color=line.get_color())
 
 
-def draw_references(axis, metric: str, teacher: float | None, home: float | None) -> None:
-    """On `axis`: the teacher's level dashed and the home pose's (or home action's, for a return) dotted."""
-    home_label = "home action" if metric == "return" else "home pose"
+def draw_references(axis, metric: Metric, teacher: float | None, home: float | None) -> None:
+    """On `axis`: the teacher's level dashed and the home level (`metric.home_label`) dotted."""
     for level, style, label in ((teacher, dict(color="k", linestyle="--"), "teacher"),
-                                (home, dict(color="grey", linestyle=":"), home_label)):
+                                (home, dict(color="grey", linestyle=":"), metric.home_label)):
         if level is not None:
             axis.axhline(level, label=label, **style)
+
+
+def value_axis(axis, metric: Metric) -> None:
+    """Label `axis`'s y axis with the metric's unit, on a log scale for a metric that takes one."""
+    if metric.log_scale:
+        axis.set_yscale("log")
+        tidy_log_axis(axis)
+        axis.set_ylabel(f"{metric.unit}, log scale")
+    else:
+        axis.set_ylabel(f"{metric.unit}, {'higher' if metric.higher_is_better else 'lower'} is better")
 
 
 def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: tuple[str, ...] = ()) -> None:
@@ -77,11 +87,11 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    metric = summary.get("metric", "cost")
-    name = "return" if metric == "return" else "cost"
+    metric = metric_named(summary.get("metric", "cost"))
+    name = metric.name
     variants = list(summary["variants"])
     taught = [v for v in variants if v not in baselines]
-    factors = levels(metric)
+    factors = metric.effort_factors
     rows = len(taught) * len(factors)
     figure, (axis, bars) = plt.subplots(1, 2, figsize=(13, max(5.5, 1.6 + 0.32 * rows)),
                                         gridspec_kw={"width_ratios": [3, 2]})
@@ -91,12 +101,7 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
                                     for reference in ("teacher", "home")))
     after = " (basic: after its demonstration)" if "basic" in summary["variants"] else ""
     axis.set_xlabel(f"teacher time [simulated min]{after}")
-    if name == "return":
-        axis.set_ylabel("episode return (of the last episode ended), higher is better")
-    else:
-        axis.set_yscale("log")
-        tidy_log_axis(axis)
-        axis.set_ylabel("cost (image distance / diagonal), log scale")
+    value_axis(axis, metric)
     axis.grid(True, alpha=0.3)
     axis.set_title(f"{task}: {name} while teaching ({SMOOTHING_SECONDS} s running mean; band: central 60%)",
                    fontsize=10)
@@ -146,8 +151,8 @@ def draw_effort(bars, summary: dict, taught: list[str], variants: list[str], nam
 def summary_table(summary: dict) -> str:
     """The evaluation's figures as a short table for the terminal (summary.json has them all): the
     final cost, or for summary["metric"] 'return' the final return (higher is better)."""
-    name = "return" if summary.get("metric") == "return" else "cost"
-    digits = 1 if name == "return" else 4
+    metric = metric_named(summary.get("metric", "cost"))
+    name, digits = metric.name, metric.digits
     has_success = any("success_rate" in entry for entry in summary["variants"].values())
     has_freezing = any("frozen_fraction" in entry for entry in summary["variants"].values())
     has_held_out = any(f"held_out_{name}" in entry for entry in summary["variants"].values())
@@ -175,8 +180,7 @@ def summary_table(summary: dict) -> str:
             line += f"{number(held_out and held_out['median']):>10}"
         lines.append(line)
     teacher, home = summary.get(f"teacher_{name}"), summary.get(f"home_{name}")
-    home_name = "home action" if name == "return" else "home pose"
-    lines.append(f"references: teacher {number(teacher and teacher['median'])}, {home_name} "
+    lines.append(f"references: teacher {number(teacher and teacher['median'])}, {metric.home_label} "
                  f"{number(home and home['median'])}; {summary['sessions']} "
                  f"session{'' if summary['sessions'] == 1 else 's'} a variant of "
                  f"{summary['minutes']:g} min, {summary['wall_s']:.0f} s wall")
@@ -210,12 +214,9 @@ def plot_panels(path: Path, panels: list[CurvePanel], columns: int = 2) -> None:
     for axis, panel in zip(axes.flat, panels):
         for variant, curves in panel.curves.items():
             draw_median_curve(axis, variant, curves, variants.index(variant))  # one style a variant in every panel
-        draw_references(axis, panel.metric, panel.teacher, panel.home)
-        if panel.metric == "cost":
-            axis.set_yscale("log")
-            tidy_log_axis(axis)
+        draw_references(axis, metric_named(panel.metric), panel.teacher, panel.home)
+        value_axis(axis, metric_named(panel.metric))
         axis.set_xlabel("teacher time [simulated min]")
-        axis.set_ylabel("episode return (higher is better)" if panel.metric == "return" else "cost, log scale")
         axis.set_title(panel.title, fontsize=9)
         axis.grid(True, alpha=0.3)
         if axis.get_legend_handles_labels()[0]:  # a panel with no finished session has nothing to name

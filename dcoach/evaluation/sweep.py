@@ -20,7 +20,10 @@ import numpy as np
 from dcoach.atomic_files import write_atomically
 from dcoach.errors import ConfigError, FolderError
 from dcoach.folders import refuse_kind
-from dcoach.evaluation.metrics import final_value, levels, session_curve, summarise_variants
+from dcoach.evaluation.metrics import effort_figures, final_value, record_entry, session_curve
+from dcoach.evaluation.spread import Spread
+from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
+from dcoach.scoring import COST, Metric, metric_named
 from dcoach.session.summary import SessionSummary
 
 MANIFEST_FILE = "sweep.json"
@@ -241,21 +244,48 @@ class Row:
     sessions: int
     """Sessions that finished."""
     failed: int
-    figures: dict[str, Any] | None
-    """summarise_variants' entry for the variant (None when no session finished)."""
-    metric: str = "cost"
-    """The task's figure: 'cost', or 'return' (the figures' keys say final_return)."""
+    record: VariantRecord | None
+    """The variant's record at the point (None when no session finished)."""
+    metric: Metric = COST
+    """The task's metric (a return task's columns say final_return)."""
 
     @property
     def figure_name(self) -> str:
-        return "return" if self.metric == "return" else "cost"
+        return self.metric.name
+
+    @property
+    def figures(self) -> dict[str, Any] | None:
+        """summary.json's entry of the variant at the point (None when no session finished)."""
+        return None if self.record is None else record_entry(self.record)
+
+    def final(self) -> Spread | None:
+        """The final figures over the sessions, in the metric's own values."""
+        spread = None if self.record is None else self.record.taught.spread("final")
+        return None if spread is None else spread.shown(self.metric)
+
+    def median(self, values: Iterable[float | None] | None, shown: bool = False) -> float | None:
+        """The median of `values` (in the metric's own values if `shown`: they are losses)."""
+        spread = None if values is None else Spread.of(list(values))
+        return None if spread is None else (self.metric.shown(spread.median) if shown else spread.median)
+
+    def session_values(self, field: str) -> list[float | None] | None:
+        """A summary field per session ('frozen_fraction', 'realtime_factor'); None without sessions."""
+        return None if self.record is None else [getattr(s.summary, field) for s in self.record.sessions]
+
+    def held_out(self) -> float | None:
+        """The median held-out figure at the end, where every session has one."""
+        spread = None if self.record is None else self.record.held_out_final
+        return None if spread is None else self.metric.shown(spread.median)
+
+    def success(self) -> float | None:
+        return None if self.record is None or self.record.success is None else self.record.success.median
 
 
 def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], sessions: int) -> list[Row]:
     """Per point and variant, the evaluation's figures over the finished sessions."""
     rows = []
     for point in points:
-        summaries, curves = [], {}
+        found: dict[str, list[SessionFigures]] = {variant: [] for variant in variants}
         failed = {variant: 0 for variant in variants}
         for variant in variants:
             for index in range(sessions):
@@ -263,44 +293,34 @@ def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], se
                 if summary is None:
                     failed[variant] += folder.failure(point, variant, index) is not None
                     continue
-                summaries.append(summary)
-                curves[(variant, summary.seed)] = session_curve(folder.session_dir(point, variant, index),
-                                                                summary.metric)
-        present = [variant for variant in variants if any(s.variant == variant for s in summaries)]
-        metric = summaries[0].metric if summaries else "cost"
-        figures = summarise_variants(summaries, curves, present, metric)["variants"] if present else {}
+                found[variant].append(SessionFigures.of(summary, *session_curve(
+                    folder.session_dir(point, variant, index), summary.metric)))
+        metric = next((s[0].metric for s in found.values() if s), COST)
         for variant in variants:
-            rows.append(Row(point, variant, sum(s.variant == variant for s in summaries), failed[variant],
-                            figures.get(variant), metric))
+            rows.append(Row(point, variant, len(found[variant]), failed[variant],
+                            variant_record(variant, found[variant]) if found[variant] else None, metric))
     return rows
-
-
-def _median(figures: dict | None, *keys: str) -> float | None:
-    value: Any = figures
-    for key in keys:
-        if value is None:
-            return None
-        value = value.get(key)
-    return value
 
 
 def row_values(row: Row) -> dict[str, Any]:
     """A row as CSV cells: the point's options, the variant, and the figures."""
-    figures = row.figures
     values: dict[str, Any] = dict(row.point.values)
-    final = f"final_{row.figure_name}"
+    final, name = row.final(), row.figure_name
+    record = row.record
     values.update({"variant": row.variant, "sessions": row.sessions, "failed": row.failed,
-                   f"{final}_median": _median(figures, final, "median"), f"{final}_low": _median(figures, final, "low"),
-                   f"{final}_high": _median(figures, final, "high"),
-                   "minutes_to_95_median": _median(figures, "minutes_to_95_percent", "median")})
-    for factor in levels(row.metric):
-        values[f"teacher_minutes_to_{factor:g}x"] = _median(figures, "teacher_minutes_to", f"{factor:g}x_teacher",
-                                                            "median")
-    values["success_rate_median"] = _median(figures, "success_rate", "median")
-    values["frozen_fraction_median"] = _median(figures, "frozen_fraction", "median")
-    values["unfreezes_median"] = _median(figures, "unfreezes", "median")
-    values[f"held_out_{row.figure_name}_median"] = _median(figures, f"held_out_{row.figure_name}", "median")
-    values["realtime_factor_median"] = _median(figures, "realtime_factor", "median")
+                   f"final_{name}_median": final and final.median, f"final_{name}_low": final and final.low,
+                   f"final_{name}_high": final and final.high,
+                   "minutes_to_95_median": row.median(record and record.minutes_to_95)})
+    for factor in row.metric.effort_factors:
+        values[f"teacher_minutes_to_{factor:g}x"] = None if record is None else effort_figures(
+            record.effort[factor])["median"]
+    values["success_rate_median"] = row.success()
+    frozen = row.session_values("frozen_fraction")
+    each_frozen = frozen is not None and all(value is not None for value in frozen)
+    values["frozen_fraction_median"] = row.median(frozen) if each_frozen else None
+    values["unfreezes_median"] = row.median(row.session_values("unfreezes")) if each_frozen else None
+    values[f"held_out_{name}_median"] = row.held_out()
+    values["realtime_factor_median"] = row.median(row.session_values("realtime_factor"))
     return values
 
 
@@ -326,29 +346,29 @@ def write_csv(path: Path, rows: list[Row], commands: list[str]) -> None:
 def markdown_table(rows: list[Row]) -> str:
     """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%,
     success (tasks that have it), time frozen (variants with an encoder), real-time factor."""
-    has_success = any(_median(row.figures, "success_rate", "median") is not None for row in rows)
-    has_freezing = any(_median(row.figures, "frozen_fraction", "median") is not None for row in rows)
-    name = rows[0].figure_name if rows else "cost"
-    final, digits = f"final_{name}", 1 if name == "return" else 4
-    has_held_out = any(_median(row.figures, f"held_out_{name}", "median") is not None for row in rows)
+    table = [(row, row_values(row)) for row in rows]
+    metric = rows[0].metric if rows else COST
+    name, digits = metric.name, metric.digits
+    has_success = any(values["success_rate_median"] is not None for _, values in table)
+    has_freezing = any(values["frozen_fraction_median"] is not None for _, values in table)
+    has_held_out = any(values[f"held_out_{name}_median"] is not None for _, values in table)
     header = ["point", "variant", "sessions", f"final {name}", "central 60%", "min to 95%"] + (
         ["success"] if has_success else []) + (["frozen"] if has_freezing else []) + (
         [f"held-out {name}"] if has_held_out else []) + ["realtime"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for row in rows:
-        figures = row.figures
+    for row, values in table:
         sessions = f"{row.sessions}" + (f" ({row.failed} failed)" if row.failed else "")
-        band = (f"{_cell(_median(figures, final, 'low'), digits)}-{_cell(_median(figures, final, 'high'), digits)}"
-                if figures and figures.get(final) else "-")
-        cells = [row.point.label, row.variant, sessions, _cell(_median(figures, final, "median"), digits), band,
-                 _cell(_median(figures, "minutes_to_95_percent", "median"), 1)]
+        final = row.final()
+        band = "-" if final is None else f"{_cell(final.low, digits)}-{_cell(final.high, digits)}"
+        cells = [row.point.label, row.variant, sessions, _cell(values[f"final_{name}_median"], digits), band,
+                 _cell(values["minutes_to_95_median"], 1)]
         if has_success:
-            cells.append(_cell(_median(figures, "success_rate", "median"), 2))
+            cells.append(_cell(values["success_rate_median"], 2))
         if has_freezing:
-            cells.append(_cell(_median(figures, "frozen_fraction", "median"), 2))
+            cells.append(_cell(values["frozen_fraction_median"], 2))
         if has_held_out:
-            cells.append(_cell(_median(figures, f"held_out_{name}", "median"), digits))
-        cells.append(_cell(_median(figures, "realtime_factor", "median"), 1))
+            cells.append(_cell(values[f"held_out_{name}_median"], digits))
+        cells.append(_cell(values["realtime_factor_median"], 1))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -389,7 +409,7 @@ def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Po
     if not numeric:
         plot.set_xticks(xs, axis.values)
     plot.set_xlabel(f"--{axis.option}")
-    name = "return" if metrics == {"return"} else "cost"
+    name = metric_named(metrics.pop()).name if len(metrics) == 1 else COST.name
     plot.set_ylabel(f"final {name} (median; band: central 60%)")
     plot.set_title(f"{task}: final {name} against --{axis.option}", fontsize=10)
     plot.legend(fontsize=8)

@@ -104,6 +104,9 @@ class SessionSummary:
     held_out_return: float | None = None
     """A task scored by its return: the mean return over them."""
     held_out_success_rate: float | None = None
+    held_out_curve: tuple[dict, ...] | None = None
+    """The policy alone at fixed points of teacher time: {"minute", "episodes", "cost" or "return",
+    "success_rate"} a point, minute 0 first, the final policy last (None: not scored so)."""
     freezes: int | None = None
     unfreezes: int | None = None
     """Times the encoder went from frozen back to training."""
@@ -124,6 +127,8 @@ class SessionSummary:
         values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         success, device, session_dir = values.pop("success"), values.pop("device"), values.pop("session_dir")
         metric, returns = values.pop("metric"), values.pop("returns")
+        if values["held_out_curve"] is None:  # a session not scored over time writes what it always did
+            del values["held_out_curve"]
         if metric == "return":
             for name in ("final_cost", "teacher_cost", "home_cost"):
                 del values[name]
