@@ -219,3 +219,10 @@ def test_a_return_session_too_short_for_an_episode_to_end_gives_unknown_figures_
     lines = claim_lines({"A": figures, "C": record("C", [unscored] * 2, [np.zeros(3)] * 2)}, {}, 0.05)
     assert lines[0].startswith("- (1) C below half of A's improvement: - (read on the taught curve")
     assert "| A | 2 | - (-) |" in variant_table({"A": figures}, {"A": None})[2]
+
+
+def test_a_sparse_held_out_curve_is_read_between_its_points():
+    """Points every 3 minutes have none in minutes 9-11: the line between 9 and 12 is read at 10."""
+    curve = held_out_curve(points([0.2, 0.1, 0.05, 0.03, 0.06, 0.06, 0.06], every=3.0), COST)
+    assert curve.level_between(9, 11) == pytest.approx(0.03 + (0.06 - 0.03) / 3)
+    assert Curve(TAUGHT, MINUTES[:600], np.ones(600)).level_between(20, 21) is None
