@@ -145,22 +145,18 @@ def variant_table(records: dict[str, VariantRecord], success: dict[str, float | 
              + " / ".join(str(m) for m in CHECKPOINT_MINUTES) + " min | success | unlearning | frozen | first frozen "
              "| unfreezes | realtime |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
 
-    def median(spread: Spread | None, shown: bool = True) -> float | None:
-        return None if spread is None else metric.shown(spread.median) if shown else spread.median
     for variant, record in records.items():
         taught = record.taught
-        final, teacher = median(taught.spread("final")), median(record.level_spread("teacher"))
-        held_out = median(record.held_out_final) if record.held_out_final is not None else (
-            median(record.held_out.spread("final")) if record.held_out is not None else None)
-        values = " / ".join(number(median(taught.values_at[m]), digits) for m in CHECKPOINT_MINUTES)
-        frozen = {field: median(Spread.of([getattr(s.summary, field) for s in record.sessions]), shown=False)
-                  for field in ("frozen_fraction", "first_frozen_minutes", "unfreezes", "realtime_factor")}
+        final, teacher = record.shown_median(taught.spread("final")), record.shown_median(record.level_spread("teacher"))
+        values = " / ".join(number(record.shown_median(taught.values_at[m]), digits) for m in CHECKPOINT_MINUTES)
+        speeds, unlearning = Spread.of(record.minutes_to_95), taught.spread("unlearning")
         lines.append(
             f"| {variant} | {record.count} | {number(final, digits)} ({number(ratio(final, teacher), '.2f')}) "
-            f"| {number(held_out, digits)} | {number(median(Spread.of(record.minutes_to_95), False), '.1f')} | {values} "
-            f"| {number(success[variant], '.2f')} | {number(median(taught.spread('unlearning'), False), '.2f')} "
-            f"| {number(frozen['frozen_fraction'], '.0%')} | {number(frozen['first_frozen_minutes'], '.1f')} "
-            f"| {number(frozen['unfreezes'], '.0f')} | x{frozen['realtime_factor']:.1f} |")
+            f"| {number(record.held_out_median(), digits)} | {number(speeds and speeds.median, '.1f')} | {values} "
+            f"| {number(success[variant], '.2f')} | {number(unlearning and unlearning.median, '.2f')} "
+            f"| {number(record.summary_median('frozen_fraction'), '.0%')} "
+            f"| {number(record.summary_median('first_frozen_minutes'), '.1f')} "
+            f"| {number(record.summary_median('unfreezes'), '.0f')} | x{record.summary_median('realtime_factor'):.1f} |")
     return lines
 
 

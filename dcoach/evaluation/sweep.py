@@ -260,25 +260,7 @@ class Row:
 
     def final(self) -> Spread | None:
         """The final figures over the sessions, in the metric's own values."""
-        spread = None if self.record is None else self.record.taught.spread("final")
-        return None if spread is None else spread.shown(self.metric)
-
-    def median(self, values: Iterable[float | None] | None, shown: bool = False) -> float | None:
-        """The median of `values` (in the metric's own values if `shown`: they are losses)."""
-        spread = None if values is None else Spread.of(list(values))
-        return None if spread is None else (self.metric.shown(spread.median) if shown else spread.median)
-
-    def session_values(self, field: str) -> list[float | None] | None:
-        """A summary field per session ('frozen_fraction', 'realtime_factor'); None without sessions."""
-        return None if self.record is None else [getattr(s.summary, field) for s in self.record.sessions]
-
-    def held_out(self) -> float | None:
-        """The median held-out figure at the end, where every session has one."""
-        spread = None if self.record is None else self.record.held_out_final
-        return None if spread is None else self.metric.shown(spread.median)
-
-    def success(self) -> float | None:
-        return None if self.record is None or self.record.success is None else self.record.success.median
+        return None if self.record is None else self.record.final_shown()
 
 
 def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], sessions: int) -> list[Row]:
@@ -305,23 +287,29 @@ def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], se
 def row_values(row: Row) -> dict[str, Any]:
     """A row as CSV cells: the point's options, the variant, and the figures."""
     values: dict[str, Any] = dict(row.point.values)
-    final, name = row.final(), row.figure_name
-    record = row.record
+    final, name, record = row.final(), row.figure_name, row.record
     values.update({"variant": row.variant, "sessions": row.sessions, "failed": row.failed,
                    f"final_{name}_median": final and final.median, f"final_{name}_low": final and final.low,
-                   f"final_{name}_high": final and final.high,
-                   "minutes_to_95_median": row.median(record and record.minutes_to_95)})
+                   f"final_{name}_high": final and final.high})
+    if record is None:
+        return values | {column: None for column in row_figures(row.metric)}
+    speeds = Spread.of(record.minutes_to_95)
+    values["minutes_to_95_median"] = speeds and speeds.median
     for factor in row.metric.effort_factors:
-        values[f"teacher_minutes_to_{factor:g}x"] = None if record is None else effort_figures(
-            record.effort[factor])["median"]
-    values["success_rate_median"] = row.success()
-    frozen = row.session_values("frozen_fraction")
-    each_frozen = frozen is not None and all(value is not None for value in frozen)
-    values["frozen_fraction_median"] = row.median(frozen) if each_frozen else None
-    values["unfreezes_median"] = row.median(row.session_values("unfreezes")) if each_frozen else None
-    values[f"held_out_{name}_median"] = row.held_out()
-    values["realtime_factor_median"] = row.median(row.session_values("realtime_factor"))
+        values[f"teacher_minutes_to_{factor:g}x"] = effort_figures(record.effort[factor])["median"]
+    values.update({"success_rate_median": record.success and record.success.median,
+                   "frozen_fraction_median": record.summary_median("frozen_fraction", every="frozen_fraction"),
+                   "unfreezes_median": record.summary_median("unfreezes", every="frozen_fraction"),
+                   f"held_out_{name}_median": record.held_out_final and record.shown_median(record.held_out_final),
+                   "realtime_factor_median": record.summary_median("realtime_factor")})
     return values
+
+
+def row_figures(metric: Metric) -> list[str]:
+    """sweep.csv's figure columns after the final's, in order."""
+    return (["minutes_to_95_median"] + [f"teacher_minutes_to_{factor:g}x" for factor in metric.effort_factors]
+            + ["success_rate_median", "frozen_fraction_median", "unfreezes_median",
+               f"held_out_{metric.name}_median", "realtime_factor_median"])
 
 
 def _cell(value: Any, digits: int = 4) -> str:

@@ -265,6 +265,30 @@ class VariantRecord:
         """The spread of a session level, 'home' or 'teacher' (losses)."""
         return Spread.of([getattr(s, level) for s in self.sessions])
 
+    def shown_median(self, spread: Spread | None) -> float | None:
+        """The median of a spread of losses in the metric's own values (None for None)."""
+        return None if spread is None else self.metric.shown(spread.median)
+
+    def final_shown(self) -> Spread | None:
+        """The final figures (the summaries') over the sessions, in the metric's own values."""
+        spread = self.taught.spread("final")
+        return None if spread is None else spread.shown(self.metric)
+
+    def held_out_median(self) -> float | None:
+        """The median of the policy alone at the end, in the metric's values: the summaries' held-out
+        figure where every session has one, else the held-out curve's last point; None without."""
+        if self.held_out_final is not None:
+            return self.shown_median(self.held_out_final)
+        return self.shown_median(self.held_out.spread("final")) if self.held_out is not None else None
+
+    def summary_median(self, field: str, every: str | None = None) -> float | None:
+        """The median of a SessionSummary field ('realtime_factor') over the sessions that have it;
+        with `every`, None unless every session has the field `every` ('frozen_fraction')."""
+        if every is not None and any(getattr(s.summary, every) is None for s in self.sessions):
+            return None
+        spread = Spread.of([getattr(s.summary, field) for s in self.sessions])
+        return None if spread is None else spread.median
+
 
 def variant_record(variant: str, sessions: Sequence[SessionFigures]) -> VariantRecord:
     """The record of a variant's sessions (at least one, all of one task)."""
