@@ -5,17 +5,18 @@
 Each DIR is a `tasks.sweep` folder (e.g. `--variants A B C --grid preset=tuned,paper --minutes 20`);
 each point of each folder gets a table of its variants (sessions, final cost and its ratio to the
 teacher's, or for a task scored by its return (Car Racing) the final return and its share of the
-teacher's, the held-out figure (the policy alone after the session, `--held-out-episodes`),
-minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 / 20 minutes, the unlearning
-ratio, time frozen, real-time factor; a task scored by episodes adds the success rate) and the
+teacher's, the held-out figure (the policy alone after the session, `--held-out-episodes`, or the
+held-out curve's last point), minutes to 95% of the final improvement, mean cost at 5 / 10 / 15 /
+20 minutes, the unlearning ratio, time frozen, real-time factor; a task scored by episodes adds
+the success rate, the final policies' on the held-out curve where every session has one) and the
 claims, each marked reproduced, not reproduced, not separated (an interval holds 0) or "-" (the
 sessions cannot tell), with the curve it read (the held-out curve where every session has one,
 the taught curve otherwise), its statistic (means and medians, 95% bootstrap intervals) and its
 figures (dcoach/evaluation/claims.py says how each is measured; claim 1 for an episodic task also
-on the success rate, which its per-step cost can hide; claim 4, DDPG without improvement, where DDPG
-ran). Only finished sessions count; the table says how many there are. --plot draws each point's
-curves (cost or return against teacher minutes, the median of each variant's sessions) in one
-figure, a panel a point.
+on the success rate, which its per-step cost can hide; claim 4, DDPG without improvement, where
+DDPG ran). Only finished sessions count; the table says how many there are. --plot draws each
+point's curves (cost or return against teacher minutes, the median of each variant's sessions) in
+one figure, a panel a point.
 """
 
 from __future__ import annotations
@@ -118,7 +119,9 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
     lines, panels = [f"### {heading}", ""], []
     for label, variants in finished_sessions(folder).items():
         records = {variant: variant_records(summaries) for variant, summaries in sorted(variants.items())}
-        success = {variant: median_success(summaries) for variant, summaries in variants.items()}
+        held_out = all(record.held_out_success is not None for record in records.values())
+        success = {variant: record.held_out_success.median if held_out else median_success(variants[variant])
+                   for variant, record in records.items()}
         metric = next(iter(records.values())).metric
         sessions = [s for record in records.values() for s in record.sessions]
         panels.append(CurvePanel(panel_title(manifest, label), metric.name,
@@ -127,7 +130,8 @@ def folder_report(folder: Path) -> tuple[str, list[CurvePanel]]:
                                  *(shown_median([getattr(s, level) for s in sessions], metric)
                                    for level in ("teacher", "home"))))
         lines += [f"{label}:", "", *variant_table(records, success), "",
-                  *claim_lines(records, success, manifest["minutes"]), ""]
+                  *claim_lines(records, success, manifest["minutes"],
+                               HELD_OUT_SUCCESS if held_out else TAUGHT_SUCCESS), ""]
     return "\n".join(lines), panels
 
 
@@ -160,9 +164,17 @@ def variant_table(records: dict[str, VariantRecord], success: dict[str, float | 
     return lines
 
 
-def claim_lines(records: dict[str, VariantRecord], success: dict[str, float | None], minutes: float) -> list[str]:
+TAUGHT_SUCCESS = "medians of the taught sessions' last episodes"
+HELD_OUT_SUCCESS = "medians of the final policies alone, on the held-out curve"
+"""Where a point's success rates come from: the held-out curve's last point where every session has
+one, the episodes that ended in the last minutes of teaching otherwise."""
+
+
+def claim_lines(records: dict[str, VariantRecord], success: dict[str, float | None], minutes: float,
+                success_source: str = TAUGHT_SUCCESS) -> list[str]:
     """The claims a point's variants can speak to (`claims.claims`), a Markdown bullet each with its
-    figures indented under it; claim 1 also by the success rate of an episodic task."""
+    figures indented under it; claim 1 also by the success rate of an episodic task (`success`, a
+    median a variant, from `success_source`)."""
     lines = []
     for verdict in claims(records, minutes):
         lines.append(f"- ({verdict.claim}) {verdict.title}: {verdict.outcome} (read on the {curve_words(verdict.curve)}; "
@@ -171,7 +183,7 @@ def claim_lines(records: dict[str, VariantRecord], success: dict[str, float | No
         if verdict.claim == 1 and success.get("A") and success.get("C") is not None:
             share = success["C"] / success["A"]
             lines += [f"- (1) by the success rate: {mark(share < 0.5)} (C's {success['C']:.2f} is "
-                      f"{share:.2f} of A's {success['A']:.2f}; medians of the taught sessions' last episodes)"]
+                      f"{share:.2f} of A's {success['A']:.2f}; {success_source})"]
     return lines
 
 

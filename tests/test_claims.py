@@ -226,3 +226,15 @@ def test_a_sparse_held_out_curve_is_read_between_its_points():
     curve = held_out_curve(points([0.2, 0.1, 0.05, 0.03, 0.06, 0.06, 0.06], every=3.0), COST)
     assert curve.level_between(9, 11) == pytest.approx(0.03 + (0.06 - 0.03) / 3)
     assert Curve(TAUGHT, MINUTES[:600], np.ones(600)).level_between(20, 21) is None
+
+
+def test_claim_one_by_the_success_rate_reads_the_final_policies_where_the_held_out_curve_has_them():
+    from tasks.ablation import HELD_OUT_SUCCESS, claim_lines
+
+    def alone(rate):
+        curve = [{**point, "success_rate": rate} for point in points([0.2] + [0.05] * 10)]
+        return summary(0.05, curve=curve)
+    a, c = record("A", [alone(0.9)] * 3, [learns_then(0.02)] * 3), record("C", [alone(0.2)] * 3, [learns_then(0.02)] * 3)
+    assert a.held_out_success.median == 0.9 and record("A", [summary(0.05)], [learns_then(0.02)]).held_out_success is None
+    lines = claim_lines({"A": a, "C": c}, {"A": 0.9, "C": 0.2}, 20, HELD_OUT_SUCCESS)
+    assert f"- (1) by the success rate: reproduced (C's 0.20 is 0.22 of A's 0.90; {HELD_OUT_SUCCESS})" in lines

@@ -108,4 +108,15 @@ def held_out_curve(points: Sequence[dict], metric: Metric, where: str | Path = "
     return Curve(HELD_OUT, np.asarray(minutes)[order], metric.losses(np.asarray(values)[order]))
 
 
-__all__ = ["Curve", "HELD_OUT", "SMOOTHING_SECONDS", "TAUGHT", "held_out_curve", "taught_curve", "trailing_mean"]
+def final_success_rate(points: Sequence[dict]) -> float | None:
+    """The success rate of a held-out curve's last point (the final policy); None without points or
+    where the task has no success (null)."""
+    if not points:
+        return None
+    last = max(points, key=lambda point: float(point.get("minute", 0.0)))
+    rate = last.get("success_rate")
+    return None if rate is None else float(rate)
+
+
+__all__ = ["Curve", "HELD_OUT", "SMOOTHING_SECONDS", "TAUGHT", "final_success_rate", "held_out_curve", "taught_curve",
+           "trailing_mean"]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcoach.evaluation.curve import HELD_OUT, TAUGHT, Curve, held_out_curve, taught_curve
+from dcoach.evaluation.curve import HELD_OUT, TAUGHT, Curve, final_success_rate, held_out_curve, taught_curve
 from dcoach.evaluation.spread import Spread
 from dcoach.scoring import Metric, metric_named
 from dcoach.session.summary import SessionSummary
@@ -95,6 +95,8 @@ class SessionFigures:
     taught: Curve
     held_out: Curve | None
     """The policy alone over time (summary.json's held_out_curve), None without."""
+    held_out_success: float | None = None
+    """The final policy's success rate on the held-out curve (episodic tasks; None without)."""
 
     @classmethod
     def of(cls, summary: SessionSummary, seconds: np.ndarray, values: np.ndarray) -> "SessionFigures":
@@ -103,7 +105,8 @@ class SessionFigures:
         final, home, teacher, held_out = (metric.loss(value) for value in summary_levels(summary))
         points = summary.held_out_curve
         return cls(summary, metric, final, home, teacher, held_out, taught_curve(seconds, values, metric),
-                   held_out_curve(points, metric, summary.session_dir or "summary.json") if points else None)
+                   held_out_curve(points, metric, summary.session_dir or "summary.json") if points else None,
+                   final_success_rate(points) if points else None)
 
     def curve(self, kind: str) -> Curve | None:
         return self.taught if kind == TAUGHT else self.held_out
@@ -249,6 +252,8 @@ class VariantRecord:
     success: Spread | None
     """The success rate, where every session has one (episodic tasks)."""
     teacher_success: tuple[float, ...]
+    held_out_success: Spread | None = None
+    """The final policy's success rate on the held-out curve, where every session has one."""
 
     @property
     def task(self) -> str:
@@ -311,7 +316,9 @@ def variant_record(variant: str, sessions: Sequence[SessionFigures]) -> VariantR
                 for factor in metric.effort_factors},
         success=Spread.of(rates) if all(rate is not None for rate in rates) else None,
         teacher_success=tuple(s.summary.success.teacher_success_rate for s in sessions
-                              if s.summary.success is not None and s.summary.success.teacher_success_rate is not None))
+                              if s.summary.success is not None and s.summary.success.teacher_success_rate is not None),
+        held_out_success=(Spread.of([s.held_out_success for s in sessions])
+                          if all(s.held_out_success is not None for s in sessions) else None))
 
 
 __all__ = ["CHECKPOINT_MINUTES", "CurveFigures", "GAIN_WINDOW", "REACH_FACTORS", "REACH_SHARES", "ReachLevel", "SPAN_APART",
