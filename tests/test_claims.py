@@ -238,3 +238,29 @@ def test_claim_one_by_the_success_rate_reads_the_final_policies_where_the_held_o
     assert a.held_out_success.median == 0.9 and record("A", [summary(0.05)], [learns_then(0.02)]).held_out_success is None
     lines = claim_lines({"A": a, "C": c}, {"A": 0.9, "C": 0.2}, 20, HELD_OUT_SUCCESS)
     assert f"- (1) by the success rate: reproduced (C's 0.20 is 0.22 of A's 0.90; {HELD_OUT_SUCCESS})" in lines
+
+
+def test_the_report_of_a_sweep_folder_reads_the_held_out_curves_its_sessions_have(tmp_path):
+    """A sweep folder made by hand (no sessions run): summaries with held-out curves, costs.csv files."""
+    import json
+    from dcoach.evaluation.sweep import MANIFEST_FILE, Point, SweepFolder
+    from tasks.ablation import folder_report
+    folder, point = SweepFolder(tmp_path), Point((("preset", "paper"),))
+    (tmp_path / MANIFEST_FILE).write_text(json.dumps({"task": "reacher", "variants": ["A", "B"], "seed": 0,
+                                                      "sessions": 2, "minutes": 20.0, "grid": {}}))
+    curves = {"A": [0.2, 0.05, 0.03, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02],
+              "B": [0.2, 0.05, 0.03, 0.02, 0.02, 0.02, 0.02, 0.04, 0.05, 0.05, 0.06]}
+    for variant, values in curves.items():
+        for index in range(2):
+            session_dir = folder.session_dir(point, variant, index)
+            session_dir.mkdir(parents=True)
+            rows = [f"{t:.3f},{0.02 + 0.001 * index:.6f},0,0" for t in range(1, 20 * 60 + 1)]
+            (session_dir / "costs.csv").write_text("time_s,cost,corrected,demonstration\n" + "\n".join(rows) + "\n")
+            kept = summary(0.02, seed=index, curve=points([v + 0.001 * index for v in values])).replace(
+                variant=variant, session_dir=str(session_dir))
+            folder.save_result(point, variant, index, kept, "test")
+    report = folder_report(tmp_path)[0]
+    lines = [line for line in report.splitlines() if line.startswith("- (2)")]
+    assert len(lines) == 3 and all("read on the held-out curve" in line for line in lines)
+    assert lines[0].startswith("- (2) B unlearns after minute 10 and A does not (B against A): reproduced")
+    assert "| A | 2 | 0.0200 (2.00) | 0.0205 |" in report  # the held-out column: the curves' last points
