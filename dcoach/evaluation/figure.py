@@ -108,21 +108,21 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
     # Below the plot, so that it covers no curve and no reference line.
     if axis.get_legend_handles_labels()[0]:
         axis.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8, frameon=False)
-    draw_effort(bars, summary, taught, variants, name, factors)
+    draw_effort(bars, summary, taught, variants, metric)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
 
-def draw_effort(bars, summary: dict, taught: list[str], variants: list[str], name: str,
-                factors: tuple[float, ...]) -> None:
+def draw_effort(bars, summary: dict, taught: list[str], variants: list[str], metric: Metric) -> None:
     """On `bars`: the median teacher minutes to reach each level, a row a (level, variant), grouped
     by level; a level not reached is said in words on its row, so that an empty chart still reads."""
     minutes = float(summary.get("minutes") or 1.0)
     sessions = summary["sessions"]
     labels, y = [], 0.0
-    for factor in factors:
-        key = f"{factor:g}x_teacher"
+    name = metric.name
+    for factor in metric.effort_factors:
+        key = metric.effort_key(factor)
         for variant in taught:
             figure = summary["variants"][variant]["teacher_minutes_to"][key]
             index = variants.index(variant)
