@@ -105,8 +105,9 @@ class SessionSummary:
     """A task scored by its return: the mean return over them."""
     held_out_success_rate: float | None = None
     held_out_curve: list[dict] | None = None
-    """The policy alone over time (--held-out-every): per point, {minute, episodes, cost, return,
-    success_rate}, from minute 0 to the final policy (`dcoach.session.held_out.HeldOutPoint`)."""
+    """The policy alone at fixed points of teacher time (--held-out-every): {"minute", "episodes",
+    "cost", "return", "success_rate"} a point (the task's figure; the other None), minute 0 first,
+    the final policy last (None: not scored so; `dcoach.session.held_out.HeldOutPoint`)."""
     freezes: int | None = None
     unfreezes: int | None = None
     """Times the encoder went from frozen back to training."""
@@ -127,6 +128,8 @@ class SessionSummary:
         values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         success, device, session_dir = values.pop("success"), values.pop("device"), values.pop("session_dir")
         metric, returns = values.pop("metric"), values.pop("returns")
+        if values["held_out_curve"] is None:  # a session not scored over time writes what it always did
+            del values["held_out_curve"]
         if metric == "return":
             for name in ("final_cost", "teacher_cost", "home_cost"):
                 del values[name]
