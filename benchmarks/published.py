@@ -6,9 +6,9 @@ writes, from the finished sessions of the study's sweep folders:
 - sessions.csv: a row a session: part, point, variant, seed, commit, task, preset, metric, minutes,
   its final, teacher and home levels in the task's metric, its final held-out figure, success
   rates, corrections, freezing, real-time factor;
-- curves.csv: a row a session, curve and minute: the taught curve (the teacher steering; per
-  minute of teacher time, the mean cost over that minute, or the return of the last episode
-  ended by its end) and the held-out curve (the policy alone, where the session has one);
+- curves.csv: a row a session, curve and point: the taught curve (the teacher steering; every
+  TAUGHT_SECONDS of teacher time, the mean cost over them, or the return of the last episode
+  ended by then) and the held-out curve (the policy alone, where the session has one);
 - settings.jsonl: a line a session: its resolved settings as its summary records them.
 `read_study` reads them back as `PublishedSession` records, which the report's tables are made of.
 """
@@ -56,21 +56,30 @@ class PublishedSession:
         return self.figures["metric"]
 
 
-def taught_per_minute(session_dir: Path, metric: str) -> dict[float, float]:
-    """A session's taught curve per minute of teacher time: the mean cost over (m - 1, m] min, or
-    the return of the last episode that ended by minute m (from the first minute one has)."""
+TAUGHT_SECONDS = 10
+"""The taught curve is published as means over this many seconds of teacher time (the claims'
+30-second running mean is read from them; per second would be 6 MB for a study of 84 sessions)."""
+
+
+def taught_points(session_dir: Path, metric: str) -> dict[float, float]:
+    """A session's taught curve every TAUGHT_SECONDS of teacher time, by minute at the end of each
+    stretch: the mean cost over it, or the return of the last episode that ended by its end (from
+    the first stretch in which one has)."""
     seconds, values = session_curve(session_dir, metric)
     curve: dict[float, float] = {}
     if not len(seconds):
         return curve
-    for minute in range(1, int(np.ceil(seconds[-1] / 60.0 - 1e-9)) + 1):
-        inside = (seconds > 60 * (minute - 1)) & (seconds <= 60 * minute)
+    last = int(np.ceil(seconds[-1] - 1e-9))
+    ends = list(range(TAUGHT_SECONDS, last + 1, TAUGHT_SECONDS))
+    for end in ends if ends and ends[-1] == last else [*ends, last]:
         if metric == "return":
-            reached = np.flatnonzero(seconds <= 60 * minute)
+            reached = np.flatnonzero(seconds <= end)
             if len(reached):
-                curve[float(minute)] = float(values[reached[-1]])
-        elif np.any(inside):
-            curve[float(minute)] = float(np.mean(values[inside]))
+                curve[round(end / 60.0, 6)] = float(values[reached[-1]])
+        else:
+            inside = (seconds > end - TAUGHT_SECONDS) & (seconds <= end)
+            if np.any(inside):
+                curve[round(end / 60.0, 6)] = float(np.mean(values[inside]))
     return curve
 
 
@@ -107,8 +116,8 @@ def publish(folders: list[Path], out: Path) -> int:
             key = [folder.name, point, finished.variant, summary["seed"]]
             session_dir = Path(summary["session_dir"]) if summary.get("session_dir") else None
             if session_dir is not None and session_dir.is_dir():
-                for minute, value in taught_per_minute(session_dir, row["metric"]).items():
-                    curves.append([*key, TAUGHT, f"{minute:g}", repr(value), ""])
+                for minute, value in taught_points(session_dir, row["metric"]).items():
+                    curves.append([*key, TAUGHT, f"{minute:.6g}", repr(value), ""])
             for held in summary.get("held_out_curve") or ():
                 value = held["return"] if row["metric"] == "return" else held["cost"]
                 curves.append([*key, HELD_OUT, f"{held['minute']:g}", repr(value),

@@ -1,0 +1,86 @@
+"""The paper's claims as a table of verdicts, from a published claims study (docs/data/claims-*).
+
+Each published session is turned back into the evaluation's `SessionFigures` (its levels, its
+taught curve every `benchmarks.published.TAUGHT_SECONDS`, its held-out curve), the sessions of a
+task, preset and variant into a `VariantRecord`, and `dcoach.evaluation.claims.claims` judges them:
+the same code that judges a study's sweep folders (`python -m tasks.ablation`).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.published import PublishedSession, read_study
+from dcoach.evaluation.claims import HELD_OUT, Verdict, claims
+from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
+from dcoach.session.summary import SessionSummary
+
+CLAIMS_DATA = "claims-2026-12-18"
+"""The published claims study (benchmarks/claims_study.py) the summary's table reads."""
+TEACHER = "the state-based expert (sim)"
+"""Who taught the claims study's sessions."""
+
+
+def published_summary(session: PublishedSession) -> SessionSummary:
+    """The session's summary as far as the claims read it, from its published row and curve."""
+    row, metric = session.figures, session.metric
+    levels = dict(zip((f"final_{metric}", f"teacher_{metric}", f"home_{metric}", f"held_out_{metric}"),
+                      (row["final"], row["teacher"], row["home"], row["held_out"])))
+    curve = [{"minute": minute, "episodes": None, "cost": value if metric == "cost" else None,
+              "return": value if metric == "return" else None, "success_rate": None}
+             for minute, value in sorted(session.held_out.items())]
+    values = {"task": row["task"], "variant": session.variant, "seed": session.seed, "minutes": row["minutes"],
+              "steps": 0, "corrections": int(row["corrections"]), "wall_s": 0.0,
+              "realtime_factor": row["realtime_factor"], "preset": row["preset"] or None,
+              "frozen_fraction": row["frozen_fraction"], "first_frozen_minutes": row["first_frozen_minutes"],
+              "unfreezes": None if row["unfreezes"] is None else int(row["unfreezes"]),
+              "held_out_curve": curve or None, **levels}
+    if metric == "return":
+        values["metric"] = "return"
+    if row["success_rate"] is not None:
+        values.update(episodes_scored=0, success_rate=row["success_rate"],
+                      teacher_success_rate=row["teacher_success_rate"], mean_success_seconds=None,
+                      teacher_mean_success_seconds=None)
+    return SessionSummary.from_dict(values)
+
+
+def session_figures(session: PublishedSession) -> SessionFigures:
+    minutes = np.array(sorted(session.taught))
+    return SessionFigures.of(published_summary(session), 60.0 * minutes,
+                             np.array([session.taught[minute] for minute in minutes]))
+
+
+def records_by_group(sessions: list[PublishedSession]) -> dict[tuple[str, str], dict[str, VariantRecord]]:
+    """(task, preset) -> variant -> its record over the published sessions."""
+    groups: dict[tuple[str, str], dict[str, list[SessionFigures]]] = defaultdict(lambda: defaultdict(list))
+    for session in sessions:
+        groups[(session.figures["task"], session.figures["preset"])][session.variant].append(session_figures(session))
+    return {key: {variant: variant_record(variant, figures) for variant, figures in variants.items()}
+            for key, variants in groups.items()}
+
+
+def _figure(verdict: Verdict) -> str:
+    """The lines behind a verdict that carry its comparison (the paper's comparison and the
+    per-variant spreads are in the claims report of the study's folders)."""
+    keys = {1: ("C's share", "disagree"), 2: ("mean B - mean A", "unlearning ratio", "sessions dip"),
+            3: ("the teacher's", "of the way"), 4: ("gain",)}[verdict.claim]
+    lines = [line for line in verdict.details if any(key in line for key in keys)]
+    return "; ".join(lines or verdict.details[-1:]).replace("|", "/")
+
+
+def claims_table(data: Path) -> str:
+    """The summary page's table: each claim on each task and preset of the claims study, its
+    verdict, the curve and statistic it read and the figures behind it."""
+    sessions = read_study(data / CLAIMS_DATA)
+    lines = ["| claim | task | preset | sessions (A / B / C) | verdict | curve | statistic | figures |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (task, preset), records in sorted(records_by_group(sessions).items()):
+        counts = " / ".join(str(records[name].count) if name in records else "0" for name in ("A", "B", "C"))
+        for verdict in claims(records):
+            curve = "held out (policy alone)" if verdict.curve == HELD_OUT else "taught"
+            lines.append(f"| {verdict.claim}: {verdict.title} | {task} | {preset} | {counts} | **{verdict.outcome}** "
+                         f"| {curve} | {verdict.statistic} | {_figure(verdict)} |")
+    return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: [docs/data/{CLAIMS_DATA}](data/{CLAIMS_DATA}/).\n"

@@ -1,0 +1,52 @@
+"""The summary page's claims table, made from a published study: a study whose B dips after
+minute 10 on the held-out curve while A holds is judged so, on the held-out curve."""
+
+import csv
+
+from benchmarks.claims_table import CLAIMS_DATA, claims_table
+from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS, read_study
+
+TEACHER, HOME = 0.01, 0.14
+
+
+def held_out(variant: str, seed: int) -> dict[float, float]:
+    """A learns and holds; B learns as well, then loses half its way back to home after minute 10."""
+    curve = {float(minute): HOME - (HOME - 1.5 * TEACHER) * min(1.0, minute / 8) for minute in range(0, 21, 2)}
+    if variant == "B":
+        curve.update({minute: curve[minute] + 0.06 + 0.001 * seed for minute in (14.0, 16.0, 18.0, 20.0)})
+    return curve
+
+
+def write_study(folder) -> None:
+    folder.mkdir(parents=True)
+    with open(folder / "sessions.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=SESSION_FIELDS)
+        writer.writeheader()
+        for variant in ("A", "B"):
+            for seed in range(5):
+                writer.writerow({name: "" for name in SESSION_FIELDS} | {
+                    "part": "reacher-s0", "point": "preset=paper", "variant": variant, "seed": seed, "commit": "c",
+                    "task": "reacher", "preset": "paper", "metric": "cost", "minutes": 20, "final": 0.015,
+                    "teacher": TEACHER, "home": HOME, "held_out": held_out(variant, seed)[20.0], "corrections": 100,
+                    "realtime_factor": 10})
+    with open(folder / "curves.csv", "w", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(CURVE_FIELDS)
+        for variant in ("A", "B"):
+            for seed in range(5):
+                key = ["reacher-s0", "preset=paper", variant, seed]
+                writer.writerows([*key, "taught", f"{second / 60:.6g}", 0.015, ""] for second in range(10, 1201, 10))
+                writer.writerows([*key, "held_out", f"{minute:g}", value, ""]
+                                 for minute, value in held_out(variant, seed).items())
+
+
+def test_a_published_dip_of_b_after_minute_10_is_found_on_the_held_out_curve(tmp_path):
+    write_study(tmp_path / CLAIMS_DATA)
+    sessions = read_study(tmp_path / CLAIMS_DATA)
+    assert len(sessions) == 10 and sessions[5].held_out[14.0] > sessions[0].held_out[14.0]
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in claims_table(tmp_path).splitlines()
+            if line.startswith("| 2:")}
+    dips = rows["2: B dips after minute 10 and A does not (dips)"]
+    assert "**reproduced**" in dips and "held out (policy alone)" in dips
+    assert "A: 0 of 5 sessions dip" in dips and "B: 5 of 5 sessions dip" in dips
+    assert "**reproduced**" in rows["2: B unlearns after minute 10 and A does not (B against A)"]
