@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_task_is_registered_with_gymnasium_with_its_time_limit_and_render_rate():
-    rates = {"reacher": (300, 10.0), "pusher": (300, 10.0), "car_racing": (1000, 50)}  # 30 s at 10 Hz, 20 s at 50
+    rates = {"reacher": (300, 10.0), "pusher": (300, 10.0), "car_racing": (1000, 50),  # 30 s at 10 Hz, 20 s at 50
+             "duckie": (1000, 30)}
     assert set(rates) == set(TASKS)
     for spec in TASKS.values():
         steps, hz = rates[spec.name]

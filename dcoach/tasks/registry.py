@@ -19,6 +19,8 @@ from dcoach.arm.tasks import pusher as pusher_module
 from dcoach.arm.tasks import reacher as reacher_module
 from dcoach.car import CarRacingConfig, ExpertConfig
 from dcoach.car import env as car_module
+from dcoach.duckie import DuckieConfig, DuckieExpertConfig
+from dcoach.duckie import env as duckie_module
 from dcoach.errors import ConfigError
 from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
@@ -180,6 +182,19 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.004,
                               "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
                               "AgentConfig.learning_rate_half_life": 2000.0},
+             paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
+                            "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
+    # Duckie Racing: the paper's Car Racing learner (Fig. 5: K = 1000, k = 20, b = 10, N = 8, alpha
+    # = 0.6, tau = 0.000015) and e as for the car (the reference's e = 1, half of each action's
+    # range); epsilon the car's until it is measured on these images.
+    TaskSpec(name="duckie", summary="follow the right lane of a loop road from the Duckiebot's 64x64 grey camera view",
+             env_id="dcoach/DuckieRacing-v0", make_env=duckie_module.make_env, env_config=DuckieConfig,
+             task_config=DuckieExpertConfig, metric="return", backends=("sim",), key_map="duckie",
+             guide="docs/duckie.md",
+             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.004,
+                              "AgentConfig.buffer_capacity": 1000, "AgentConfig.buffer_min_size": 20,
+                              "AgentConfig.replay_interval": 10, "AgentConfig.batch_size": 8,
+                              "TeacherConfig.alpha": 0.6, "TeacherConfig.tau": 1.5e-5},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
 )})
