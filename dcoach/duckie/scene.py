@@ -70,7 +70,7 @@ def build_scene(curve: LaneCurve, frame_rate: float = 30.0) -> mujoco.MjModel:
     reach = half + SKY_MARGIN
     for name, centre, size in (("sky_north", [0, reach[1]], [reach[0], 0.05]), ("sky_south", [0, -reach[1]], [reach[0], 0.05]),
                                ("sky_east", [reach[0], 0], [0.05, reach[1]]), ("sky_west", [-reach[0], 0], [0.05, reach[1]])):
-        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[*size, 1.5],
+        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[*size, 5.0],
                        pos=[middle[0] + centre[0], middle[1] + centre[1], 0], material="sky", contype=0, conaffinity=0)
     # The clipping planes are set relative to the extent: 3 m puts the near one 3 cm from the
     # camera, which sees the floor from 13 cm on.

@@ -1,0 +1,93 @@
+"""The Duckie Racing expert's return over seeded episodes, beside standing still and the best
+hand-tuned lane controller: the simulated teacher's level.
+
+    python -m benchmarks.duckie_expert [--episodes 20] [--search-episodes 3] [--lookahead 0.12 ...]
+
+Drives on the state alone (no camera is rendered). The hand-tuned controller (gym-duckietown's
+basic_control: angular = -kd d - kh heading error, at a fixed speed) is searched over a grid of
+speeds and gains on the first `--search-episodes` episodes, and its best is then driven on all of
+them. The target: the expert at least 0.9 of the best hand-tuned return.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from dcoach.duckie import DuckieConfig, DuckieExpertConfig, DuckieRacingEnv, LaneControllerGains, lane_controller_action
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, add_config_options, config_from_args
+
+SPEEDS = (0.8, 1.0)
+DISTANCE_GAINS = (5.0, 10.0, 20.0)
+HEADING_GAINS = (1.0, 2.0, 4.0)
+"""The hand-tuned controller's grid."""
+
+
+def episode_return(env: DuckieRacingEnv, seed: int, driver: Callable[[DuckieRacingEnv, dict], np.ndarray]
+                   ) -> tuple[float, int]:
+    """(return, frames) of one seeded episode driven by driver(env, info) -> action."""
+    _, info = env.reset(seed=seed)
+    total, frames, done = 0.0, 0, False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(driver(env, info))
+        total, frames, done = total + reward, frames + 1, terminated or truncated
+    return total, frames
+
+
+def mean_return(env: DuckieRacingEnv, seeds: range, driver) -> tuple[float, list[float], list[int]]:
+    runs = [episode_return(env, seed, driver) for seed in seeds]
+    returns, frames = [r for r, _ in runs], [f for _, f in runs]
+    return float(np.mean(returns)), returns, frames
+
+
+def expert(env: DuckieRacingEnv, info: dict) -> np.ndarray:
+    return info["teacher_action"]
+
+
+def standing(env: DuckieRacingEnv, info: dict) -> np.ndarray:
+    return env.home_action
+
+
+def controller(gains: LaneControllerGains):
+    def drive(env: DuckieRacingEnv, info: dict) -> np.ndarray:
+        return lane_controller_action(gains, env.curve, *env.robot_pose())
+    return drive
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_expert", description=__doc__,
+                                     formatter_class=CompactRawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=20, metavar="N", help="episodes, seeds 0..N-1 (default: 20)")
+    parser.add_argument("--search-episodes", type=int, default=3, metavar="N",
+                        help="episodes the controller's grid is searched on (default: %(default)s)")
+    add_config_options(parser, DuckieExpertConfig, "expert")
+    args = parser.parse_args(argv)
+    env = DuckieRacingEnv(DuckieConfig(), config_from_args(DuckieExpertConfig, args), camera=False)
+    seeds, start = range(args.episodes), time.perf_counter()
+    best, best_gains = -np.inf, None
+    for speed, distance_gain, heading_gain in itertools.product(SPEEDS, DISTANCE_GAINS, HEADING_GAINS):
+        gains = LaneControllerGains(speed, distance_gain, heading_gain)
+        score, _, frames = mean_return(env, range(args.search_episodes), controller(gains))
+        print(f"hand-tuned speed {speed} distance gain {distance_gain:4.1f} heading gain {heading_gain}: "
+              f"mean return {score:8.1f} (frames {min(frames)}-{max(frames)})", flush=True)
+        if score > best:
+            best, best_gains = score, gains
+    rows = [("expert (pure pursuit)", expert), (f"best hand-tuned {best_gains}", controller(best_gains)),
+            ("standing still", standing)]
+    results = {}
+    for name, driver in rows:
+        score, returns, frames = mean_return(env, seeds, driver)
+        results[name] = score
+        print(f"{name}: mean return {score:.1f} over {len(seeds)} episodes (min {min(returns):.1f}, max "
+              f"{max(returns):.1f}; {sum(f < env.config.episode_steps for f in frames)} ended off the road)", flush=True)
+    hand = results[rows[1][0]]
+    print(f"expert / best hand-tuned: {results[rows[0][0]] / hand:.3f}  ({time.perf_counter() - start:.0f} s)")
+    env.close()
+
+
+if __name__ == "__main__":
+    main()
