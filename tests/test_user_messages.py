@@ -123,12 +123,13 @@ def test_falling_behind_warnings_come_without_blank_lines(capsys):
     assert capsys.readouterr().err == "falling behind real time: one\nfalling behind real time: two\n"
 
 
-HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.evaluate", "tasks.sweep",
+HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.duckie", "tasks.evaluate", "tasks.sweep",
                  "tasks.replay", "tasks.ablation", "tasks.emulate", "tasks.calibrate",
                  "benchmarks.ablation_study", "benchmarks.teacher_study", "benchmarks.car_study",
                  "benchmarks.default_study", "benchmarks.speed", "benchmarks.real_backend", "benchmarks.under_load",
                  "benchmarks.scene_errors", "benchmarks.reacher_learning", "benchmarks.car_expert",
-                 "benchmarks.contacts", "benchmarks.rerun_overhead", "benchmarks.sweep_overhead")
+                 "benchmarks.contacts", "benchmarks.rerun_overhead", "benchmarks.sweep_overhead",
+                 "benchmarks.duckie_expert", "benchmarks.duckie_speed", "benchmarks.duckie_figures")
 """Every command in tasks/ and benchmarks/ with its own argparse command line."""
 
 

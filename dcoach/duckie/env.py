@@ -60,8 +60,8 @@ class DuckieConfig:
     start_along_noise: float = 0.1
     """Start noise along the lane [m]. Uniform in +-this about the middle of A's or B's tile."""
     off_road_margin: float = 0.0
-    """How far past the road's edge the robot's centre may go [m]. The centre is the axle's
-    midpoint; the edge is the white line's outer edge (0: the episode ends once it leaves the road)."""
+    """How far off the road the centre may go [m]. The centre is the robot's axle midpoint, the
+    road's edge the white line's outer edge (0: the episode ends once the centre leaves the road)."""
 
     def __post_init__(self) -> None:
         if not 16 <= self.image_size <= 256:

@@ -22,16 +22,16 @@ class DuckieExpertConfig:
     """The expert's gains and speed profile (lengths in m, speeds in m/s)."""
 
     lookahead: float = 0.12
-    """Pure pursuit's lookahead along gamma at standstill [m]."""
+    """Pure pursuit's lookahead at standstill [m]. Along gamma from the closest point."""
     lookahead_per_speed: float = 0.1
     """Lookahead added per m/s of speed [s]."""
     cruise_speed: float = 0.45
-    """Target speed where gamma is straight [m/s] (0.45: linear = 1, the robot's top speed)."""
+    """Target speed on a straight [m/s]. 0.45 is linear = 1, the robot's top speed."""
     lateral_acceleration: float = 1.2
-    """The most sideways acceleration the speed profile allows in a curve [m/s^2]: the target speed
-    is at most sqrt(this / curvature) over the preview."""
+    """The most sideways acceleration in a curve [m/s^2]. The target speed is at most
+    sqrt(this / curvature) over the preview."""
     preview: float = 0.2
-    """How far ahead along gamma the speed profile looks for curvature [m]."""
+    """Curvature preview along gamma [m]. How far ahead the speed profile looks for curves."""
 
     def __post_init__(self) -> None:
         for name in ("lookahead", "cruise_speed", "lateral_acceleration", "preview"):
