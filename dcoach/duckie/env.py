@@ -152,7 +152,10 @@ class DuckieRacingEnv(gym.Env):
 
     def teacher_action(self) -> np.ndarray:
         """The expert's action (2,) for the robot as it is now."""
-        return expert_action(self.expert, self.curve, *self.robot_pose(), self.forward_speed())
+        x, y, yaw = self.robot_pose()
+        if self.pose is None:
+            raise gym.error.ResetNeeded("call reset() before asking for the expert's action")
+        return expert_action(self.expert, self.curve, x, y, yaw, self.forward_speed(), s=self.pose.s)
 
     # -- the camera --------------------------------------------------------------------------------
     def _renderer(self, height: int, width: int) -> mujoco.Renderer:

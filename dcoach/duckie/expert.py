@@ -42,11 +42,13 @@ class DuckieExpertConfig:
 
 
 def expert_action(config: DuckieExpertConfig, curve: LaneCurve, x: float, y: float, yaw: float,
-                  speed: float) -> np.ndarray:
+                  speed: float, s: float | None = None) -> np.ndarray:
     """The expert's action [linear, angular] (2,) float32 in [-1, 1] for the robot at (x, y) [m]
     heading yaw [rad] at forward speed [m/s]: it steers on the arc through a point of gamma
-    `lookahead` + speed x `lookahead_per_speed` ahead of the closest one (pure pursuit)."""
-    s = curve.lane_pose(x, y, yaw).s
+    `lookahead` + speed x `lookahead_per_speed` ahead of the closest one (pure pursuit). s: the
+    closest point's arc length [m], if known (`LaneCurve.lane_pose`)."""
+    if s is None:
+        s = curve.lane_pose(x, y, yaw).s
     sharpest = max(abs(curve.curvature(s + step)) for step in np.linspace(0.0, config.preview, 5))
     target_speed = min(config.cruise_speed, math.sqrt(config.lateral_acceleration / sharpest)) if sharpest > 0 \
         else config.cruise_speed
