@@ -24,7 +24,7 @@ ROAD = (38, 38, 42)
 WHITE = (235, 235, 235)
 YELLOW = (240, 190, 20)
 GRASS = (70, 140, 60)
-"""Colours (RGB uint8). In grey (ITU-R 601): road 38, white 235, yellow 184, grass 111."""
+"""Colours (RGB uint8). In grey (ITU-R 601): road 38, white 235, yellow 186, grass 110."""
 
 
 def texture_extent(curve: LaneCurve) -> tuple[np.ndarray, np.ndarray]:
