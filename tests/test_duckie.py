@@ -182,3 +182,27 @@ def test_a_short_session_of_a_writes_the_return(tmp_path):
     written = json.loads((out / "summary.json").read_text())
     assert written["metric"] == "return" and written["steps"] == 90 and written["return_episodes"] == 2
     assert written["teacher_return"] > written["home_return"]
+
+
+def test_the_road_texture_paints_the_lines_where_gamma_says():
+    from dcoach.duckie.road_texture import GRASS, PIXELS_PER_METRE, ROAD, WHITE, YELLOW, paint_road, texture_extent
+    curve = LaneCurve()
+    image = paint_road(curve)
+    low, high = texture_extent(curve)
+
+    def colour(point):
+        column = int((point[0] - low[0]) * PIXELS_PER_METRE)
+        row = int((high[1] - point[1]) * PIXELS_PER_METRE)
+        return tuple(int(v) for v in image[row, column])
+    for s in (0.3, 2.1, 4.4):
+        point, heading = curve.frame(s)
+        left = np.array([-math.sin(heading), math.cos(heading)])
+        assert colour(point) == ROAD  # gamma runs on the dark road, between the lines
+        assert colour(point - (TILE_SIZE / 2 - LANE_OFFSET - 0.02) * left) == WHITE  # the right edge's line
+        if curve.segment_at(s)[0].kind != "R":  # past a right curve's corner lies the next tile
+            assert colour(point - (TILE_SIZE / 2 - LANE_OFFSET + 0.05) * left) == GRASS
+    centre_line = set()
+    for s in np.linspace(0, TILE_SIZE, 50):  # along the first tile's road centre
+        point, heading = curve.frame(s)
+        centre_line.add(colour(point + LANE_OFFSET * np.array([-math.sin(heading), math.cos(heading)])))
+    assert centre_line == {ROAD, YELLOW}  # dashed

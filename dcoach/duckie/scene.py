@@ -68,8 +68,9 @@ def build_scene(curve: LaneCurve, frame_rate: float = 30.0) -> mujoco.MjModel:
     # The horizon: four unlit walls round the map, their faces toward it (a skybox doubles a 64x64
     # frame's render time; MuJoCo culls the inside of a box).
     reach = half + SKY_MARGIN
-    for name, centre, size in (("sky_north", [0, reach[1]], [reach[0], 0.05]), ("sky_south", [0, -reach[1]], [reach[0], 0.05]),
-                               ("sky_east", [reach[0], 0], [0.05, reach[1]]), ("sky_west", [-reach[0], 0], [0.05, reach[1]])):
+    walls = (("sky_north", [0, reach[1]], [reach[0], 0.05]), ("sky_south", [0, -reach[1]], [reach[0], 0.05]),
+             ("sky_east", [reach[0], 0], [0.05, reach[1]]), ("sky_west", [-reach[0], 0], [0.05, reach[1]]))
+    for name, centre, size in walls:
         world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[*size, 5.0],
                        pos=[middle[0] + centre[0], middle[1] + centre[1], 0], material="sky", contype=0, conaffinity=0)
     # The clipping planes are set relative to the extent: 3 m puts the near one 3 cm from the

@@ -146,7 +146,8 @@ class LaneCurve:
         """gamma's point (2,) [m] and tangent heading [rad] at arc length s."""
         segment, local = self.segment_at(s)
         if segment.turn == 0:
-            return segment.start + local * np.array([math.cos(segment.heading), math.sin(segment.heading)]), segment.heading
+            direction = np.array([math.cos(segment.heading), math.sin(segment.heading)])
+            return segment.start + local * direction, segment.heading
         swept = segment.turn * local / segment.radius
         heading = segment.heading + swept
         # From the corner, the entry point lies at the heading's right (left curve) or left (right curve).
