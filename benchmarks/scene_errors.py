@@ -32,6 +32,7 @@ from dcoach.session.cli_config import CompactHelpFormatter  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 from dcoach.session.replays import HELD_OUT_SEED  # noqa: E402
 from dcoach.tasks.registry import task_spec  # noqa: E402
+from dcoach.variants import is_variant, variant_spec  # noqa: E402
 
 ACTION_SCALE = 0.3
 """The random actions' share of the action range: the arm moves about, as in a session."""
@@ -44,7 +45,8 @@ def scene_errors(policy: Path, scenes: int, steps: int) -> tuple[np.ndarray, lis
     if "scene" not in {option.name for option in dataclasses.fields(spec.env_config)}:
         raise ConfigError(f"{policy} holds a policy for task {spec.name!r}, which has no cluttered scene; "
                           "scene errors need a policy of a task that has one (reacher or pusher)")
-    taught_with_autoencoder = metadata.get("variant") in (None, "A", "B")  # None: a policy saved by hand
+    variant = metadata.get("variant")  # None: a policy saved by hand
+    taught_with_autoencoder = variant is None or (is_variant(variant) and variant_spec(variant).uses_autoencoder)
     if not isinstance(network, DCoachNetwork) or network.decoder is None or not taught_with_autoencoder:
         raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; scene errors need "
                           "an image policy taught with its autoencoder (variant A or B)")

@@ -21,6 +21,7 @@ import numpy as np
 
 from benchmarks.studies import Part, run_study
 from dcoach.evaluation.figure import tidy_log_axis
+from dcoach.variants import variant_spec
 
 MINUTES = 15.0
 HELD_OUT = ("--held-out-episodes", "10")
@@ -77,8 +78,9 @@ class Cell:
 def method_name(variant: str, agent: dict, teacher: dict) -> str:
     """'A', 'A + credit 0.25-0.65 s', 'HG-DAgger' or 'HG-DAgger, driving on the present', from a
     session's agent and teacher settings (a teacher saved without drives_late drove on the present)."""
-    if variant == "hg-dagger":
-        return "HG-DAgger" if teacher.get("drives_late", False) else "HG-DAgger, driving on the present"
+    spec = variant_spec(variant)
+    if spec.intervenes:
+        return spec.title if teacher.get("drives_late", False) else f"{spec.title}, driving on the present"
     window = agent.get("credit_window", 0.0)
     return f"A + credit {agent['credit_start']:g}-{window:g} s" if window else "A"
 

@@ -18,8 +18,7 @@ from dcoach.runtime import set_environment_defaults
 set_environment_defaults()  # before anything loads torch (and, through it, OpenMP)
 
 _EXPORTS: dict[str, str] = {
-    **dict.fromkeys(("DCOACH_VARIANTS", "STATE_VARIANTS", "VARIANTS", "AgentConfig", "DCoachAgent", "LearnStats",
-                     "PretrainStats", "check_variant_observation"), "dcoach.agent"),
+    **dict.fromkeys(("AgentConfig", "DCoachAgent", "LearnStats", "PretrainStats"), "dcoach.agent"),
     **dict.fromkeys(("CoachAgent", "CoachConfig", "RBFPolicy"), "dcoach.coach"),
     "CorrectionsBuffer": "dcoach.buffer",
     **dict.fromkeys(("load_policy", "save_policy"), "dcoach.checkpoint"),
@@ -29,6 +28,7 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("DCoachNetwork", "Decoder", "Encoder", "NetworkConfig", "PolicyHead", "images_to_tensor",
                      "observations_to_tensor"), "dcoach.networks"),
     **dict.fromkeys(("SimulatedTeacher", "TeacherConfig"), "dcoach.teachers"),
+    **dict.fromkeys(("VariantSpec", "register_variant", "variant_names", "variant_spec"), "dcoach.variants"),
 }
 """Each public name and the module that defines it."""
 
@@ -49,8 +49,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
-    from dcoach.agent import (DCOACH_VARIANTS, STATE_VARIANTS, VARIANTS, AgentConfig, DCoachAgent, LearnStats,
-                              PretrainStats, check_variant_observation)
+    from dcoach.agent import AgentConfig, DCoachAgent, LearnStats, PretrainStats
     from dcoach.buffer import CorrectionsBuffer
     from dcoach.checkpoint import load_policy, save_policy
     from dcoach.coach import CoachAgent, CoachConfig, RBFPolicy
@@ -60,3 +59,4 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
     from dcoach.networks import (DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, images_to_tensor,
                                  observations_to_tensor)
     from dcoach.teachers import SimulatedTeacher, TeacherConfig
+    from dcoach.variants import VariantSpec, register_variant, variant_names, variant_spec

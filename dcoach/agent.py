@@ -4,9 +4,11 @@ Variant A: policy and autoencoder costs, the encoder frozen while the autoencode
 (the full method). Variant B: both costs, never frozen. Variant C: the policy cost only. Basic
 D-COACH: the autoencoder pre-trained on the images of a demonstration (`pretrain_autoencoder`),
 then the encoder frozen for good and the head alone learnt from corrections. The original COACH
-(RBF features, no network) is `dcoach.coach.CoachAgent`; `variant` "coach" selects it.
+(RBF features, no network) is `dcoach.coach.CoachAgent`. What each variant does is its spec in
+`dcoach.variants`.
 
-On state observations (D,) the network is the head alone, so only variant C applies.
+On state observations (D,) the network is the head alone, so only the variants without the
+autoencoder (C, hg-dagger) apply.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import copy
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -26,21 +28,16 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor, unit_bounds
+from dcoach.variants import VariantSpec, names, variant_spec
 
-VARIANTS = ("A", "B", "C", "basic", "coach", "hg-dagger")
-"""Every method a session can use: D-COACH's ablation A, B, C, basic D-COACH, COACH, and HG-DAgger
-(the teacher takes over instead of correcting)."""
-DCOACH_VARIANTS = ("A", "B", "C", "basic")
-"""The D-COACH variants (COACH is `dcoach.coach.CoachAgent`)."""
-NETWORK_VARIANTS = (*DCOACH_VARIANTS, "hg-dagger")
-"""The variants `DCoachAgent` learns: the D-COACH network, from corrections or from interventions."""
+if TYPE_CHECKING:
+    import gymnasium as gym
+
 DATASET_CAPACITY = 30_000
-"""hg-dagger keeps every label: its buffer holds at least this many (50 minutes of interventions at
-10 Hz; an untouched buffer slot costs no memory)."""
+"""A variant that keeps every label (hg-dagger) has a buffer of at least this many (50 minutes of
+interventions at 10 Hz; an untouched buffer slot costs no memory)."""
 OPTIMIZERS = ("adam", "reference")
 """How an agent minimises its costs (AgentConfig.optimizer)."""
-STATE_VARIANTS = ("C", "coach", "hg-dagger")
-"""The variants that learn on state observations: the others train an image autoencoder."""
 
 
 def parse_per_dimension(text: str) -> float | tuple[float, ...]:
@@ -50,17 +47,6 @@ def parse_per_dimension(text: str) -> float | tuple[float, ...]:
     except ValueError:
         raise ValueError(f"expected a number or comma-separated numbers, got {text!r}") from None
     return values[0] if len(values) == 1 else values
-
-
-def check_variant_observation(variant: str, observation: str) -> None:
-    """Raise ConfigError if `variant` cannot learn on `observation` ('image' or 'state')."""
-    if observation == "state" and variant not in STATE_VARIANTS:
-        raise ConfigError(f"variant {variant} trains an image autoencoder, which a state observation does not "
-                          f"have; on --obs state use one of {', '.join(STATE_VARIANTS)}")
-    if observation == "image" and variant == "coach":
-        raise ConfigError("COACH learns a linear policy over radial basis functions of a low-dimensional "
-                          "state, not of images: use --obs state with --variant coach, or a D-COACH variant "
-                          f"({', '.join(DCOACH_VARIANTS)}) on images")
 
 
 @dataclass(frozen=True)
@@ -142,8 +128,7 @@ class AgentConfig:
     """Sizes of the networks."""
 
     def __post_init__(self) -> None:
-        if self.variant not in VARIANTS:
-            raise ConfigError(f"unknown variant {self.variant!r}; allowed: {', '.join(VARIANTS)}")
+        spec = variant_spec(self.variant)  # ConfigError for an unknown variant
         if isinstance(self.error_magnitude, list):  # as JSON keeps a tuple
             object.__setattr__(self, "error_magnitude", tuple(self.error_magnitude))
         magnitudes = self.error_magnitude if isinstance(self.error_magnitude, tuple) else (self.error_magnitude,)
@@ -161,9 +146,10 @@ class AgentConfig:
             if not value > 0:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
         if self.credit_window:
-            if self.variant not in DCOACH_VARIANTS:
+            if not spec.credit_assignment:
+                credited = ", ".join(names(lambda other: other.credit_assignment))
                 raise ConfigError("credit assignment (--credit-window) spreads corrections over past steps: it is "
-                                  f"built for the D-COACH variants ({', '.join(DCOACH_VARIANTS)}), not {self.variant}")
+                                  f"built for the D-COACH variants ({credited}), not {self.variant}")
             if not (math.isfinite(self.credit_window) and self.credit_window > 0
                     and 0.0 <= self.credit_start <= self.credit_window):
                 raise ConfigError(f"credit assignment needs credit_window > 0 s and credit_start in [0, credit_window], "
@@ -176,9 +162,8 @@ class AgentConfig:
         if self.ae_threshold < 0 or self.ae_check_interval < 0:
             raise ConfigError("agent ae_threshold and ae_check_interval must be >= 0, got "
                               f"{self.ae_threshold}, {self.ae_check_interval}")
-        if self.variant == "basic" and not (math.isfinite(self.demonstration_minutes)
-                                            and self.demonstration_minutes > 0):
-            raise ConfigError(f"basic D-COACH needs demonstration_minutes > 0, got {self.demonstration_minutes}")
+        if spec.demonstrates and not (math.isfinite(self.demonstration_minutes) and self.demonstration_minutes > 0):
+            raise ConfigError(f"{spec.title} needs demonstration_minutes > 0, got {self.demonstration_minutes}")
         if self.demonstration_minutes < 0 or self.pretrain_tolerance < 0:
             raise ConfigError("agent demonstration_minutes and pretrain_tolerance must be >= 0, got "
                               f"{self.demonstration_minutes}, {self.pretrain_tolerance}")
@@ -191,7 +176,7 @@ class AgentConfig:
 
     def learning_rate_at(self, step: int, autoencoder: bool = False) -> float:
         """The learning rate at agent step `step` (of the autoencoder's own optimiser if `autoencoder`)."""
-        base = self.basic_learning_rate if self.variant == "basic" else self.learning_rate
+        base = getattr(self, self.spec.learning_rate)
         if autoencoder and self.ae_learning_rate:
             base = self.ae_learning_rate
         if self.learning_rate_half_life == 0:
@@ -200,24 +185,29 @@ class AgentConfig:
         return max(self.learning_rate_floor, decayed)
 
     @property
+    def spec(self) -> VariantSpec:
+        """The variant's spec: what it trains, whether it freezes, demonstrates, lets the teacher take over."""
+        return variant_spec(self.variant)
+
+    @property
     def uses_autoencoder(self) -> bool:
         """Whether the autoencoder cost is trained (variants A and B)."""
-        return self.variant in ("A", "B")
+        return self.spec.uses_autoencoder
 
     @property
     def demonstrates(self) -> bool:
         """Whether a session opens with a demonstration (basic D-COACH)."""
-        return self.variant == "basic"
+        return self.spec.demonstrates
 
     @property
     def intervenes(self) -> bool:
         """Whether the teacher takes over instead of correcting (HG-DAgger)."""
-        return self.variant == "hg-dagger"
+        return self.spec.intervenes
 
     @property
     def freezes_encoder(self) -> bool:
         """Whether the encoder may be frozen (variant A with epsilon > 0)."""
-        return self.variant == "A" and self.ae_threshold > 0
+        return self.spec.freezes and self.ae_threshold > 0
 
     def to_dict(self) -> dict:
         return config_to_dict(self)
@@ -276,10 +266,10 @@ class DCoachAgent:
     def __init__(self, obs_shape: tuple[int, ...], action_size: int,
                  config: AgentConfig = AgentConfig(), seed: int = 0,
                  action_low: np.ndarray | None = None, action_high: np.ndarray | None = None):
-        if config.variant not in NETWORK_VARIANTS:
-            raise ConfigError(f"DCoachAgent learns variants {', '.join(NETWORK_VARIANTS)}, not {config.variant!r}; "
-                              "COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
-        check_variant_observation(config.variant, "state" if len(obs_shape) == 1 else "image")
+        if not config.spec.network:
+            raise ConfigError(f"DCoachAgent learns variants {', '.join(names(lambda spec: spec.network))}, not "
+                              f"{config.variant!r}; COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
+        config.spec.check_observation("state" if len(obs_shape) == 1 else "image")
         self.config = config
         self.obs_shape = tuple(int(v) for v in obs_shape)
         self.action_size = int(action_size)
@@ -307,7 +297,8 @@ class DCoachAgent:
             # fused: one kernel for all parameters, the fastest Adam on CPU for a network this small.
             self.optimizer = torch.optim.Adam(self.network.parameters(), lr=config.learning_rate, fused=True)
             self.ae_optimizer = None
-        capacity = max(config.buffer_capacity, DATASET_CAPACITY) if config.intervenes else config.buffer_capacity
+        capacity = (max(config.buffer_capacity, DATASET_CAPACITY) if config.spec.keeps_every_label
+                    else config.buffer_capacity)
         self.buffer = CorrectionsBuffer(capacity, self.obs_shape, self.action_size,
                                         dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
         self.rng = np.random.default_rng(seed)
@@ -317,6 +308,15 @@ class DCoachAgent:
         self.updates = 0
         self.pretrained: PretrainStats | None = None
         """basic: what the autoencoder's pre-training did, once it has been done."""
+
+    @classmethod
+    def from_spaces(cls, observation_space: gym.spaces.Box, action_space: gym.spaces.Box, config: AgentConfig,
+                    coach: object = None, seed: int = 0) -> "DCoachAgent":
+        """The learner of a variant's spec (`VariantSpec.learner`) for images (H, W, C) or states (D,)
+        of `observation_space` and actions within `action_space`'s bounds (COACH's `coach` settings unused)."""
+        del coach
+        return cls(tuple(observation_space.shape), int(action_space.shape[0]), config, seed=seed,
+                   action_low=action_space.low, action_high=action_space.high)
 
     @property
     def policy(self) -> DCoachNetwork:

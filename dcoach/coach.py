@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -28,6 +29,11 @@ from dcoach.agent import LearnStats
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
+from dcoach.networks import action_bounds, unit_bounds
+from dcoach.variants import VariantSpec, family, variant_spec
+
+if TYPE_CHECKING:
+    import gymnasium as gym
 
 
 @dataclass(frozen=True)
@@ -73,27 +79,33 @@ class CoachConfig:
             raise ConfigError(f"coach rbf_dimensions must be distinct indices >= 0, got {self.rbf_dimensions!r}")
         return values
 
+    variant: ClassVar[str] = "coach"
+    """The variant whose learner this configures (`dcoach.variants`)."""
+
     @property
-    def variant(self) -> str:
-        return "coach"
+    def spec(self) -> VariantSpec:
+        return variant_spec(self.variant)
 
     @property
     def uses_autoencoder(self) -> bool:
-        return False
+        return self.spec.uses_autoencoder
 
     @property
     def demonstrates(self) -> bool:
         """COACH opens no session with a demonstration (basic D-COACH does)."""
-        return False
+        return self.spec.demonstrates
+
+    @property
+    def intervenes(self) -> bool:
+        return self.spec.intervenes
 
     demonstration_minutes = 0.0
-    intervenes = False
     credit_window = 0.0
     """COACH here corrects the current step alone (credit assignment is the D-COACH variants')."""
     credit_start = 0.0
 
     def to_dict(self) -> dict:
-        return {"variant": "coach", **config_to_dict(self)}
+        return {"variant": self.variant, **config_to_dict(self)}
 
     @classmethod
     def from_dict(cls, values: dict) -> "CoachConfig":
@@ -200,6 +212,18 @@ class CoachAgent:
             raise ConfigError(f"COACH needs a state observation (D,), got shape {observation_space.shape}: "
                               "use --obs state")
         return cls(observation_space.low, observation_space.high, action_size, config, seed)
+
+    @classmethod
+    def from_spaces(cls, observation_space: gym.spaces.Box, action_space: gym.spaces.Box, config: object,
+                    coach: CoachConfig = CoachConfig(), seed: int = 0) -> "CoachAgent":
+        """The learner of COACH's spec (`VariantSpec.learner`): its settings are `coach` (the
+        D-COACH agent's `config` unused); ConfigError unless the actions lie in [-1, 1]."""
+        del config
+        size, low, high = int(action_space.shape[0]), action_space.low, action_space.high
+        if not unit_bounds(*action_bounds(size, low, high)):
+            raise ConfigError(f"COACH learns actions in [-1, 1] per dimension; this task's bounds are {low} to "
+                              f"{high}: use a D-COACH variant ({', '.join(family('D-COACH'))})")
+        return cls.for_space(observation_space, size, coach, seed=seed)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The policy's action (A,) float32 in [-1, 1] for one state (D,)."""

@@ -1,24 +1,27 @@
-"""Which learner a variant is: `DCoachAgent` for D-COACH (A, B, C, basic), `CoachAgent` for COACH."""
+"""What a session asks of a learner (`Agent`), and the learner of a variant (`make_agent`: its spec's factory)."""
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import DCOACH_VARIANTS, AgentConfig, DCoachAgent, LearnStats, PretrainStats, check_variant_observation  # noqa: F401
+from dcoach.agent import AgentConfig, LearnStats, PretrainStats
 from dcoach.checkpoint import Policy
-from dcoach.coach import CoachAgent, CoachConfig
+from dcoach.coach import CoachConfig
 from dcoach.credit import CreditedSteps
-from dcoach.errors import ConfigError
-from dcoach.networks import action_bounds, unit_bounds
+from dcoach.variants import VariantSpec, variant_spec
 
 class LearnerConfig(Protocol):
     """What the session and the summaries read of a learner's settings (AgentConfig, CoachConfig)."""
 
     @property
     def variant(self) -> str: ...
+
+    @property
+    def spec(self) -> VariantSpec:
+        """The variant's spec (`dcoach.variants`)."""
 
     @property
     def uses_autoencoder(self) -> bool: ...
@@ -53,6 +56,7 @@ class Agent(Protocol):
 
     config: LearnerConfig
     obs_shape: tuple[int, ...]
+    action_size: int
     step: int
     """Agent steps so far (the feedback schedule and freezing follow it)."""
     encoder_frozen: bool
@@ -82,20 +86,26 @@ class Agent(Protocol):
     def load_state_dict(self, state: dict) -> None: ...
 
 
+@runtime_checkable
+class LabelLearner(Protocol):
+    """A learner that learns from labels made elsewhere: a variant whose teacher takes over
+    (its actions are the labels) needs one, and replay rebuilds one from a log's labels."""
+
+    def learn_from_label(self, observation: np.ndarray | None, label: np.ndarray | None) -> LearnStats:
+        """One step of the algorithm with its label already made (None: the step was not corrected)."""
+
+    def learn_from_labels(self, observations: np.ndarray, labels: np.ndarray, weights: np.ndarray) -> LearnStats:
+        """One step for a credited correction: its labelled steps (n, ...), (n, A), weights (n,)."""
+
+
 def make_agent(observation_space: gym.spaces.Box, action_space: gym.spaces.Box | int, config: AgentConfig,
                coach: CoachConfig = CoachConfig(), seed: int = 0) -> Agent:
-    """The learner of `config.variant` for observations of `observation_space` (images (H, W, C)
-    or states (D,)) and actions of `action_space` (a Box: its bounds per dimension; a size A:
-    [-1, 1]^A); a variant that cannot learn on them raises ConfigError saying which can."""
-    shape = tuple(observation_space.shape)
-    check_variant_observation(config.variant, "state" if len(shape) == 1 else "image")
-    if isinstance(action_space, gym.spaces.Box):
-        action_size, low, high = int(action_space.shape[0]), action_space.low, action_space.high
-    else:
-        action_size, low, high = int(action_space), None, None
-    if config.variant == "coach":
-        if low is not None and not unit_bounds(*action_bounds(action_size, low, high)):
-            raise ConfigError(f"COACH learns actions in [-1, 1] per dimension; this task's bounds are {low} to "
-                              f"{high}: use a D-COACH variant ({', '.join(DCOACH_VARIANTS)})")
-        return CoachAgent.for_space(observation_space, action_size, coach, seed=seed)
-    return DCoachAgent(shape, action_size, config, seed=seed, action_low=low, action_high=high)
+    """The learner of `config.variant` (its spec's factory) for observations of `observation_space`
+    (images (H, W, C) or states (D,)) and actions of `action_space` (a Box: its bounds per
+    dimension; a size A: [-1, 1]^A); a variant that cannot learn on them raises ConfigError saying
+    which can."""
+    spec = variant_spec(config.variant)
+    spec.check_observation("state" if len(observation_space.shape) == 1 else "image")
+    if not isinstance(action_space, gym.spaces.Box):
+        action_space = gym.spaces.Box(-1.0, 1.0, (int(action_space),), np.float32)
+    return spec.learner(observation_space, action_space, config, coach, seed)

@@ -185,7 +185,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     on_pretrained = None
     if not config.quiet:
         def on_pretrained(stats: PretrainStats) -> None:
-            print(f"[{spec.name} basic seed {config.seed}] "
+            print(f"[{spec.name} {settings.agent.variant} seed {config.seed}] "
                   f"{pretraining_line(settings.agent.demonstration_minutes, stats)}", flush=True)
     session = TeachingSession(env, agent, teacher, config.seed, on_pretrained=on_pretrained)
     if plan.saved_state is not None:

@@ -48,6 +48,7 @@ from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter
 from dcoach.tasks import TASKS, task_spec
+from dcoach.variants import is_variant, variant_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
                         parse_with_session_options, run_session_job, stop_if_signalled)
 
@@ -156,9 +157,11 @@ def main(argv: list[str] | None = None) -> None:
     try:
         if args.sessions < 1 or args.workers < 1 or args.episodes < 1 or not args.minutes > 0:
             raise ConfigError("--sessions, --workers, --episodes and --minutes must be positive")
-        if "basic" in args.variants and not 0 < args.demonstration_minutes < args.minutes:
+        demonstrating = [v for v in args.variants if is_variant(v) and variant_spec(v).demonstrates]
+        if demonstrating and not 0 < args.demonstration_minutes < args.minutes:
             raise ConfigError(f"--demonstration-minutes {args.demonstration_minutes:g} must lie between 0 and "
-                              f"--minutes {args.minutes:g}: basic's demonstration is part of its teacher time")
+                              f"--minutes {args.minutes:g}: {demonstrating[0]}'s demonstration is part of its teacher "
+                              "time")
         check_session_options(args.task, args.variants, session_options)
         if args.policy is not None:
             if args.out is not None:  # else it would be ignored without a word

@@ -13,7 +13,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dcoach.agent import VARIANTS
 from dcoach.errors import CheckpointError, ConfigError
 from dcoach.evaluation.executor import Signalled
 from dcoach.policy_teacher import PolicyOracle, TeacherSource, load_teacher_policy
@@ -22,6 +21,7 @@ from dcoach.session.contract import teachable
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
 from dcoach.tasks.presets import PRESETS
+from dcoach.variants import variant_names, variant_spec
 
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
@@ -59,8 +59,11 @@ def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: P
     return summary
 
 
-VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
-"""Options a variant's sessions take beside the shared ones: COACH learns on the state."""
+def variant_options(variant: str) -> list[str]:
+    """Options a variant's sessions take beside the shared ones: the observation its spec learns
+    on in a batch (COACH: the state)."""
+    observation = variant_spec(variant).batch_observation
+    return ["--obs", observation] if observation is not None else []
 
 
 EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--force", "--session", "--resume",
@@ -115,9 +118,10 @@ def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] 
     args.session_options = session_options
     try:
         task_spec(args.task)
-        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
+        allowed = variant_names() + BASELINES
+        unknown = [v for v in args.variants if v not in allowed]
         if unknown:
-            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
+            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
         args.teacher = resolve_batch_teacher(args.task, args.teacher)
     except (ConfigError, CheckpointError) as error:
         parser.error(str(error))
@@ -143,7 +147,7 @@ def check_session_options(task: str, variants: list[str], options: list[str],
         try:
             with contextlib.redirect_stderr(errors):
                 args = parser.parse_args(["--teacher", "sim", "--variant", variant,
-                                          *VARIANT_OPTIONS.get(variant, []), *options])
+                                          *variant_options(variant), *options])
             settings_from_args(args, spec).check()
         except SystemExit:
             lines = errors.getvalue().strip().splitlines()
@@ -186,9 +190,9 @@ def run_session_job(job: SessionJob) -> SessionSummary:
             summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))
     argv = ["--teacher", job.teacher, "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
-            "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
+            "--minutes", str(minutes), "--out", str(out), *variant_options(variant)]
     argv.append("--force")  # the batch owns its session folders: a session run again replaces its own files
-    if variant == "basic":
+    if variant_spec(variant).demonstrates:
         argv += ["--demonstration-minutes", str(demonstration_minutes)]
     argv += list(session_options)
     try:

@@ -26,80 +26,83 @@ from typing import Any
 import numpy as np
 import torch
 
-from dcoach.agent import AgentConfig, DCoachAgent
+from dcoach.agent import AgentConfig
 from dcoach.checkpoint import save_policy
-from dcoach.coach import CoachAgent, CoachConfig
+from dcoach.coach import CoachConfig
 from dcoach.config_io import config_from_dict
 from dcoach.errors import DCoachError, SessionError
 from dcoach.folders import check_writable, refuse_kind
-from dcoach.learners import make_agent
+from dcoach.learners import Agent, make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
 from dcoach.session.store import DEMONSTRATION_FILE
 from dcoach.session.outputs import SUMMARY_FILE
 from dcoach.tasks import task_spec
+from dcoach.variants import is_variant, names, variant_spec
 
 
-LABEL_VARIANTS = ("A", "B", "C", "hg-dagger")
-"""Variants that learn from a log's labels alone: a session of any of them, or of basic, replays into any of them."""
-REPLAYABLE = (*LABEL_VARIANTS, "basic", "coach")
-"""Variants a corrections log can be replayed into (and sessions of which it can be replayed from)."""
+def replayable() -> tuple[str, ...]:
+    """The variants a corrections log can be replayed into (and sessions of which it can be replayed
+    from): those that learn from labels, the demonstrating ones among them last, then the others."""
+    specs = [variant_spec(name) for name in names(lambda spec: spec.replay is not None)]
+    specs.sort(key=lambda spec: (spec.replay.learns_from != "labels", spec.demonstrates))
+    return tuple(spec.name for spec in specs)
 
 
-def replay_corrections(agent: DCoachAgent | CoachAgent, corrections: dict[str, np.ndarray], agent_steps: int,
+def replays_into(source: str, demonstrates: bool | None = None) -> tuple[str, ...]:
+    """The replayable variants that learn from `source` ('labels' or 'h'), in `replayable` order
+    (`demonstrates` False: only those that open with no demonstration)."""
+    return tuple(name for name in replayable() if variant_spec(name).replay.learns_from == source
+                 and demonstrates in (None, variant_spec(name).demonstrates))
+
+
+def replay_corrections(agent: Agent, corrections: dict[str, np.ndarray], agent_steps: int,
                        credited: bool = False) -> int:
     """Feed a session's corrections log to `agent`, step by step for `agent_steps` agent steps
-    (the uncorrected steps between them take their periodic batch updates). `credited`: the
-    session assigned credit, so each correction's rows (the steps it was given to, with their
-    weights) are learnt together. A `CoachAgent` learns from each row's h and action instead of
-    its label. Returns the number of corrections fed."""
-    by_step: dict[int, list[int]] = {}
-    for index, step in enumerate(corrections.get("agent_step", [])):
-        by_step.setdefault(int(step), []).append(index)
-    if isinstance(agent, CoachAgent):
-        _replay_coach(agent, corrections, by_step, agent_steps)
-        return len(by_step)
-    for step in range(agent_steps):
-        rows = by_step.get(step)
-        if rows is None:
-            agent.learn_from_label(None, None)
-        elif credited:
-            agent.learn_from_labels(corrections["image"][rows], corrections["label"][rows], corrections["weight"][rows])
-        else:
-            agent.learn_from_label(corrections["image"][rows[0]], corrections["label"][rows[0]])
-    return len(by_step)
-
-
-def _replay_coach(agent: CoachAgent, corrections: dict[str, np.ndarray], by_step: dict[int, list[int]],
-                  agent_steps: int) -> None:
-    """COACH's steps: each logged correction's h on its state and action; an uncorrected step
-    (h = 0) learns nothing, its observation unused."""
-    idle_observation = np.zeros(agent.obs_shape, dtype=np.float32)
-    idle = np.zeros(agent.action_size, dtype=np.float32)
-    for step in range(agent_steps):
-        rows = by_step.get(step)
-        if rows is None:
-            agent.learn(idle_observation, idle, idle)
-        else:
-            row = rows[0]
-            agent.learn(corrections["image"][row], corrections["action"][row], corrections["h"][row])
+    (the uncorrected steps between them take their periodic batch updates), as its variant's spec
+    says (`Replay.feed`: from the labels, or, for COACH, from each row's h and action). `credited`:
+    the session assigned credit, so each correction's rows (the steps it was given to, with their
+    weights) are learnt together. Returns the number of corrections fed."""
+    replay = agent.config.spec.replay
+    if replay is None:
+        raise SessionError(f"variant {agent.config.variant} cannot be rebuilt from a log: {agent.config.spec.no_replay}")
+    return replay.feed(agent, corrections, agent_steps, credited)
 
 
 def _demonstration(store: SessionStore, pretrained: bool, session_variant: str, target: str) -> np.ndarray | None:
-    """The images (n, H, W, C) uint8 that a basic replay pre-trains its autoencoder on: the
-    session's demonstration, or None if the session (`pretrained`: its agent was) stopped before
-    its pre-training. SessionError if the session is not a basic one, or its folder does not keep
-    the demonstration."""
-    if session_variant != target:
+    """The images (n, H, W, C) uint8 that a demonstrating replay (basic) pre-trains its autoencoder
+    on: the session's demonstration, or None if the session (`pretrained`: its agent was) stopped
+    before its pre-training. SessionError if the session did not open with a demonstration, or its
+    folder does not keep it."""
+    plain = ", ".join(replays_into("labels", demonstrates=False))
+    if not variant_spec(session_variant).demonstrates:
+        recorders = " or ".join(names(lambda spec: spec.demonstrates))
         raise SessionError(f"{store.directory}: the session's variant is {session_variant}: {target} pre-trains its "
-                           "autoencoder on a demonstration, which only a basic session records; replay this one "
-                           f"into {', '.join(LABEL_VARIANTS)}")
+                           f"autoencoder on a demonstration, which only a {recorders} session records; replay this one "
+                           f"into {plain}")
     demonstration = store.demonstration()
     if pretrained and demonstration is None:
         raise SessionError(f"{store.directory}: this basic session was saved before session folders kept the "
                            f"demonstration its autoencoder was pre-trained on (no {DEMONSTRATION_FILE}), so its policy "
-                           f"cannot be rebuilt; replay it into {', '.join(LABEL_VARIANTS)}")
+                           f"cannot be rebuilt; replay it into {plain}")
     return demonstration if pretrained else None
+
+
+def refuse_replay(directory: Path, session_variant: str, target: str) -> None:
+    """SessionError unless a session of `session_variant` can be replayed into `target`."""
+    allowed = replayable()
+    for which, name in (("the session's variant", session_variant), ("--variant", target)):
+        if name not in allowed:
+            reason = f" ({variant_spec(name).no_replay})" if is_variant(name) and variant_spec(name).no_replay else ""
+            raise SessionError(f"{directory}: {which} is {name}{reason}; replay trains variants {', '.join(allowed)} "
+                               "from a session of one of them")
+    session_spec, target_spec = variant_spec(session_variant), variant_spec(target)
+    if session_spec.replay.learns_from != target_spec.replay.learns_from:
+        other = session_spec if session_spec.replay.learns_from != "labels" else target_spec
+        raise SessionError(f"{directory}: the session's variant is {session_variant}, --variant {target}: "
+                           f"{other.replay.why}, the others from labels; replay a {other.title} session into "
+                           f"{', '.join(replays_into(other.replay.learns_from))}, and a session of "
+                           f"{', '.join(replays_into('labels'))} into one of them")
 
 
 def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
@@ -114,15 +117,8 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
         env_settings = store.manifest["settings"]
     except (KeyError, DCoachError) as error:
         raise SessionError(f"{directory}: the session's settings cannot be read: {error}") from error
-    for which, name in (("the session's variant", saved_config.variant), ("--variant", variant)):
-        if name is not None and name not in REPLAYABLE:
-            raise SessionError(f"{directory}: {which} is {name}; replay trains variants {', '.join(REPLAYABLE)} from "
-                               "a session of one of them")
     target = variant or saved_config.variant
-    if (target == "coach") != (saved_config.variant == "coach"):
-        raise SessionError(f"{directory}: the session's variant is {saved_config.variant}, --variant {target}: COACH "
-                           "learns from h on its RBF features, the others from labels; replay a COACH session into "
-                           f"coach, and a session of {', '.join((*LABEL_VARIANTS, 'basic'))} into one of them")
+    refuse_replay(directory, saved_config.variant, target)
     config = dataclasses.replace(saved_config, variant=target)
     demonstration = (_demonstration(store, state["agent"].get("pretrained") is not None, saved_config.variant, target)
                      if config.demonstrates else None)
@@ -170,11 +166,11 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
 def main(argv: list[str] | None = None) -> None:
     summary, details = __doc__.split("\n\n", 1)  # the summary once, above the options; the rest below
     parser = CommandParser(prog="python -m tasks.replay", description=summary, epilog=details,
-                           short_usage="DIR [--variant A|B|C|basic|hg-dagger|coach] [options]",
+                           short_usage=f"DIR [--variant {'|'.join(replayable())}] [options]",
                            formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
-    parser.add_argument("--variant", choices=REPLAYABLE, default=None, metavar="VARIANT",
-                        help=f"variant to train: {', '.join(REPLAYABLE)} (default: the session's)")
+    parser.add_argument("--variant", choices=replayable(), default=None, metavar="VARIANT",
+                        help=f"variant to train: {', '.join(replayable())} (default: the session's)")
     parser.add_argument("--seed", type=integer_in(0), default=None, metavar="N",
                         help="seed of the new network and its buffer sampling (default: the session's)")
     parser.add_argument("--out", type=folder_path, default=None, metavar="OUT",

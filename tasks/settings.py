@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from dcoach.agent import VARIANTS, AgentConfig, check_variant_observation
+from dcoach.agent import AgentConfig
 from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
 from dcoach.arm.clutter import SCENES
 from dcoach.arm.env import OBSERVATIONS
@@ -32,6 +32,7 @@ from dcoach.folders import check_writable, refuse_kind
 from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.policy_teacher import usage as teacher_kind_usage
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
+from dcoach.variants import variant_names
 from dcoach.viz import KEYBOARD_MODES, LOOPBACK, RERUN_TARGETS, RerunTarget, display_set, parse_rerun_target
 
 RESUMABLE_OPTIONS = ("SessionConfig.minutes", "SessionConfig.progress_seconds", "SessionConfig.save_seconds",
@@ -95,7 +96,7 @@ def build_parser(spec: TaskSpec, preset: str = DEFAULT_PRESET, teacher_preset: s
                          help="the defaults: this testbed's or the paper's (default: %(default)s)")
     add_config_options(session, SessionConfig)
     agent = parser.add_argument_group("agent")
-    add_config_options(agent, AgentConfig, choices={"variant": VARIANTS})
+    add_config_options(agent, AgentConfig, choices={"variant": variant_names()})
     add_config_options(agent, NetworkConfig)
     add_config_options(agent, CoachConfig)
     teacher = parser.add_argument_group("teacher")
@@ -235,7 +236,7 @@ class SessionSettings:
 
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
-        check_variant_observation(self.agent.variant, getattr(self.env, "obs", "image"))  # Car Racing: images only
+        self.agent.spec.check_observation(getattr(self.env, "obs", "image"))  # Car Racing: images only
         if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
             raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
                               f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "
@@ -362,6 +363,7 @@ def plan_session(spec: TaskSpec, argv: Sequence[str] | None) -> SessionPlan:
                 settings = dataclasses.replace(settings, teacher_policy={
                     "path": str(teacher.path), "sha256": checkpoint_digest(teacher.path)})
         settings.check()
+        settings.agent.spec.check_teacher(teacher.kind)
         rerun = parse_rerun_target(args.rerun, args.rerun_bind) if args.rerun is not None else None
         if args.rerun_frame_every < 1:
             raise ConfigError(f"--rerun-frame-every must be >= 1 step, got {args.rerun_frame_every}")

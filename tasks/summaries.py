@@ -71,7 +71,7 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
               + ("" if teacher_rate is None else f" (teacher {teacher_rate:.2f})"))
     elif success is not None:
         print(f"{label} no episode has ended yet: no success rate")
-    if summary.frozen_fraction is not None and agent.config.variant == "A":
+    if summary.frozen_fraction is not None and agent.config.spec.freezes:
         first = "never" if summary.first_frozen_minutes is None else f"first at {summary.first_frozen_minutes:.1f} min"
         print(f"{label} encoder frozen {100 * summary.frozen_fraction:.0f}% of the steps ({first}, "
               f"{summary.unfreezes} unfreezes)")

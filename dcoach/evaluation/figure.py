@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from dcoach.evaluation.metrics import SMOOTHING_SECONDS, levels, trailing_mean
+from dcoach.variants import is_variant, variant_spec
 
 
 LINE_STYLES = (dict(linestyle="-", marker="o", fillstyle="none", markersize=8), dict(linestyle="--", marker="s"),
@@ -89,7 +90,8 @@ def plot_curves(path: Path, task: str, curves: dict, summary: dict, baselines: t
         draw_median_curve(axis, variant, [curve for (v, _), curve in sorted(curves.items()) if v == variant], index)
     draw_references(axis, metric, *((summary.get(f"{reference}_{name}") or {}).get("median")
                                     for reference in ("teacher", "home")))
-    after = " (basic: after its demonstration)" if "basic" in summary["variants"] else ""
+    demonstrating = [v for v in variants if is_variant(v) and variant_spec(v).demonstrates]
+    after = f" ({', '.join(demonstrating)}: after its demonstration)" if demonstrating else ""
     axis.set_xlabel(f"teacher time [simulated min]{after}")
     if name == "return":
         axis.set_ylabel("episode return (of the last episode ended), higher is better")

@@ -19,10 +19,10 @@ from typing import Protocol, cast
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import DCoachAgent, LabelledSteps, PretrainStats
+from dcoach.agent import LabelledSteps, PretrainStats
 from dcoach.errors import ConfigError, SaveError
 from dcoach.credit import CreditHistory, CreditWindow
-from dcoach.learners import Agent
+from dcoach.learners import Agent, LabelLearner
 from dcoach.pacing import Pacer, SelfPaced
 from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
@@ -160,9 +160,9 @@ class TeachingSession:
         """The demonstration's images (n, H, W, C) uint8 the autoencoder was pre-trained on in this
         run (None before, or in a run resumed after it: the session folder keeps them by then)."""
         config = agent.config
-        if config.intervenes and not isinstance(agent, DCoachAgent):
-            raise ConfigError("HG-DAgger learns the teacher's actions as labels: it needs the D-COACH network "
-                              "(DCoachAgent, variant hg-dagger)")
+        if config.intervenes and not isinstance(agent, LabelLearner):
+            raise ConfigError(f"{config.spec.title} learns the teacher's actions as labels: it needs the D-COACH "
+                              f"network (DCoachAgent, variant {config.variant})")
         self.credit = (CreditHistory(CreditWindow(config.credit_window, config.credit_start, self.period))
                        if config.credit_window else None)
         """With credit assignment: the current episode's recent steps a correction is credited to."""
@@ -249,7 +249,7 @@ class TeachingSession:
         agent_step = agent.step
         label = None
         if self.learning:
-            learner = cast(DCoachAgent, agent)  # checked when the session was made
+            learner = cast(LabelLearner, agent)  # checked when the session was made
             label = learner.learn_from_label(observation, None if taken is None else action).label
         return self._end_step(observation, action, np.zeros(action.shape, dtype=np.int8), label, agent_step, None,
                               next_observation, next_info, terminated or truncated)
