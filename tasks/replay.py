@@ -82,7 +82,7 @@ def _demonstration(store: SessionStore, pretrained: bool, session_variant: str, 
                            f"into {plain}")
     demonstration = store.demonstration()
     if pretrained and demonstration is None:
-        raise SessionError(f"{store.directory}: this basic session was saved before session folders kept the "
+        raise SessionError(f"{store.directory}: this {session_variant} session was saved before session folders kept the "
                            f"demonstration its autoencoder was pre-trained on (no {DEMONSTRATION_FILE}), so its policy "
                            f"cannot be rebuilt; replay it into {plain}")
     return demonstration if pretrained else None
