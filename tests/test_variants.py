@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from dcoach.agent import AgentConfig, DCoachAgent
-from dcoach.errors import ConfigError
+from dcoach.errors import ConfigError, SessionError
 from dcoach.session import SessionStore
 from dcoach.variants import (Replay, VariantSpec, feed_labels, is_variant, register_variant, registered,
                              variant_names, variant_spec)
-from tasks.replay import replay_session
+from tasks.replay import refuse_replay, replay_session
 from tasks.teach import run_teaching_command
 
 
@@ -102,3 +102,13 @@ def test_what_the_shipped_variants_declare():
     assert [n for n, s in spec.items() if not s.network] == ["coach"]
     with pytest.raises(ConfigError, match="COACH learns a linear policy .* D-COACH variant \\(A, B, C, basic\\)"):
         spec["coach"].check_observation("image")
+
+
+def test_a_variant_that_cannot_be_rebuilt_from_a_log_says_why(tmp_path):
+    unlogged = VariantSpec("A-unlogged", "variant A, unlogged", "D-COACH", HalfStepAgent.from_spaces,
+                           no_replay="its teacher model is not in the log")
+    with registered(unlogged):
+        with pytest.raises(SessionError, match=r"--variant is A-unlogged \(its teacher model is not in the log\); "
+                                               "replay trains variants A, B, C, hg-dagger, basic, coach from"):
+            refuse_replay(tmp_path, "A", "A-unlogged")
+        refuse_replay(tmp_path, "basic", "hg-dagger")  # a basic session's labels rebuild the others
