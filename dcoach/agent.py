@@ -351,6 +351,20 @@ class DCoachAgent:
         return np.clip(np.asarray(action, dtype=np.float32) + self.error_magnitude * np.asarray(h, dtype=np.float32),
                        self.label_low, self.label_high)
 
+    def label_base(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """What labels (n, A) start from for actions (n, A) taken on observations (n, ...): the actions
+        themselves, or under the clipped action mapping the head's unclipped outputs on the
+        observations, as the reference makes them (an action at a bound is where its output was cut)."""
+        if not self.network.clipped:
+            return np.asarray(actions, dtype=np.float32)
+        with torch.no_grad():
+            return self.network.fitted(observations_to_tensor(np.asarray(observations))).numpy()
+
+    def correction_label(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """The label (A,) float32 of a correction h of `action`, taken on `observation`: `label` from
+        `label_base`."""
+        return self.label(self.label_base(np.asarray(observation)[None], np.asarray(action)[None])[0], h)
+
     def learn(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray,
               credit: CreditedSteps | None = None) -> LearnStats:
         """Learn from the teacher's correction `h` (A,) of `action`, taken on `observation`.
@@ -360,10 +374,12 @@ class DCoachAgent:
         action; None: the current step alone.
         """
         if credit is None or not np.any(h):
-            return self.learn_from_label(observation, self.label(action, h) if np.any(h) else None)
-        labels = np.stack([self.label(past_action, h) for past_action in credit.actions])
+            return self.learn_from_label(observation, self.correction_label(observation, action, h) if np.any(h) else None)
+        label = self.correction_label(observation, action, h)
+        bases = self.label_base(np.asarray(credit.observations), np.asarray(credit.actions))
+        labels = np.stack([self.label(base, h) for base in bases])
         stats = self.learn_from_labels(credit.observations, labels, credit.weights)
-        stats.label = self.label(action, h)
+        stats.label = label
         stats.credited = stats.credited._replace(actions=np.asarray(credit.actions, dtype=np.float32))
         return stats
 
@@ -449,13 +465,13 @@ class DCoachAgent:
         self.updates += 1
 
     def _policy_forward(self, images: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, bool]:
-        """(input x, latent, action within the bounds, whether the encoder trains) for observations
+        """(input x, latent, the fitted output (`DCoachNetwork.to_fitted`), whether the encoder trains) for observations
         (B, ...); the encoder's graph is kept only while it is unfrozen."""
         x = observations_to_tensor(images)
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
-        return x, latent, self.network.to_bounds(self.network.head(latent.flatten(1))), train_encoder
+        return x, latent, self.network.to_fitted(self.network.head(latent.flatten(1))), train_encoder
 
     @staticmethod
     def _policy_cost(action: torch.Tensor, labels: np.ndarray, weights: np.ndarray | None) -> torch.Tensor:

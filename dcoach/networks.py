@@ -7,7 +7,8 @@ with transposed convolutions and a sigmoid output, and a head of two 300-unit ta
 tanh output. Sizes are derived from the observation shape, so any image size divisible by 8 works.
 A 1-D observation shape (a low-dimensional state) makes a network of the head alone: no encoder
 (an identity) and no decoder. Actions lie in per-dimension bounds [low, high] (default [-1, 1]): the
-head's tanh output t is mapped onto them as low + (t + 1)(high - low) / 2.
+head's tanh output t is mapped onto them (NetworkConfig.action_mapping) as low + (t + 1)(high - low) / 2
+("scaled") or as clip(t, low, high) ("clipped", the reference's); on [-1, 1] both leave t as it is.
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ import torch
 from torch import nn
 
 from dcoach.errors import ConfigError
+
+ACTION_MAPPINGS = ("scaled", "clipped")
+"""How the head's tanh output t becomes an action within [low, high] (NetworkConfig.action_mapping)."""
 
 
 @dataclass(frozen=True)
@@ -38,8 +42,18 @@ class NetworkConfig:
     """Encoder input in [-1, 1] (True) or [0, 1]. A pixel p is seen as 2 p - 1 (True) or as p (False,
     the reference's); the decoder reconstructs p either way."""
 
-    LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False}
+    action_mapping: str = "scaled"
+    """The tanh onto the bounds: scaled or clipped. For bounds other than [-1, 1] (the car's gas and
+    brake); scaled: low + (t + 1)(high - low) / 2 of the head's tanh t, all its range spread over the
+    bounds; clipped, as the reference code: t clipped to the bounds when acting, and labels made from t
+    and fitted by it, so that e is in t's units (docs/car-racing.md, the action mapping)."""
+
+    LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False, "action_mapping": "scaled"}
     """What a stored network made before a setting existed had instead of today's default."""
+
+    def __post_init__(self) -> None:
+        if self.action_mapping not in ACTION_MAPPINGS:
+            raise ConfigError(f"unknown action_mapping {self.action_mapping!r}; allowed: {', '.join(ACTION_MAPPINGS)}")
 
 
 def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -150,8 +164,11 @@ class DCoachNetwork(nn.Module):
         self.bounded = not unit_bounds(self.action_low, self.action_high)
         """Whether the head's output is mapped onto bounds other than [-1, 1] (for [-1, 1] it is
         used as it is, so that those networks compute exactly what they did before bounds existed)."""
+        self.clipped = self.bounded and config.action_mapping == "clipped"
+        """Whether actions are the head's output clipped to the bounds (the reference's mapping)."""
         self._offset = torch.from_numpy((self.action_high + self.action_low) / 2)
         self._scale = torch.from_numpy((self.action_high - self.action_low) / 2)
+        self._low, self._high = torch.from_numpy(self.action_low), torch.from_numpy(self.action_high)
         if len(self.obs_shape) == 1:
             self.encoder: nn.Module = nn.Identity()
             self.decoder: nn.Module | None = None
@@ -180,8 +197,17 @@ class DCoachNetwork(nn.Module):
         return self.decoder is not None
 
     def to_bounds(self, t: torch.Tensor) -> torch.Tensor:
-        """The head's output (B, A) in [-1, 1] -> actions (B, A) in the bounds: low + (t + 1)(high - low) / 2."""
+        """The head's output (B, A) in [-1, 1] -> actions (B, A) in the bounds: low + (t + 1)(high - low) / 2
+        (scaled), or t clipped to them (clipped)."""
+        if self.clipped:
+            return torch.clamp(t, self._low, self._high)
         return t * self._scale + self._offset if self.bounded else t
+
+    def to_fitted(self, t: torch.Tensor) -> torch.Tensor:
+        """The head's output (B, A) -> what the policy cost compares with labels (B, A): the action
+        (scaled), or t itself (clipped: the reference fits the unclipped tanh, so that a label at a
+        bound still pulls an output beyond it)."""
+        return t if self.clipped else self.to_bounds(t)
 
     def policy(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) within the bounds."""
@@ -192,6 +218,11 @@ class DCoachNetwork(nn.Module):
         if self.decoder is None:
             raise ConfigError("a network for state observations has no autoencoder to reconstruct with")
         return self.decoder(self.encoder(x))
+
+    def fitted(self, x: torch.Tensor) -> torch.Tensor:
+        """Images (B, C, H, W) in [0, 1], or states (B, D) -> the outputs (B, A) labels are made from
+        and fitted to (`to_fitted`)."""
+        return self.to_fitted(self.head(self.encoder(x).flatten(1)))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The action (A,) float32 within the bounds for one uint8 image (H, W, C) or one state (D,)."""

@@ -144,6 +144,80 @@ def test_the_learner_learns_within_the_bounds_and_a_checkpoint_keeps_them(tmp_pa
     np.testing.assert_array_equal(network.act(observation), agent.act(observation))
 
 
+def head_outputs(network, values) -> None:
+    """Make the network's head output tanh(...) = `values` (A,) whatever the input: the last layer's
+    weights zero, its bias atanh(values)."""
+    import torch
+
+    last = [module for module in network.head.layers if isinstance(module, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.atanh(torch.tensor(values, dtype=torch.float32)))
+
+
+def test_the_action_mapping_scales_or_clips_the_heads_tanh_onto_the_bounds():
+    import torch
+
+    from dcoach.networks import DCoachNetwork, NetworkConfig
+    t = torch.tensor([[-0.5, -0.5, 0.5], [1.0, 1.0, -1.0]])
+    scaled = DCoachNetwork((32, 32, 1), 3, NetworkConfig(), ACTION_LOW, ACTION_HIGH)
+    clipped = DCoachNetwork((32, 32, 1), 3, NetworkConfig(action_mapping="clipped"), ACTION_LOW, ACTION_HIGH)
+    np.testing.assert_allclose(scaled.to_bounds(t), [[-0.5, 0.25, 0.75], [1.0, 1.0, 0.0]])
+    np.testing.assert_allclose(clipped.to_bounds(t), [[-0.5, 0.0, 0.5], [1.0, 1.0, 0.0]])
+    np.testing.assert_array_equal(clipped.to_fitted(t), t)  # the reference fits the tanh itself
+    np.testing.assert_allclose(scaled.to_fitted(t), scaled.to_bounds(t))
+    unit = DCoachNetwork((32, 32, 1), 2, NetworkConfig(action_mapping="clipped"))  # [-1, 1]: nothing to map
+    assert not unit.clipped and torch.equal(unit.to_bounds(t[:, :2]), t[:, :2])
+    with pytest.raises(ConfigError, match="unknown action_mapping 'wrapped'; allowed: scaled, clipped"):
+        NetworkConfig(action_mapping="wrapped")
+
+
+@pytest.mark.parametrize("mapping, action, label", [
+    # tanh (0.2, -0.6, 0.4); h = (+1, +1, -1) with e = 1
+    ("scaled", [0.2, 0.2, 0.7], [1.0, 1.0, 0.0]),      # gas (t + 1) / 2 = 0.2: + 1 reaches the top
+    ("clipped", [0.2, 0.0, 0.4], [1.0, 0.4, 0.0])])    # gas clipped to 0, its label -0.6 + 1 (the reference's)
+def test_a_correction_label_under_each_action_mapping(mapping, action, label):
+    world = BoundedSquareEnv()
+    from dcoach.networks import NetworkConfig
+    config = AgentConfig(variant="C", error_magnitude=1.0, network=NetworkConfig(action_mapping=mapping))
+    agent = make_agent(world.observation_space, world.action_space, config, seed=0)
+    head_outputs(agent.network, [0.2, -0.6, 0.4])
+    observation, _ = world.reset(seed=0)
+    taken = agent.act(observation)
+    np.testing.assert_allclose(taken, action, atol=1e-6)
+    made = agent.correction_label(observation, taken, np.array([1, 1, -1]))
+    np.testing.assert_allclose(made, label, atol=1e-6)
+    stats = agent.learn(observation, taken, np.array([1, 1, -1]))
+    np.testing.assert_allclose(stats.label, label, atol=1e-6)
+    if mapping == "clipped":  # the update moves the tanh below the bound up, where the action shows nothing
+        assert agent.network.fitted(agent_input(observation))[0, 1] > -0.6
+
+
+def agent_input(observation):
+    from dcoach.networks import observations_to_tensor
+    return observations_to_tensor(observation[None])
+
+
+def test_the_paper_preset_maps_the_cars_actions_as_the_reference_and_old_policies_keep_theirs(tmp_path):
+    import torch
+
+    assert build_parser(task_spec("car_racing"), "paper").get_default("NetworkConfig.action_mapping") == "clipped"
+    assert build_parser(task_spec("car_racing"), "tuned").get_default("NetworkConfig.action_mapping") == "scaled"
+    world = BoundedSquareEnv()
+    agent = make_agent(world.observation_space, world.action_space, AgentConfig(variant="C"), seed=0)
+    head_outputs(agent.network, [0.2, -0.6, 0.4])
+    save_policy(tmp_path / "policy.pt", agent.policy, "fake")
+    payload = torch.load(tmp_path / "policy.pt", weights_only=False)
+    del payload["network_config"]["action_mapping"]  # a policy saved before the setting existed
+    torch.save(payload, tmp_path / "old.pt")
+    old, _ = load_policy(tmp_path / "old.pt")
+    observation, _ = world.reset(seed=0)
+    assert old.config.action_mapping == "scaled"
+    np.testing.assert_allclose(old.act(observation), [0.2, 0.2, 0.7], atol=1e-6)
+    shipped, _ = load_policy(task_spec("car_racing").shipped_teacher)
+    assert shipped.config.action_mapping == "scaled" and not shipped.clipped
+
+
 def test_e_per_dimension_is_a_comma_list_of_the_actions_size():
     parser = build_parser(task_spec("car_racing"))
     args = parser.parse_args(["--teacher", "sim", "--error-magnitude", "1,0.5,0.5"])

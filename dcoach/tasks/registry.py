@@ -181,7 +181,8 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
                               "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
                               "AgentConfig.learning_rate_half_life": 2000.0},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
-                            "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
+                            "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY),
+                            "NetworkConfig.action_mapping": PresetValue("clipped", "reference")}),
 )})
 """Every task, by name."""
 
