@@ -16,11 +16,12 @@ import sys
 from pathlib import Path
 
 from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
+from dcoach.tasks import task_spec
 
-CLUTTERED_EPSILON = {"tuned": "0.016", "paper": "0.0065"}
-"""epsilon on the cluttered reacher (the scene's defaults in dcoach/tasks/registry.py): above the
-error B settles at there (tuned 0.009-0.013, paper 0.0048-0.0058 over minutes 2-10; each episode a
-new scene); tuned the smallest of its sweep that froze A for at least half of 6 of 7 sessions."""
+CLUTTERED_EPSILON = {preset: str(table["AgentConfig.ae_threshold"].value)
+                     for preset, table in task_spec("reacher").scene_choices["cluttered"].items()}
+"""epsilon on the cluttered reacher, by preset, as the registry has it (its `scene_choices`; why:
+docs/presets.md, the cluttered reacher's epsilon)."""
 CLUTTERED_S0_EPSILON_TUNED = "0.012"
 """The tuned epsilon reacher-cluttered-tuned-s0 (the first seed set) ran at, the first choice: A froze at least half of
 only 3 of its 7 sessions (B and C do not use it)."""

@@ -1,10 +1,12 @@
-"""The presets of every task side by side, as Markdown: what docs/presets.md holds.
+"""The presets of every task side by side, as Markdown: the tables docs/presets.md opens with.
 
-    python -m tasks.presets > docs/presets.md
+    python -m tasks.presets            # the tables, on stdout
+    python -m tasks.presets --write    # docs/presets.md: the tables, then its notes kept as they are
 
 Each row is a setting a preset changes: the built-in (dataclass) default, what `tuned` and `paper` set it to
 for each task, and where the paper's value comes from; then what a task's other scene (`--scene`)
-changes, with each preset's reason. The suite checks that docs/presets.md is current.
+changes, with each preset's reason. The notes after NOTES_MARKER (why each value, with the
+measurements; the reasons link to them) are written by hand. The suite checks that the tables are current.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import re
+import sys
+from pathlib import Path
 
 from dcoach.tasks import TASKS
 from dcoach.tasks.presets import PAPER_COMMON
@@ -24,6 +28,11 @@ def option_of(parser: argparse.ArgumentParser, dest: str) -> str:
         if action.dest == dest:
             return action.option_strings[0]
     raise KeyError(dest)
+
+
+DOCS_PRESETS = Path(__file__).resolve().parents[1] / "docs" / "presets.md"
+NOTES_MARKER = "<!-- The notes below are written by hand; `python -m tasks.presets --write` keeps them. -->"
+"""The line in docs/presets.md after which its hand-written notes start."""
 
 
 def source_text(source: str) -> str:
@@ -41,9 +50,10 @@ def presets_markdown() -> str:
              "and marks what has to be chosen per task. Summaries (`preset`, `settings`) and session folders",
              "(`session.json`) record the preset and every resolved setting. What the paper preset leaves as",
              "this testbed has it, and the reference code's choices it does not follow: docs/hyperparameters.md.",
-             "Written by `python -m tasks.presets > docs/presets.md`; the values live in `dcoach/tasks/presets.py`",
+             "The tables are written by `python -m tasks.presets --write`; the values live in `dcoach/tasks/presets.py`",
              "(common to every task) and each task's entry in `dcoach/tasks/registry.py` (`option_defaults`: tuned;",
-             "`paper_choices`; `scene_choices`: what differs in another `--scene`).", "",
+             "`paper_choices`; `scene_choices`: what differs in another `--scene`), each with a one-line reason; why",
+             "each value, with its measurements, is in [the notes](#why-these-values) after the tables.", "",
              "**What each preset serves.** `paper` serves fidelity: the paper's configuration, so that its claims",
              "(the ablation among them) are tested as it made them; there A's epsilon sits above the error B's",
              "autoencoder settles at, so that A freezes, as the method intends. `tuned` serves the people who",
@@ -78,8 +88,28 @@ def presets_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
-    print(presets_markdown(), end="")
+def presets_notes(text: str) -> str:
+    """The hand-written notes of a docs/presets.md text: from NOTES_MARKER on ('' if it has none)."""
+    start = text.find(NOTES_MARKER)
+    return text[start:] if start >= 0 else ""
+
+
+def write_presets(path: Path = DOCS_PRESETS) -> None:
+    """Rewrite the tables of `path` (docs/presets.md), keeping its notes."""
+    notes = presets_notes(path.read_text()) if path.is_file() else ""
+    path.write_text(presets_markdown() + "\n" + (notes or NOTES_MARKER + "\n"))
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv == ["--write"]:
+        write_presets()
+        print(f"wrote the tables of {DOCS_PRESETS}")
+    elif not argv:
+        print(presets_markdown(), end="")
+    else:
+        raise SystemExit("usage: python -m tasks.presets [--write]  (--write: the tables of docs/presets.md, "
+                         "its notes kept)")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ session records of them (summary.json, costs.csv, the session folder)."""
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from dcoach.tasks import TASKS, task_spec
 from dcoach.tasks.presets import PAPER_COMMON, PRESETS
 from tasks.jobs import check_session_options
-from tasks.presets import presets_markdown
+from tasks.presets import NOTES_MARKER, presets_markdown, presets_notes
 from tasks.settings import parse_teaching_options, settings_from_args
 from tasks.teach import run_teaching_command
 
@@ -110,8 +111,29 @@ def test_a_paper_session_records_its_preset_settings_and_freezing(tmp_path):
 
 
 def test_docs_presets_md_is_current():
-    assert (ROOT / "docs" / "presets.md").read_text() == presets_markdown(), \
-        "docs/presets.md is stale: python -m tasks.presets > docs/presets.md"
+    text = (ROOT / "docs" / "presets.md").read_text()
+    notes = presets_notes(text)
+    assert notes.startswith(NOTES_MARKER) and "## Why these values" in notes
+    assert text == presets_markdown() + "\n" + notes, \
+        "docs/presets.md's tables are stale: python -m tasks.presets --write"
+
+
+def test_every_reason_links_to_where_its_measurement_is():
+    """Each reason a preset gives is one line and names the docs section that holds its
+    measurements (docs/FILE.md#anchor), and that section exists."""
+    def anchors(name: str) -> set[str]:
+        return {re.sub(r"[^a-z0-9 -]", "", line.lstrip("#").strip().lower()).replace(" ", "-")
+                for line in (ROOT / "docs" / f"{name}.md").read_text().splitlines() if line.startswith("#")}
+    for spec in TASKS.values():
+        entries = [*spec.paper_choices.values(),
+                   *(entry for by_preset in spec.scene_choices.values() for table in by_preset.values()
+                     for entry in table.values())]
+        for entry in entries:
+            assert len(entry.source) <= 200, entry.source
+            link = re.search(r"docs/([a-z-]+)\.md#([a-z0-9-]+)", entry.source)
+            assert link, f"{spec.name}: no docs link in {entry.source!r}"
+            assert link.group(2) in anchors(link.group(1)), \
+                f"{spec.name}: docs/{link.group(1)}.md has no section #{link.group(2)}"
 
 
 def test_every_paper_setting_names_a_real_option():

@@ -56,8 +56,8 @@ PAPER_COMMON: Mapping[str, PresetValue] = MappingProxyType({
 replay and teacher; the reference code's optimisers (SGD on the policy, Adam on the autoencoder,
 constant learning rates), plain ReLU encoder on [0, 1] pixels, and its averaging window."""
 
-ARM_E_WHY = ("per task: the paper gives e only for Car Racing (1, half the steering range); "
-             "on the arm e = 1 overshoots (docs/hyperparameters.md), so the tuned value")
+ARM_E_WHY = ("per task: neither the paper nor the reference code gives e for the arm, and the reference's Car "
+             "Racing e = 1 overshoots here: the tuned value (docs/presets.md#e)")
 ARM_COLOUR_WHY = ("per task: colour images, where the reference turns them grey: in grey the red object "
                   "and the blue end-effector marker have the same luminance")
 

@@ -29,40 +29,29 @@ ARM_COACH_DEFAULTS: Mapping[str, Any] = MappingProxyType({"CoachConfig.rbf_dimen
 """The arm tasks' COACH grid: over the four positions of the state (end effector and object x, y),
 not the joint angles, so that 5 centres a dimension make 625 features."""
 
-EPSILON_WHY = ("per task: the error an autoencoder settles at depends on the images; epsilon sits above the "
-               "error this preset's B settles at on the task, so that A freezes (docs/results.md, epsilon sweep)")
-
-AE_RATE_WHY = ("per task: with the reference's 3e-3 the reacher's autoencoder collapsed to the mean image (error "
-               "0.0285 for 13 minutes, cost at the home pose's); the reference pre-trains its autoencoders with "
-               "Adam at 1e-3, and so does this")
-
-CAR_E_WHY = ("per task: the paper's Car Racing e = 1 (half the steering range), which the reference code "
-             "takes for gas and brake too")
+EPSILON_WHY = ("per task: above the error this preset's B settles at on the task's images, so that A freezes "
+               "(docs/presets.md#epsilon)")
+AE_RATE_WHY = ("per task: at the reference's 3e-3 the reacher's autoencoder collapsed to the mean image; 1e-3, "
+               "the authors' earlier code's pre-training rate (docs/presets.md#the-autoencoders-rate)")
+CAR_E_WHY = ("per task: the reference code's Car Racing e = 1,1,1 (its config1.ini; the paper gives no e) "
+             "(docs/presets.md#e)")
+CAR_ACTION_MAPPING_WHY = ("per task: the reference code's: gas and brake are the head's tanh clipped to [0, 1], "
+                          "so that e = 1 is one tanh unit (docs/car-racing.md#the-action-mapping)")
 SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
 """An image policy that D-COACH A learnt from the state-based expert (how it was made and its
 return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
 
-CLUTTERED_EPSILON_TUNED_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's "
-                               "error settles higher (B 0.009-0.013) and differs 2.3-3.9x from scene to scene; the "
-                               "smallest tried that froze A for at least half of 6 of 7 sessions (0.012: 3 of 7; each "
-                               "step higher costs learning: docs/results.md, the cluttered reacher)")
-CLUTTERED_EPSILON_PAPER_WHY = ("per scene: each episode a new table, light and distractors, so the autoencoder's "
-                               "error settles higher than on the plain table (B 0.0048-0.0058); epsilon above it "
-                               "(docs/results.md, the cluttered reacher)")
-
-PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: among the changing scenes B's error settles at 0.007-0.010 (median over "
-                                      "new scenes; 10-90% 0.005-0.017), so the plain table's 0.008 lies within it and "
-                                      "froze no session for half its time; the smallest tried that froze A for at "
-                                      "least half of 6 of 7 sessions (here all 7; 0.012: 5 of 7), at a cost in success "
-                                      "rate (docs/results.md, the cluttered pusher)")
-PUSHER_CLUTTERED_EPSILON_PAPER_WHY = ("per scene: among the changing scenes B's error settles at 0.004-0.005 (10-90% "
-                                      "0.0025-0.010), so the plain table's 0.004 lies within it and froze 1 of 7 "
-                                      "sessions for half their time; the smallest tried that froze A for at least half "
-                                      "of 6 of 7 sessions (seed 0: 44%; 0.008 froze all 7 and the success rate fell to "
-                                      "0.03: docs/results.md, the cluttered pusher)")
+CLUTTERED_EPSILON_TUNED_WHY = ("per scene: the smallest tried that froze A for at least half of 6 of 7 sessions "
+                               "on scenes that change every episode (docs/presets.md#the-cluttered-reachers-epsilon)")
+CLUTTERED_EPSILON_PAPER_WHY = ("per scene: above the error B settles at when every episode is a new scene "
+                               "(docs/presets.md#the-cluttered-reachers-epsilon)")
+PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: the smallest tried that froze A for at least half of 6 of 7 sessions, "
+                                      "at a cost in success rate (docs/presets.md#the-cluttered-pushers-epsilon)")
+PUSHER_CLUTTERED_EPSILON_PAPER_WHY = ("per scene: the smallest tried that froze A for at least half of 6 of 7 sessions "
+                                      "(docs/presets.md#the-cluttered-pushers-epsilon)")
 
 CAR_EPSILON_WHY = ("per task: the reference code's Car Racing epsilon, on the mean of its last 50 reconstruction "
-                   "errors of grey 64x64 images")
+                   "errors (docs/presets.md#epsilon)")
 
 
 @dataclass(frozen=True)
@@ -104,15 +93,15 @@ class TaskSpec:
     episodic_success: bool = False
     """Whether an episode can end in success (summaries then report success rates)."""
     paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
-    """The paper preset's choices for this task that neither the paper nor the reference code fix
-    (e, epsilon), each with why; over `dcoach.tasks.presets.PAPER_COMMON`."""
+    """The paper preset's choices for this task (e, epsilon, ...: what neither the paper nor the
+    reference code fixes for every task), each with a one-line why; over `dcoach.tasks.presets.PAPER_COMMON`."""
     scene_choices: Mapping[str, Mapping[str, Mapping[str, PresetValue]]] = field(default_factory=dict)
     """Choices that depend on the scene (--scene) as well, by scene, then preset: laid over that
     preset's table when the command line names the scene (epsilon on the cluttered scene)."""
 
     def preset_table(self, preset: str, scene: str = "plain") -> dict[str, PresetValue]:
         """What preset `preset` lays over the dataclasses' defaults for this task in `scene`: tuned
-        is the task's own table (`option_defaults`), paper that with the paper's values over it;
+        is the task's own table (`option_defaults`), paper that with the paper preset's values over it;
         then the scene's own choices for the preset, if it has any."""
         table = {dest: PresetValue(value, "tuned") for dest, value in self.option_defaults.items()}
         if check_preset(preset) == "paper":
@@ -138,9 +127,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
              env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
              task_config=ReacherConfig, make_task=ReacherTask,
-             # Chosen for learning: at B's settled error, so A freezes late or not at all and learns as B
-             # does (0.007, which froze it from minute 2, cost 2.0x the teacher's against B's 1.3x); the
-             # reference's window of 50, fewer unfreezes (docs/results.md, the tuned default).
+             # epsilon at B's settled error, window 50: chosen for learning (docs/presets.md#the-reachers-tuned-epsilon).
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.ae_threshold": 0.005, "AgentConfig.ae_window": 50},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
@@ -151,14 +138,11 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
              env_id="dcoach/Pusher-v0", make_env=pusher_module.make_env, env_config=EnvConfig,
              task_config=PusherConfig, make_task=PusherTask, episodic_success=PusherTask.episodic_success,
-             # e = 0.1 (the expert's targets lie within 1.5 cm of the tip), the learning rate halving
-             # every 2000 steps from step 0, pixels in [0, 1] and the paper's b = 10: each measured
-             # against the reacher's value (docs/hyperparameters.md).
+             # each measured against the reacher's value (docs/presets.md#the-pushers-own-values).
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.error_magnitude": 0.1,
                               "AgentConfig.learning_rate": 1.5e-3, "AgentConfig.learning_rate_hold": 0.0,
                               "AgentConfig.learning_rate_half_life": 2000.0, "AgentConfig.learning_rate_floor": 1e-4,
                               "AgentConfig.replay_interval": 10, "NetworkConfig.centred_input": False,
-                              # above the 0.0065 its B's error settles at by minute 8.
                               "AgentConfig.ae_threshold": 0.008},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.1, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
@@ -170,19 +154,13 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
              env_id="dcoach/CarRacing-v0", make_env=car_module.make_env, env_config=CarRacingConfig,
              task_config=ExpertConfig, metric="return", backends=("sim",), key_map="car_racing",
              guide="docs/car-racing.md", shipped_teacher=SHIPPED_CAR_TEACHER,
-             # The reference's e = 1 on each of steer, gas and brake and the paper's b = 10 (b = 5
-             # at 50 Hz would make five times the arm's batch updates a second); the learning
-             # rate's hold and half-life are the arm's in simulated time (2 min and 40 s at 50 Hz).
-             # epsilon above the 0.0022-0.0030 the tuned B's error ends at (seeds 0-2; the
-             # reference's 0.0011 never froze A): 0.003 lies within that range and froze A 64-67%
-             # of the time toggling ~600 times a session, 0.004 86-90% with 24-45 unfreezes and the
-             # same held-out return (car-epsilon-tuned, docs/car-racing.md).
+             # e, b and the learning rate's schedule in the car's 50 Hz (docs/presets.md#the-cars-own-values).
              option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.004,
                               "AgentConfig.replay_interval": 10, "AgentConfig.learning_rate_hold": 6000.0,
                               "AgentConfig.learning_rate_half_life": 2000.0},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY),
-                            "NetworkConfig.action_mapping": PresetValue("clipped", "reference")}),
+                            "NetworkConfig.action_mapping": PresetValue("clipped", CAR_ACTION_MAPPING_WHY)}),
 )})
 """Every task, by name."""
 
