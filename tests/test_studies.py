@@ -51,6 +51,20 @@ def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
             check_session_options(args.task, args.variants, [*args.session_options, *point.options])
 
 
+def test_the_ablation_runs_the_cluttered_reacher_at_the_registrys_epsilons():
+    """The second seed set's cluttered parts take epsilon from the registry's scene choices (the
+    first set's tuned part keeps the 0.012 it ran at)."""
+    from dcoach.tasks import task_spec
+    registry = {preset: table["AgentConfig.ae_threshold"].value
+                for preset, table in task_spec("reacher").scene_choices["cluttered"].items()}
+    parts = {part.name: part for part in ablation_study.plan()}
+    for preset, epsilon in registry.items():
+        options = parts[f"reacher-cluttered-{preset}-s100"].options
+        assert float(options[options.index("--ae-threshold") + 1]) == epsilon
+    first = parts["reacher-cluttered-tuned-s0"].options
+    assert first[first.index("--ae-threshold") + 1] == ablation_study.CLUTTERED_S0_EPSILON_TUNED
+
+
 def test_the_car_study_scores_every_taught_session_held_out():
     for part in car_study.plan():
         assert part.task == "car_racing" and part.minutes == 20
