@@ -18,10 +18,30 @@ import time
 import numpy as np
 
 
-def run_one(argv: list[str]) -> dict:
+def run_one(settings: dict) -> dict:
+    """One reacher session of a record (`SessionSettings.to_dict`), taught by the simulated teacher."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from tasks.teach import run_teaching_command
-    return run_teaching_command("reacher", argv).to_dict()
+    from dcoach.session.settings import SessionSettings
+    from dcoach.tasks import task_spec
+    from tasks.settings import SessionRequest
+    from tasks.teach import teach_request
+    spec = task_spec("reacher")
+    return teach_request(spec, SessionRequest(settings=SessionSettings.from_dict(spec, settings))).to_dict()
+
+
+def session_records(jobs: list[tuple[str, int]], minutes: float, extra: list[str]) -> list[dict]:
+    """Each (variant, seed)'s session record: one quiet PyTorch thread a session (the sessions
+    share the cores), the options after '--' over the job's own; ConfigError for options a
+    session refuses."""
+    from dcoach.session.settings import UserLayer, resolve_settings
+    from dcoach.tasks import task_spec
+    from tasks.settings import read_options, request_from_options
+    spec = task_spec("reacher")
+    layer = request_from_options(spec, read_options(spec, extra)).user
+    return [resolve_settings(spec, UserLayer({"AgentConfig.variant": variant, "SessionConfig.seed": seed,
+                                              "SessionConfig.minutes": minutes, "SessionConfig.quiet": True,
+                                              "SessionConfig.torch_threads": 1}).over(layer)).to_dict()
+            for variant, seed in jobs]
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -54,12 +74,14 @@ def main() -> None:
         parser.error("choose variants with --variants, not --variant after --")
 
     jobs = [(variant, seed) for variant in args.variants for seed in parse_seeds(args.seeds)]
-    # One PyTorch thread per session: the sessions share the cores.
-    commands = [["--teacher", "sim", "--quiet", "--torch-threads", "1", "--variant", v, "--seed", str(s),
-                 "--minutes", str(args.minutes), *extra] for v, s in jobs]
+    from dcoach.errors import ConfigError
+    try:
+        records = session_records(jobs, args.minutes, extra)
+    except ConfigError as error:
+        parser.error(f"options after '--': {error}")
     start = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        summaries = pool.map(run_one, commands, chunksize=1)
+        summaries = pool.map(run_one, records, chunksize=1)
     wall = time.perf_counter() - start
 
     print(f"\nreacher learning: {args.minutes:g} simulated minutes per session, {len(jobs)} sessions, "

@@ -9,6 +9,7 @@ reacher recording under 200 MB.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import tempfile
 from pathlib import Path
@@ -26,14 +27,16 @@ def main() -> None:
     parser.add_argument("--frame-every", type=int, default=10, metavar="N",
                         help="the recording's --rerun-frame-every (default: %(default)s)")
     args = parser.parse_args()
-    from tasks.teach import run_teaching_command
+    from dcoach.session.settings import UserLayer
+    from tasks.settings import RecordingSettings, SessionRequest
+    from tasks.teach import teach_request
 
-    common = ["--teacher", "sim", "--quiet", "--minutes", str(args.minutes)]
+    common = SessionRequest(UserLayer({"SessionConfig.quiet": True, "SessionConfig.minutes": args.minutes}))
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "session.rrd"
-        plain = run_teaching_command("reacher", common).to_dict()
-        recorded = run_teaching_command("reacher", common + ["--rerun", f"save:{path}",
-                                                             "--rerun-frame-every", str(args.frame_every)]).to_dict()
+        plain = teach_request("reacher", common).to_dict()
+        recorded = teach_request("reacher", dataclasses.replace(common, recording=RecordingSettings(
+            f"save:{path}", rerun_frame_every=args.frame_every))).to_dict()
         size_mb = path.stat().st_size / 1e6
     ratio = recorded["realtime_factor"] / plain["realtime_factor"]
     print(f"\nrerun overhead, {args.minutes:g} simulated minutes, full frame every {args.frame_every} steps:")

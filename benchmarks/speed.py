@@ -94,7 +94,9 @@ def main() -> None:
 
     from dcoach import AgentConfig, DCoachAgent
     from dcoach.arm.tasks.reacher import make_env
-    from tasks.teach import run_teaching_command
+    from dcoach.session.settings import UserLayer
+    from tasks.settings import SessionRequest
+    from tasks.teach import teach_request
 
     env = make_env()
     env.reset(seed=0)
@@ -138,8 +140,9 @@ def main() -> None:
     parts = {"agent.learn": (DCoachAgent, "learn"), "env.step": (ArmEnv, "step"), "agent.act": (DCoachAgent, "act"),
              "teacher.feedback": (SimulatedTeacher, "feedback")}
     with time_session_parts(parts) as totals:
-        summary = run_teaching_command("reacher", ["--teacher", "sim", "--quiet", "--variant", args.variant,
-                                        "--minutes", str(args.minutes)]).to_dict()
+        summary = teach_request("reacher", SessionRequest(UserLayer({
+            "SessionConfig.quiet": True, "AgentConfig.variant": args.variant,
+            "SessionConfig.minutes": args.minutes}))).to_dict()
     steps = max(1, totals["steps"])
     for label in parts:
         print(f"  {label:<18} {1e3 * totals[label] / steps:6.3f} ms a session step")

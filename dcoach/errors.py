@@ -11,6 +11,11 @@ class ConfigError(DCoachError, ValueError):
     """A configuration value is out of its allowed range or of the wrong kind."""
 
 
+class OptionError(ConfigError):
+    """A command line its parser refuses (an unknown option, a value of the wrong kind): the
+    message is the parser's."""
+
+
 class ActionError(DCoachError, ValueError):
     """An action given to an environment is malformed (wrong shape, NaN or infinite)."""
 

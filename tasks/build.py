@@ -63,7 +63,7 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
     if key_map.action_size != env.action_space.shape[0]:
         raise ConfigError(f"the key map corrects {key_map.action_size} action dimensions; this task has "
                           f"{env.action_space.shape[0]}")
-    return KeyboardTeacher(key_map, open_front_end(plan.args.keyboard, env.unwrapped, key_map))
+    return KeyboardTeacher(key_map, open_front_end(plan.request.keyboard, env.unwrapped, key_map))
 
 
 class SessionSaver:
@@ -152,12 +152,12 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     """The session of `plan`, its folder and its observers; every resource is entered on `resources`.
 
     A device that cannot be opened exits with status 1; settings that the built parts refuse (a
-    key map for another number of action dimensions, a variant for another observation) exit through
-    the plan's parser (status 2). The session folder is created only once everything else is built."""
-    spec, args, settings = plan.spec, plan.args, plan.settings
+    key map for another number of action dimensions, a variant for another observation) raise
+    ConfigError. The session folder is created only once everything else is built."""
+    spec, request, settings = plan.spec, plan.request, plan.settings
     config = settings.session
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
+    if request.out is not None:
+        request.out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.threads)
     try:
         env = spec.make_env(config=settings.env, task=settings.task, backend=plan.backend)
@@ -173,15 +173,15 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
         agent: Agent = make_agent(env.observation_space, env.action_space, settings.agent, settings.coach,
                                   seed=settings.agent_seed)
         teacher = make_teacher(plan, env)
-    except DCoachError as error:
-        plan.parser.error(str(error))
+    except DCoachError as error:  # the front end's, the agent's: refused as the settings they are
+        raise ConfigError(str(error)) from error
     human = teacher if isinstance(teacher, KeyboardTeacher) else None
     if human is not None:
         interaction.enter_context(human)
 
     store = plan.resumed
-    if args.session is not None:
-        store = SessionStore.create(args.session, spec.name, settings.manifest())
+    if request.session is not None:
+        store = SessionStore.create(request.session, spec.name, settings.manifest())
     on_pretrained = None
     if not config.quiet:
         def on_pretrained(stats: PretrainStats) -> None:
@@ -199,13 +199,13 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     log = CorrectionLog()
     save = None
     if store is not None:
-        save = session_saver(store, log, spec.name, settings, args.teacher)
+        save = session_saver(store, log, spec.name, settings, request.teacher)
         save(session, True)  # the folder holds a resumable session from the first step on (SaveError if not)
     observers: list[StepObserver] = [log]
     recorder = None
     if plan.rerun is not None:
         recorder = resources.enter_context(open_recorder(plan.rerun, teachable(env),
-                                                         frame_every=args.rerun_frame_every))
+                                                         frame_every=request.recording.rerun_frame_every))
         observers.append(recorder)
     if human is not None:
         observers.append(human)

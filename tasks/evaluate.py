@@ -48,8 +48,9 @@ from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter
 from dcoach.tasks import TASKS, task_spec
+from dcoach.session.settings import resolve_settings
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
-                        parse_with_session_options, run_session_job, stop_if_signalled)
+                        job_settings, parse_with_session_options, run_session_job, session_layer, stop_if_signalled)
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
@@ -69,8 +70,11 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     summary.json and curves.png. Ctrl-C or SIGTERM stops all sessions and raises Stopped; a
     session that fails stops the others too (its error is raised)."""
     out: Path = args.out
+    layer = session_layer(args.task, args.session_options)
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
-                       args.demonstration_minutes, tuple(args.session_options), args.teacher)
+                       None if variant in BASELINES else
+                       job_settings(args.task, variant, args.seed + index, args.minutes, layer,
+                                    args.demonstration_minutes).to_dict(), args.teacher)
             for variant in args.variants for index in range(args.sessions)]
     start = time.perf_counter()
     summaries = LocalExecutor(args.workers).run(run_session_job, jobs, on_result=stop_if_signalled)
@@ -103,9 +107,7 @@ def evaluate_policy(args: argparse.Namespace) -> dict:
     network, metadata = load_policy(args.policy, task=args.task)
     env_config = spec.env_config()
     if args.session_options:  # the environment's options after '--', e.g. --scene cluttered
-        from tasks.settings import parse_teaching_options, settings_from_args
-        _, options = parse_teaching_options(spec, ["--teacher", "sim", *args.session_options])
-        env_config = settings_from_args(options, spec).env
+        env_config = resolve_settings(spec, session_layer(args.task, args.session_options)).env
     # A policy of a state (D,) acts on the state observation.
     env = spec.make_env(config=dataclasses.replace(env_config, obs="state" if len(network.obs_shape) == 1 else "image"))
     if tuple(env.observation_space.shape) != tuple(network.obs_shape):

@@ -10,18 +10,23 @@ import io
 import os
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from dcoach.agent import VARIANTS
-from dcoach.errors import CheckpointError, ConfigError
+from dcoach.errors import CheckpointError, ConfigError, DCoachError, OptionError
 from dcoach.evaluation.executor import Signalled
 from dcoach.policy_teacher import PolicyOracle, TeacherSource, load_teacher_policy
 from dcoach.policy_teacher import usage as teacher_usage
+from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
+from dcoach.session.settings import SessionSettings, UserLayer, resolve_settings
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import task_spec
 from dcoach.tasks.presets import PRESETS
+from tasks.settings import read_options, request_from_options
 
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
@@ -59,8 +64,9 @@ def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: P
     return summary
 
 
-VARIANT_OPTIONS = {"coach": ["--obs", "state"]}
-"""Options a variant's sessions take beside the shared ones: COACH learns on the state."""
+def variant_values(task: str, variant: str) -> dict[str, Any]:
+    """Settings a variant's sessions take beside the shared ones: COACH learns on the state."""
+    return {f"{task_spec(task).env_config.__name__}.obs": "state"} if variant == "coach" else {}
 
 
 EVALUATION_OPTIONS = ("--teacher", "--variant", "--seed", "--minutes", "--out", "--force", "--session", "--resume",
@@ -114,44 +120,70 @@ def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] 
         session_options = ["--preset", args.preset, *session_options]
     args.session_options = session_options
     try:
-        task_spec(args.task)
-        unknown = [v for v in args.variants if v not in VARIANTS + BASELINES]
-        if unknown:
-            raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
-        args.teacher = resolve_batch_teacher(args.task, args.teacher)
+        args.teacher = check_batch(args.task, args.variants, args.teacher)
     except (ConfigError, CheckpointError) as error:
         parser.error(str(error))
     return args
 
 
-def check_session_options(task: str, variants: list[str], options: list[str],
-                          where: str = "options after '--'") -> None:
-    """Raise ConfigError unless `options` are valid options of `python -m tasks.TASK` for every
-    taught variant and none of them is one this script sets itself; `where` names where the
-    command line gave them."""
+def check_batch(task: str, variants: Sequence[str], teacher: str) -> str:
+    """Check a batch's task, variants and teacher (ConfigError, CheckpointError); its teacher as
+    'sim' or 'policy:ABSOLUTE PATH'."""
+    task_spec(task)
+    unknown = [v for v in variants if v not in VARIANTS + BASELINES]
+    if unknown:
+        raise ConfigError(f"unknown variant(s) {', '.join(unknown)}; allowed: {', '.join(VARIANTS + BASELINES)}")
+    return resolve_batch_teacher(task, teacher)
+
+
+def session_layer(task: str, options: Sequence[str], where: str = "options after '--'") -> UserLayer:
+    """The user layer of the session options a batch's command line gives (`python -m tasks.TASK`'s
+    options): ConfigError for one that this script sets itself or that the teaching command refuses;
+    `where` names where the command line gave them."""
     refused = sorted({o.split("=")[0] for o in options if o.split("=")[0] in EVALUATION_OPTIONS})
     if refused:
         raise ConfigError(f"session option(s) {', '.join(refused)} are set by the evaluation itself (--teacher, "
                           "--seed and --minutes are its own options, before '--'); after '--' give only the settings "
                           "to evaluate (for example --error-magnitude 0.4)")
-    from dcoach.errors import DCoachError
-    from tasks.settings import settings_from_args, teaching_parser
     spec = task_spec(task)
-    parser = teaching_parser(spec, options)  # the variants' own options set no preset
+    try:
+        return request_from_options(spec, read_options(spec, list(options))).user
+    except OptionError as error:
+        raise ConfigError(f"bad session {where} ({' '.join(options)}): python -m tasks.{task}: error: "
+                          f"{error}") from None
+
+
+def job_settings(task: str, variant: str, seed: int, minutes: float, layer: UserLayer,
+                 demonstration_minutes: float = 2.0) -> SessionSettings:
+    """The record of one taught session of a batch: the batch's own values (variant, seed, minutes,
+    one quiet PyTorch thread; basic's demonstration), the variant's, then the user's `layer` over
+    them, checked (ConfigError, CheckpointError: what a session refuses)."""
+    own: dict[str, Any] = {"AgentConfig.variant": variant, "SessionConfig.seed": seed, "SessionConfig.minutes": minutes,
+                           "SessionConfig.quiet": True, "SessionConfig.torch_threads": 1,
+                           **variant_values(task, variant)}
+    if variant == "basic":
+        own["AgentConfig.demonstration_minutes"] = demonstration_minutes
+    settings = resolve_settings(task_spec(task), UserLayer(own).over(layer))
+    settings.check()
+    return settings
+
+
+def check_session_options(task: str, variants: list[str], options: Sequence[str],
+                          where: str = "options after '--'") -> UserLayer:
+    """The user layer of `options` (`session_layer`), checked by making every taught variant's
+    record of it: ConfigError naming the options and what is wrong."""
+    layer = session_layer(task, options, where)
+    check_layer(task, variants, layer, f"session {where} ({' '.join(options)})")
+    return layer
+
+
+def check_layer(task: str, variants: Sequence[str], layer: UserLayer, what: str) -> None:
+    """Raise ConfigError unless every taught variant's session takes `layer` (`what` names it)."""
     for variant in (v for v in variants if v not in BASELINES):
-        errors = io.StringIO()
         try:
-            with contextlib.redirect_stderr(errors):
-                args = parser.parse_args(["--teacher", "sim", "--variant", variant,
-                                          *VARIANT_OPTIONS.get(variant, []), *options])
-            settings_from_args(args, spec).check()
-        except SystemExit:
-            lines = errors.getvalue().strip().splitlines()
-            raise ConfigError(f"bad session {where} ({' '.join(options)}): "
-                              f"{lines[-1] if lines else 'invalid'}") from None
+            job_settings(task, variant, 0, SessionConfig.minutes, layer)
         except DCoachError as error:
-            raise ConfigError(f"session {where} ({' '.join(options)}) are not valid for variant "
-                              f"{variant}: {error}") from None
+            raise ConfigError(f"{what} are not valid for variant {variant}: {error}") from None
 
 
 @dataclass(frozen=True)
@@ -164,10 +196,8 @@ class SessionJob:
     minutes: float
     out: Path
     """The session's own folder."""
-    demonstration_minutes: float = 2.0
-    """basic: the demonstration's share of the minutes."""
-    session_options: tuple[str, ...] = ()
-    """Options for every taught session, as `python -m tasks.TASK` takes them."""
+    settings: Mapping[str, Any] | None = None
+    """A taught session's record, serialised (`SessionSettings.to_dict`); None for a baseline."""
     teacher: str = "sim"
     """'sim' or 'policy:PATH': the taught sessions' teacher, and the teacher baseline's policy."""
 
@@ -176,8 +206,6 @@ def run_session_job(job: SessionJob) -> SessionSummary:
     """One session in a worker process; its summary (with the folder it wrote)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     task, variant, seed, minutes, out = job.task, job.variant, job.seed, job.minutes, job.out
-    demonstration_minutes, session_options = job.demonstration_minutes, job.session_options
-    from tasks.teach import run_teaching_command
     if variant in BASELINES:
         if variant == "ddpg":
             from tasks.ddpg import run_ddpg
@@ -185,17 +213,17 @@ def run_session_job(job: SessionJob) -> SessionSummary:
         else:
             summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))
-    argv = ["--teacher", job.teacher, "--quiet", "--torch-threads", "1", "--variant", variant, "--seed", str(seed),
-            "--minutes", str(minutes), "--out", str(out), *VARIANT_OPTIONS.get(variant, [])]
-    argv.append("--force")  # the batch owns its session folders: a session run again replaces its own files
-    if variant == "basic":
-        argv += ["--demonstration-minutes", str(demonstration_minutes)]
-    argv += list(session_options)
+    from tasks.settings import SessionRequest, plan_request
+    from tasks.teach import teach_plan
+    spec = task_spec(task)
+    # the batch owns its session folders: a session run again replaces its own files (force)
+    request = SessionRequest(teacher=job.teacher, out=out, force=True,
+                             settings=SessionSettings.from_dict(spec, job.settings))
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # the progress bar is the only output
-            summary = run_teaching_command(task, argv)
-    except SystemExit as stop:  # a worker that exits would hang the pool: fail the evaluation instead
-        raise RuntimeError(f"the {variant} session of seed {seed} exited with status {stop.code}") from None
+            summary = teach_plan(plan_request(spec, request))
+    except DCoachError as error:  # a worker's session its record cannot make: fail the evaluation
+        raise RuntimeError(f"the {variant} session of seed {seed} cannot be made: {error}") from None
     return summary.replace(session_dir=str(out))
 
 

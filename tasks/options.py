@@ -8,15 +8,11 @@ default. The suite checks that docs/options.md is current.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
+from dcoach.session.cli_config import CommandOption
 from dcoach.tasks import TASKS, task_spec
-from tasks.settings import build_parser
-
-
-def parser_of(task: str) -> argparse.ArgumentParser:
-    return build_parser(task_spec(task))
+from tasks.settings import shown_defaults, teaching_options
 
 
 def default_cell(defaults: list[tuple[str, object]], tasks: int) -> str:
@@ -28,33 +24,32 @@ def default_cell(defaults: list[tuple[str, object]], tasks: int) -> str:
 
 
 def options_markdown() -> str:
-    parsers = {task: parser_of(task) for task in TASKS}
+    options = {task: {option.dest: option for option in teaching_options(task_spec(task))} for task in TASKS}
+    defaults = {task: shown_defaults(task_spec(task)) for task in TASKS}
     commands = ", ".join(f"`python -m tasks.{task}`" for task in TASKS)
     lines = ["# Options of the teaching commands", "",
              f"{commands} take these options (an option that only some tasks have names the tasks' defaults);",
              "`--help` shows the first sentence of each. Written by `python -m tasks.options > docs/options.md`.", ""]
-    # Each group title in the order the parsers have them, its options over every task.
-    groups: dict[str, dict[str, argparse.Action]] = {}
-    for parser in parsers.values():
-        for group in parser._action_groups:
-            actions = [a for a in group._group_actions if a.help != argparse.SUPPRESS and a.dest != "help"]
-            for action in actions:
-                groups.setdefault(group.title, {}).setdefault(action.dest, action)
-    for title, actions in groups.items():
+    # Each group title in the order the tasks have them, its options over every task.
+    groups: dict[str, dict[str, tuple[str, CommandOption]]] = {}
+    for task, by_dest in options.items():
+        for dest, option in by_dest.items():
+            groups.setdefault(option.group, {}).setdefault(dest, (task, option))
+    for title, entries in groups.items():
         lines += [f"## {title}", "", "| option | default | what it sets |", "| --- | --- | --- |"]
-        for dest, action in actions.items():
-            flag = " / ".join(f"`{o}`" for o in action.option_strings)
-            text = getattr(action, "full_help", "") or (action.help or "").replace("%(default)s", str(action.default))
-            defaults = []
-            for task, parser in parsers.items():
-                if not any(a.dest == dest for a in parser._actions):
+        for dest, (task, option) in entries.items():
+            flag = " / ".join(f"`{o}`" for o in option.spellings)
+            text = option.full_help or option.keywords.get("help", "").replace("%(default)s", str(defaults[task][dest]))
+            cells = []
+            for other in TASKS:
+                if dest not in options[other]:
                     continue
-                value = parser.get_default(dest)
+                value = defaults[other][dest]
                 if isinstance(value, Path):  # a file of the package: named from the project's root
                     value = Path(*value.parts[-2:])
-                defaults.append((task, value))
+                cells.append((other, value))
             text = text.split(" (default:")[0].replace("|", "\\|")
-            lines.append(f"| {flag} | {default_cell(defaults, len(parsers))} | {text} |")
+            lines.append(f"| {flag} | {default_cell(cells, len(TASKS))} | {text} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

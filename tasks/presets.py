@@ -9,21 +9,20 @@ changes, with each preset's reason. The suite checks that docs/presets.md is cur
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import re
+from typing import Any
 
-from dcoach.tasks import TASKS
+from dcoach.session.settings import UserLayer, layered_settings
+from dcoach.tasks import TASKS, TaskSpec
 from dcoach.tasks.presets import PAPER_COMMON
-from tasks.settings import build_parser
+from tasks.settings import option_flag
 
 
-def option_of(parser: argparse.ArgumentParser, dest: str) -> str:
-    """The command-line flag of destination `dest`."""
-    for action in parser._actions:
-        if action.dest == dest:
-            return action.option_strings[0]
-    raise KeyError(dest)
+def values_of(spec: TaskSpec, preset: str, scene: str | None = None) -> dict[str, Any]:
+    """Every setting's value under `preset` (in `scene`, if given), by key."""
+    values = {} if scene is None else {f"{spec.env_config.__name__}.scene": scene}
+    return {key: setting.value for key, setting in layered_settings(spec, UserLayer(values, preset)).items()}
 
 
 def source_text(source: str) -> str:
@@ -56,24 +55,23 @@ def presets_markdown() -> str:
              "default); *paper's source* says where the paper preset's value comes from: `paper` (the paper),",
              "`reference` (the authors' code), or this testbed's choice where neither gives one.", ""]
     for name, spec in TASKS.items():
-        tuned_parser, paper_parser = build_parser(spec, "tuned"), build_parser(spec, "paper")
-        base = build_parser(dataclasses.replace(spec, option_defaults={}, paper_choices={}, scene_choices={}), "tuned")
+        tuned, paper_values = values_of(spec, "tuned"), values_of(spec, "paper")
+        base = values_of(dataclasses.replace(spec, option_defaults={}, paper_choices={}, scene_choices={}), "tuned")
         paper = spec.preset_table("paper")
         dests = list(dict.fromkeys([*spec.option_defaults, *PAPER_COMMON, *spec.paper_choices]))
         lines += [f"## {name}", "", "| option | built-in default | tuned | paper | paper's source |",
                   "| --- | --- | --- | --- | --- |"]
         for dest in dests:
             source = source_text(paper[dest].source) if dest in paper else ""
-            lines.append(f"| `{option_of(tuned_parser, dest)}` | `{base.get_default(dest)}` | "
-                         f"`{tuned_parser.get_default(dest)}` | `{paper_parser.get_default(dest)}` | {source} |")
+            lines.append(f"| `{option_flag(spec, dest)}` | `{base[dest]}` | `{tuned[dest]}` | `{paper_values[dest]}` | "
+                         f"{source} |")
         for scene, by_preset in spec.scene_choices.items():
-            tuned_there, paper_there = build_parser(spec, "tuned", scene=scene), build_parser(spec, "paper", scene=scene)
+            tuned_there, paper_there = values_of(spec, "tuned", scene), values_of(spec, "paper", scene)
             for dest in dict.fromkeys(dest for table in by_preset.values() for dest in table):
                 sources = [f"{preset}: {source_text(table[dest].source)}" for preset, table in by_preset.items()
                            if dest in table]
-                lines.append(f"| `{option_of(tuned_parser, dest)}` with `--scene {scene}` | `{base.get_default(dest)}` | "
-                             f"`{tuned_there.get_default(dest)}` | `{paper_there.get_default(dest)}` | "
-                             f"{'; '.join(sources)} |")
+                lines.append(f"| `{option_flag(spec, dest)}` with `--scene {scene}` | `{base[dest]}` | "
+                             f"`{tuned_there[dest]}` | `{paper_there[dest]}` | {'; '.join(sources)} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

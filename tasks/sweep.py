@@ -11,30 +11,38 @@ the command that reruns the point alone), DIR/sweep.md (the table), DIR/plot-OPT
 cost against each swept option) and every session's files under DIR/sessions/. Each finished
 session's result is written as it ends (DIR/results/): the same command on the same DIR skips what
 is done and runs the rest; the same command with a larger --sessions grows the sweep by the new
-seeds; a different grid or option set, or fewer sessions, is refused. Guide: docs/evaluation.md.
+seeds; a different grid, sessions with other settings (sweep.json keeps each point's session
+record and compares them setting by setting), or fewer sessions, is refused. Guide: docs/evaluation.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import shlex
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, NoReturn
 
 from dcoach.agent import AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
-from dcoach.evaluation.sweep import (GridAxis, SweepFolder, check_grid_options, grid_points, markdown_table,
+from dcoach.evaluation.sweep import (RECORDS, GridAxis, Point, SweepFolder, check_grid_options, grid_points, markdown_table,
                                      plot_option, sweep_rows, write_csv)
 from dcoach.session.cli_config import CommandParser, folder_path
+from dcoach.session.settings import SessionSettings, UserLayer
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TASKS, task_spec
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
-                        parse_with_session_options, run_session_job, stop_if_signalled)
+from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_layer,
+                        check_session_options, job_settings, parse_with_session_options, run_session_job,
+                        stop_if_signalled)
+from tasks.settings import option_names, user_layer_of
 
 
 def code_version() -> str:
@@ -82,60 +90,121 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def session_option_names(task: str, session_options: list[str]) -> list[str]:
-    """The options a teaching session of `task` takes, without their dashes ('error-magnitude')."""
-    from tasks.settings import teaching_parser
-    parser = teaching_parser(task_spec(task), session_options)
-    return [option[2:] for action in parser._actions for option in action.option_strings
-            if option.startswith("--") and option != "--help"]
+@dataclass(frozen=True)
+class SweepRequest:
+    """A sweep, whoever asks for it (the command line, a study's part): JSON-ready with `to_dict`.
+    `session_options` are the options every session takes, as `python -m tasks.TASK` takes them
+    (the sweep's folder keeps them for people, and its sessions' records)."""
+
+    task: str
+    out: Path
+    variants: tuple[str, ...] = ("A",)
+    grid: tuple[str, ...] = ()
+    sessions: int = 7
+    minutes: float = 15.0
+    executor: str = "local"
+    workers: int = os.cpu_count() or 1
+    retries: int = 2
+    teacher: str = "sim"
+    """'sim' or 'policy:ABSOLUTE PATH' (`check_batch` makes it so)."""
+    seed: int = 0
+    demonstration_minutes: float = AgentConfig.demonstration_minutes
+    session_options: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**dataclasses.asdict(self), "out": str(self.out)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "SweepRequest":
+        return cls(**{**data, "out": Path(data["out"]), **{key: tuple(data[key]) for key in
+                                                          ("variants", "grid", "session_options") if key in data}})
 
 
-def rerun_command(args: argparse.Namespace, point_options: list[str], variant: str) -> str:
-    """The command that reruns one point of the sweep alone, as an evaluation."""
-    options = [*args.session_options, *point_options]
-    teacher = [] if args.teacher == "sim" else ["--teacher", shlex.quote(args.teacher)]
-    return " ".join(["python -m tasks.evaluate", "--task", args.task, "--variants", variant, "--sessions",
-                     str(args.sessions), "--minutes", f"{args.minutes:g}", "--seed", str(args.seed), *teacher, "--out",
-                     shlex.quote(str(args.out / "rerun")), *(["--", *map(shlex.quote, options)] if options else [])])
+def request_of(args: argparse.Namespace) -> SweepRequest:
+    """The request of a parsed `python -m tasks.sweep` command line (`parse_with_session_options`)."""
+    return SweepRequest(args.task, args.out, tuple(args.variants), tuple(args.grid), args.sessions, args.minutes,
+                        args.executor, args.workers, args.retries, args.teacher, args.seed, args.demonstration_minutes,
+                        tuple(args.session_options))
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = build_parser()
-    args = parse_with_session_options(parser, argv)
-    session_options = args.session_options
-    try:
-        if args.sessions < 1 or args.workers < 1 or args.retries < 0 or not args.minutes > 0:
-            raise ConfigError("--sessions, --workers and --minutes must be positive, --retries >= 0")
-        axes = [GridAxis.parse(text) for text in args.grid]
-        check_grid_options(axes, session_option_names(args.task, session_options), args.task)
-        points = grid_points(axes)
-        check_session_options(args.task, args.variants, session_options)
-        for point in points:
-            check_session_options(args.task, args.variants, [*session_options, *point.options],
-                                  where=f"options of --grid {point.label}")
-        executor = make_executor(args.executor, args.workers, retries=args.retries)
-        folder = SweepFolder(args.out)
-        version = code_version()
-        grown_from = folder.open({"task": args.task, "variants": args.variants, "sessions": args.sessions,
-                                  "minutes": args.minutes, "seed": args.seed,
-                                  "grid": {axis.option: list(axis.values) for axis in axes},
-                                  "session_options": session_options,
-                                  "demonstration_minutes": args.demonstration_minutes,
-                                  "teacher": args.teacher, "code_version": version})
-    except ConfigError as error:
-        parser.error(str(error))
+@dataclass(frozen=True)
+class SweepPlan:
+    """A sweep request, checked: its grid's points, each point's user layer, its folder's manifest."""
 
+    request: SweepRequest
+    axes: list[GridAxis]
+    points: list[Point]
+    layers: dict[Point, UserLayer]
+    manifest: dict[str, Any]
+
+    def settings(self, point: Point, variant: str, index: int) -> SessionSettings:
+        """The record of session `index` of `variant` at `point`."""
+        request = self.request
+        return job_settings(request.task, variant, request.seed + index, request.minutes, self.layers[point],
+                            request.demonstration_minutes)
+
+
+def plan_sweep(request: SweepRequest, version: str) -> SweepPlan:
+    """Check a sweep's request by making every point's and variant's session record: ConfigError
+    says what is wrong and what is allowed."""
+    if request.sessions < 1 or request.workers < 1 or request.retries < 0 or not request.minutes > 0:
+        raise ConfigError("--sessions, --workers and --minutes must be positive, --retries >= 0")
+    spec = task_spec(request.task)
+    axes = [GridAxis.parse(text) for text in request.grid]
+    check_grid_options(axes, option_names(spec), request.task)
+    points = grid_points(axes)
+    layer = check_session_options(request.task, list(request.variants), request.session_options)
+    layers = {}
+    for point in points:
+        try:
+            layers[point] = layer.over(user_layer_of(spec, point.values))
+        except ConfigError as error:
+            raise ConfigError(f"bad session options of --grid {point.label}: {error}") from None
+        check_layer(request.task, request.variants, layers[point], f"session options of --grid {point.label}")
+    plan = SweepPlan(request, axes, points, layers, {})
+    manifest = {"task": request.task, "variants": list(request.variants), "sessions": request.sessions,
+                "minutes": request.minutes, "seed": request.seed,
+                "grid": {axis.option: list(axis.values) for axis in axes},
+                "session_options": list(request.session_options),
+                "demonstration_minutes": request.demonstration_minutes, "teacher": request.teacher,
+                "code_version": version,
+                RECORDS: {f"{point.folder}/{variant}": plan.settings(point, variant, 0).comparable()
+                          for point in points for variant in request.variants if variant not in BASELINES}}
+    return dataclasses.replace(plan, manifest=manifest)
+
+
+def rerun_command(request: SweepRequest, point_options: list[str], variant: str) -> str:
+    """The command that reruns one point of the sweep alone, as an evaluation (for people)."""
+    options = [*request.session_options, *point_options]
+    teacher = [] if request.teacher == "sim" else ["--teacher", shlex.quote(request.teacher)]
+    return " ".join(["python -m tasks.evaluate", "--task", request.task, "--variants", variant, "--sessions",
+                     str(request.sessions), "--minutes", f"{request.minutes:g}", "--seed", str(request.seed), *teacher,
+                     "--out", shlex.quote(str(request.out / "rerun")),
+                     *(["--", *map(shlex.quote, options)] if options else [])])
+
+
+def run_sweep(request: SweepRequest, prog: str = "python -m tasks.sweep") -> None:
+    """Run a sweep: plan it (ConfigError before anything runs), run the sessions its folder lacks,
+    write its tables and plots. A stop (Ctrl-C, SIGTERM, SIGHUP) raises Stopped once the running
+    sessions have stopped."""
+    version = code_version()
+    plan = plan_sweep(request, version)
+    executor = make_executor(request.executor, request.workers, retries=request.retries)
+    folder = SweepFolder(request.out)
+    grown_from = folder.open(plan.manifest)
+    points, variants, sessions, out = plan.points, list(request.variants), request.sessions, request.out
     if grown_from is not None:
-        print(f"growing the sweep in {args.out} from {grown_from} to {args.sessions} sessions a variant "
-              f"(seeds {args.seed + grown_from}-{args.seed + args.sessions - 1} added)", flush=True)
-    todo = folder.unfinished(points, args.variants, args.sessions)
-    total = len(points) * len(args.variants) * args.sessions
-    jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, folder.session_dir(point, variant, index),
-                       args.demonstration_minutes, tuple([*session_options, *point.options]), args.teacher)
+        print(f"growing the sweep in {out} from {grown_from} to {sessions} sessions a variant "
+              f"(seeds {request.seed + grown_from}-{request.seed + sessions - 1} added)", flush=True)
+    todo = folder.unfinished(points, variants, sessions)
+    total = len(points) * len(variants) * sessions
+    jobs = [SessionJob(request.task, variant, request.seed + index, request.minutes,
+                       folder.session_dir(point, variant, index),
+                       None if variant in BASELINES else plan.settings(point, variant, index).to_dict(), request.teacher)
             for point, variant, index in todo]
     by_folder = {str(job.out): key for job, key in zip(jobs, todo)}
-    print(f"{len(points)} point(s) x {len(args.variants)} variant(s) x {args.sessions} session(s) = {total} "
-          f"sessions; {total - len(todo)} done already, {len(todo)} to run ({args.executor}, code {version})",
+    print(f"{len(points)} point(s) x {len(variants)} variant(s) x {sessions} session(s) = {total} "
+          f"sessions; {total - len(todo)} done already, {len(todo)} to run ({request.executor}, code {version})",
           flush=True)
 
     def keep(summary: SessionSummary) -> None:
@@ -148,25 +217,38 @@ def main(argv: list[str] | None = None) -> None:
               f"{by_folder[str(failure.job.out)][0].label}: {failure.error}", file=sys.stderr, flush=True)
 
     start = time.perf_counter()
+    if jobs:
+        executor.run(run_session_job, jobs, on_result=keep, on_failure=failed)
+    rows = sweep_rows(folder, points, variants, sessions)
+    commands = [rerun_command(request, row.point.options, row.variant) for row in rows]
+    write_csv(out / "sweep.csv", rows, commands)
+    table = markdown_table(rows)
+    (out / "sweep.md").write_text(f"# Sweep of the {request.task}\n\n{table}\n\nCode: {version}. Each row alone: "
+                                  "the `command` column of sweep.csv.\n")
+    for axis in plan.axes:
+        plot_option(out / f"plot-{axis.option}.png", axis, folder, points, variants, sessions, request.task)
+    print(table)
+    plots = ", ".join(str(out / f"plot-{axis.option}.png") for axis in plan.axes)
+    print(f"{len(todo)} sessions in {time.perf_counter() - start:.0f} s; wrote {out / 'sweep.csv'}, "
+          f"{out / 'sweep.md'}" + (f", {plots}" if plots else ""))
+
+
+def run_or_exit(request: SweepRequest, refuse: Callable[[str], NoReturn], prog: str = "python -m tasks.sweep") -> None:
+    """run_sweep, a request it refuses given to `refuse` (the message), a stop ending the process
+    with 128 + the signal's number."""
     try:
-        if jobs:
-            executor.run(run_session_job, jobs, on_result=keep, on_failure=failed)
+        run_sweep(request, prog)
+    except ConfigError as error:
+        refuse(str(error))
     except Stopped as stop:
-        print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} more sessions; run the same command "
+        print(f"\n{prog}: stopped ({stop.signal_name}) after {stop.done} more sessions; run the same command "
               "again to finish the rest", file=sys.stderr)
         raise SystemExit(128 + signal.Signals[stop.signal_name])  # 130, 143 or 129 (SIGHUP)
-    rows = sweep_rows(folder, points, args.variants, args.sessions)
-    commands = [rerun_command(args, row.point.options, row.variant) for row in rows]
-    write_csv(args.out / "sweep.csv", rows, commands)
-    table = markdown_table(rows)
-    (args.out / "sweep.md").write_text(f"# Sweep of the {args.task}\n\n{table}\n\nCode: {version}. Each row alone: "
-                                       "the `command` column of sweep.csv.\n")
-    for axis in axes:
-        plot_option(args.out / f"plot-{axis.option}.png", axis, folder, points, args.variants, args.sessions, args.task)
-    print(table)
-    plots = ", ".join(str(args.out / f"plot-{axis.option}.png") for axis in axes)
-    print(f"{len(todo)} sessions in {time.perf_counter() - start:.0f} s; wrote {args.out / 'sweep.csv'}, "
-          f"{args.out / 'sweep.md'}" + (f", {plots}" if plots else ""))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = build_parser()
+    run_or_exit(request_of(parse_with_session_options(parser, argv)), parser.error)
 
 
 if __name__ == "__main__":

@@ -8,13 +8,13 @@ import sys
 from collections.abc import Callable, Sequence
 import numpy as np
 
-from dcoach.errors import DeviceError, FolderError, SaveError
+from dcoach.errors import ConfigError, DeviceError, FolderError, SaveError
 from dcoach.learners import Agent
 from dcoach.session import SessionRecord, run_session
 from dcoach.session.summary import SessionSummary
 from dcoach.tasks import TaskSpec, task_spec
 from tasks.build import build_session
-from tasks.settings import plan_session
+from tasks.settings import SessionPlan, SessionRequest, plan_request, plan_session, teaching_usage_error
 from tasks.summaries import finish_session
 
 
@@ -74,10 +74,25 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
     Bad options, and a session folder that cannot be used, exit with status 2 and a message naming
     what is wrong and what is allowed; nothing in the folder is changed then."""
     spec = task_spec(task) if isinstance(task, str) else task
-    plan = plan_session(spec, argv)
-    config, args = plan.settings.session, plan.args
+    return teach_plan(plan_session(spec, argv))
+
+
+def teach_request(task: str | TaskSpec, request: SessionRequest) -> SessionSummary:
+    """Teach the session `request` asks for, as a program asks (no command line): DCoachError for a
+    request that cannot be made."""
+    spec = task_spec(task) if isinstance(task, str) else task
+    return teach_plan(plan_request(spec, request))
+
+
+def teach_plan(plan: SessionPlan) -> SessionSummary:
+    """Teach the session of a checked plan (`tasks.settings.plan_request`), as run_teaching_command
+    does; settings that the built parts refuse exit with status 2 and one line."""
+    spec, config, teacher = plan.spec, plan.settings.session, plan.request.teacher
     with contextlib.ExitStack() as resources:
-        parts = build_session(plan, resources)
+        try:
+            parts = build_session(plan, resources)
+        except ConfigError as error:
+            teaching_usage_error(spec, str(error))
         progress = None if config.quiet else progress_printer(spec.name, plan.settings.agent.variant, config.seed,
                                                               config.minutes, spec.metric)
         with parts.interaction:  # the terminal is back to normal before the summary is printed
@@ -94,7 +109,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                   "simulated minutes: writing what was done", file=sys.stderr)
             if parts.store is not None:
                 # --minutes too: a resume's own default (10) may be less than the session was asked for
-                print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {args.teacher} "
+                print(f"[{spec.name}] continue with: python -m tasks.{spec.name} --teacher {teacher} "
                       f"--resume {parts.store.directory} --minutes {config.minutes:g}", file=sys.stderr)
         recording = plan.rerun.path if plan.rerun is not None and plan.rerun.kind == "save" else None
         try:
@@ -102,7 +117,7 @@ def run_teaching_command(task: str | TaskSpec, argv: Sequence[str] | None = None
                                   recording=recording)
         except OSError as error:  # the final files: a disk that filled up, a folder made read-only
             where = (f"; {parts.save.last_good()}, continue with: python -m tasks.{spec.name} --teacher "
-                     f"{args.teacher} --resume {parts.store.directory} --minutes {config.minutes:g}"
+                     f"{teacher} --resume {parts.store.directory} --minutes {config.minutes:g}"
                      if parts.save is not None else "")
             raise SaveError(f"writing the session's files failed ({error.filename or ''}: "
                             f"{error.strerror or error}){where}") from None
@@ -137,4 +152,4 @@ def main_for(task: str) -> Callable[[Sequence[str] | None], None]:
     return main
 
 
-__all__ = ["EXIT_STATUS", "SAVE_FAILED_STATUS", "main_for", "progress_printer", "run_teaching_command"]
+__all__ = ["EXIT_STATUS", "SAVE_FAILED_STATUS", "main_for", "progress_printer", "run_teaching_command", "teach_plan", "teach_request"]

@@ -18,7 +18,8 @@ from dcoach.session.contract import TeachableEnv
 from dcoach.session.controls import LoopStatus
 from dcoach.session.keys import KeyMap, status_line
 from dcoach.tasks import task_spec
-from tasks.settings import build_parser, plan_session
+from dcoach.session.settings import Setting, UserLayer, layered_settings
+from tasks.settings import plan_session, read_command_line
 from tests.fake_env import BoundedSquareEnv, teach
 
 TINY = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--minutes", "0.05", "--episode-steps", "60"]
@@ -145,10 +146,11 @@ def test_the_learner_learns_within_the_bounds_and_a_checkpoint_keeps_them(tmp_pa
 
 
 def test_e_per_dimension_is_a_comma_list_of_the_actions_size():
-    parser = build_parser(task_spec("car_racing"))
-    args = parser.parse_args(["--teacher", "sim", "--error-magnitude", "1,0.5,0.5"])
-    assert getattr(args, "AgentConfig.error_magnitude") == (1.0, 0.5, 0.5)
-    assert parser.get_default("AgentConfig.error_magnitude") == 1.0  # the task's own: e = 1 on every dimension
+    request = read_command_line(task_spec("car_racing"), ["--teacher", "sim", "--error-magnitude", "1,0.5,0.5"])
+    assert request.user.values["AgentConfig.error_magnitude"] == (1.0, 0.5, 0.5)
+    # the task's own: e = 1 on every dimension
+    assert layered_settings(task_spec("car_racing"), UserLayer())["AgentConfig.error_magnitude"] == Setting(1.0, "task",
+                                                                                                          "tuned")
     with pytest.raises(ConfigError, match="e for 2 action dimensions; this task has 3"):
         DCoachAgent((32, 32, 3), 3, AgentConfig(error_magnitude=(1.0, 1.0)))
     assert AgentConfig.from_dict(AgentConfig(error_magnitude=(1.0, 0.5)).to_dict() | {"error_magnitude": [1.0, 0.5]}
@@ -170,7 +172,7 @@ def test_the_keyboard_map_drives_the_coupled_actions():
 
 def test_the_command_has_no_real_arm_options(capsys):
     with pytest.raises(SystemExit):
-        build_parser(task_spec("car_racing")).parse_args(["--help"])
+        read_command_line(task_spec("car_racing"), ["--help"])
     text = capsys.readouterr().out
     assert "--episode-steps" in text and "--lookahead" in text and "docs/car-racing.md" in text
     assert "--port" not in text and "--calibration" not in text

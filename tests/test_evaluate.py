@@ -161,10 +161,16 @@ def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp
     assert seconds.tolist() == [3, 4] and means.tolist() == [4.5, 6.5]  # teacher time kept, demonstration left out
 
 
-def test_a_session_that_exits_in_a_worker_fails_the_job_instead_of_hanging_the_pool(tmp_path):
+def test_a_session_its_record_cannot_make_fails_the_job_instead_of_hanging_the_pool(tmp_path):
+    import dataclasses
+    from dcoach.session.settings import UserLayer, resolve_settings
+    from dcoach.tasks import task_spec
     from tasks.jobs import SessionJob, run_session_job
-    with pytest.raises(RuntimeError, match="the A session of seed 3 exited with status 2"):
-        run_session_job(SessionJob("reacher", "A", 3, 0.01, tmp_path / "A-0", 2.0, ("--bogus",)))
+    settings = resolve_settings(task_spec("reacher"), UserLayer({"SessionConfig.minutes": 0.01}))
+    refused = dataclasses.replace(settings, env=dataclasses.replace(settings.env, obs="state"))  # A needs images
+    with pytest.raises(RuntimeError, match="the A session of seed 3 cannot be made: variant A trains an image"):
+        run_session_job(SessionJob("reacher", "A", 3, 0.01, tmp_path / "A-0", refused.to_dict()))
+    assert not (tmp_path / "A-0").exists()
 
 
 def live_children(pid: int) -> list[int]:

@@ -12,15 +12,15 @@ from dcoach.tasks import TASKS, task_spec
 from dcoach.tasks.presets import PAPER_COMMON, PRESETS
 from tasks.jobs import check_session_options
 from tasks.presets import presets_markdown
-from tasks.settings import parse_teaching_options, settings_from_args
+from dcoach.session.settings import resolve_settings, setting_keys
+from tasks.settings import read_command_line
 from tasks.teach import run_teaching_command
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def settings(task: str, *options: str):
-    _, args = parse_teaching_options(task_spec(task), ["--teacher", "sim", *options])
-    return settings_from_args(args, task_spec(task))
+    return resolve_settings(task_spec(task), read_command_line(task_spec(task), ["--teacher", "sim", *options]).user)
 
 
 @pytest.mark.parametrize("task", list(TASKS))
@@ -115,8 +115,7 @@ def test_docs_presets_md_is_current():
 
 
 def test_every_paper_setting_names_a_real_option():
-    parser, _ = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim"])
-    dests = {action.dest for action in parser._actions}
+    dests = set(setting_keys(task_spec("reacher")))
     for task in TASKS:
         for dest in {**PAPER_COMMON, **task_spec(task).paper_choices}:
             assert dest in dests, dest
@@ -134,9 +133,7 @@ def test_the_human_teacher_preset_sets_its_values_and_an_explicit_option_wins():
 def test_the_options_that_choose_defaults_are_read_wherever_they_stand():
     from dcoach.teachers import HUMAN_TEACHER
     # --teacher after --teacher-preset is not an abbreviation of it.
-    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher-preset", "human", "--teacher", "sim",
-                                                            "--sc", "cluttered"])
-    resolved = settings_from_args(args, task_spec("reacher"))
+    resolved = settings("reacher", "--teacher-preset", "human", "--teacher", "sim", "--sc", "cluttered")
     teacher, agent = resolved.teacher, resolved.agent
     assert all(getattr(teacher, name) == value for name, (value, _) in HUMAN_TEACHER.items())
     assert agent.ae_threshold == task_spec("reacher").scene_choices["cluttered"]["tuned"]["AgentConfig.ae_threshold"].value

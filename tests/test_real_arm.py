@@ -251,9 +251,9 @@ def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulat
 
 def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
     from dcoach.tasks import task_spec
-    from tasks.settings import arm_calibration, parse_teaching_options
-    _, args = parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "1"])
-    calibration = dataclasses.replace(arm_calibration(args), reply_timeout=CALIBRATION.reply_timeout)
+    from tasks.settings import arm_calibration, read_command_line
+    request = read_command_line(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "1"])
+    calibration = dataclasses.replace(arm_calibration(request.device), reply_timeout=CALIBRATION.reply_timeout)
     assert calibration.retries == 1
     arm = DynamixelArm(calibration, emulator.port_path)
     emulator.faults.drop_probability = 1.0
@@ -261,5 +261,5 @@ def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
         arm.read_positions()
     arm.close()
     with pytest.raises(SystemExit) as refused:  # one line naming the option, exit 2
-        parse_teaching_options(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "-1"])
+        read_command_line(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "-1"])
     assert refused.value.code == 2

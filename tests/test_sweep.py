@@ -77,7 +77,8 @@ def test_running_it_again_skips_what_is_done_and_a_changed_grid_is_refused(local
     assert changed.returncode == 2
     assert "holds another sweep; grid: the folder has {'error-magnitude': ['0.2', '0.4']}" in changed.stderr
     other = sweep(*TINY, "--out", str(out), "--", "--dead-zone", "0.05")
-    assert other.returncode == 2 and "session_options" in other.stderr
+    # the sessions' records differ, and the message names the setting
+    assert other.returncode == 2 and "A teacher.dead_zone: the folder has 0.0, this command 0.05" in other.stderr
 
 
 def test_a_larger_session_count_grows_the_sweep_and_keeps_what_is_done(tmp_path):

@@ -104,12 +104,46 @@ MANIFEST_DEFAULTS: dict[str, Any] = {"teacher": "sim"}
 """What a manifest written before a key existed meant by it."""
 
 
+RECORDS = "records"
+"""The manifest's key of each point's and variant's session record (`SessionSettings.comparable`),
+by 'POINT/VARIANT'; a folder made before it existed has none."""
+
+
 def manifest_differences(saved: dict[str, Any], asked: dict[str, Any]) -> list[str]:
-    """What differs between a sweep folder's manifest and the sweep asked for (the code version may)."""
+    """What differs between a sweep folder's manifest and the sweep asked for (the code version may).
+    Where both hold their sessions' records, the records are compared, setting by setting, and
+    the session options that made them are not (two spellings of the same settings agree)."""
     saved, asked = {**MANIFEST_DEFAULTS, **saved}, {**MANIFEST_DEFAULTS, **asked}
-    keys = sorted((set(saved) | set(asked)) - {"code_version"})
-    return [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
-            if saved.get(key) != asked.get(key)]
+    by_records = RECORDS in saved and RECORDS in asked
+    ignored = {"code_version", RECORDS} | ({"session_options"} if by_records else set())
+    keys = sorted((set(saved) | set(asked)) - ignored)
+    differences = [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
+                   if saved.get(key) != asked.get(key)]
+    if by_records:
+        differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])))
+    return differences
+
+
+def _flat(record: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A nested record as {'settings.agent.ae_threshold': 0.005, ...}."""
+    flat: dict[str, Any] = {}
+    for key, value in record.items():
+        if isinstance(value, dict):
+            flat.update(_flat(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def record_differences(saved: dict[str, dict], asked: dict[str, dict]) -> list[str]:
+    """Each setting that differs between the records of the same point and variant, as
+    'POINT/VARIANT agent.ae_threshold: the folder has 0.005, this command 0.007'."""
+    differences = []
+    for name in sorted(set(saved) & set(asked)):
+        had, wants = _flat(saved[name]), _flat(asked[name])
+        differences += [f"{name} {key.removeprefix('settings.')}: the folder has {had.get(key)!r}, this command "
+                        f"{wants.get(key)!r}" for key in sorted(set(had) | set(wants)) if had.get(key) != wants.get(key)]
+    return differences
 
 
 class SweepFolder:
@@ -143,10 +177,12 @@ class SweepFolder:
                 raise ConfigError(f"{self.directory} holds another sweep; " + "; ".join(differences)
                                   + (" (a sweep grows by more sessions but does not shrink)" if shrinks else "")
                                   + ". Give another --out, or the same settings to continue it")
-            if not grows:
-                return None
-            write_atomically(path, lambda stream: json.dump({**saved, "sessions": asked}, stream, indent=2))
-            return had
+            upgrade = RECORDS in manifest and RECORDS not in saved  # made before the folders kept records
+            if upgrade:
+                saved = {**saved, RECORDS: manifest[RECORDS]}
+            if grows or upgrade:
+                write_atomically(path, lambda stream: json.dump({**saved, "sessions": asked}, stream, indent=2))
+            return had if grows else None
         self.directory.mkdir(parents=True, exist_ok=True)
         write_atomically(path, lambda stream: json.dump(manifest, stream, indent=2))
         return None
@@ -398,5 +434,6 @@ def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Po
     plt.close(figure)
 
 
-__all__ = ["GridAxis", "Point", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
+__all__ = ["GridAxis", "Point", "RECORDS", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
+           "record_differences",
            "plot_option", "row_values", "sweep_rows", "write_csv"]

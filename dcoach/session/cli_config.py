@@ -11,10 +11,13 @@ import math
 import shutil
 import textwrap
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
+
+from dcoach.errors import OptionError
 
 
 @lru_cache(maxsize=None)
@@ -91,12 +94,20 @@ class CommandParser(argparse.ArgumentParser):
 
     short_usage: the usage line's arguments after the program's name (default: "[options]")."""
 
-    def __init__(self, *args: Any, short_usage: str = "[options]", **kwargs: Any):
+    def __init__(self, *args: Any, short_usage: str = "[options]", raise_errors: bool = False, **kwargs: Any):
         kwargs.setdefault("formatter_class", CompactHelpFormatter)
         super().__init__(*args, usage=f"%(prog)s {short_usage}", **kwargs)
         self.short_usage = short_usage
+        self.raise_errors = raise_errors
+        """Whether a refused command line raises OptionError (the caller says it) rather than exits."""
 
     def error(self, message: str) -> typing.NoReturn:
+        if self.raise_errors:
+            raise OptionError(message)
+        self.usage_error(message)
+
+    def usage_error(self, message: str) -> typing.NoReturn:
+        """Exit with status 2: the usage line and `message`."""
         self.exit(2, f"usage: {self.prog} {self.short_usage}   (--help lists the options)\n"
                      f"{self.prog}: error: {message}\n")
 
@@ -167,29 +178,69 @@ def _said_type(parse: Callable[[str], Any]) -> Callable[[str], Any]:
     return read
 
 
+@dataclass(frozen=True)
+class CommandOption:
+    """One option of a command as data: `add_to` gives it to argparse; the docs, the checks and a
+    sweep's grid read it here (argparse keeps its own records private)."""
+
+    flags: tuple[str, ...]
+    dest: str
+    group: str
+    """The title of its group in --help."""
+    default: Any = None
+    """What it is when not given; for a setting, the class's default (the layers may change it)."""
+    keywords: Mapping[str, Any] = field(default_factory=dict)
+    """add_argument's other keywords (type, action, choices, metavar, help with '%(default)s')."""
+    full_help: str = ""
+    """Its whole description (docs/options.md); '' where the help line says it all."""
+    exclusive: str | None = None
+    """The name of the mutually exclusive set it belongs to (None: none)."""
+
+    @property
+    def spellings(self) -> tuple[str, ...]:
+        """Its flags as a command line takes them (--name and --no-name for a boolean)."""
+        if self.keywords.get("action") is argparse.BooleanOptionalAction:
+            return tuple(spelling for flag in self.flags for spelling in (flag, "--no-" + flag[2:]))
+        return self.flags
+
+    def add_to(self, group: Any, shown: Any = argparse.SUPPRESS) -> argparse.Action:
+        """Add it to an argparse group. With `shown` left out, the option has no default in the
+        namespace (only what was given is there) and its help names the default `self.default`."""
+        keywords = dict(self.keywords)
+        if shown is argparse.SUPPRESS and "help" in keywords:
+            keywords["help"] = keywords["help"].replace("%(default)s", str(self.default).replace("%", "%%"))
+        return group.add_argument(*self.flags, dest=self.dest, default=shown, **keywords)
+
+
+def config_options(cls: type, title: str, skip: tuple[str, ...] = (),
+                   choices: dict[str, tuple] | None = None) -> list[CommandOption]:
+    """One option per scalar field of dataclass `cls` (destination 'Cls.field', default and help
+    from the class), in the group `title`."""
+    docs = field_docs(cls)
+    options = []
+    for field_, kind in _scalar_fields(cls):
+        if field_.name in skip:
+            continue
+        # %(default)s: the help shows the default in force (a task may override the class's).
+        help_text = first_sentence(docs.get(field_.name, "")).replace("%", "%%") + " (default: %(default)s)"
+        if kind is bool:
+            keywords: dict[str, Any] = {"action": argparse.BooleanOptionalAction, "help": help_text}
+        else:
+            keywords = {"type": kind if kind in (int, float, str) else _said_type(kind), "help": help_text,
+                        "choices": (choices or {}).get(field_.name),
+                        "metavar": None if field_.name in (choices or {}) else METAVARS.get(kind, "X[,X...]")}
+        options.append(CommandOption((option_name(field_),), f"{cls.__name__}.{field_.name}", title, field_.default,
+                                     keywords, docs.get(field_.name, "")))
+    return options
+
+
 def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup, cls: type, title: str | None = None,
                        skip: tuple[str, ...] = (), choices: dict[str, tuple] | None = None) -> None:
     """Add one option per scalar field of dataclass `cls` (defaults and help from the class), in a
     new group `title`, or in `parser` itself when it is a group already and title is None."""
     group = parser.add_argument_group(title) if title is not None else parser
-    docs = field_docs(cls)
-    for field, kind in _scalar_fields(cls):
-        if field.name in skip:
-            continue
-        default = field.default
-        # %(default)s: argparse shows the default in force (a task may override the class's).
-        help_text = first_sentence(docs.get(field.name, "")).replace("%", "%%") + " (default: %(default)s)"
-        if kind is bool:
-            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
-                                        action=argparse.BooleanOptionalAction, default=default, help=help_text)
-        else:
-            action = group.add_argument(option_name(field), dest=f"{cls.__name__}.{field.name}",
-                                        type=kind if kind in (int, float, str) else _said_type(kind),
-                                        default=default, help=help_text,
-                                        choices=(choices or {}).get(field.name),
-                                        metavar=None if field.name in (choices or {}) else
-                                        METAVARS.get(kind, "X[,X...]"))
-        action.full_help = docs.get(field.name, "")  # for docs/options.md (tasks.options)
+    for option in config_options(cls, title or "", skip, choices):
+        option.add_to(group, option.default)
 
 
 def config_from_args(cls: type, args: argparse.Namespace, **overrides: Any) -> Any:

@@ -161,7 +161,7 @@ def summarise(task_name: str, agent: Agent, session: SessionConfig, period: floa
               returns: ReturnFigures | None = None) -> SessionSummary:
     """The figures of a teaching session (the references are None in the summaries a session keeps
     current while it runs; they are measured when it ends). preset, settings: what the session was
-    made with (`tasks.settings.SessionSettings`). metric 'return': the cost fields are None and
+    made with (`dcoach.session.settings.SessionSettings`). metric 'return': the cost fields are None and
     `returns` (`return_figures`) holds the figures."""
     window = result.record.window(session.final_seconds)
     freezing = result.record.freezing(period) if agent.has_autoencoder else None
