@@ -11,8 +11,6 @@ has finished sessions.
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
@@ -79,8 +77,8 @@ def plan() -> list[Part]:
 
 def report(out: Path, folders: list[Path]) -> None:
     """DIR/report.md: the claims over every part that has finished sessions; DIR/curves.png their curves."""
-    subprocess.run([sys.executable, "-m", "tasks.ablation", *map(str, folders), "--out", str(out / "report.md"),
-                    "--plot", str(out / "curves.png")], check=True)
+    from tasks.ablation import write_report
+    write_report(folders, out / "report.md", out / "curves.png")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -9,16 +9,23 @@ DIR/sessions.csv (each finished session's figures, a row each) and the study's r
 
 from __future__ import annotations
 
+import json
+import shlex
 import signal
 import subprocess
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from dcoach.errors import CheckpointError, ConfigError
 from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points
 from dcoach.processes import child_process
 from dcoach.session.cli_config import CommandParser, folder_path, integer_in
+
+if TYPE_CHECKING:
+    from tasks.sweep import SweepRequest
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
@@ -66,13 +73,22 @@ class Part:
         return self.session_count - len(SweepFolder(out / self.name).unfinished(self.points, list(self.variants),
                                                                                  self.sessions))
 
-    def command(self, out: Path, workers: int) -> list[str]:
+    def sweep_request(self, out: Path, workers: int) -> "SweepRequest":
+        """Its sweep, in the study folder `out` on `workers` processes."""
+        from tasks.jobs import check_batch
+        from tasks.sweep import SweepRequest
+        return SweepRequest(self.task, out / self.name, self.variants, self.grid, self.sessions, self.minutes,
+                            workers=workers, teacher=check_batch(self.task, self.variants, self.teacher),
+                            seed=self.seed, session_options=self.options)
+
+    def command_line(self, out: Path, workers: int) -> str:
+        """The command that runs its sweep alone (for people: the study runs it without one)."""
         grid = [item for axis in self.grid for item in ("--grid", axis)]
-        return [sys.executable, "-m", "tasks.sweep", "--task", self.task, "--variants", *self.variants,
-                "--sessions", str(self.sessions), "--minutes", f"{self.minutes:g}", "--seed", str(self.seed),
-                *grid, *(["--teacher", self.teacher] if self.teacher != "sim" else []),
-                "--workers", str(workers), "--out", str(out / self.name),
-                *(["--", *self.options] if self.options else [])]
+        return shlex.join(["python", "-m", "tasks.sweep", "--task", self.task, "--variants", *self.variants,
+                           "--sessions", str(self.sessions), "--minutes", f"{self.minutes:g}", "--seed", str(self.seed),
+                           *grid, *(["--teacher", self.teacher] if self.teacher != "sim" else []),
+                           "--workers", str(workers), "--out", str(out / self.name),
+                           *(["--", *self.options] if self.options else [])])
 
 
 def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str] | None = None,
@@ -107,8 +123,12 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
         return
     if not args.report_only:
         for part in chosen:
-            print(f"\n== {part.name}: {' '.join(part.command(args.out, args.workers)[1:])}", flush=True)
-            returncode = run_part(part.command(args.out, args.workers))
+            try:
+                request = part.sweep_request(args.out, args.workers)
+            except (ConfigError, CheckpointError) as error:
+                parser.error(f"part {part.name}: {error}")
+            print(f"\n== {part.name}: {part.command_line(args.out, args.workers)}", flush=True)
+            returncode = run_part(request)
             if returncode != 0:
                 raise SystemExit(returncode)
     folders = finished_folders(parts, args.out)
@@ -125,8 +145,9 @@ def finished_folders(parts: Sequence[Part], out: Path) -> list[Path]:
 STOP_HINT = "run the same command again to continue the study"
 
 
-def run_part(command: list[str]) -> int:
-    """Run one part's sweep to its end and return its exit code. A SIGTERM or SIGHUP to the study is
+def run_part(request: "SweepRequest") -> int:
+    """Run one part's sweep to its end, in a child process handed the request (`part_child`), and
+    return its exit code. A SIGTERM or SIGHUP to the study is
     passed on to the sweep, which stops its sessions, and the study waits for it: stopping the study
     never leaves its sweep running on (and a study that dies, SIGKILL, takes its sweep with it).
     Once stopped (SIGTERM, SIGHUP, or Ctrl-C, which reaches both from the terminal) it returns 143,
@@ -142,7 +163,9 @@ def run_part(command: list[str]) -> int:
     # before the sweep starts: no signal falls between
     previous = {number: signal.signal(number, forward) for number in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        child = child_process(command)
+        child = child_process([sys.executable, "-m", "benchmarks.studies"], stdin=subprocess.PIPE, text=True)
+        child.stdin.write(json.dumps(request.to_dict()))
+        child.stdin.close()
         if stopped:  # it came while the sweep was starting
             child.send_signal(stopped[0])
         try:
@@ -180,3 +203,18 @@ def write_sessions_csv(path: Path, folders: list[Path]) -> int:
         writer.writerow(["part", "point", "variant", "seed", "code", *SESSION_COLUMNS])
         writer.writerows(rows)
     return len(rows)
+
+
+def part_child() -> None:
+    """A part's sweep in the child process `run_part` starts: its request is the JSON on stdin."""
+    from tasks.sweep import SweepRequest, run_or_exit
+    prog = "python -m tasks.sweep"
+
+    def refuse(message: str):
+        print(f"{prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+    run_or_exit(SweepRequest.from_dict(json.loads(sys.stdin.read())), refuse, prog)
+
+
+if __name__ == "__main__":
+    part_child()

@@ -22,6 +22,7 @@ import json
 import statistics
 from pathlib import Path
 
+from dcoach.errors import ConfigError
 from dcoach.evaluation.claims import (CHECKPOINT_MINUTES, GAIN_WINDOW, NO_GAIN, UNLEARN_EARLY, UNLEARN_LATE,
                                       UNLEARN_RISE, Levels, VariantFigures, claims, median_or_none, variant_figures)
 from dcoach.evaluation.figure import CurvePanel, plot_panels
@@ -176,20 +177,29 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, metavar="FILE.md", help="also write the report to this Markdown file")
     parser.add_argument("--plot", type=Path, metavar="FILE.png", help="draw every point's curves, a panel each")
     args = parser.parse_args(argv)
-    for folder in args.folders:
+    try:
+        write_report(args.folders, args.out, args.plot)
+    except ConfigError as error:
+        parser.error(str(error))
+
+
+def write_report(folders: list[Path], out: Path | None = None, plot: Path | None = None) -> None:
+    """Print the report of the sweep folders `folders`, write it to `out` and their curves to
+    `plot` (if given); ConfigError for a folder that is not a sweep's, or nothing to plot."""
+    for folder in folders:
         if not (folder / MANIFEST_FILE).is_file():
-            parser.error(f"{folder} is not a sweep folder (no {MANIFEST_FILE}); make one with python -m tasks.sweep")
-    reports = [folder_report(folder) for folder in args.folders]
+            raise ConfigError(f"{folder} is not a sweep folder (no {MANIFEST_FILE}); make one with python -m tasks.sweep")
+    reports = [folder_report(folder) for folder in folders]
     report = "\n".join(text for text, _ in reports)
     print(report)
-    if args.out is not None:
-        args.out.write_text(report)
-    if args.plot is not None:
+    if out is not None:
+        out.write_text(report)
+    if plot is not None:
         panels = [panel for _, folder_panels in reports for panel in folder_panels]
         if not panels:
-            parser.error("no finished sessions to plot")
-        plot_panels(args.plot, panels)
-        print(f"wrote {args.plot} ({len(panels)} panels)")
+            raise ConfigError("no finished sessions to plot")
+        plot_panels(plot, panels)
+        print(f"wrote {plot} ({len(panels)} panels)")
 
 
 if __name__ == "__main__":

@@ -1,15 +1,16 @@
 """The long studies' plans: what each part runs, what --plan prints and that it runs nothing, and
 that a part's command is a sweep a user could run alone."""
 
+import shlex
 from pathlib import Path
 
 import pytest
 
 from benchmarks import ablation_study, car_study, teacher_study
 from benchmarks.studies import Part, run_study
-from dcoach.evaluation.sweep import GridAxis, grid_points
-from tasks.jobs import check_session_options, parse_with_session_options
+from tasks.jobs import parse_with_session_options
 from tasks.sweep import build_parser as sweep_parser
+from tasks.sweep import plan_sweep, request_of
 
 
 def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, capsys):
@@ -44,11 +45,12 @@ def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
     names = [part.name for part in study.plan()]
     assert len(names) == len(set(names))
     for part in study.plan():
-        command = part.command(tmp_path, workers=2)
+        request = part.sweep_request(tmp_path, workers=2)
+        plan_sweep(request, "test")  # every point's record is made, as the sweep makes them
+        # the command printed for people is the same sweep
+        command = shlex.split(part.command_line(tmp_path, workers=2))
         assert command[1:3] == ["-m", "tasks.sweep"]
-        args = parse_with_session_options(sweep_parser(), command[3:])
-        for point in grid_points([GridAxis.parse(axis) for axis in args.grid]):  # as tasks.sweep checks them
-            check_session_options(args.task, args.variants, [*args.session_options, *point.options])
+        assert request_of(parse_with_session_options(sweep_parser(), command[3:])) == request
 
 
 def test_the_car_study_scores_every_taught_session_held_out():
@@ -61,9 +63,10 @@ def test_the_car_study_scores_every_taught_session_held_out():
         ("preset=tuned",), ("preset=paper",)}
     taught_by_the_policy = [part for part in car_study.plan() if part.teacher == "policy"]
     assert [part.grid for part in taught_by_the_policy] == [("preset=paper",), ("preset=tuned",)]
-    command = taught_by_the_policy[0].command(Path("study"), workers=2)
+    command = shlex.split(taught_by_the_policy[0].command_line(Path("study"), workers=2))
     assert command[command.index("--teacher") + 1] == "policy"
-    assert "--teacher" not in car_study.plan()[0].command(Path("study"), workers=2)
+    assert taught_by_the_policy[0].sweep_request(Path("study"), workers=2).teacher.startswith("policy:/")
+    assert "--teacher" not in car_study.plan()[0].command_line(Path("study"), workers=2)
 
 
 @pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129), ("SIGKILL", -9)])
