@@ -477,8 +477,9 @@ def read_option_value(option: CommandOption, text: str) -> Any:
     read = option.keywords.get("type", str)
     try:
         value = read(text)
-    except (argparse.ArgumentTypeError, ValueError) as error:
-        raise OptionError(f"argument {flag}: {error}") from None
+    except (argparse.ArgumentTypeError, ValueError) as error:  # argparse's words for its own types
+        said = f"invalid {read.__name__} value: {text!r}" if read in (int, float) else str(error)
+        raise OptionError(f"argument {flag}: {said}") from None
     choices = option.keywords.get("choices")
     if choices is not None and value not in choices:
         raise OptionError(f"argument {flag}: invalid choice: {value!r} (choose from "
@@ -494,9 +495,14 @@ def user_layer_of(spec: TaskSpec, pairs: Sequence[tuple[str, str]]) -> UserLayer
     values: dict[str, Any] = {}
     choices: dict[str, Any] = {}
     for name, text in pairs:
-        option = by_name.get(name)
+        negated = by_name.get(name.removeprefix("no-")) if name.startswith("no-") and name not in by_name else None
+        option = by_name.get(name) if negated is None else negated
         if option is None or (option.dest not in setting_keys(spec) and option.dest not in ("preset", "teacher_preset")):
             raise OptionError(f"--{name} is no setting of a {spec.name} session")
+        if negated is not None and negated.keywords.get("action") is not argparse.BooleanOptionalAction:
+            raise OptionError(f"--{name} is no setting of a {spec.name} session")
         value = read_option_value(option, text)
+        if negated is not None:  # --no-centred-input=true: centred_input False
+            value = not value
         (choices if option.dest in ("preset", "teacher_preset") else values)[option.dest] = value
     return UserLayer(values, choices.get("preset"), choices.get("teacher_preset"))

@@ -48,6 +48,22 @@ def test_the_layering_is_pure_and_refuses_what_is_no_setting():
         resolve_settings(spec, UserLayer({"SessionConfig.seed": -1}))
 
 
+def test_a_grid_point_gives_its_user_layer_by_the_options_types():
+    from dcoach.errors import OptionError
+    from tasks.settings import user_layer_of
+    spec = task_spec("reacher")
+    layer = user_layer_of(spec, (("preset", "paper"), ("ae-threshold", "0.007"), ("no-centred-input", "true"),
+                                 ("quiet", "false")))
+    assert layer == UserLayer({"AgentConfig.ae_threshold": 0.007, "NetworkConfig.centred_input": False,
+                               "SessionConfig.quiet": False}, "paper")
+    with pytest.raises(OptionError, match="argument --ae-threshold: invalid float value: 'abc'"):
+        user_layer_of(spec, (("ae-threshold", "abc"),))
+    with pytest.raises(OptionError, match="argument --variant: invalid choice: 'Z'"):
+        user_layer_of(spec, (("variant", "Z"),))
+    with pytest.raises(OptionError, match="--out is no setting of a reacher session"):
+        user_layer_of(spec, (("out", "x"),))
+
+
 def test_the_command_line_gives_the_user_layer_and_nothing_else():
     request = read_command_line(task_spec("reacher"), ["--teacher", "sim", "--sc", "cluttered", "--no-centred-input",
                                                        "--preset=paper"])
