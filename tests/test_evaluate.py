@@ -15,9 +15,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def evaluate(*args: str) -> subprocess.CompletedProcess:
+    """python -m tasks.evaluate ARGS in a process of its own (for the evaluation of sessions)."""
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "tasks.evaluate", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=600)
+
+
+def evaluate_here(capsys, *args: str) -> subprocess.CompletedProcess:
+    """python -m tasks.evaluate ARGS run in this process (its options checked, a policy scored):
+    its exit status, standard output and standard error, as a subprocess would give them."""
+    from tasks.evaluate import main
+    capsys.readouterr()
+    status = 0
+    try:
+        main(list(args))
+    except SystemExit as stop:
+        status = stop.code
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(["python", "-m", "tasks.evaluate", *args], status, captured.out, captured.err)
 
 
 @pytest.fixture(scope="module")
@@ -74,15 +89,15 @@ def test_writes_curves_summary_and_plot(evaluation):
     assert summary["session_options"] == ["--error-magnitude", "0.4", "--held-out-episodes", "1"]
 
 
-def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
+def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation, capsys):
     out, _ = evaluation
-    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
+    result = evaluate_here(capsys, "--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
                       "--episodes", "1", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["episodes"] == 1 and 0 < report["mean_cost"] < 1 and report["variant"] == "A"
     # The environment's options after '--' set the scene it is evaluated in.
-    cluttered = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
+    cluttered = evaluate_here(capsys, "--task", "reacher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"),
                          "--episodes", "1", "--json", "--", "--scene", "cluttered")
     assert cluttered.returncode == 0, cluttered.stderr
     report_cluttered = json.loads(cluttered.stdout)
@@ -90,13 +105,13 @@ def test_a_saved_policy_is_evaluated_on_held_out_episodes(evaluation):
     assert report_cluttered["mean_cost"] != report["mean_cost"]
 
 
-def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
+def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation, capsys):
     out, _ = evaluation
-    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
+    result = evaluate_here(capsys, "--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
                       "--episodes", "1")
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith(f"{out / 'sessions' / 'coach-0' / 'policy.pt'}: mean cost ")
-    result = evaluate("--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
+    result = evaluate_here(capsys, "--task", "reacher", "--policy", str(out / "sessions" / "coach-0" / "policy.pt"),
                       "--episodes", "1", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
@@ -115,18 +130,20 @@ def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation):
     (["--task", "reacher", "--variants", "A", "--out", "x", "--", "--obs", "state"],
      "not valid for variant A: variant A trains an image autoencoder"),
 ])
-def test_bad_input_exits_2_with_a_clear_message(args, message):
-    result = evaluate(*args)
+def test_bad_input_exits_2_with_a_clear_message(args, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # where the relative paths (x, missing.pt) would be
+    result = evaluate_here(capsys, *args)
     assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert not any(tmp_path.iterdir())  # refused before anything was made
 
 
-def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path):
+def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path, capsys):
     out, _ = evaluation
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"\x00garbage")
-    result = evaluate("--task", "reacher", "--policy", str(junk))
+    result = evaluate_here(capsys, "--task", "reacher", "--policy", str(junk))
     assert result.returncode == 2 and "corrupt" in result.stderr
-    result = evaluate("--task", "pusher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"))
+    result = evaluate_here(capsys, "--task", "pusher", "--policy", str(out / "sessions" / "A-0" / "policy.pt"))
     assert result.returncode == 2 and "'reacher', not 'pusher'" in result.stderr
 
 
@@ -188,7 +205,7 @@ def test_a_signal_stops_the_evaluation_and_its_workers(tmp_path, name, to_group,
     while one worker runs a session and the other, its job done, waits for another."""
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     process = subprocess.Popen([sys.executable, "-m", "tasks.evaluate", "--task", "reacher", "--variants", "home", "A",
-                                "--sessions", "1", "--minutes", "6", "--workers", "2", "--out", str(tmp_path)],
+                                "--sessions", "1", "--minutes", "1", "--workers", "2", "--out", str(tmp_path)],
                                cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
     deadline = time.monotonic() + 120
