@@ -262,7 +262,7 @@ def test_an_hg_dagger_session_resumes_exactly_and_scores_its_policy_alone(tmp_pa
     assert summary.held_out_episodes == 1 and summary.held_out_cost > 0
 
 
-def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_keeps_it(tmp_path):
+def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_keeps_it(tmp_path, capsys):
     from dcoach.policy_teacher import PolicyOracle
     from dcoach.tasks import task_spec
     teach("--minutes", "0.05", "--out", str(tmp_path / "teacher"), "--seed", "5")
@@ -284,8 +284,6 @@ def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_k
     other.write_bytes(checkpoint.read_bytes()[:-1] + b"x")
     for teacher, message in ((f"policy:{other}", "is not the checkpoint this session was taught by"),
                              ("sim", "was taught by the policy")):
-        result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", teacher, "--minutes", "0.1",
-                                 "--resume", str(session)], cwd=ROOT, capture_output=True, text=True, timeout=300)
-        assert result.returncode == 2 and message in result.stderr, result.stderr
+        assert message in refused(capsys, "--teacher", teacher, "--minutes", "0.1", "--resume", str(session))
     resumed = teach("--teacher", f"policy:{checkpoint}", "--minutes", "0.1", "--resume", str(session))
     assert resumed.steps == 60
