@@ -14,9 +14,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
+    """python -m tasks.reacher ARGS in a process of its own, as a user runs it."""
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "tasks.reacher", *args], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=300)
+
+
+def run_here(capsys, *args: str, task: str = "reacher") -> subprocess.CompletedProcess:
+    """python -m tasks.TASK ARGS run in this process (for its messages and exit status): the exit
+    status, standard output and standard error, as `run` gives them."""
+    from tasks.teach import main_for
+    capsys.readouterr()
+    status = 0
+    try:
+        main_for(task)(list(args))
+    except SystemExit as stop:
+        status = stop.code
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(["python", "-m", f"tasks.{task}", *args], status, captured.out, captured.err)
 
 
 def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
@@ -43,17 +58,17 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
     (["--hz", "-5"], "control_hz must be a positive number"),
     (["--minutes", "abc"], "invalid float value"),
 ])
-def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message):
-    result = run("--teacher", "sim", *args)
+def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message, capsys):
+    result = run_here(capsys, "--teacher", "sim", *args)
     assert result.returncode == 2
     assert message in result.stderr
 
 
-def test_unknown_teacher_is_refused():
-    result = run("--teacher", "wizard")
+def test_unknown_teacher_is_refused(capsys):
+    result = run_here(capsys, "--teacher", "wizard")
     assert result.returncode == 2 and "is not one of this task's teachers: sim, keyboard, policy:PATH" in result.stderr
     for teacher in ("policy:", "policy"):  # the reacher ships no teacher policy to default to
-        result = run("--teacher", teacher)
+        result = run_here(capsys, "--teacher", teacher)
         assert result.returncode == 2 and "needs the path of a policy checkpoint" in result.stderr
         assert "this task ships none" in result.stderr
 
@@ -122,11 +137,11 @@ def option_help(text: str, option: str) -> str:
     return " ".join(" ".join(block).split())
 
 
-def test_help_shows_the_defaults_in_force_for_each_task():
-    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    helps = {task: subprocess.run([sys.executable, "-m", f"tasks.{task}", "--help"], cwd=ROOT, env=env,
-                                  capture_output=True, text=True, timeout=120).stdout
-             for task in ("reacher", "pusher")}
+def test_help_shows_the_defaults_in_force_for_each_task(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "80")  # the width of a help that is not printed to a terminal
+    helps = {task: run_here(capsys, "--help", task=task) for task in ("reacher", "pusher")}
+    assert all(result.returncode == 0 for result in helps.values())
+    helps = {task: result.stdout for task, result in helps.items()}
     assert option_help(helps["reacher"], "--error-magnitude").endswith("(default: 0.3)")
     assert option_help(helps["pusher"], "--error-magnitude").endswith("(default: 0.1)")
     assert option_help(helps["reacher"], "--[no-]centred-input").endswith("(default: True)")
@@ -141,8 +156,8 @@ def test_help_shows_the_defaults_in_force_for_each_task():
     assert all(len(option_help(text, option)) < 220 for option in ("--learning-rate", "--replay-interval", "--variant"))
 
 
-def test_an_option_error_prints_one_usage_line_and_the_error():
-    result = run("--teacher", "sim", "--bogus")
+def test_an_option_error_prints_one_usage_line_and_the_error(capsys):
+    result = run_here(capsys, "--teacher", "sim", "--bogus")
     assert result.returncode == 2
     assert result.stderr.splitlines() == [
         "usage: python -m tasks.reacher --teacher sim|keyboard|policy:PATH [options]   (--help lists the options)",
@@ -155,33 +170,35 @@ def test_docs_options_md_is_current():
         "docs/options.md is stale: python -m tasks.options > docs/options.md"
 
 
-def test_a_session_without_out_says_how_to_keep_its_files_and_one_with_out_where_they_are(tmp_path):
-    result = run("--teacher", "sim", "--minutes", "0.02")
+def test_a_session_without_out_says_how_to_keep_its_files_and_one_with_out_where_they_are(tmp_path, capsys):
+    fast = ["--teacher", "sim", "--minutes", "0.02", "--torch-threads", "1"]
+    result = run_here(capsys, *fast)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1].startswith("nothing was saved: add --out DIR")
-    quiet = run("--teacher", "sim", "--minutes", "0.02", "--quiet")
-    assert "nothing was saved" not in quiet.stdout  # --quiet: the summary line only
+    quiet = run_here(capsys, *fast, "--quiet")
+    assert quiet.returncode == 0 and "nothing was saved" not in quiet.stdout  # --quiet: the summary line only
     recording = tmp_path / "run.rrd"
-    result = run("--teacher", "sim", "--minutes", "0.02", "--rerun", f"save:{recording}")
+    result = run_here(capsys, *fast, "--rerun", f"save:{recording}")
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1].startswith(f"only the recording {recording} was saved: add --out")
     assert recording.stat().st_size > 0
-    result = run("--teacher", "sim", "--minutes", "0.02", "--quiet", "--out", str(tmp_path / "kept"))
+    result = run_here(capsys, *fast, "--quiet", "--out", str(tmp_path / "kept"))
     assert result.stdout.strip().splitlines()[-1] == f"wrote {tmp_path / 'kept'}/ (summary.json, costs.csv, policy.pt)"
 
 
-def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
-    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "keyboard", "--session",
-                             str(tmp_path / "s")], cwd=ROOT, env=dict(env, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)),
-                            stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
+def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path, capsys, monkeypatch):
+    import io
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr(sys, "stdin", io.StringIO())  # not a terminal, as /dev/null is not
+    result = run_here(capsys, "--teacher", "keyboard", "--torch-threads", "1", "--session", str(tmp_path / "s"))
     assert result.returncode == 2
     assert "needs a window" in result.stderr and "or a terminal" in result.stderr
     assert not (tmp_path / "s").exists()  # nothing was created for a session that could not start
 
 
-def test_a_bad_key_map_is_refused(tmp_path):
+def test_a_bad_key_map_is_refused(tmp_path, capsys):
     bad = tmp_path / "keys.toml"
     bad.write_text("[keys]\nleft = [1, 0, 0]\n")
-    result = run("--teacher", "keyboard", "--key-map", str(bad))
+    result = run_here(capsys, "--teacher", "keyboard", "--key-map", str(bad))
     assert result.returncode == 2 and "corrects 3 action dimensions; this task has 2" in result.stderr
