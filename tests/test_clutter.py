@@ -2,10 +2,7 @@
 and the plain scene's task, cost and teacher underneath."""
 
 import json
-import os
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +17,6 @@ from dcoach.arm.sim import SimBackend
 from dcoach.arm.tasks import pusher, reacher
 from dcoach.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
 CLUTTERED = EnvConfig(scene="cluttered")
 TASKS = {"reacher": reacher.make_env, "pusher": pusher.make_env}
 
@@ -172,31 +168,39 @@ def test_an_unknown_scene_names_the_scenes_there_are():
         EnvConfig(scene="foggy")
 
 
-def test_a_real_arm_refuses_the_cluttered_scene():
+def test_a_real_arm_refuses_the_cluttered_scene(capsys):
     class Unsimulated(SimBackend):
         simulated = False  # stands for a real arm: its world is not ours to clutter
 
     with pytest.raises(ConfigError, match="simulation only"):
         reacher.make_env(CLUTTERED, backend=lambda scene, ee_height: Unsimulated(scene))
-    result = command("reacher", "--teacher", "sim", "--scene", "cluttered", "--backend", "real", "--camera", "0")
+    result = command(capsys, "reacher", "--teacher", "sim", "--scene", "cluttered", "--backend", "real",
+                     "--camera", "0")
     assert result.returncode == 2 and "exists in simulation only" in result.stderr  # before opening any device
 
 
-def command(task: str, *args: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-m", f"tasks.{task}", *args], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=300)
+def command(capsys, task: str, *args: str) -> subprocess.CompletedProcess:
+    """python -m tasks.TASK ARGS run in this process: its exit status, standard output and error."""
+    from tasks.teach import main_for
+    capsys.readouterr()
+    status = 0
+    try:
+        main_for(task)(list(args))
+    except SystemExit as stop:
+        status = stop.code
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(["python", "-m", f"tasks.{task}", *args], status, captured.out, captured.err)
 
 
-def test_a_bad_scene_option_exits_2_naming_the_scenes():
-    result = command("pusher", "--teacher", "sim", "--scene", "foggy")
+def test_a_bad_scene_option_exits_2_naming_the_scenes(capsys):
+    result = command(capsys, "pusher", "--teacher", "sim", "--scene", "foggy")
     assert result.returncode == 2
     assert "--scene: invalid choice: 'foggy' (choose from 'plain', 'cluttered')" in result.stderr
 
 
 @pytest.mark.parametrize("task", sorted(TASKS))
-def test_both_tasks_teach_in_the_cluttered_scene(task, tmp_path):
-    result = command(task, "--teacher", "sim", "--scene", "cluttered", "--minutes", "0.05", "--quiet",
+def test_both_tasks_teach_in_the_cluttered_scene(task, tmp_path, capsys):
+    result = command(capsys, task, "--teacher", "sim", "--scene", "cluttered", "--minutes", "0.05", "--quiet",
                      "--torch-threads", "1", "--session", str(tmp_path / "session"))
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "session" / "summary.json").read_text())
