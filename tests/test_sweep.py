@@ -27,6 +27,20 @@ def sweep(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
+def sweep_here(capsys, *args: str) -> subprocess.CompletedProcess:
+    """python -m tasks.sweep ARGS run in this process (its workers are processes all the same): the
+    exit status, standard output and standard error, as `sweep` gives them."""
+    from tasks.sweep import main
+    capsys.readouterr()
+    status = 0
+    try:
+        main(list(args))
+    except SystemExit as stop:
+        status = stop.code
+    captured = capsys.readouterr()
+    return subprocess.CompletedProcess(["python", "-m", "tasks.sweep", *args], status, captured.out, captured.err)
+
+
 def read_csv(path: Path) -> list[dict]:
     with open(path) as stream:
         return list(csv.DictReader(stream))
@@ -69,41 +83,42 @@ def test_a_local_ray_instance_gives_the_same_results_session_for_session(local_s
             assert ray["final_cost"] == local["final_cost"] and ray["corrections"] == local["corrections"]
 
 
-def test_running_it_again_skips_what_is_done_and_a_changed_grid_is_refused(local_sweep):
+def test_running_it_again_skips_what_is_done_and_a_changed_grid_is_refused(local_sweep, capsys):
     out, _ = local_sweep
-    again = sweep(*TINY, "--out", str(out))
+    again = sweep_here(capsys, *TINY, "--out", str(out))
     assert again.returncode == 0 and "4 done already, 0 to run" in again.stdout
-    changed = sweep(*[arg.replace("0.2,0.4", "0.2,0.5") for arg in TINY], "--out", str(out))
+    changed = sweep_here(capsys, *[arg.replace("0.2,0.4", "0.2,0.5") for arg in TINY], "--out", str(out))
     assert changed.returncode == 2
     assert "holds another sweep; grid: the folder has {'error-magnitude': ['0.2', '0.4']}" in changed.stderr
-    other = sweep(*TINY, "--out", str(out), "--", "--dead-zone", "0.05")
+    other = sweep_here(capsys, *TINY, "--out", str(out), "--", "--dead-zone", "0.05")
     assert other.returncode == 2 and "session_options" in other.stderr
 
 
-def test_a_larger_session_count_grows_the_sweep_and_keeps_what_is_done(tmp_path):
+def test_a_larger_session_count_grows_the_sweep_and_keeps_what_is_done(tmp_path, capsys):
     out = tmp_path / "grown"
     args = ["--task", "reacher", "--variants", "A", "--minutes", "0.05", "--workers", "1", "--out", str(out)]
-    assert sweep(*args, "--sessions", "1").returncode == 0
+    assert sweep_here(capsys, *args, "--sessions", "1").returncode == 0
     first = out / "results" / "defaults" / "A-0.json"
     kept = first.stat().st_mtime_ns
-    grown = sweep(*args, "--sessions", "2")
+    grown = sweep_here(capsys, *args, "--sessions", "2")
     assert grown.returncode == 0, grown.stderr
     assert "from 1 to 2 sessions a variant (seeds 1-1 added)" in grown.stdout and "1 done already, 1 to run" in grown.stdout
     assert first.stat().st_mtime_ns == kept  # not run again
     assert json.loads((out / "results" / "defaults" / "A-1.json").read_text())["summary"]["seed"] == 1
     assert json.loads((out / "sweep.json").read_text())["sessions"] == 2
     assert [row["sessions"] for row in read_csv(out / "sweep.csv")] == ["2"]
-    shrunk = sweep(*args, "--sessions", "1")
+    shrunk = sweep_here(capsys, *args, "--sessions", "1")
     assert shrunk.returncode == 2 and "sessions: the folder has 2, this command 1" in shrunk.stderr
     assert "grows by more sessions but does not shrink" in shrunk.stderr
-    other = sweep(*args, "--sessions", "3", "--seed", "5")  # growing does not excuse another difference
+    other = sweep_here(capsys, *args, "--sessions", "3", "--seed", "5")  # growing does not excuse another difference
     assert other.returncode == 2 and "seed: the folder has 0, this command 5" in other.stderr
     assert json.loads((out / "sweep.json").read_text())["sessions"] == 2
 
 
-def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path):
+def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path, capsys):
     out = tmp_path / "killed"
-    args = ["--task", "reacher", "--variants", "A", "--sessions", "3", "--minutes", "0.3", "--grid",
+    # Sessions of a few seconds each, one at a time: the kill falls while the third runs.
+    args = ["--task", "reacher", "--variants", "A", "--sessions", "3", "--minutes", "0.1", "--grid",
             "error-magnitude=0.2,0.4", "--workers", "1", "--out", str(out)]
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     process = subprocess.Popen([sys.executable, "-m", "tasks.sweep", *args], cwd=ROOT, env=env,
@@ -115,14 +130,14 @@ def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path
     process.wait()
     kept = {path: path.stat().st_mtime_ns for path in (out / "results").glob("*/*.json")}
     assert 2 <= len(kept) < 6
-    result = sweep(*args)
+    result = sweep_here(capsys, *args)  # the rerun, in this process
     assert result.returncode == 0, result.stderr
     assert f"{len(kept)} done already, {6 - len(kept)} to run" in result.stdout
     assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not run again
     assert len(list((out / "results").glob("*/*.json"))) == 6
 
 
-def test_grid_points_options_and_bad_grids():
+def test_grid_points_options_and_bad_grids(tmp_path, monkeypatch, capsys):
     points = grid_points([GridAxis.parse("error-magnitude=0.1,0.3"), GridAxis.parse("centred-input=true,false")])
     assert [point.label for point in points] == [
         "error-magnitude=0.1 centred-input=true", "error-magnitude=0.1 centred-input=false",
@@ -132,7 +147,8 @@ def test_grid_points_options_and_bad_grids():
     for bad in ("error-magnitude", "=0.1", "error-magnitude=", "a=1,1"):
         with pytest.raises(ConfigError, match="--grid"):
             GridAxis.parse(bad)
-    result = sweep("--task", "reacher", "--out", "x", "--grid", "bogus-option=1,2")
+    monkeypatch.chdir(tmp_path)
+    result = sweep_here(capsys, "--task", "reacher", "--out", "x", "--grid", "bogus-option=1,2")
     assert result.returncode == 2 and "--grid bogus-option: no session option has that name" in result.stderr
     assert "after '--'" not in result.stderr  # the grid's typo, not the options after '--'
 
