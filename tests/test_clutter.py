@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks.scene_errors import scene_errors
+from commands import run_here
 from dcoach import AgentConfig, DCoachAgent, save_policy
 from dcoach.arm.clutter import DISTRACTOR_RADIUS, LOOKS, distractor_name
 from dcoach.arm.cost import image_distance_cost
@@ -181,15 +182,7 @@ def test_a_real_arm_refuses_the_cluttered_scene(capsys):
 
 def command(capsys, task: str, *args: str) -> subprocess.CompletedProcess:
     """python -m tasks.TASK ARGS run in this process: its exit status, standard output and error."""
-    from tasks.teach import main_for
-    capsys.readouterr()
-    status = 0
-    try:
-        main_for(task)(list(args))
-    except SystemExit as stop:
-        status = stop.code
-    captured = capsys.readouterr()
-    return subprocess.CompletedProcess(["python", "-m", f"tasks.{task}", *args], status, captured.out, captured.err)
+    return run_here(capsys, f"tasks.{task}", args)
 
 
 def test_a_bad_scene_option_exits_2_naming_the_scenes(capsys):

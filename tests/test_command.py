@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from commands import run_here
 from dcoach import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,18 +21,9 @@ def run(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)
 
 
-def run_here(capsys, *args: str, task: str = "reacher") -> subprocess.CompletedProcess:
-    """python -m tasks.TASK ARGS run in this process (for its messages and exit status): the exit
-    status, standard output and standard error, as `run` gives them."""
-    from tasks.teach import main_for
-    capsys.readouterr()
-    status = 0
-    try:
-        main_for(task)(list(args))
-    except SystemExit as stop:
-        status = stop.code
-    captured = capsys.readouterr()
-    return subprocess.CompletedProcess(["python", "-m", f"tasks.{task}", *args], status, captured.out, captured.err)
+def reacher_here(capsys, *args: str, task: str = "reacher") -> subprocess.CompletedProcess:
+    """python -m tasks.TASK ARGS run in this process, for its messages and exit status."""
+    return run_here(capsys, f"tasks.{task}", args)
 
 
 def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
@@ -59,16 +51,16 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
     (["--minutes", "abc"], "invalid float value"),
 ])
 def test_invalid_arguments_exit_2_naming_what_is_allowed(args, message, capsys):
-    result = run_here(capsys, "--teacher", "sim", *args)
+    result = reacher_here(capsys, "--teacher", "sim", *args)
     assert result.returncode == 2
     assert message in result.stderr
 
 
 def test_unknown_teacher_is_refused(capsys):
-    result = run_here(capsys, "--teacher", "wizard")
+    result = reacher_here(capsys, "--teacher", "wizard")
     assert result.returncode == 2 and "is not one of this task's teachers: sim, keyboard, policy:PATH" in result.stderr
     for teacher in ("policy:", "policy"):  # the reacher ships no teacher policy to default to
-        result = run_here(capsys, "--teacher", teacher)
+        result = reacher_here(capsys, "--teacher", teacher)
         assert result.returncode == 2 and "needs the path of a policy checkpoint" in result.stderr
         assert "this task ships none" in result.stderr
 
@@ -139,7 +131,7 @@ def option_help(text: str, option: str) -> str:
 
 def test_help_shows_the_defaults_in_force_for_each_task(capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "80")  # the width of a help that is not printed to a terminal
-    helps = {task: run_here(capsys, "--help", task=task) for task in ("reacher", "pusher")}
+    helps = {task: reacher_here(capsys, "--help", task=task) for task in ("reacher", "pusher")}
     assert all(result.returncode == 0 for result in helps.values())
     helps = {task: result.stdout for task, result in helps.items()}
     assert option_help(helps["reacher"], "--error-magnitude").endswith("(default: 0.3)")
@@ -157,7 +149,7 @@ def test_help_shows_the_defaults_in_force_for_each_task(capsys, monkeypatch):
 
 
 def test_an_option_error_prints_one_usage_line_and_the_error(capsys):
-    result = run_here(capsys, "--teacher", "sim", "--bogus")
+    result = reacher_here(capsys, "--teacher", "sim", "--bogus")
     assert result.returncode == 2
     assert result.stderr.splitlines() == [
         "usage: python -m tasks.reacher --teacher sim|keyboard|policy:PATH [options]   (--help lists the options)",
@@ -172,17 +164,17 @@ def test_docs_options_md_is_current():
 
 def test_a_session_without_out_says_how_to_keep_its_files_and_one_with_out_where_they_are(tmp_path, capsys):
     fast = ["--teacher", "sim", "--minutes", "0.02", "--torch-threads", "1"]
-    result = run_here(capsys, *fast)
+    result = reacher_here(capsys, *fast)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1].startswith("nothing was saved: add --out DIR")
-    quiet = run_here(capsys, *fast, "--quiet")
+    quiet = reacher_here(capsys, *fast, "--quiet")
     assert quiet.returncode == 0 and "nothing was saved" not in quiet.stdout  # --quiet: the summary line only
     recording = tmp_path / "run.rrd"
-    result = run_here(capsys, *fast, "--rerun", f"save:{recording}")
+    result = reacher_here(capsys, *fast, "--rerun", f"save:{recording}")
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1].startswith(f"only the recording {recording} was saved: add --out")
     assert recording.stat().st_size > 0
-    result = run_here(capsys, *fast, "--quiet", "--out", str(tmp_path / "kept"))
+    result = reacher_here(capsys, *fast, "--quiet", "--out", str(tmp_path / "kept"))
     assert result.stdout.strip().splitlines()[-1] == f"wrote {tmp_path / 'kept'}/ (summary.json, costs.csv, policy.pt)"
 
 
@@ -191,7 +183,7 @@ def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path, caps
     for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setattr(sys, "stdin", io.StringIO())  # not a terminal, as /dev/null is not
-    result = run_here(capsys, "--teacher", "keyboard", "--torch-threads", "1", "--session", str(tmp_path / "s"))
+    result = reacher_here(capsys, "--teacher", "keyboard", "--torch-threads", "1", "--session", str(tmp_path / "s"))
     assert result.returncode == 2
     assert "needs a window" in result.stderr and "or a terminal" in result.stderr
     assert not (tmp_path / "s").exists()  # nothing was created for a session that could not start
@@ -200,5 +192,5 @@ def test_keyboard_teacher_without_a_window_or_terminal_is_refused(tmp_path, caps
 def test_a_bad_key_map_is_refused(tmp_path, capsys):
     bad = tmp_path / "keys.toml"
     bad.write_text("[keys]\nleft = [1, 0, 0]\n")
-    result = run_here(capsys, "--teacher", "keyboard", "--key-map", str(bad))
+    result = reacher_here(capsys, "--teacher", "keyboard", "--key-map", str(bad))
     assert result.returncode == 2 and "corrects 3 action dimensions; this task has 2" in result.stderr

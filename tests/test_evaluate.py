@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from commands import run_here
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -22,17 +24,8 @@ def evaluate(*args: str) -> subprocess.CompletedProcess:
 
 
 def evaluate_here(capsys, *args: str) -> subprocess.CompletedProcess:
-    """python -m tasks.evaluate ARGS run in this process (its options checked, a policy scored):
-    its exit status, standard output and standard error, as a subprocess would give them."""
-    from tasks.evaluate import main
-    capsys.readouterr()
-    status = 0
-    try:
-        main(list(args))
-    except SystemExit as stop:
-        status = stop.code
-    captured = capsys.readouterr()
-    return subprocess.CompletedProcess(["python", "-m", "tasks.evaluate", *args], status, captured.out, captured.err)
+    """python -m tasks.evaluate ARGS run in this process (its options checked, a policy scored)."""
+    return run_here(capsys, "tasks.evaluate", args)
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from commands import refuse_viewer_servers, run_here
 from processes import started, tree, wait_for_tree, wait_until_ended
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -178,18 +179,11 @@ def test_an_ipv6_loopback_server_answers_at_its_url():
 
 
 def test_an_address_not_of_this_machine_is_refused_in_one_line(capsys, monkeypatch):
-    import dcoach.viz.recorder
-    from tasks.reacher import main
-
-    def no_server(bind: str):  # were the address taken, this process would serve until a signal came
-        raise AssertionError(f"a server was started on {bind}")
-    monkeypatch.setattr(dcoach.viz.recorder, "ViewerServer", no_server)
+    refuse_viewer_servers(monkeypatch)
     address = "198.51.100.7"  # TEST-NET-2: documentation only, never a machine's
-    with pytest.raises(SystemExit) as stop:  # refused while the options are read: run in this process
-        main(serve(0.05, "--rerun-bind", address)[3:])
-    stderr = capsys.readouterr().err
-    assert stop.value.code == 2, stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 2 and "Traceback" not in stderr, stderr  # the usage line and the error
+    result = run_here(capsys, "tasks.reacher", serve(0.05, "--rerun-bind", address)[3:])  # refused while read
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 2 and "Traceback" not in result.stderr, result.stderr  # the usage line and the error
     assert f"--rerun-bind {address} is not an address of this machine" in lines[1]
     assert "0.0.0.0 or ::" in lines[1]

@@ -21,6 +21,7 @@ from dcoach.arm.emulator import ArmEmulator, EmulatorConfig
 from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
+from commands import run_here
 from sockets import listening_addresses
 from dcoach.arm.tasks import reacher
 
@@ -202,7 +203,7 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
     path.unlink()
 
 
-def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path):
+def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path, capsys):
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     emulate = subprocess.Popen([sys.executable, "-m", "tasks.emulate"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
@@ -213,10 +214,10 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         listening = listening_addresses(emulate.pid)  # the camera stream, on loopback only
         assert listening and all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
         out = tmp_path / "real"
-        result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--port", port,
-                                 "--camera", camera, "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
-                                 "--quiet", "--out", str(out)], cwd=ROOT, env=env, capture_output=True, text=True,
-                                timeout=120)
+        # The teaching command in this process; the emulator, as the arm would be, in its own.
+        result = run_here(capsys, "tasks.reacher", ["--backend", "real", "--port", port, "--camera", camera,
+                                                    "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
+                                                    "--quiet", "--out", str(out)])
         assert result.returncode == 0, result.stderr
         summary = json.loads((out / "summary.json").read_text())
         assert summary["steps"] == 30 and summary["teacher_cost"] is None and summary["device"]["frames_read"] > 0
@@ -224,8 +225,7 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         pacing = summary["pacing"]  # held to the period by the arm's own pacer, which says how it went
         assert pacing["steps"] == 30 and pacing["period_ms"] == 100 and pacing["overruns"] == summary["overruns"]
         assert "real time:" in result.stdout and "steps overran the 100 ms period" in result.stdout
-        missing = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--teacher", "sim"],
-                                 cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+        missing = run_here(capsys, "tasks.reacher", ["--backend", "real", "--teacher", "sim"])
         assert missing.returncode == 2 and "--backend real needs --camera" in missing.stderr
     finally:
         emulate.send_signal(signal.SIGINT)

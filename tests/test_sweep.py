@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from commands import run_here
 from dcoach.evaluation.executor import Failure, JobFailed, LocalExecutor, make_executor
 from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points, markdown_table, sweep_rows
 from dcoach.errors import ConfigError
@@ -28,17 +29,8 @@ def sweep(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
 
 
 def sweep_here(capsys, *args: str) -> subprocess.CompletedProcess:
-    """python -m tasks.sweep ARGS run in this process (its workers are processes all the same): the
-    exit status, standard output and standard error, as `sweep` gives them."""
-    from tasks.sweep import main
-    capsys.readouterr()
-    status = 0
-    try:
-        main(list(args))
-    except SystemExit as stop:
-        status = stop.code
-    captured = capsys.readouterr()
-    return subprocess.CompletedProcess(["python", "-m", "tasks.sweep", *args], status, captured.out, captured.err)
+    """python -m tasks.sweep ARGS run in this process (its workers are processes all the same)."""
+    return run_here(capsys, "tasks.sweep", args)
 
 
 def read_csv(path: Path) -> list[dict]:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from commands import refuse_viewer_servers, run_here
 from sockets import listening_addresses
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,11 +92,12 @@ def test_running_without_rerun_imports_no_rerun_module():
 
 @pytest.mark.parametrize("target, message", [("save:run.txt", "ending in .rrd"), ("cloud", "allowed: save:PATH.rrd, spawn, serve"),
                                              ("save:/proc/x.rrd", "cannot be written")])
-def test_bad_rerun_targets_exit_2(target, message):
-    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--rerun", target],
-                            cwd=ROOT, capture_output=True, text=True,
-                            env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
+def test_bad_rerun_targets_exit_2(target, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # where run.txt would be written
+    refuse_viewer_servers(monkeypatch)
+    result = run_here(capsys, "tasks.reacher", ["--teacher", "sim", "--minutes", "0.02", "--rerun", target])
     assert result.returncode == 2 and message in result.stderr
+    assert not any(tmp_path.iterdir())
 
 
 def test_body_poses_follow_the_arm(recorded):
@@ -139,10 +141,10 @@ def test_a_served_session_listens_on_loopback_only_and_its_viewer_answers():
         assert seen and not wait_until_ended(seen), "the rerun server outlived the session"
 
 
-def test_a_bind_address_that_is_not_an_ip_is_refused():
-    result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--rerun", "serve",
-                             "--rerun-bind", "everywhere"], cwd=ROOT, capture_output=True, text=True,
-                            env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)), timeout=300)
+def test_a_bind_address_that_is_not_an_ip_is_refused(capsys, monkeypatch):
+    refuse_viewer_servers(monkeypatch)
+    result = run_here(capsys, "tasks.reacher", ["--teacher", "sim", "--minutes", "0.02", "--rerun", "serve",
+                                                "--rerun-bind", "everywhere"])
     assert result.returncode == 2 and "--rerun-bind must be an IP address" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 2  # one usage line and the error
 
