@@ -214,10 +214,10 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         listening = listening_addresses(emulate.pid)  # the camera stream, on loopback only
         assert listening and all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
         out = tmp_path / "real"
-        # The teaching command in this process; the emulator, as the arm would be, in its own.
-        result = run_here(capsys, "tasks.reacher", ["--backend", "real", "--port", port, "--camera", camera,
-                                                    "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
-                                                    "--quiet", "--out", str(out)])
+        result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--port", port,
+                                 "--camera", camera, "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
+                                 "--quiet", "--out", str(out)], cwd=ROOT, env=env, capture_output=True, text=True,
+                                timeout=120)
         assert result.returncode == 0, result.stderr
         summary = json.loads((out / "summary.json").read_text())
         assert summary["steps"] == 30 and summary["teacher_cost"] is None and summary["device"]["frames_read"] > 0
