@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from commands import refuse_viewer_servers, run_here
 from processes import started, tree, wait_for_tree, wait_until_ended
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -177,10 +178,10 @@ def test_an_ipv6_loopback_server_answers_at_its_url():
     assert server.process.poll() is not None
 
 
-def test_an_address_not_of_this_machine_is_refused_in_one_line():
+def test_an_address_not_of_this_machine_is_refused_in_one_line(capsys, monkeypatch):
+    refuse_viewer_servers(monkeypatch)
     address = "198.51.100.7"  # TEST-NET-2: documentation only, never a machine's
-    result = subprocess.run(serve(0.05, "--rerun-bind", address), cwd=ROOT, env=ENV, capture_output=True, text=True,
-                            timeout=300)
+    result = run_here(capsys, "tasks.reacher", serve(0.05, "--rerun-bind", address)[3:])  # refused while read
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 2 and "Traceback" not in result.stderr, result.stderr  # the usage line and the error
