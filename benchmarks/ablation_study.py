@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 
 CLUTTERED_EPSILON = {preset: str(table["AgentConfig.ae_threshold"].value)
                      for preset, table in task_spec("reacher").scene_choices["cluttered"].items()}

@@ -20,7 +20,7 @@ import numpy as np
 from dcoach.car import CarRacingConfig, ExpertConfig, make_env
 from dcoach.errors import DCoachError
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
-from dcoach.tasks.registry import SHIPPED_CAR_TEACHER
+from dcoach.registry.task_specs import SHIPPED_CAR_TEACHER
 from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, add_config_options, config_from_args
 
 

@@ -100,7 +100,7 @@ def pusher_random_actions(seed: int, episodes: int) -> Penetration:
     the renders; the physics is the same.
     """
     from dcoach.arm.env import EnvConfig
-    from dcoach.arm.tasks.pusher import make_env
+    from dcoach.arm.suite.pushing import make_env
 
     env = make_env(EnvConfig(obs="state"))
     backend = env.backend
@@ -128,7 +128,7 @@ def expert_pusher_success(episodes: int) -> tuple[int, float]:
     """Episodes (seeds 0..episodes-1) the pusher's scripted expert ends in success, and its mean
     episode length [control steps]."""
     from dcoach.arm.env import EnvConfig
-    from dcoach.arm.tasks.pusher import make_env
+    from dcoach.arm.suite.pushing import make_env
 
     env = make_env(EnvConfig(obs="state"))
     successes, lengths = 0, []

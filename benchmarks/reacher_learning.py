@@ -22,7 +22,7 @@ def run_one(settings: dict) -> dict:
     """One reacher session of a record (`SessionSettings.to_dict`), taught by the simulated teacher."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     from dcoach.session.settings import SessionSettings
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     from tasks.settings import SessionRequest
     from tasks.teach import teach_request
     spec = task_spec("reacher")
@@ -34,7 +34,7 @@ def session_records(jobs: list[tuple[str, int]], minutes: float, extra: list[str
     share the cores), the options after '--' over the job's own; ConfigError for options a
     session refuses."""
     from dcoach.session.settings import UserLayer, resolve_settings
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     from tasks.settings import read_options, request_from_options
     spec = task_spec("reacher")
     layer = request_from_options(spec, read_options(spec, extra)).user

@@ -31,7 +31,7 @@ from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
 from dcoach.session.cli_config import CompactHelpFormatter  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 from dcoach.session.held_out import HELD_OUT_SEED  # noqa: E402
-from dcoach.tasks.registry import task_spec  # noqa: E402
+from dcoach.registry.task_specs import task_spec  # noqa: E402
 from dcoach.variants import is_variant, variant_spec  # noqa: E402
 
 ACTION_SCALE = 0.3

@@ -93,7 +93,7 @@ def main() -> None:
     torch.set_num_threads(1)
 
     from dcoach import AgentConfig, DCoachAgent
-    from dcoach.arm.tasks.reacher import make_env
+    from dcoach.arm.suite.reaching import make_env
     from dcoach.session.settings import UserLayer
     from tasks.settings import SessionRequest
     from tasks.teach import teach_request

@@ -39,7 +39,7 @@ from dcoach.evaluation.sweep import MANIFEST_DEFAULTS, MANIFEST_FILE, SweepFolde
 from dcoach.policy_teacher import TeacherSource
 from dcoach.session.cli_config import CommandParser
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from tasks.jobs import BATCH_TEACHERS
 
 

@@ -26,9 +26,9 @@ from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from dcoach.session.summary import return_figures, summarise
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from tasks.settings import SessionPlan, SessionSettings
-from tasks.summaries import pretraining_line, write_outputs
+from tasks.session_end import pretraining_line, write_outputs
 
 if TYPE_CHECKING:
     from dcoach.viz.recorder import SessionRecorder

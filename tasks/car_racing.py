@@ -2,7 +2,7 @@
 
     python -m tasks.car_racing --teacher sim|keyboard [--variant A|B|C|basic] [--out DIR] [options]
 
-The task is dcoach/car/env.py, registered in dcoach/tasks (`dcoach/CarRacing-v0`); its figure is
+The task is dcoach/car/env.py, registered in dcoach/registry (`dcoach/CarRacing-v0`); its figure is
 the episode return. `--help` lists the options, docs/car-racing.md tells about the task.
 """
 

@@ -16,8 +16,8 @@ import numpy as np
 from dcoach.session import SessionConfig
 from dcoach.session.episodes import SessionEpisodes
 from dcoach.session.summary import SessionSummary, baseline_summary
-from dcoach.tasks import task_spec
-from tasks.summaries import write_baseline
+from dcoach.registry import task_spec
+from tasks.session_end import write_baseline
 
 
 @dataclass(frozen=True)

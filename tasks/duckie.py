@@ -2,7 +2,7 @@
 
     python -m tasks.duckie --teacher sim|keyboard [--variant A|B|C|basic] [--out DIR] [options]
 
-The task is dcoach/duckie/env.py, registered in dcoach/tasks (`dcoach/DuckieRacing-v0`); its figure
+The task is dcoach/duckie/env.py, registered in dcoach/registry (`dcoach/DuckieRacing-v0`); its figure
 is the episode return. `--help` lists the options, docs/duckie.md tells about the task.
 """
 

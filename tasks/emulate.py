@@ -32,7 +32,7 @@ from dcoach.arm.emulator import HAND_SPEED, ArmEmulator, EmulatorConfig
 from dcoach.arm.model import JOINT_NAMES
 from dcoach.errors import ConfigError
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, integer_in, number_above
-from dcoach.tasks import TASKS, task_spec
+from dcoach.registry import TASKS, task_spec
 
 FAULT_NAMES = {name.split()[0]: bit for bit, name in HARDWARE_ERROR_BITS.items()}
 """--servo-error fault names: input, overheating, motor, electrical, overload."""

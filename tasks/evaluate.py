@@ -47,7 +47,7 @@ from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter
-from dcoach.tasks import TASKS, task_spec
+from dcoach.registry import TASKS, task_spec
 from dcoach.variants import is_variant, variant_spec
 from dcoach.session.settings import resolve_settings
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,

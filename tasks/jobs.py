@@ -23,8 +23,8 @@ from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
 from dcoach.session.settings import SessionSettings, UserLayer, resolve_settings
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import task_spec
-from dcoach.tasks.presets import PRESETS
+from dcoach.registry import task_spec
+from dcoach.registry.preset_tables import PRESETS
 from dcoach.variants import is_variant, variant_names, variant_spec
 from tasks.settings import read_options, request_from_options
 
@@ -43,7 +43,7 @@ def run_reference_job(task: str, variant: str, seed: int, minutes: float, out: P
     `teacher` 'policy:PATH' the teacher's session is that policy acting."""
     from dcoach.session import SessionConfig, run_fixed_policy
     from dcoach.session.summary import baseline_summary
-    from tasks.summaries import write_baseline
+    from tasks.session_end import write_baseline
     spec = task_spec(task)
     env = spec.make_env()
     source = TeacherSource.parse(teacher, BATCH_TEACHERS, spec.shipped_teacher)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dcoach.session.cli_config import CommandOption
-from dcoach.tasks import TASKS, task_spec
+from dcoach.registry import TASKS, task_spec
 from tasks.settings import shown_defaults, teaching_options
 
 

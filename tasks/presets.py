@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from dcoach.session.settings import UserLayer, layered_settings
-from dcoach.tasks import TASKS, TaskSpec
-from dcoach.tasks.presets import PAPER_COMMON
+from dcoach.registry import TASKS, TaskSpec
+from dcoach.registry.preset_tables import PAPER_COMMON
 from tasks.settings import option_flag
 
 
@@ -49,8 +49,8 @@ def presets_markdown() -> str:
              "and marks what has to be chosen per task. Summaries (`preset`, `settings`) and session folders",
              "(`session.json`) record the preset and every resolved setting. What the paper preset leaves as",
              "this testbed has it, and the reference code's choices it does not follow: docs/hyperparameters.md.",
-             "The tables are written by `python -m tasks.presets --write`; the values live in `dcoach/tasks/presets.py`",
-             "(common to every task) and each task's entry in `dcoach/tasks/registry.py` (`option_defaults`: tuned;",
+             "The tables are written by `python -m tasks.presets --write`; the values live in `dcoach/registry/preset_tables.py`",
+             "(common to every task) and each task's entry in `dcoach/registry/task_specs.py` (`option_defaults`: tuned;",
              "`paper_choices`; `scene_choices`: what differs in another `--scene`), each with a one-line reason; why",
              "each value, with its measurements, is in [the notes](#why-these-values) after the tables.", "",
              "**What each preset serves.** `paper` serves fidelity: the paper's configuration, so that its claims",

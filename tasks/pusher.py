@@ -2,7 +2,7 @@
 
     python -m tasks.pusher --teacher sim|keyboard [--variant A|B|C|basic|coach] [--out DIR] [options]
 
-The task is dcoach/arm/tasks/pusher.py, registered in dcoach/tasks (`dcoach/Pusher-v0`) with its
+The task is dcoach/arm/suite/pushing.py, registered in dcoach/registry (`dcoach/Pusher-v0`) with its
 own option defaults; `--help` lists the options, docs/teaching.md tells how to teach it.
 """
 

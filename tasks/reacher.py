@@ -2,7 +2,7 @@
 
     python -m tasks.reacher --teacher sim|keyboard [--variant A|B|C|basic|coach] [--out DIR] [options]
 
-The task is dcoach/arm/tasks/reacher.py, registered in dcoach/tasks (`dcoach/Reacher-v0`);
+The task is dcoach/arm/suite/reaching.py, registered in dcoach/registry (`dcoach/Reacher-v0`);
 `--help` lists the options, docs/teaching.md tells how to teach it.
 """
 

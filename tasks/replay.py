@@ -37,7 +37,7 @@ from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
 from dcoach.session.store import DEMONSTRATION_FILE
 from dcoach.session.outputs import SUMMARY_FILE
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from dcoach.variants import is_variant, names, variant_spec
 
 

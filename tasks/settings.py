@@ -25,8 +25,8 @@ from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMAR
 from dcoach.session.keys import KeyMap
 from dcoach.session.settings import (DEFAULT_TEACHER_PRESET, SessionSettings, UserLayer, layered_settings,
                                      resolve_settings, setting_keys, settings_differences)
-from dcoach.tasks import TaskSpec
-from dcoach.tasks.presets import DEFAULT_PRESET, PRESETS
+from dcoach.registry import TaskSpec
+from dcoach.registry.preset_tables import DEFAULT_PRESET, PRESETS
 from dcoach.folders import check_writable, refuse_kind
 from dcoach.variants import variant_names
 from dcoach.policy_teacher import PREFIX, TeacherSource, checkpoint_digest, load_teacher_policy

@@ -38,7 +38,7 @@ from dcoach.evaluation.sweep import (RECORDS, GridAxis, Point, SweepFolder, chec
 from dcoach.session.cli_config import CommandParser, folder_path
 from dcoach.session.settings import SessionSettings, UserLayer
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import TASKS, task_spec
+from dcoach.registry import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_layer,
                         check_session_options, job_settings, parse_with_session_options, run_session_job,
                         stop_if_signalled)

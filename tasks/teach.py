@@ -12,10 +12,10 @@ from dcoach.errors import ConfigError, DeviceError, FolderError, SaveError
 from dcoach.learners import Agent
 from dcoach.session import SessionRecord, run_session
 from dcoach.session.summary import SessionSummary
-from dcoach.tasks import TaskSpec, task_spec
+from dcoach.registry import TaskSpec, task_spec
 from tasks.build import build_session
 from tasks.settings import SessionPlan, SessionRequest, plan_request, plan_session, teaching_usage_error
-from tasks.summaries import finish_session
+from tasks.session_end import finish_session
 
 
 def recent_figure(record: SessionRecord, metric: str) -> str:

@@ -17,7 +17,7 @@ from dcoach.policy_teacher import PolicyOracle, TeacherSource, checkpoint_digest
 from dcoach.session.contract import TeachableEnv
 from dcoach.session.controls import LoopStatus
 from dcoach.session.keys import KeyMap, status_line
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from dcoach.session.settings import Setting, UserLayer, layered_settings
 from tasks.settings import plan_session, read_command_line
 from tests.fake_env import BoundedSquareEnv, teach

@@ -14,7 +14,7 @@ from dcoach.duckie.track import LANE_OFFSET, TILE_SIZE, tile_path
 from dcoach.errors import ConfigError
 from dcoach.session.contract import TeachableEnv
 from dcoach.session.keys import KeyMap
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 
 
 @pytest.fixture(scope="module")

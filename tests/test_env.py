@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import tasks  # noqa: F401  (registers the envs)
 from dcoach import ActionError
-from dcoach.arm.tasks import pusher, reacher
+from dcoach.arm.suite import pusher, reacher
 
 TASKS = {"reacher": reacher.make_env, "pusher": pusher.make_env}
 

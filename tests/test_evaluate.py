@@ -174,7 +174,7 @@ def test_minutes_to_a_cost_level_and_curves_that_start_after_a_demonstration(tmp
 def test_a_session_its_record_cannot_make_fails_the_job_instead_of_hanging_the_pool(tmp_path):
     import dataclasses
     from dcoach.session.settings import UserLayer, resolve_settings
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     from tasks.jobs import SessionJob, run_session_job
     settings = resolve_settings(task_spec("reacher"), UserLayer({"SessionConfig.minutes": 0.01}))
     refused = dataclasses.replace(settings, env=dataclasses.replace(settings.env, obs="state"))  # A needs images

@@ -97,7 +97,7 @@ def test_the_video_writer_writes_frames_that_read_back(tmp_path):
 
 def test_a_video_of_the_reacher(tmp_path):
     import gymnasium as gym
-    import dcoach.tasks  # noqa: F401 (registers the envs)
+    import dcoach.registry  # noqa: F401 (registers the envs)
     from dcoach.viz.video import read_video, record_video
     env = gym.make("dcoach/Reacher-v0", render_mode="rgb_array")
     try:

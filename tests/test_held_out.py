@@ -10,7 +10,7 @@ import pytest
 
 from dcoach import load_policy
 from dcoach.session.held_out import HELD_OUT_FILE, HeldOutPoint, run_held_out
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from tasks.teach import run_teaching_command
 
 SHORT = ["--teacher", "sim", "--torch-threads", "1", "--quiet", "--episode-seconds", "2",

@@ -186,7 +186,7 @@ def test_the_terminal_teacher_through_a_pty(tmp_path):
 @pytest.fixture
 def window_env(monkeypatch):
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    from dcoach.arm.tasks.reacher import make_env
+    from dcoach.arm.suite.reaching import make_env
     env = make_env()
     yield env
     env.close()
@@ -236,7 +236,7 @@ def test_the_window_opens_on_a_virtual_x_server(tmp_path):
                               stderr=subprocess.DEVNULL)
     try:
         time.sleep(1.0)
-        code = ("from dcoach.arm.tasks.reacher import make_env; from dcoach.session.keys import KeyMap; "
+        code = ("from dcoach.arm.suite.reaching import make_env; from dcoach.session.keys import KeyMap; "
                 "from dcoach.viz.window import WindowFrontEnd; import pygame; env = make_env(); "
                 "w = WindowFrontEnd(env, KeyMap.arrows()); print(pygame.display.get_driver(), "
                 "w.screen.get_size()); w.close(); env.close()")

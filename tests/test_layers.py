@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("module", ["dcoach.arm", "dcoach.arm.env", "dcoach.arm.emulator", "dcoach.arm.real",
-                                    "dcoach.arm.dynamixel.driver", "dcoach.duckie", "dcoach.tasks"])
+                                    "dcoach.arm.dynamixel.driver", "dcoach.duckie", "dcoach.registry"])
 def test_an_environment_loads_no_torch(module):
     code = f"import sys, {module}; print('torch' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dcoach.tasks import TASKS, task_spec
-from dcoach.tasks.presets import PAPER_COMMON, PRESETS
+from dcoach.registry import TASKS, task_spec
+from dcoach.registry.preset_tables import PAPER_COMMON, PRESETS
 from tasks.jobs import check_session_options
 from tasks.presets import NOTES_MARKER, presets_markdown, presets_notes
 from tasks.presets import presets_markdown

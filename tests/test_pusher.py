@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from dcoach.arm.tasks.pusher import PusherConfig, make_env
+from dcoach.arm.suite.pushing import PusherConfig, make_env
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
 from commands import run_here
 from sockets import listening_addresses
-from dcoach.arm.tasks import reacher
+from dcoach.arm.suite import reacher
 
 ROOT = Path(__file__).resolve().parents[1]
 # The emulator runs in the test's own process, sharing its GIL with the driver's busy wait for
@@ -250,7 +250,7 @@ def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulat
 
 
 def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     from tasks.settings import arm_calibration, read_command_line
     request = read_command_line(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "1"])
     calibration = dataclasses.replace(arm_calibration(request.device), reply_timeout=CALIBRATION.reply_timeout)

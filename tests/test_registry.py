@@ -15,7 +15,7 @@ import pytest
 from dcoach.arm.model import ARM_PREFIX, ASSETS_DIR, EE_SITE, MOUNT_SITE, load_scene
 from dcoach.errors import ConfigError
 from dcoach.session.contract import TeachableEnv
-from dcoach.tasks import TASKS, task_spec
+from dcoach.registry import TASKS, task_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -226,7 +226,7 @@ def test_the_saver_gives_back_only_corrections_whose_state_was_not_committed(tmp
     import contextlib
     from dcoach.errors import SaveError
     from dcoach.session import CorrectionLog
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     from tasks.build import SessionSaver, build_session
     from tasks.settings import plan_session
     directory = tmp_path / "session"

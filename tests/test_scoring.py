@@ -8,7 +8,7 @@ from dcoach.scoring import COST, RETURN, metric_named
 
 
 def test_each_task_names_its_metric_record():
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     assert task_spec("car_racing").measure is RETURN and task_spec("car_racing").higher_is_better
     assert task_spec("reacher").measure is COST and not task_spec("pusher").higher_is_better
     assert RETURN.steps_file == "rewards.csv" and RETURN.per_episode and COST.steps_file == "costs.csv"

@@ -264,7 +264,7 @@ def test_an_hg_dagger_session_resumes_exactly_and_scores_its_policy_alone(tmp_pa
 
 def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_keeps_it(tmp_path, capsys):
     from dcoach.policy_teacher import PolicyOracle
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     teach("--minutes", "0.05", "--out", str(tmp_path / "teacher"), "--seed", "5")
     checkpoint = tmp_path / "teacher" / "policy.pt"
     policy, _ = load_policy(checkpoint)

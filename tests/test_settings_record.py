@@ -9,8 +9,8 @@ import pytest
 from dcoach.errors import ConfigError
 from dcoach.session.settings import (LAYERS, SessionSettings, Setting, UserLayer, layered_settings, resolve_settings,
                                      setting_keys)
-from dcoach.tasks import task_spec
-from dcoach.tasks.presets import PAPER_COMMON
+from dcoach.registry import task_spec
+from dcoach.registry.preset_tables import PAPER_COMMON
 from dcoach.teachers import HUMAN_TEACHER
 from tasks.settings import read_command_line, settings_for_resume
 

@@ -56,7 +56,7 @@ def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
 def test_the_ablation_runs_the_cluttered_reacher_at_the_registrys_epsilons():
     """The second seed set's cluttered parts take epsilon from the registry's scene choices (the
     first set's tuned part keeps the 0.012 it ran at)."""
-    from dcoach.tasks import task_spec
+    from dcoach.registry import task_spec
     registry = {preset: table["AgentConfig.ae_threshold"].value
                 for preset, table in task_spec("reacher").scene_choices["cluttered"].items()}
     parts = {part.name: part for part in ablation_study.plan()}

@@ -13,7 +13,7 @@ from dcoach.arm.model import ARM_PREFIX, ASSETS_DIR, JOINT_NAMES, ArmScene, load
 from dcoach.arm.paths import SmoothRandomPath
 from dcoach.arm.sim import FULL_FRAME, SimBackend
 from dcoach.arm.workspace import Workspace
-from dcoach.arm.tasks import ArmTask, PusherConfig, PusherTask, ReacherConfig, ReacherTask
+from dcoach.arm.suite import ArmTask, PusherConfig, PusherTask, ReacherConfig, ReacherTask
 
 __all__ = [
     "Backend", "PusherConfig", "PusherTask", "ReacherConfig", "ReacherTask", "PinholeCamera", "image_distance_cost", "OBJECT_BODY", "OBSERVATIONS", "ArmEnv", "ArmTask", "EnvConfig", "ArmIK",

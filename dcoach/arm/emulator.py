@@ -27,7 +27,7 @@ from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
 from dcoach.arm.dynamixel import control_table as table
 from dcoach.arm.dynamixel.pty_bus import PtyBus
 from dcoach.arm.dynamixel.servo_chain import Faults, ServoChain
-from dcoach.arm.tasks.base import ArmTask
+from dcoach.arm.suite.base import ArmTask
 from dcoach.arm.model import JOINT_NAMES, OBJECT_BODY, load_scene
 from dcoach.arm.sim import SimBackend
 from dcoach.arm.workspace import Workspace

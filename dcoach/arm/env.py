@@ -30,7 +30,7 @@ from dcoach.errors import ActionError, ConfigError, DeviceError
 from dcoach.pacing import Pacer
 
 if TYPE_CHECKING:
-    from dcoach.arm.tasks.base import ArmTask
+    from dcoach.arm.suite.base import ArmTask
 
 
 OBSERVATIONS = ("image", "state")

@@ -24,8 +24,8 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError
 from dcoach.networks import NetworkConfig
 from dcoach.session.config import SessionConfig
-from dcoach.tasks import TaskSpec
-from dcoach.tasks.presets import DEFAULT_PRESET, PAPER_COMMON, check_preset
+from dcoach.registry import TaskSpec
+from dcoach.registry.preset_tables import DEFAULT_PRESET, PAPER_COMMON, check_preset
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
 
 LAYERS = ("default", "task", "preset", "scene", "user")

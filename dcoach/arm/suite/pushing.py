@@ -15,7 +15,7 @@ import numpy as np
 from dcoach.arm.backend import Backend
 from dcoach.arm.env import ArmEnv, EnvConfig
 from dcoach.arm.model import ARM_PREFIX, OBJECT_BODY, ArmScene
-from dcoach.arm.tasks.base import ArmTask
+from dcoach.arm.suite.base import ArmTask
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ConfigError
 

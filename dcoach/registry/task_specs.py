@@ -14,16 +14,16 @@ from typing import Any
 import gymnasium as gym
 
 from dcoach.arm.env import EnvConfig
-from dcoach.arm.tasks import PusherConfig, PusherTask, ReacherConfig, ReacherTask
-from dcoach.arm.tasks import pusher as pusher_module
-from dcoach.arm.tasks import reacher as reacher_module
+from dcoach.arm.suite import PusherConfig, PusherTask, ReacherConfig, ReacherTask
+from dcoach.arm.suite import pushing as pusher_module
+from dcoach.arm.suite import reaching as reacher_module
 from dcoach.car import CarRacingConfig, ExpertConfig
 from dcoach.car import env as car_module
 from dcoach.duckie import DuckieConfig, DuckieExpertConfig
 from dcoach.duckie import env as duckie_module
 from dcoach.errors import ConfigError
 from dcoach.scoring import METRICS as METRIC_RECORDS, Metric, metric_named
-from dcoach.tasks.presets import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
+from dcoach.registry.preset_tables import ARM_E_WHY, PAPER_COMMON, PresetValue, check_preset
 
 METRICS = tuple(METRIC_RECORDS)
 """What a task reports: 'cost' (lower is better, the arm's image distance) or 'return' (higher is better)."""
@@ -97,7 +97,7 @@ class TaskSpec:
     """Whether an episode can end in success (summaries then report success rates)."""
     paper_choices: Mapping[str, PresetValue] = field(default_factory=dict)
     """The paper preset's choices for this task (e, epsilon, ...: what neither the paper nor the
-    reference code fixes for every task), each with a one-line why; over `dcoach.tasks.presets.PAPER_COMMON`."""
+    reference code fixes for every task), each with a one-line why; over `dcoach.registry.preset_tables.PAPER_COMMON`."""
     scene_choices: Mapping[str, Mapping[str, Mapping[str, PresetValue]]] = field(default_factory=dict)
     """Choices that depend on the scene (--scene) as well, by scene, then preset: laid over that
     preset's table when the command line names the scene (epsilon on the cluttered scene)."""

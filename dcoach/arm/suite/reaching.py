@@ -13,7 +13,7 @@ from dcoach.arm.backend import Backend
 from dcoach.arm.env import ArmEnv, EnvConfig
 from dcoach.arm.model import OBJECT_BODY
 from dcoach.arm.paths import SmoothRandomPath
-from dcoach.arm.tasks.base import ArmTask
+from dcoach.arm.suite.base import ArmTask
 from dcoach.arm.workspace import Workspace
 from dcoach.errors import ConfigError
 

@@ -16,7 +16,7 @@ from dcoach.session.config import SessionConfig
 from dcoach.session.contract import teachable
 from dcoach.session.held_out import HELD_OUT_FILE, HeldOutEpisode, curve_points, write_held_out
 from dcoach.session.summary import SessionSummary, reference_costs, return_figures, success_figures, summarise
-from dcoach.tasks import task_spec
+from dcoach.registry import task_spec
 from tasks.settings import SessionSettings
 
 
