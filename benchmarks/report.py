@@ -32,8 +32,14 @@ def _default_study(data: Path) -> str:
     return table(data / "default-study-2026-12-18.csv")
 
 
+def _claims(data: Path) -> str:
+    from benchmarks.claims_table import claims_table
+    return claims_table(data)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "default-study": _default_study,
+    "claims": _claims,
     **RESULT_TABLES,
 }
 """Each generated block's name and the function that makes its markdown from docs/data."""
