@@ -39,7 +39,6 @@ def paint_road(curve: LaneCurve) -> np.ndarray:
     width, height = np.round((high - low) * PIXELS_PER_METRE).astype(int)
     xs = low[0] + (np.arange(width) + 0.5) / PIXELS_PER_METRE
     ys = high[1] - (np.arange(height) + 0.5) / PIXELS_PER_METRE
-    x, y = np.meshgrid(xs, ys)
     image = np.empty((height, width, 3), dtype=np.uint8)
     image[:] = GRASS
     half = 0.5 * TILE_SIZE
@@ -47,12 +46,16 @@ def paint_road(curve: LaneCurve) -> np.ndarray:
         heading = HEADINGS[round(segment.heading / (np.pi / 2)) % 4]
         forward, left = np.array(heading, dtype=np.float64), np.array([-heading[1], heading[0]], dtype=np.float64)
         centre = (np.array(segment.cell, dtype=np.float64) + 0.5) * TILE_SIZE
-        in_tile = (np.abs(x - centre[0]) <= half) & (np.abs(y - centre[1]) <= half)
+        # Only the pixels of the tile's square are computed: a map's worth of each is 35x the work.
+        columns = np.flatnonzero(np.abs(xs - centre[0]) <= half)
+        rows = np.flatnonzero(np.abs(ys - centre[1]) <= half)
+        window = (slice(rows[0], rows[-1] + 1), slice(columns[0], columns[-1] + 1))
+        x, y = np.meshgrid(xs[window[1]], ys[window[0]])
         dx, dy = x - centre[0], y - centre[1]
         if segment.turn == 0:
             across = dx * left[0] + dy * left[1]           # from the road's centre line, left positive
             along = dx * forward[0] + dy * forward[1] + half
-            road = in_tile
+            road = np.ones(x.shape, dtype=bool)
         else:
             rx, ry = x - segment.centre[0], y - segment.centre[1]
             rho = np.hypot(rx, ry)
@@ -60,17 +63,13 @@ def paint_road(curve: LaneCurve) -> np.ndarray:
             entry = segment.heading - segment.turn * np.pi / 2
             swept = segment.turn * (np.arctan2(ry, rx) - entry)
             along = np.mod(swept, 2 * np.pi) * half
-            road = in_tile & (rho <= TILE_SIZE)
+            road = rho <= TILE_SIZE
         edge = np.abs(across)
-        paint = {
-            "road": road,
-            "white": road & (edge >= half - WHITE_LINE_WIDTH),
-            "yellow": road & (edge <= YELLOW_LINE_WIDTH / 2)
-                      & (np.mod(along, TILE_SIZE / DASHES_PER_TILE) < TILE_SIZE / DASHES_PER_TILE / 2),
-        }
-        image[paint["road"]] = ROAD
-        image[paint["white"]] = WHITE
-        image[paint["yellow"]] = YELLOW
+        tile = image[window]
+        tile[road] = ROAD
+        tile[road & (edge >= half - WHITE_LINE_WIDTH)] = WHITE
+        tile[road & (edge <= YELLOW_LINE_WIDTH / 2)
+             & (np.mod(along, TILE_SIZE / DASHES_PER_TILE) < TILE_SIZE / DASHES_PER_TILE / 2)] = YELLOW
     return image
 
 
