@@ -88,6 +88,22 @@ def test_the_return_rewards_speed_along_the_lane_and_punishes_distance(env):
     assert env.step(env.home_action)[1] <= 0  # standing still: only the distance counts
 
 
+def test_in_lane_is_the_right_lane_heading_along_it(env):
+    """The expert stays in its lane; a robot on the left lane's centre line or facing the wrong way
+    is not in it, though the paper's return scores the left lane almost as the right one."""
+    from dcoach.duckie.env import RIGHT_LANE
+    assert RIGHT_LANE[0] == pytest.approx(-(TILE_SIZE / 2 - 0.048 - LANE_OFFSET)) and RIGHT_LANE[1] == pytest.approx(0.105)
+    _, info = env.reset(seed=0)
+    assert info["in_lane"]
+    x, y, yaw = env.robot_pose()
+    point, heading = env.curve.frame(info["s"])
+    left = np.array([-math.sin(heading), math.cos(heading)])
+    for offset, way, inside in ((0.1, 0.0, True), (0.11, 0.0, False), (2 * LANE_OFFSET, 0.0, False),
+                                (-0.12, 0.0, True), (-0.13, 0.0, False), (0.0, math.pi, False)):
+        env.place(*(point + offset * left), heading + way)
+        assert env.step(env.home_action)[4]["in_lane"] is inside, (offset, way)
+
+
 def test_the_episode_ends_off_the_road(env):
     _, info = env.reset(seed=1)
     x, y, yaw = env.robot_pose()

@@ -24,7 +24,8 @@ import numpy as np
 from dcoach.duckie.expert import DuckieExpertConfig, expert_action
 from dcoach.duckie.kinematics import WHEEL_RADIUS, wheel_speeds
 from dcoach.duckie.scene import CAMERA_NAME, PHYSICS_STEPS_PER_FRAME, ROBOT_BODY, ROBOT_GROUP, WHEELS, build_scene
-from dcoach.duckie.track import TILE_SIZE, LaneCurve, LanePose
+from dcoach.duckie.road_texture import WHITE_LINE_WIDTH, YELLOW_LINE_WIDTH
+from dcoach.duckie.track import LANE_OFFSET, ROAD_HALF_WIDTH, TILE_SIZE, LaneCurve, LanePose
 from dcoach.errors import ConfigError
 
 FRAME_RATE = 30
@@ -38,6 +39,9 @@ START_TILES = {"A": 1, "B": 10}
 B on the north straight heading west, just past the S-bend)."""
 FULL_FRAME = (120, 160)
 """(height, width) of the onboard camera's frame [px], for viewing."""
+RIGHT_LANE = (-(ROAD_HALF_WIDTH - WHITE_LINE_WIDTH - LANE_OFFSET), LANE_OFFSET - YELLOW_LINE_WIDTH / 2)
+"""The right lane's extent in d [m] (-0.128, 0.105): from the right white line's inner edge to the
+yellow centre line's right edge, relative to gamma."""
 ACTION_LOW = np.array([-1.0, -1.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0], dtype=np.float32)
 """Bounds of [linear, angular]: linear +1 full speed ahead, angular +1 full turn left."""
@@ -79,12 +83,20 @@ def lane_reward(speed: float, pose: LanePose) -> float:
     return SPEED_GAIN * speed * pose.theta - DISTANCE_GAIN * abs(pose.d)
 
 
+def in_lane(pose: LanePose) -> bool:
+    """Whether the robot's centre lies in the right lane (`RIGHT_LANE`) heading along it (theta > 0):
+    the lane-keeping figure beside the paper's return, which a weaving or wrong-lane driver at
+    full speed scores almost as well as the expert (docs/duckie.md, the metric)."""
+    return bool(RIGHT_LANE[0] <= pose.d <= RIGHT_LANE[1] and pose.theta > 0)
+
+
 class DuckieRacingEnv(gym.Env):
     """Duckie Racing for a teaching session (dcoach.session.TeachableEnv): observations (S, S, 1)
     uint8 grey (or (S, S, 3) colour) from the onboard camera, actions [linear, angular] (2,) float32
     in [-1, 1] (clipped to them), info['teacher_action'] the expert's action (2,) for the
-    observation returned, and the lane pose (d, theta, s) and the speed v. No info['cost']: the
-    task's figure is the episode's return."""
+    observation returned, the lane pose (d, theta, s), the speed v and whether the robot is in the
+    right lane (in_lane, the lane-keeping figure). No info['cost']: the task's figure is the
+    episode's return."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": FRAME_RATE}
 
@@ -200,7 +212,7 @@ class DuckieRacingEnv(gym.Env):
     def info(self, speed: float) -> dict:
         pose = self.pose
         return {"teacher_action": self.teacher_action(), "d": pose.d, "theta": pose.theta, "s": pose.s,
-                "v": speed, "start": self.start}
+                "v": speed, "in_lane": in_lane(pose), "start": self.start}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self.pose is None:
@@ -239,4 +251,4 @@ def make_env(config: DuckieConfig = DuckieConfig(), task: DuckieExpertConfig = D
 make_env.metadata = DuckieRacingEnv.metadata  # gymnasium.make reads its render modes off the entry point
 
 __all__ = ["ACTION_HIGH", "ACTION_LOW", "DISTANCE_GAIN", "DuckieConfig", "DuckieRacingEnv", "FRAME_RATE",
-           "SPEED_GAIN", "START_TILES", "lane_reward", "make_env"]
+           "RIGHT_LANE", "SPEED_GAIN", "START_TILES", "in_lane", "lane_reward", "make_env"]
