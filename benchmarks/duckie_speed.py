@@ -1,15 +1,25 @@
 """Duckie Racing's speed: the environment step and its parts, and a short session of variant A.
 
     python -m benchmarks.duckie_speed [--minutes 1] [--variant A]
+    python -m benchmarks.duckie_speed --learner-cost duckie car_racing reacher [--minutes 0.5]
 
 Targets: an environment step (physics, camera, metric, and the expert's action) under 2 ms; a
 session at the task's 30 frames a second at least 3x faster than real time on 2 cores.
+
+`--learner-cost TASK ...` runs a session of each task instead (seed 0, the simulated teacher) and
+prints what its learner costs in CPU time, which the machine's load changes less than the wall
+time: updates a frame and a simulated second, CPU per update, the learner's, `act`'s and the whole
+step's CPU a frame, and the speed on CPU time (simulated seconds per CPU second of the steps).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import os
+import time
+from collections.abc import Iterator
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -19,14 +29,65 @@ from benchmarks.speed import report, time_session_parts, timed  # noqa: E402
 from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # noqa: E402
 
 
+@contextlib.contextmanager
+def cpu_totals(parts: dict[str, tuple[type, str]]) -> Iterator[dict[str, float]]:
+    """Within the block, total the thread CPU time [s] and the calls of each method `parts[label] =
+    (class, name)`: the yielded dict maps label to seconds and label + ' calls' to calls."""
+    totals: dict[str, float] = {}
+    originals = {label: getattr(cls, name) for label, (cls, name) in parts.items()}
+
+    def timing(label: str, method):
+        @functools.wraps(method)
+        def wrapper(*args, **kwargs):
+            start = time.thread_time()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                totals[label] = totals.get(label, 0.0) + time.thread_time() - start
+                totals[f"{label} calls"] = totals.get(f"{label} calls", 0) + 1
+        return wrapper
+
+    for label, (cls, name) in parts.items():
+        setattr(cls, name, timing(label, originals[label]))
+    try:
+        yield totals
+    finally:
+        for label, (cls, name) in parts.items():
+            setattr(cls, name, originals[label])
+
+
+def learner_cost(task: str, minutes: float, variant: str) -> str:
+    """One line of what a session of `task` (variant, seed 0, simulated teacher) costs in CPU time."""
+    from dcoach import DCoachAgent
+    from dcoach.session.loop import TeachingSession
+    from tasks.teach import run_teaching_command
+    parts = {"step": (TeachingSession, "step"), "learn": (DCoachAgent, "learn"), "update": (DCoachAgent, "_update"),
+             "act": (DCoachAgent, "act")}
+    with cpu_totals(parts) as totals:
+        summary = run_teaching_command(task, ["--teacher", "sim", "--quiet", "--variant", variant, "--seed", "0",
+                                              "--torch-threads", "1", "--minutes", str(minutes)]).to_dict()
+    frames, updates, simulated = totals["step calls"], totals["update calls"], 60.0 * minutes
+    return (f"{task}: {frames / simulated:.0f} frames/s, {updates / frames:.2f} updates a frame "
+            f"({updates / simulated:.1f} a simulated s), {1e3 * totals['update'] / updates:.2f} ms CPU an update; "
+            f"a frame's CPU: learner {1e3 * totals['learn'] / frames:.1f} ms, act {1e3 * totals['act'] / frames:.2f} ms, "
+            f"step {1e3 * totals['step'] / frames:.1f} ms; x{simulated / totals['step']:.2f} on CPU time, "
+            f"x{summary['realtime_factor']:.2f} wall; load average {os.getloadavg()[0]:.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_speed", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("--minutes", type=float, default=1.0, metavar="X",
                         help="simulated minutes of the session (default: %(default)s)")
     parser.add_argument("--variant", default="A", help="the session's variant (default: %(default)s)")
+    parser.add_argument("--learner-cost", nargs="+", metavar="TASK",
+                        help="instead: these tasks' learner cost in CPU time")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    if args.learner_cost:
+        for task in args.learner_cost:
+            print(learner_cost(task, args.minutes, args.variant), flush=True)
+        return
 
     import mujoco
 
