@@ -37,7 +37,7 @@ def agreement(poses: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     from dcoach.arm.emulator import ArmEmulator
     from dcoach.arm.real import RealBackend
     from dcoach.arm.vision import colour_mask
-    from dcoach.arm.suite import reacher
+    from dcoach.arm.suite import reaching as reacher
     calibration = Calibration.load(EXAMPLE_CALIBRATION)
     rng = np.random.default_rng(seed)
     errors, areas = [], []

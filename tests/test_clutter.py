@@ -15,7 +15,7 @@ from dcoach.arm.cost import image_distance_cost
 from dcoach.arm.env import EnvConfig
 from dcoach.arm.model import OBJECT_BODY
 from dcoach.arm.sim import SimBackend
-from dcoach.arm.suite import pusher, reacher
+from dcoach.arm.suite import pushing as pusher, reaching as reacher
 from dcoach.errors import ConfigError
 
 CLUTTERED = EnvConfig(scene="cluttered")

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import tasks  # noqa: F401  (registers the envs)
 from dcoach import ActionError
-from dcoach.arm.suite import pusher, reacher
+from dcoach.arm.suite import pushing as pusher, reaching as reacher
 
 TASKS = {"reacher": reacher.make_env, "pusher": pusher.make_env}
 

@@ -23,7 +23,7 @@ from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
 from commands import run_here
 from sockets import listening_addresses
-from dcoach.arm.suite import reacher
+from dcoach.arm.suite import reaching as reacher
 
 ROOT = Path(__file__).resolve().parents[1]
 # The emulator runs in the test's own process, sharing its GIL with the driver's busy wait for
