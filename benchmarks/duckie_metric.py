@@ -4,17 +4,21 @@ mean |d|), for the expert and for drivers that stand, drive straight, weave or k
 lane, over the same seeded episodes.
 
     python -m benchmarks.duckie_metric [--episodes 10] [--noise 1 3]
+    python -m benchmarks.duckie_metric --policy POLICY.pt [POLICY.pt ...] [--episodes 3]
 
 Drives on the state alone (no camera is rendered). Weaving: the expert's action with Gaussian
 noise of standard deviation `--noise` added to its angular command each frame (seeded per
-episode). Wrong lane: the hand-tuned controller on the left lane's centre line.
+episode). Wrong lane: the hand-tuned controller on the left lane's centre line. `--policy`: the
+expert and each image policy given (a duckie session's policy.pt) driving alone from the camera.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -79,16 +83,34 @@ def left_lane(gains: LaneControllerGains = LaneControllerGains(1.0, 20.0, 4.0)) 
     return drive
 
 
+def image_policy(path: Path) -> Driver:
+    """The image policy in `path` (a duckie session's policy.pt) acting on the observation."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import torch
+
+    from dcoach.checkpoint import load_policy
+    torch.set_num_threads(1)
+    network, _ = load_policy(path, task="duckie")
+
+    def drive(env: DuckieRacingEnv, info: dict, rng: np.random.Generator) -> np.ndarray:
+        return network.act(env.observation())
+    return drive
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_metric", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=10, metavar="N", help="episodes, seeds 0..N-1 (default: 10)")
     parser.add_argument("--noise", type=float, nargs="+", default=[1.0, 3.0], metavar="SD",
                         help="the weaving drivers' angular noise (default: 1 3)")
+    parser.add_argument("--policy", nargs="+", type=Path, metavar="POLICY.pt",
+                        help="instead: the expert and these image policies, from the camera")
     args = parser.parse_args(argv)
-    env = DuckieRacingEnv(DuckieConfig(), camera=False)
-    drivers: list[tuple[str, Driver]] = [
-        ("the expert", lambda env, info, rng: expert(env, info)),
+    env = DuckieRacingEnv(DuckieConfig(), camera=bool(args.policy))
+    the_expert: tuple[str, Driver] = ("the expert", lambda env, info, rng: expert(env, info))
+    drivers: list[tuple[str, Driver]] = [the_expert, *[(str(path), image_policy(path)) for path in args.policy]] \
+        if args.policy else [
+        the_expert,
         ("the expert at half speed", lambda env, info, rng: info["teacher_action"] * np.array([0.5, 0.5], np.float32)),
         *[(f"weaving (expert, angular noise sd {noise:g})", weaving(noise)) for noise in args.noise],
         ("the left lane at full speed", left_lane()),
