@@ -192,14 +192,15 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
                             "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY)}),
     # Duckie Racing: the paper's Car Racing learner (Fig. 5: K = 1000, k = 20, b = 10, N = 8, alpha
     # = 0.6, tau = 0.000015) and e as for the car (the reference's e = 1, half of each action's
-    # range). epsilon above the 0.0062-0.0094 the tuned B's error ends at after 3 minutes (seeds 0-1;
-    # on new frames 0.0067-0.0092, 90% of batches under 0.0122): the road's lines and horizon keep it
-    # 3x the car's (docs/duckie.md, epsilon).
+    # range). Chosen for learning: epsilon at the 0.0062-0.0094 the tuned B's error ends at after 3
+    # minutes (seeds 0-1), so that A freezes late or not at all and learns as B does (the reacher's
+    # choice); 0.012, above it, froze A from minute 0.5 and its policy did not drive (held-out return
+    # 33-84 alone against B's 43 200-43 500: docs/duckie.md, epsilon).
     TaskSpec(name="duckie", summary="follow the right lane of a loop road from the Duckiebot's 64x64 grey camera view",
              env_id="dcoach/DuckieRacing-v0", make_env=duckie_module.make_env, env_config=DuckieConfig,
              task_config=DuckieExpertConfig, metric="return", backends=("sim",), key_map="duckie",
              guide="docs/duckie.md",
-             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.012,
+             option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.008,
                               "AgentConfig.buffer_capacity": 1000, "AgentConfig.buffer_min_size": 20,
                               "AgentConfig.replay_interval": 10, "AgentConfig.batch_size": 8,
                               "TeacherConfig.alpha": 0.6, "TeacherConfig.tau": 1.5e-5},
