@@ -118,7 +118,7 @@ def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] 
     teacher are checked (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
-    if getattr(args, "preset", None) is not None:
+    if vars(args).get("preset") is not None:  # evaluate and sweep have --preset; other callers may not
         session_options = ["--preset", args.preset, *session_options]
     args.session_options = session_options
     try:

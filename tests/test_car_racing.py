@@ -202,8 +202,14 @@ def agent_input(observation):
 def test_the_paper_preset_maps_the_cars_actions_as_the_reference_and_old_policies_keep_theirs(tmp_path):
     import torch
 
-    assert build_parser(task_spec("car_racing"), "paper").get_default("NetworkConfig.action_mapping") == "clipped"
-    assert build_parser(task_spec("car_racing"), "tuned").get_default("NetworkConfig.action_mapping") == "scaled"
+    from dcoach.session.settings import resolve_settings
+    from tasks.settings import read_command_line
+
+    def mapping(preset: str) -> str:
+        spec = task_spec("car_racing")
+        request = read_command_line(spec, ["--teacher", "sim", "--preset", preset])
+        return resolve_settings(spec, request.user).agent.network.action_mapping
+    assert mapping("paper") == "clipped" and mapping("tuned") == "scaled"
     world = BoundedSquareEnv()
     agent = make_agent(world.observation_space, world.action_space, AgentConfig(variant="C"), seed=0)
     head_outputs(agent.network, [0.2, -0.6, 0.4])

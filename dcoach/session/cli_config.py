@@ -245,7 +245,8 @@ def add_config_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup
 
 def config_from_args(cls: type, args: argparse.Namespace, **overrides: Any) -> Any:
     """An instance of `cls` from the options added by `add_config_options`."""
-    values = {f.name: getattr(args, f"{cls.__name__}.{f.name}") for f, _ in _scalar_fields(cls)
-              if hasattr(args, f"{cls.__name__}.{f.name}")}
+    given = vars(args)  # an option left at argparse.SUPPRESS is absent
+    values = {f.name: given[f"{cls.__name__}.{f.name}"] for f, _ in _scalar_fields(cls)
+              if f"{cls.__name__}.{f.name}" in given}
     values.update(overrides)
     return cls(**values)
