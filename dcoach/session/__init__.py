@@ -10,7 +10,8 @@ from dcoach.stop_signals import on_stop_signals, stop_on_signals
 from dcoach.session.outputs import (COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file, write_costs,
                                     write_rewards, write_steps, write_summary)
 from dcoach.session.record import SessionRecord, episode_seed
-from dcoach.session.replays import held_out_performance, held_out_returns, replay_cost, replay_episodes, run_fixed_policy
+from dcoach.session.held_out import held_out_performance, held_out_returns
+from dcoach.session.replays import replay_cost, replay_episodes, run_fixed_policy
 from dcoach.session.store import CorrectionLog, SessionStore
 
 __all__ = ["TeachableEnv", "teachable", "SessionEpisodes", "add_config_options", "config_from_args", "SessionConfig", "Command", "Controls", "LoopStatus",

@@ -19,7 +19,7 @@ import numpy as np
 
 from dcoach.checkpoint import Policy, policy_from_payload, policy_payload
 from dcoach.session.contract import teachable
-from dcoach.session.record import episode_seed
+from dcoach.session.replays import replay_episodes
 
 HELD_OUT_SEED = 1_000_000
 """Held-out episodes use seeds from here on, which no teaching session of a seed below it uses."""
@@ -51,20 +51,11 @@ def run_held_out(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes
     """A policy `act(observation) -> action` alone over `episodes` held-out episodes of session
     seed `seed`, one record each (the env reset with each episode's seed, so the same episodes
     for every policy of the session)."""
-    world = teachable(env)
-    scored = []
-    for episode in range(episodes):
-        observation, info = env.reset(seed=episode_seed(HELD_OUT_SEED + seed, episode))
-        steps, cost_sum, total, done = 0, 0.0, 0.0, False
-        while not done:
-            observation, reward, terminated, truncated, info = env.step(act(observation))
-            steps, total = steps + 1, total + float(reward)
-            cost_sum += float(info.get("cost", np.nan))
-            done = terminated or truncated
-        cost = cost_sum / steps
-        scored.append(HeldOutEpisode(minute, episode, steps, None if np.isnan(cost) else cost, total,
-                                     bool(info.get("success", False)) if world.episodic_success else None))
-    return scored
+    episodic = teachable(env).episodic_success
+    outcomes = replay_episodes(env, HELD_OUT_SEED + seed, range(episodes), lambda observation, info: act(observation))
+    return [HeldOutEpisode(minute, episode, outcome.steps, None if np.isnan(outcome.cost) else outcome.cost,
+                           outcome.total_reward, outcome.success if episodic else None)
+            for episode, outcome in enumerate(outcomes)]
 
 
 @dataclass(frozen=True)
@@ -94,6 +85,20 @@ class HeldOutPoint:
                 "cost": self.cost if metric == "cost" else None,
                 "return": self.mean_return if metric == "return" else None,
                 "success_rate": self.success_rate}
+
+
+def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int,
+                         seed: int = 0) -> tuple[float, float | None]:
+    """A policy `act(observation) -> action` alone, with no learning, over `episodes` held-out
+    episodes: (mean cost over every step, success rate or None for a task without success)."""
+    point = HeldOutPoint.of(run_held_out(env, act, episodes, seed))
+    return float(point.cost), point.success_rate
+
+
+def held_out_returns(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int = 0) -> float:
+    """A policy `act(observation) -> action` alone over `episodes` held-out episodes (the seeds of
+    `held_out_performance`): its mean return, for a task scored by its return."""
+    return HeldOutPoint.of(run_held_out(env, act, episodes, seed)).mean_return
 
 
 def curve_points(scored: Sequence[HeldOutEpisode]) -> list[HeldOutPoint]:
@@ -149,5 +154,5 @@ class PolicySnapshots:
                 for episode in run_held_out(env, policy.act, episodes, seed, minute=round(step * period / 60.0, 6))]
 
 
-__all__ = ["HELD_OUT_FILE", "HELD_OUT_SEED", "HeldOutEpisode", "HeldOutPoint", "PolicySnapshots", "curve_points",
+__all__ = ["HELD_OUT_FILE", "HELD_OUT_SEED", "HeldOutEpisode", "HeldOutPoint", "PolicySnapshots", "curve_points", "held_out_performance", "held_out_returns",
            "run_held_out", "write_held_out"]

@@ -10,7 +10,6 @@ import numpy as np
 
 from dcoach.session.contract import teachable
 from dcoach.session.episodes import SessionEpisodes
-from dcoach.session.held_out import HeldOutPoint, run_held_out
 from dcoach.session.record import SessionRecord, episode_seed
 
 
@@ -37,6 +36,9 @@ class EpisodeOutcome(NamedTuple):
     """Its length [s]."""
     total_reward: float
     """Its return: the sum of its rewards."""
+    steps: int
+    cost: float
+    """Its mean cost per step (NaN for a task without a cost)."""
 
 
 def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
@@ -46,12 +48,14 @@ def replay_episodes(env: gym.Env, seed: int, episodes: Sequence[int],
     outcomes = []
     for episode in episodes:
         observation, info = env.reset(seed=episode_seed(seed, episode))
-        steps, done, total = 0, False, 0.0
+        steps, done, total, cost_sum = 0, False, 0.0, 0.0
         while not done:
             observation, reward, terminated, truncated, info = env.step(policy(observation, info))
             steps, total = steps + 1, total + float(reward)
+            cost_sum += float(info.get("cost", np.nan))
             done = terminated or truncated
-        outcomes.append(EpisodeOutcome(bool(info.get("success", False)), steps * period, total))
+        outcomes.append(EpisodeOutcome(bool(info.get("success", False)), steps * period, total, steps,
+                                       cost_sum / steps))
     return outcomes
 
 
@@ -72,17 +76,3 @@ def replay_cost(env: gym.Env, seed: int, record: SessionRecord, indices: np.ndar
             if terminated or truncated:
                 break
     return float(np.mean(costs))
-
-
-def held_out_performance(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int,
-                         seed: int = 0) -> tuple[float, float | None]:
-    """A policy `act(observation) -> action` alone, with no learning, over `episodes` held-out
-    episodes: (mean cost over every step, success rate or None for a task without success)."""
-    point = HeldOutPoint.of(run_held_out(env, act, episodes, seed))
-    return float(point.cost), point.success_rate
-
-
-def held_out_returns(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int = 0) -> float:
-    """A policy `act(observation) -> action` alone over `episodes` held-out episodes (the seeds of
-    `held_out_performance`): its mean return, for a task scored by its return."""
-    return HeldOutPoint.of(run_held_out(env, act, episodes, seed)).mean_return
