@@ -22,6 +22,9 @@ CLAIMS_DATA = "claims-2026-12-18"
 """The published claims study (benchmarks/claims_study.py) the summary's table reads."""
 TEACHER = "the state-based expert (sim)"
 """Who taught the claims study's sessions."""
+NO_PRESET = "none (DDPG learns from the reward)"
+"""The preset column of a group with no preset: DDPG's, which takes neither preset."""
+VARIANT_LABELS = {"ddpg": "DDPG"}
 
 
 def published_summary(session: PublishedSession) -> SessionSummary:
@@ -75,12 +78,12 @@ def claims_table(data: Path) -> str:
     """The summary page's table: each claim on each task and preset of the claims study, its
     verdict, the curve and statistic it read and the figures behind it."""
     sessions = read_study(data / CLAIMS_DATA)
-    lines = ["| claim | task | preset | sessions (A / B / C) | verdict | curve | statistic | figures |",
+    lines = ["| claim | task | preset | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (task, preset), records in sorted(records_by_group(sessions).items()):
-        counts = " / ".join(str(records[name].count) if name in records else "0" for name in ("A", "B", "C"))
+        counts = ", ".join(f"{VARIANT_LABELS.get(name, name)} {record.count}" for name, record in sorted(records.items()))
         for verdict in claims(records):
             curve = "held out (policy alone)" if verdict.curve == HELD_OUT else "taught"
-            lines.append(f"| {verdict.claim}: {verdict.title} | {task} | {preset} | {counts} | **{verdict.outcome}** "
+            lines.append(f"| {verdict.claim}: {verdict.title} | {task} | {preset or NO_PRESET} | {counts} | **{verdict.outcome}** "
                          f"| {curve} | {verdict.statistic} | {_figure(verdict)} |")
     return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: [docs/data/{CLAIMS_DATA}](data/{CLAIMS_DATA}/).\n"

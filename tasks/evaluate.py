@@ -18,7 +18,8 @@ curves, and a bar chart of the teacher minutes to those levels).
 task's state-based expert (the paper's Car Racing set-up; `policy` alone is the task's shipped
 one); the teacher baseline is then that policy acting.
 
-Options after `--` go to every teaching session (not to the ddpg, teacher and home baselines), as
+Options after `--` go to every teaching session (not to the ddpg, teacher and home baselines;
+ddpg takes the held-out ones, --held-out-episodes and --held-out-every, for its actor alone), as
 `python -m tasks.TASK` takes them: `-- --error-magnitude 0.4 --dead-zone 0.02` evaluates those
 settings; summary.json keeps them. The options this script sets itself are refused there. With
 `--policy`, the environment's options there (`-- --scene cluttered`) set where it is evaluated.
@@ -50,7 +51,7 @@ from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFo
 from dcoach.registry import TASKS, task_spec
 from dcoach.variants import is_variant, variant_spec
 from dcoach.session.settings import resolve_settings
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
+from tasks.jobs import (BASELINES, SessionJob, baseline_held_out, add_preset_option, add_teacher_option, check_session_options,
                         job_settings, parse_with_session_options, run_session_job, session_layer, stop_if_signalled)
 
 SESSION_FOLDER = "sessions"
@@ -75,7 +76,8 @@ def evaluate_sessions(args: argparse.Namespace) -> dict:
     jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
                        None if variant in BASELINES else
                        job_settings(args.task, variant, args.seed + index, args.minutes, layer,
-                                    args.demonstration_minutes).to_dict(), args.teacher)
+                                    args.demonstration_minutes).to_dict(), args.teacher,
+                       baseline_held_out(variant, layer))
             for variant in args.variants for index in range(args.sessions)]
     start = time.perf_counter()
     summaries = LocalExecutor(args.workers).run(run_session_job, jobs, on_result=stop_if_signalled)

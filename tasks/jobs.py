@@ -170,6 +170,18 @@ def job_settings(task: str, variant: str, seed: int, minutes: float, layer: User
     return settings
 
 
+def baseline_held_out(variant: str, layer: UserLayer) -> tuple[int, float]:
+    """The held-out episodes and interval [simulated min] a batch's session options (`layer`) give a
+    learning baseline, checked (ConfigError); (0, 0.0) for the reference levels, which do not learn."""
+    if variant != "ddpg":
+        return 0, 0.0
+    values = layer.values
+    episodes = values.get("SessionConfig.held_out_episodes", SessionConfig.held_out_episodes)
+    every = values.get("SessionConfig.held_out_every", SessionConfig.held_out_every)
+    SessionConfig(held_out_episodes=episodes, held_out_every=every)  # raises ConfigError on bad values
+    return episodes, every
+
+
 def check_session_options(task: str, variants: list[str], options: Sequence[str],
                           where: str = "options after '--'") -> UserLayer:
     """The user layer of `options` (`session_layer`), checked by making every taught variant's
@@ -202,6 +214,9 @@ class SessionJob:
     """A taught session's record, serialised (`SessionSettings.to_dict`); None for a baseline."""
     teacher: str = "sim"
     """'sim' or 'policy:PATH': the taught sessions' teacher, and the teacher baseline's policy."""
+    held_out: tuple[int, float] = (0, 0.0)
+    """A learning baseline's (DDPG's) held-out episodes and their interval [simulated min], as the
+    batch's session options give them (`baseline_held_out`); taught sessions carry theirs in `settings`."""
 
 
 def run_session_job(job: SessionJob) -> SessionSummary:
@@ -211,7 +226,9 @@ def run_session_job(job: SessionJob) -> SessionSummary:
     if variant in BASELINES:
         if variant == "ddpg":
             from tasks.ddpg import run_ddpg
-            summary = run_ddpg(task, task_spec(task).make_env, seed, minutes, out)
+            episodes, every = job.held_out
+            summary = run_ddpg(task, task_spec(task).make_env, seed, minutes, out, held_out_episodes=episodes,
+                               held_out_every=every)
         else:
             summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))

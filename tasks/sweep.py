@@ -39,7 +39,7 @@ from dcoach.session.cli_config import CommandParser, folder_path
 from dcoach.session.settings import SessionSettings, UserLayer
 from dcoach.session.summary import SessionSummary
 from dcoach.registry import TASKS, task_spec
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_layer,
+from tasks.jobs import (BASELINES, SessionJob, baseline_held_out, add_preset_option, add_teacher_option, check_layer,
                         check_session_options, job_settings, parse_with_session_options, run_session_job,
                         stop_if_signalled)
 from tasks.settings import option_names, user_layer_of
@@ -200,7 +200,8 @@ def run_sweep(request: SweepRequest, prog: str = "python -m tasks.sweep") -> Non
     total = len(points) * len(variants) * sessions
     jobs = [SessionJob(request.task, variant, request.seed + index, request.minutes,
                        folder.session_dir(point, variant, index),
-                       None if variant in BASELINES else plan.settings(point, variant, index).to_dict(), request.teacher)
+                       None if variant in BASELINES else plan.settings(point, variant, index).to_dict(), request.teacher,
+                       baseline_held_out(variant, plan.layers[point]))
             for point, variant, index in todo]
     by_folder = {str(job.out): key for job, key in zip(jobs, todo)}
     print(f"{len(points)} point(s) x {len(variants)} variant(s) x {sessions} session(s) = {total} "

@@ -76,3 +76,19 @@ def test_held_out_every_needs_held_out_episodes(capsys):
         run_teaching_command("reacher", ["--teacher", "sim", "--held-out-every", "2"])
     assert stopped.value.code == 2
     assert "--held-out-episodes N" in capsys.readouterr().err
+
+
+def test_ddpg_scores_its_actor_alone_at_each_point_of_its_training(tmp_path):
+    """DDPG's held-out curve (the claims study's claim 4): its actor at minutes 0, 0.05 and 0.1,
+    the last after learning, so that the curve can tell learning from none."""
+    from tasks.ddpg import DDPGConfig, run_ddpg
+    summary = run_ddpg("reacher", task_spec("reacher").make_env, 3, 0.1, tmp_path,
+                       DDPGConfig(learning_starts=10, updates_per_second=2.0), held_out_episodes=1,
+                       held_out_every=0.05)
+    with open(tmp_path / HELD_OUT_FILE) as stream:
+        rows = list(csv.DictReader(stream))
+    assert [float(row["minute"]) for row in rows] == [0.0, 0.05, 0.1]
+    assert rows[0]["cost"] != rows[2]["cost"]  # the final actor is not the initial one
+    assert [point["minute"] for point in summary.held_out_curve] == [0.0, 0.05, 0.1]
+    assert summary.held_out_cost == pytest.approx(float(rows[2]["cost"]))
+    assert json.loads((tmp_path / "summary.json").read_text())["held_out_curve"] == summary.held_out_curve
