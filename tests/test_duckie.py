@@ -222,3 +222,23 @@ def test_the_road_texture_paints_the_lines_where_gamma_says():
         point, heading = curve.frame(s)
         centre_line.add(colour(point + LANE_OFFSET * np.array([-math.sin(heading), math.cos(heading)])))
     assert centre_line == {ROAD, YELLOW}  # dashed
+
+
+def test_the_shipped_teacher_policy_drives_the_loop_from_the_image():
+    """`--teacher policy` without a PATH is the image policy the package ships: alone, from the
+    64x64 grey view, it drives 500 frames from A and from B on the road and in its lane, near the
+    expert's return (benchmarks.duckie_expert --policy has its 20-episode figures)."""
+    from dcoach.policy_teacher import PolicyOracle, TeacherSource, load_teacher_policy
+    spec = task_spec("duckie")
+    source = TeacherSource.parse("policy", spec.teachers, spec.shipped_teacher)
+    assert source.path == spec.shipped_teacher and source.path.stat().st_size < 3_000_000
+    driven = PolicyOracle(make_env(), load_teacher_policy(source.path, "duckie"))
+    for seed in (0, 1):
+        _, info = driven.reset(seed=seed)
+        total, in_lane = 0.0, 0
+        for _ in range(500):
+            _, reward, terminated, _, info = driven.step(info["teacher_action"])  # the policy's action
+            total, in_lane = total + reward, in_lane + info["in_lane"]
+            assert not terminated
+        assert total > 500 * 34 and in_lane >= 0.95 * 500, (total, in_lane)
+    driven.close()

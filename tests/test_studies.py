@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import ablation_study, car_study, teacher_study
+from benchmarks import ablation_study, car_study, claims_study, duckie_study, teacher_study
 from benchmarks.studies import Part, run_study
 from tasks.jobs import parse_with_session_options
 from tasks.sweep import build_parser as sweep_parser
@@ -40,7 +40,7 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
     assert "unknown part(s) nope; the parts: one, car" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("study", [ablation_study, teacher_study, car_study])
+@pytest.mark.parametrize("study", [ablation_study, teacher_study, car_study, claims_study, duckie_study])
 def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
     names = [part.name for part in study.plan()]
     assert len(names) == len(set(names))

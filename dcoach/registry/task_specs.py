@@ -43,6 +43,8 @@ CAR_ACTION_MAPPING_WHY = ("per task: the reference code's: gas and brake are the
 SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
 """An image policy that D-COACH A learnt from the state-based expert (how it was made and its
 return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
+SHIPPED_DUCKIE_TEACHER = Path(duckie_module.__file__).with_name("teacher_policy.pt")
+"""The same for Duckie Racing (docs/duckie.md#the-image-teacher)."""
 
 CLUTTERED_EPSILON_TUNED_WHY = ("per scene: the smallest tried that froze A for at least half of 6 of 7 sessions "
                                "on scenes that change every episode (docs/presets.md#the-cluttered-reachers-epsilon)")
@@ -178,7 +180,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="duckie", summary="follow the right lane of a loop road from the Duckiebot's 64x64 grey camera view",
              env_id="dcoach/DuckieRacing-v0", make_env=duckie_module.make_env, env_config=DuckieConfig,
              task_config=DuckieExpertConfig, metric="return", backends=("sim",), key_map="duckie",
-             guide="docs/duckie.md",
+             guide="docs/duckie.md", shipped_teacher=SHIPPED_DUCKIE_TEACHER,
              option_defaults={"AgentConfig.error_magnitude": 1.0, "AgentConfig.ae_threshold": 0.008,
                               "AgentConfig.buffer_capacity": 1000, "AgentConfig.buffer_min_size": 20,
                               "AgentConfig.replay_interval": 10, "AgentConfig.batch_size": 8,
