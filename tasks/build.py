@@ -57,6 +57,7 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
     """The simulated teacher, or a person at the keyboard (a window or the terminal)."""
     settings = plan.settings
     if plan.teacher.simulated:  # the expert, or a policy as its oracle (PolicyOracle on the env)
+        settings.teacher.check_action_size(env.action_space.shape[0])
         return SimulatedTeacher(settings.teacher, np.random.default_rng(settings.teacher_seed),
                                 period=teachable(env).control_period)
     key_map = plan.key_map
@@ -187,7 +188,8 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
         def on_pretrained(stats: PretrainStats) -> None:
             print(f"[{spec.name} {settings.agent.variant} seed {config.seed}] "
                   f"{pretraining_line(settings.agent.demonstration_minutes, stats)}", flush=True)
-    session = TeachingSession(env, agent, teacher, config.seed, on_pretrained=on_pretrained)
+    session = TeachingSession(env, agent, teacher, config.seed, on_pretrained=on_pretrained,
+                              absolute=settings.teacher.absolute)
     if plan.saved_state is not None:
         session.load_state_dict(plan.saved_state)
         print(f"[{spec.name}] resumed {store.directory} at {session.steps * session.period / 60:.2f} of "

@@ -377,6 +377,9 @@ def plan_request(spec: TaskSpec, request: SessionRequest) -> SessionPlan:
                 "path": str(teacher.path), "sha256": checkpoint_digest(teacher.path)})
     settings.check()
     settings.agent.spec.check_teacher(teacher.kind)
+    if settings.teacher.absolute and not teacher.simulated:
+        raise ConfigError(f"--teacher-absolute makes the simulated teacher give its actions; --teacher {request.teacher} "
+                          "gives relative corrections with keys: drop --teacher-absolute, or teach with --teacher sim")
     recording, device = request.recording, request.device
     rerun = parse_rerun_target(recording.rerun, recording.rerun_bind) if recording.rerun is not None else None
     if recording.rerun_frame_every < 1:

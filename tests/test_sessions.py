@@ -250,6 +250,30 @@ def test_a_session_taught_by_the_human_like_teacher_resumes_exactly(tmp_path):
     assert same_weights(tmp_path / "replay" / "policy.pt", part / "policy.pt")
 
 
+@pytest.mark.parametrize("noisy", [
+    ["--teacher-direction-noise", "30", "--teacher-direction-bias", "15", "--teacher-threshold", "0.05"],
+    ["--teacher-absolute", "--teacher-action-noise", "0.5", "--teacher-magnitude-noise", "2"]],
+    ids=["relative", "absolute"])
+def test_a_session_taught_by_a_noisy_teacher_resumes_and_replays_exactly(noisy, tmp_path):
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    teach(*noisy, "--minutes", "0.15", "--session", str(whole))
+    teach(*noisy, "--minutes", "0.06", "--session", str(part))
+    summary = teach("--minutes", "0.15", "--resume", str(part))
+    teacher = summary.settings["teacher"]
+    assert teacher["absolute"] == ("--teacher-absolute" in noisy) and (teacher["direction_noise"] or teacher["action_noise"])
+    assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
+    assert same_weights(part / "policy.pt", whole / "policy.pt")
+    assert 0 < summary.corrections < summary.steps
+    log = SessionStore.open(part)[0].corrections()
+    steps = np.abs(log["label"] - log["action"])
+    if teacher["absolute"]:  # the teacher's actions, not a step of e = 0.3 from the agent's
+        assert not np.any(log["h"]) and not np.all(np.isclose(steps, 0.3) | np.isclose(steps, 0.0))
+    else:
+        assert np.all(np.abs(log["h"]).sum(axis=1) > 0)
+    replay_session(part, out=tmp_path / "replay", episodes=1)
+    assert same_weights(tmp_path / "replay" / "policy.pt", part / "policy.pt")
+
+
 def test_an_hg_dagger_session_resumes_exactly_and_scores_its_policy_alone(tmp_path):
     whole, part = tmp_path / "whole", tmp_path / "part"
     options = ["--variant", "hg-dagger", "--teacher-delay", "0.3", "--held-out-episodes", "1"]

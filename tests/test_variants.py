@@ -100,6 +100,10 @@ def test_what_the_shipped_variants_declare():
     assert [n for n, s in spec.items() if "state" in s.observations] == ["C", "coach", "hg-dagger"]
     assert [n for n, s in spec.items() if s.credit_assignment] == ["A", "B", "C", "basic"]
     assert [n for n, s in spec.items() if not s.network] == ["coach"]
+    assert [n for n, s in spec.items() if s.absolute] == ["A", "B", "C", "basic"]
+    with pytest.raises(ConfigError, match="hg-dagger does not take absolute corrections .*: its teacher gives its own "
+                                          "actions already.*they are learnt by A, B, C, basic"):
+        spec["hg-dagger"].check_absolute()
     with pytest.raises(ConfigError, match="COACH learns a linear policy .* D-COACH variant \\(A, B, C, basic\\)"):
         spec["coach"].check_observation("image")
 

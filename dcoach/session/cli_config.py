@@ -228,7 +228,8 @@ def config_options(cls: type, title: str, skip: tuple[str, ...] = (),
         else:
             keywords = {"type": kind if kind in (int, float, str) else _said_type(kind), "help": help_text,
                         "choices": (choices or {}).get(field_.name),
-                        "metavar": None if field_.name in (choices or {}) else METAVARS.get(kind, "X[,X...]")}
+                        "metavar": None if field_.name in (choices or {}) else field_.metadata.get(
+                            "metavar", METAVARS.get(kind, "X[,X...]"))}
         options.append(CommandOption((option_name(field_),), f"{cls.__name__}.{field_.name}", title, field_.default,
                                      keywords, docs.get(field_.name, "")))
     return options

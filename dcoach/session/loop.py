@@ -11,7 +11,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, cast
+from typing import Protocol, cast, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -47,6 +47,14 @@ class Teacher(Protocol):
         """What a resumed session needs to continue the teacher exactly (None: nothing, e.g. a person)."""
 
     def load_state_dict(self, state: dict) -> None: ...
+
+
+@runtime_checkable
+class AbsoluteTeacher(Protocol):
+    """A teacher that gives absolute corrections: the action it wants, learnt as the label."""
+
+    def give_action(self, agent_action: np.ndarray, teacher_action: np.ndarray, step: int) -> np.ndarray | None:
+        """The action (A,) the teacher gives for the agent's action at agent step `step`, or None."""
 
 
 @dataclass
@@ -132,7 +140,7 @@ class TeachingSession:
     """
 
     def __init__(self, env: gym.Env, agent: Agent, teacher: Teacher, seed: int,
-                 on_pretrained: Callable[[PretrainStats], None] | None = None):
+                 on_pretrained: Callable[[PretrainStats], None] | None = None, absolute: bool = False):
         self.env = env
         self.agent = agent
         self.teacher = teacher
@@ -162,6 +170,12 @@ class TeachingSession:
         if config.intervenes and not isinstance(agent, LabelLearner):
             raise ConfigError(f"{config.spec.title} learns the teacher's actions as labels: it needs the D-COACH "
                               f"network (DCoachAgent, variant {config.variant})")
+        self.absolute = absolute
+        """Whether the teacher gives absolute corrections (its action, the label) instead of h."""
+        if absolute and not (isinstance(teacher, AbsoluteTeacher) and isinstance(agent, LabelLearner)):
+            raise ConfigError("absolute corrections need a teacher that gives actions (the simulated teacher) and a "
+                              f"learner that takes labels (the D-COACH network), not {type(teacher).__name__} and "
+                              f"{type(agent).__name__}")
         self.credit = (CreditHistory(CreditWindow(config.credit_window, config.credit_start, self.period))
                        if config.credit_window else None)
         """With credit assignment: the current episode's recent steps a correction is credited to."""
@@ -199,8 +213,8 @@ class TeachingSession:
         while demonstrating, let the teacher act and keep the image)."""
         if self.demonstrating:
             return self._demonstration_step()
-        if self.agent.config.intervenes:
-            return self._intervention_step()
+        if self.agent.config.intervenes or self.absolute:
+            return self._label_step()
         observation, info, agent = self.observation, self.info, self.agent
         action = agent.act(observation)
         h = np.asarray(self.teacher.feedback(action, info["teacher_action"], agent.step), dtype=np.int8)
@@ -237,21 +251,26 @@ class TeachingSession:
             self._next_episode()
         return event
 
-    def _intervention_step(self) -> StepEvent:
-        """HG-DAgger: the teacher's action is executed while it is in control, and learnt as the
-        label of the image; the agent's is executed otherwise. Steps in control count as corrected."""
+    def _label_step(self) -> StepEvent:
+        """A step whose label is the teacher's own action, clipped to the bounds. HG-DAgger: it is
+        executed while the teacher is in control, the agent's otherwise. Absolute corrections: the
+        agent's action is executed, the teacher's given is learnt. Steps with one count as corrected."""
         observation, info, agent = self.observation, self.info, self.agent
         proposed = agent.act(observation)
-        previous = self._episode_actions[-1] if self._episode_actions else self._home_action
         space = self.env.action_space
-        taken = self.teacher.intervene(proposed, info["teacher_action"], previous, agent.step) if self.learning else None
-        action = proposed if taken is None else np.clip(np.asarray(taken, dtype=np.float32), space.low, space.high)
+        given = None
+        if self.learning and agent.config.intervenes:
+            previous = self._episode_actions[-1] if self._episode_actions else self._home_action
+            given = self.teacher.intervene(proposed, info["teacher_action"], previous, agent.step)
+        elif self.learning:
+            given = cast(AbsoluteTeacher, self.teacher).give_action(proposed, info["teacher_action"], agent.step)
+        label = None if given is None else np.clip(np.asarray(given, dtype=np.float32), space.low, space.high)
+        action = label if label is not None and agent.config.intervenes else proposed
         next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
         agent_step = agent.step
-        label = None
         if self.learning:
             learner = cast(LabelLearner, agent)  # checked when the session was made
-            label = learner.learn_from_label(observation, None if taken is None else action).label
+            label = learner.learn_from_label(observation, label).label
         return self._end_step(observation, action, np.zeros(action.shape, dtype=np.int8), label, agent_step, None,
                               next_observation, next_info, terminated or truncated)
 

@@ -220,6 +220,12 @@ class SessionSettings:
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
         self.agent.spec.check_observation(self.env_value("obs", "image"))  # Car Racing: images only
+        if self.teacher.absolute:
+            self.agent.spec.check_absolute()
+            if self.agent.credit_window:
+                raise ConfigError("absolute corrections (--teacher-absolute) label the step they are given at; credit "
+                                  "assignment (--credit-window) spreads a relative correction over past steps: drop "
+                                  "one of them")
         if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
             raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
                               f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "

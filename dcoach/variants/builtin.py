@@ -29,21 +29,23 @@ LABELS = Replay("labels", feed_labels)
 
 register_variant(VariantSpec(
     "A", "variant A", "D-COACH", network_learner, uses_autoencoder=True, freezes=True, credit_assignment=True,
-    replay=LABELS, summary="policy and autoencoder costs, the encoder frozen while the autoencoder reconstructs "
+    absolute=True, replay=LABELS, summary="policy and autoencoder costs, the encoder frozen while the autoencoder reconstructs "
                            "well (the full method)"))
 register_variant(VariantSpec(
-    "B", "variant B", "D-COACH", network_learner, uses_autoencoder=True, credit_assignment=True, replay=LABELS,
+    "B", "variant B", "D-COACH", network_learner, uses_autoencoder=True, credit_assignment=True, absolute=True,
+    replay=LABELS,
     summary="policy and autoencoder costs, never frozen"))
 register_variant(VariantSpec(
     "C", "variant C", "D-COACH", network_learner, observations=("image", "state"), credit_assignment=True,
-    replay=LABELS, summary="the policy cost alone"))
+    absolute=True, replay=LABELS, summary="the policy cost alone"))
 register_variant(VariantSpec(
-    "basic", "basic D-COACH", "D-COACH", network_learner, demonstrates=True, credit_assignment=True,
+    "basic", "basic D-COACH", "D-COACH", network_learner, demonstrates=True, credit_assignment=True, absolute=True,
     learning_rate="basic_learning_rate", replay=LABELS,
     summary="a demonstration, the autoencoder pre-trained on its images, then the head alone"))
 register_variant(VariantSpec(
     "coach", "COACH", "COACH", rbf_learner, network=False, observations=("state",), batch_observation="state",
     replay=Replay("h", feed_corrections, why="COACH learns from h on its RBF features"),
+    no_absolute="COACH's update moves its weights along h on its RBF features; it has no label to take",
     refusals=MappingProxyType({"image": "COACH learns a linear policy over radial basis functions of a "
                                         "low-dimensional state, not of images: use --obs state with --variant coach, "
                                         "or a D-COACH variant ({dcoach}) on images"}),
@@ -51,4 +53,5 @@ register_variant(VariantSpec(
 register_variant(VariantSpec(
     "hg-dagger", "HG-DAgger", "HG-DAgger", network_learner, observations=("image", "state"), intervenes=True,
     keeps_every_label=True, replay=LABELS,
+    no_absolute="its teacher gives its own actions already, by taking over (--teacher-takeover, --teacher-handback)",
     summary="the teacher takes over while the agent strays; the network learns its actions (Kelly et al. 2019)"))

@@ -93,6 +93,11 @@ class VariantSpec:
     """The AgentConfig field that gives its learning rate at step 0."""
     teachers: tuple[str, ...] = TEACHER_KINDS
     """Who may teach it (--teacher kinds)."""
+    absolute: bool = False
+    """Whether it learns from absolute corrections (--teacher-absolute: the teacher's action as
+    the label of the step, in place of clip(a + e h))."""
+    no_absolute: str = ""
+    """Why a variant without `absolute` does not take them (the refusal's reason)."""
     batch_observation: str | None = None
     """The observation its sessions in a batch (tasks.evaluate, tasks.sweep) learn on; None: the task's."""
     replay: Replay | None = None
@@ -123,6 +128,13 @@ class VariantSpec:
         raise ConfigError(template.format(name=self.name, state=", ".join(names(lambda s: "state" in s.observations)),
                                           image=", ".join(names(lambda s: "image" in s.observations)),
                                           dcoach=", ".join(family("D-COACH"))))
+
+    def check_absolute(self) -> None:
+        """ConfigError unless it learns from absolute corrections (--teacher-absolute)."""
+        if not self.absolute:
+            reason = self.no_absolute or f"{self.title} learns from relative corrections h"
+            raise ConfigError(f"variant {self.name} does not take absolute corrections (--teacher-absolute): {reason}; "
+                              f"they are learnt by {', '.join(names(lambda spec: spec.absolute))}")
 
     def check_teacher(self, kind: str) -> None:
         """ConfigError unless a teacher of `kind` (--teacher sim, keyboard, policy) can teach it."""
