@@ -76,7 +76,7 @@ class TeacherConfig:
     feedback_threshold: float = field(default=0.0, metadata={"flag": "--teacher-threshold"})
     """Feedback threshold: no correction while |a_teacher - a_agent| is at most this. Euclidean, over
     every dimension, on what the teacher saw before its noise [action units]; CLIC's tasks use 0.2
-    (feedback_threshold); 0: none."""
+    or 0.1 (feedback_threshold); 0: none."""
     absolute: bool = field(default=False, metadata={"flag": "--teacher-absolute"})
     """Absolute corrections: the teacher gives the action it wants, the label itself. The learner takes
     it in place of clip(a + e h), as HG-DAgger takes the teacher's action (CLIC's
