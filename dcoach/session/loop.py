@@ -72,7 +72,8 @@ class StepEvent:
     h: np.ndarray
     """The teacher's correction of a_t (A,) in {-1, 0, 1} (zero while learning is off)."""
     label: np.ndarray | None
-    """The label clip(a_t + e h_t) (A,), or None without a correction."""
+    """The label clip(a_t + e h_t) (A,), or the teacher's own action (HG-DAgger, absolute
+    corrections: h is then zero), or None without a correction."""
     agent_step: int
     """The agent's step count before it learnt from this step (the step h was given at)."""
     info: dict
