@@ -311,3 +311,16 @@ def test_an_image_policy_teaches_as_the_simulated_teachers_oracle_and_a_resume_k
         assert message in refused(capsys, "--teacher", teacher, "--minutes", "0.1", "--resume", str(session))
     resumed = teach("--teacher", f"policy:{checkpoint}", "--minutes", "0.1", "--resume", str(session))
     assert resumed.steps == 60
+
+
+@pytest.mark.parametrize("task, groups", [("car_racing", ((0,), (1, 2))), ("duckie", ((0,), (1,)))])
+def test_the_car_and_the_duckie_take_partial_absolute_corrections_in_their_action_space(task, groups, tmp_path):
+    partial = "|".join(",".join(str(d) for d in group) for group in groups)
+    summary = run_teaching_command(task, [*FAST, "--minutes", "0.02", "--session", str(tmp_path / "s"),
+                                          "--teacher-absolute", "--teacher-partial", partial,
+                                          "--teacher-direction-noise", "30"])
+    assert summary.corrections > 0 and summary.settings["teacher"]["feedback_groups"] == groups
+    log = SessionStore.open(tmp_path / "s")[0].corrections()
+    for action, label in zip(log["action"], log["label"]):
+        changed = [group for group in groups if np.any(label[list(group)] != action[list(group)])]
+        assert len(changed) <= 1, (action, label)  # one group corrected, the others the agent's own
