@@ -23,7 +23,7 @@ def run_one(settings: dict) -> dict:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from dcoach.session.settings import SessionSettings
     from dcoach.registry import task_spec
-    from tasks.settings import SessionRequest
+    from tasks.session_request import SessionRequest
     from tasks.teach import teach_request
     spec = task_spec("reacher")
     return teach_request(spec, SessionRequest(settings=SessionSettings.from_dict(spec, settings))).to_dict()
@@ -35,7 +35,8 @@ def session_records(jobs: list[tuple[str, int]], minutes: float, extra: list[str
     session refuses."""
     from dcoach.session.settings import UserLayer, resolve_settings
     from dcoach.registry import task_spec
-    from tasks.settings import read_options, request_from_options
+    from tasks.session_request import request_from_options
+    from tasks.teaching_command_line import read_options
     spec = task_spec("reacher")
     layer = request_from_options(spec, read_options(spec, extra)).user
     return [resolve_settings(spec, UserLayer({"AgentConfig.variant": variant, "SessionConfig.seed": seed,

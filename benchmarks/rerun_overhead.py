@@ -28,7 +28,7 @@ def main() -> None:
                         help="the recording's --rerun-frame-every (default: %(default)s)")
     args = parser.parse_args()
     from dcoach.session.settings import UserLayer
-    from tasks.settings import RecordingSettings, SessionRequest
+    from tasks.session_request import RecordingSettings, SessionRequest
     from tasks.teach import teach_request
 
     common = SessionRequest(UserLayer({"SessionConfig.quiet": True, "SessionConfig.minutes": args.minutes}))

@@ -95,7 +95,7 @@ def main() -> None:
     from dcoach import AgentConfig, DCoachAgent
     from dcoach.arm.suite.reaching import make_env
     from dcoach.session.settings import UserLayer
-    from tasks.settings import SessionRequest
+    from tasks.session_request import SessionRequest
     from tasks.teach import teach_request
 
     env = make_env()

@@ -27,7 +27,8 @@ from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from dcoach.session.summary import return_figures, summarise
 from dcoach.registry import task_spec
-from tasks.settings import SessionPlan, SessionSettings
+from dcoach.session.settings import SessionSettings
+from tasks.session_plan import SessionPlan
 from tasks.session_end import pretraining_line, write_outputs
 
 if TYPE_CHECKING:

@@ -26,7 +26,8 @@ from dcoach.session.summary import SessionSummary
 from dcoach.registry import task_spec
 from dcoach.registry.preset_tables import PRESETS
 from dcoach.variants import is_variant, variant_names, variant_spec
-from tasks.settings import read_options, request_from_options
+from tasks.session_request import request_from_options
+from tasks.teaching_command_line import read_options
 
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
@@ -215,7 +216,8 @@ def run_session_job(job: SessionJob) -> SessionSummary:
         else:
             summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))
-    from tasks.settings import SessionRequest, plan_request
+    from tasks.session_plan import plan_request
+    from tasks.session_request import SessionRequest
     from tasks.teach import teach_plan
     spec = task_spec(task)
     # the batch owns its session folders: a session run again replaces its own files (force)

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from dcoach.session.cli_config import CommandOption
 from dcoach.registry import TASKS, task_spec
-from tasks.settings import shown_defaults, teaching_options
+from tasks.teaching_command_line import shown_defaults
+from tasks.teaching_options import teaching_options
 
 
 def default_cell(defaults: list[tuple[str, object]], tasks: int) -> str:

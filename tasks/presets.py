@@ -20,7 +20,7 @@ from typing import Any
 from dcoach.session.settings import UserLayer, layered_settings
 from dcoach.registry import TASKS, TaskSpec
 from dcoach.registry.preset_tables import PAPER_COMMON
-from tasks.settings import option_flag
+from tasks.teaching_options import option_flag
 
 
 def values_of(spec: TaskSpec, preset: str, scene: str | None = None) -> dict[str, Any]:

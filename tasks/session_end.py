@@ -17,7 +17,7 @@ from dcoach.session.contract import teachable
 from dcoach.session.held_out import HELD_OUT_FILE, HeldOutEpisode, curve_points, write_held_out
 from dcoach.session.summary import SessionSummary, reference_costs, return_figures, success_figures, summarise
 from dcoach.registry import task_spec
-from tasks.settings import SessionSettings
+from dcoach.session.settings import SessionSettings
 
 
 def write_baseline(out: Path, summary: SessionSummary, record: SessionRecord) -> None:

@@ -42,7 +42,8 @@ from dcoach.registry import TASKS, task_spec
 from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_layer,
                         check_session_options, job_settings, parse_with_session_options, run_session_job,
                         stop_if_signalled)
-from tasks.settings import option_names, user_layer_of
+from tasks.teaching_command_line import user_layer_of
+from tasks.teaching_options import option_names
 
 
 def code_version() -> str:

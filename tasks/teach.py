@@ -14,7 +14,9 @@ from dcoach.session import SessionRecord, run_session
 from dcoach.session.summary import SessionSummary
 from dcoach.registry import TaskSpec, task_spec
 from tasks.build import build_session
-from tasks.settings import SessionPlan, SessionRequest, plan_request, plan_session, teaching_usage_error
+from tasks.session_plan import SessionPlan, plan_request, plan_session
+from tasks.session_request import SessionRequest
+from tasks.teaching_command_line import teaching_usage_error
 from tasks.session_end import finish_session
 
 
@@ -85,7 +87,7 @@ def teach_request(task: str | TaskSpec, request: SessionRequest) -> SessionSumma
 
 
 def teach_plan(plan: SessionPlan) -> SessionSummary:
-    """Teach the session of a checked plan (`tasks.settings.plan_request`), as run_teaching_command
+    """Teach the session of a checked plan (`tasks.session_plan.plan_request`), as run_teaching_command
     does; settings that the built parts refuse exit with status 2 and one line."""
     spec, config, teacher = plan.spec, plan.settings.session, plan.request.teacher
     with contextlib.ExitStack() as resources:

@@ -19,7 +19,8 @@ from dcoach.session.controls import LoopStatus
 from dcoach.session.keys import KeyMap, status_line
 from dcoach.registry import task_spec
 from dcoach.session.settings import Setting, UserLayer, layered_settings
-from tasks.settings import plan_session, read_command_line
+from tasks.session_plan import plan_session
+from tasks.teaching_command_line import read_command_line
 from tests.fake_env import BoundedSquareEnv, teach
 
 TINY = ["--teacher", "sim", "--quiet", "--torch-threads", "1", "--minutes", "0.05", "--episode-steps", "60"]
@@ -203,7 +204,7 @@ def test_the_paper_preset_maps_the_cars_actions_as_the_reference_and_old_policie
     import torch
 
     from dcoach.session.settings import resolve_settings
-    from tasks.settings import read_command_line
+    from tasks.teaching_command_line import read_command_line
 
     def mapping(preset: str) -> str:
         spec = task_spec("car_racing")

@@ -15,7 +15,7 @@ from tasks.jobs import check_session_options
 from tasks.presets import NOTES_MARKER, presets_markdown, presets_notes
 from tasks.presets import presets_markdown
 from dcoach.session.settings import resolve_settings, setting_keys
-from tasks.settings import read_command_line
+from tasks.teaching_command_line import read_command_line
 from tasks.teach import run_teaching_command
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -251,7 +251,8 @@ def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulat
 
 def test_the_retry_budget_is_an_option_of_the_teaching_commands(emulator):
     from dcoach.registry import task_spec
-    from tasks.settings import arm_calibration, read_command_line
+    from tasks.session_plan import arm_calibration
+    from tasks.teaching_command_line import read_command_line
     request = read_command_line(task_spec("reacher"), ["--teacher", "sim", "--backend", "real", "--bus-retries", "1"])
     calibration = dataclasses.replace(arm_calibration(request.device), reply_timeout=CALIBRATION.reply_timeout)
     assert calibration.retries == 1

@@ -228,7 +228,7 @@ def test_the_saver_gives_back_only_corrections_whose_state_was_not_committed(tmp
     from dcoach.session import CorrectionLog
     from dcoach.registry import task_spec
     from tasks.build import SessionSaver, build_session
-    from tasks.settings import plan_session
+    from tasks.session_plan import plan_session
     directory = tmp_path / "session"
     plan = plan_session(task_spec("reacher"), [*FAST, "--minutes", "0.1", "--session", str(directory)])
     with contextlib.ExitStack() as resources:

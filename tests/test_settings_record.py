@@ -12,7 +12,8 @@ from dcoach.session.settings import (LAYERS, SessionSettings, Setting, UserLayer
 from dcoach.registry import task_spec
 from dcoach.registry.preset_tables import PAPER_COMMON
 from dcoach.teachers import HUMAN_TEACHER
-from tasks.settings import read_command_line, settings_for_resume
+from tasks.resume_rules import settings_for_resume
+from tasks.teaching_command_line import read_command_line
 
 
 def test_each_layer_lies_over_the_one_below_and_says_so():
@@ -50,7 +51,7 @@ def test_the_layering_is_pure_and_refuses_what_is_no_setting():
 
 def test_a_grid_point_gives_its_user_layer_by_the_options_types():
     from dcoach.errors import OptionError
-    from tasks.settings import user_layer_of
+    from tasks.teaching_command_line import user_layer_of
     spec = task_spec("reacher")
     layer = user_layer_of(spec, (("preset", "paper"), ("ae-threshold", "0.007"), ("no-centred-input", "true"),
                                  ("quiet", "false")))

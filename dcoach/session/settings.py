@@ -4,7 +4,7 @@ produced by one pure function over explicit layers (`resolve_settings`):
     field default < task < preset < scene < what the user gave
 
 each value knowing the layer it came from (`Setting`). A command line is one producer of the user
-layer (tasks.settings), a sweep point, a study part and a resume are others; the record's
+layer (tasks.teaching_command_line), a sweep point, a study part and a resume are others; the record's
 serialised form (`SessionSettings.manifest`) is what a session folder keeps and a worker is given.
 """
 
