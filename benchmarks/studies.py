@@ -25,7 +25,7 @@ from dcoach.processes import child_process
 from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 
 if TYPE_CHECKING:
-    from tasks.sweep import SweepRequest
+    from tasks.batch import SweepRequest
 
 SESSION_WALL_MINUTES_PER_SIM_MINUTE = 0.1
 """Wall minutes a simulated minute of a reacher session takes on one core of this machine kind
@@ -76,7 +76,7 @@ class Part:
     def sweep_request(self, out: Path, workers: int) -> "SweepRequest":
         """Its sweep, in the study folder `out` on `workers` processes."""
         from tasks.jobs import check_batch
-        from tasks.sweep import SweepRequest
+        from tasks.batch import SweepRequest
         return SweepRequest(self.task, out / self.name, self.variants, self.grid, self.sessions, self.minutes,
                             workers=workers, teacher=check_batch(self.task, self.variants, self.teacher),
                             seed=self.seed, session_options=self.options)
@@ -207,7 +207,8 @@ def write_sessions_csv(path: Path, folders: list[Path]) -> int:
 
 def part_child() -> None:
     """A part's sweep in the child process `run_part` starts: its request is the JSON on stdin."""
-    from tasks.sweep import SweepRequest, run_or_exit
+    from tasks.batch import SweepRequest
+    from tasks.sweep import run_or_exit
     prog = "python -m tasks.sweep"
 
     def refuse(message: str):

@@ -17,6 +17,7 @@ alone is several MB)."""
 FOLDER_KINDS: tuple[tuple[str, str], ...] = (
     ("sweep.json", "a sweep (python -m tasks.sweep --out)"),
     ("session.json", "a teaching session (--session)"),
+    ("evaluation.json", "an evaluation (python -m tasks.evaluate --out)"),
     ("curves.csv", "an evaluation (python -m tasks.evaluate --out)"),
 )
 """(marker file, what a folder holding it is), the first marker present deciding."""

@@ -23,6 +23,12 @@ Options after `--` go to every teaching session (not to the ddpg, teacher and ho
 settings; summary.json keeps them. The options this script sets itself are refused there. With
 `--policy`, the environment's options there (`-- --scene cluttered`) set where it is evaluated.
 
+Each finished session's result is kept as it ends (DIR/evaluation.json says what the evaluation
+is, DIR/results/ holds the results): after Ctrl-C, a kill or a crash, the same command on the same
+DIR runs only the sessions that are not done; with a larger --sessions it adds the new seeds.
+Other settings, variants, seeds or fewer sessions are refused, naming what differs; --force
+starts afresh, replacing the evaluation in DIR whole.
+
 Teacher time is the session's whole simulated time: basic D-COACH's demonstration counts in it
 (its curve starts after the demonstration); COACH runs on the state observation (--obs state).
 """
@@ -43,21 +49,24 @@ from pathlib import Path
 from dcoach.agent import AgentConfig
 from dcoach.errors import CheckpointError, ConfigError, FolderError
 from dcoach.folders import check_writable, refuse_kind
-from dcoach.evaluation.executor import JobFailed, LocalExecutor, Stopped
+from dcoach.evaluation.executor import JobFailed, Stopped, make_executor
 from dcoach.evaluation.figure import plot_curves, summary_table
 from dcoach.evaluation.metrics import session_curve, summarise_variants
+from dcoach.evaluation.sweep import EVALUATION_MANIFEST, FAILURES_FOLDER, RESULTS_FOLDER, EvaluationFolder
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter
 from dcoach.registry import TASKS, task_spec
 from dcoach.variants import is_variant, variant_spec
 from dcoach.session.settings import resolve_settings
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_session_options,
-                        job_settings, parse_with_session_options, run_session_job, session_layer, stop_if_signalled)
+from tasks.batch import Batch, SweepRequest, code_version, open_batch, plan_sweep
+from tasks.jobs import (BASELINES, add_preset_option, add_teacher_option, check_session_options,
+                        parse_with_session_options, session_layer)
 
 SESSION_FOLDER = "sessions"
 """Each session's own files go to OUT/sessions/VARIANT-INDEX."""
 
 
-EVALUATION_FILES = ("summary.json", "curves.csv", "curves.png", SESSION_FOLDER)
+EVALUATION_FILES = ("summary.json", "curves.csv", "curves.png", SESSION_FOLDER, EVALUATION_MANIFEST, RESULTS_FOLDER,
+                    FAILURES_FOLDER)
 """What an evaluation writes to its --out folder."""
 
 
@@ -66,38 +75,62 @@ def earlier_evaluation(out: Path) -> list[str]:
     return [name for name in EVALUATION_FILES if (out / name).exists()]
 
 
-def evaluate_sessions(args: argparse.Namespace) -> dict:
-    """Run every session of every variant on `args.workers` processes; write curves.csv,
-    summary.json and curves.png. Ctrl-C or SIGTERM stops all sessions and raises Stopped; a
-    session that fails stops the others too (its error is raised)."""
-    out: Path = args.out
-    layer = session_layer(args.task, args.session_options)
-    jobs = [SessionJob(args.task, variant, args.seed + index, args.minutes, out / SESSION_FOLDER / f"{variant}-{index}",
-                       None if variant in BASELINES else
-                       job_settings(args.task, variant, args.seed + index, args.minutes, layer,
-                                    args.demonstration_minutes).to_dict(), args.teacher)
-            for variant in args.variants for index in range(args.sessions)]
+def evaluation_request(args: argparse.Namespace) -> SweepRequest:
+    """The batch of a parsed command line: a sweep of one point (no grid) on this machine's
+    processes, a failed session tried no second time."""
+    return SweepRequest(args.task, args.out, tuple(args.variants), (), args.sessions, args.minutes, "local",
+                        args.workers, 0, args.teacher, args.seed, args.demonstration_minutes,
+                        tuple(args.session_options))
+
+
+def evaluate_sessions(batch: Batch, workers: int) -> dict:
+    """Run the sessions the evaluation's folder lacks on `workers` processes, then write
+    curves.csv, summary.json and curves.png from every finished session. Ctrl-C or SIGTERM stops
+    all sessions and raises Stopped (the finished ones are kept: the same command finishes the
+    rest); a session that fails stops the others too (JobFailed)."""
+    request = batch.plan.request
+    out, variants = request.out, list(request.variants)
     start = time.perf_counter()
-    summaries = LocalExecutor(args.workers).run(run_session_job, jobs, on_result=stop_if_signalled)
-    summaries.sort(key=lambda s: (args.variants.index(s.variant), s.seed))
-    metric = task_spec(args.task).metric
+    batch.run(make_executor("local", workers))
+    [point] = batch.plan.points
+    summaries = batch.summaries(point)
+    metric = task_spec(request.task).metric
     curves = {(s.variant, s.seed): session_curve(Path(s.session_dir), metric) for s in summaries}
     with open(out / "curves.csv", "w", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(["variant", "session", "time_s", metric])
         for s in summaries:
             for second, value in zip(*curves[(s.variant, s.seed)]):
-                writer.writerow([s.variant, s.seed - args.seed, int(second), f"{value:.6f}"])
-    summary = summarise_variants(summaries, curves, args.variants, metric)
+                writer.writerow([s.variant, s.seed - request.seed, int(second), f"{value:.6f}"])
+    summary = summarise_variants(summaries, curves, variants, metric)
     if metric != "cost":  # a cost task's summary.json is as it always was
         summary["metric"] = metric
-    if args.teacher != "sim":
-        summary["teacher"] = args.teacher
-    summary.update(task=args.task, sessions=args.sessions, minutes=args.minutes, seed=args.seed,
-                   session_options=list(args.session_options), wall_s=time.perf_counter() - start)
+    if request.teacher != "sim":
+        summary["teacher"] = request.teacher
+    summary.update(task=request.task, sessions=request.sessions, minutes=request.minutes, seed=request.seed,
+                   session_options=list(request.session_options), wall_s=time.perf_counter() - start)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    plot_curves(out / "curves.png", args.task, curves, summary, BASELINES)
+    plot_curves(out / "curves.png", request.task, curves, summary, BASELINES)
     return summary
+
+
+def open_evaluation(args: argparse.Namespace) -> Batch:
+    """The evaluation's batch in its --out folder: a new folder starts; a folder of the same
+    request resumes (or grows, for more --sessions); another evaluation is refused naming what
+    differs, and an evaluation made before evaluations resumed (it has no evaluation.json), unless
+    --force replaces either whole. ConfigError or FolderError before anything runs."""
+    out: Path = args.out
+    refuse_kind(out, "a folder for an evaluation", "--out", *EvaluationFolder.markers)
+    check_writable(out, "--out")
+    plan = plan_sweep(evaluation_request(args), code_version())
+    earlier = earlier_evaluation(out)
+    if earlier and not args.force and not (out / EVALUATION_MANIFEST).exists():
+        raise ConfigError(f"--out {out} already holds an earlier evaluation ({', '.join(earlier)}) that cannot be "
+                          "resumed: give --out a new folder, or add --force to replace it")
+    for name in earlier if args.force else ():  # replaced whole: no session of the earlier one is left beside the new
+        path = out / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    return open_batch(plan, EvaluationFolder(out))
 
 
 def evaluate_policy(args: argparse.Namespace) -> dict:
@@ -142,7 +175,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="simulated teacher minutes per session (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR", help="folder for summary.json, curves and the sessions")
     parser.add_argument("--force", action="store_true",
-                        help="let --out replace an earlier evaluation in DIR")
+                        help="start afresh: replace the evaluation in DIR (without it, the same command resumes it)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
                         help="sessions at once, one PyTorch thread each (default: %(default)s)")
     add_preset_option(parser)
@@ -181,31 +214,27 @@ def main(argv: list[str] | None = None) -> None:
             return
         if args.out is None:
             raise ConfigError("--out DIR is needed to evaluate teaching sessions")
-        refuse_kind(args.out, "a folder for an evaluation", "--out", "curves.csv")
-        check_writable(args.out, "--out")
-        earlier = earlier_evaluation(args.out)
-        if earlier and not args.force:
-            raise ConfigError(f"--out {args.out} already holds an earlier evaluation ({', '.join(earlier)}): give "
-                              "--out a new folder, or add --force to replace it")
-        if earlier:  # replaced whole, so that no session folder of the earlier one is left beside the new summary
-            for name in earlier:
-                path = args.out / name
-                shutil.rmtree(path) if path.is_dir() else path.unlink()
-        args.out.mkdir(parents=True, exist_ok=True)
+        batch = open_evaluation(args)
     except (ConfigError, CheckpointError, FolderError) as error:
         print(f"{parser.prog}: error: {error}", file=sys.stderr)
         raise SystemExit(2)
+    if batch.growth():
+        print(batch.growth(), flush=True)
+    elif batch.done_before:
+        print(f"resuming the evaluation in {args.out}: {batch.done_before} of {batch.total} sessions done already, "
+              f"{len(batch.todo)} to run", flush=True)
     try:
-        summary = evaluate_sessions(args)
+        summary = evaluate_sessions(batch, args.workers)
     except JobFailed as failed:
         job = failed.failure.job
         print(f"\n{parser.prog}: the {job.variant} session of seed {job.seed} failed, which stops the evaluation: "
-              f"{failed.failure.error}", file=sys.stderr)
+              f"{failed.failure.error} (the same command runs it and the other unfinished sessions again)",
+              file=sys.stderr)
         raise SystemExit(1)
     except Stopped as stop:
-        print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {stop.done} of "
-              f"{len(args.variants) * args.sessions} sessions: no summary written; the finished sessions' "
-              f"files are in {args.out / SESSION_FOLDER} (--force starts the evaluation there again)", file=sys.stderr)
+        print(f"\n{parser.prog}: stopped ({stop.signal_name}) after {batch.done_before + stop.done} of "
+              f"{batch.total} sessions: no summary written yet; the finished sessions' files are in "
+              f"{args.out / SESSION_FOLDER}: run the same command again to finish the rest", file=sys.stderr)
         raise SystemExit(128 + signal.Signals[stop.signal_name])  # 130, 143 or 129 (SIGHUP)
     print(json.dumps(summary, indent=2) if args.json else summary_table(summary))
     print(f"wrote {args.out / 'summary.json'} (every figure), {args.out / 'curves.csv'}, {args.out / 'curves.png'}; "

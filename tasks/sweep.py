@@ -18,49 +18,22 @@ record and compares them setting by setting), or fewer sessions, is refused. Gui
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import shlex
 import signal
-import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, NoReturn
+from typing import NoReturn
 
 from dcoach.agent import AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
-from dcoach.evaluation.sweep import (RECORDS, GridAxis, Point, SweepFolder, check_grid_options, grid_points, markdown_table,
-                                     plot_option, sweep_rows, write_csv)
+from dcoach.evaluation.sweep import SweepFolder, markdown_table, plot_option, sweep_rows, write_csv
 from dcoach.session.cli_config import CommandParser, folder_path
-from dcoach.session.settings import SessionSettings, UserLayer
-from dcoach.session.summary import SessionSummary
-from dcoach.registry import TASKS, task_spec
-from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_option, check_layer,
-                        check_session_options, job_settings, parse_with_session_options, run_session_job,
-                        stop_if_signalled)
-from tasks.teaching_command_line import user_layer_of
-from tasks.teaching_options import option_names
-
-
-def code_version() -> str:
-    """The commit the sweep runs (with '+changes' for a dirty tree), or the package's version."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return commit + ("+changes" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        from importlib.metadata import PackageNotFoundError, version
-        try:
-            return "dcoach-arm-testbed " + version("dcoach-arm-testbed")
-        except PackageNotFoundError:
-            return "unknown"
+from dcoach.registry import TASKS
+from tasks.batch import Session, SweepRequest, code_version, open_batch, plan_sweep
+from tasks.jobs import add_preset_option, add_teacher_option, parse_with_session_options
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,87 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-@dataclass(frozen=True)
-class SweepRequest:
-    """A sweep, whoever asks for it (the command line, a study's part): JSON-ready with `to_dict`.
-    `session_options` are the options every session takes, as `python -m tasks.TASK` takes them
-    (the sweep's folder keeps them for people, and its sessions' records)."""
-
-    task: str
-    out: Path
-    variants: tuple[str, ...] = ("A",)
-    grid: tuple[str, ...] = ()
-    sessions: int = 7
-    minutes: float = 15.0
-    executor: str = "local"
-    workers: int = os.cpu_count() or 1
-    retries: int = 2
-    teacher: str = "sim"
-    """'sim' or 'policy:ABSOLUTE PATH' (`check_batch` makes it so)."""
-    seed: int = 0
-    demonstration_minutes: float = AgentConfig.demonstration_minutes
-    session_options: tuple[str, ...] = ()
-
-    def to_dict(self) -> dict[str, Any]:
-        return {**dataclasses.asdict(self), "out": str(self.out)}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "SweepRequest":
-        return cls(**{**data, "out": Path(data["out"]), **{key: tuple(data[key]) for key in
-                                                          ("variants", "grid", "session_options") if key in data}})
-
-
 def request_of(args: argparse.Namespace) -> SweepRequest:
     """The request of a parsed `python -m tasks.sweep` command line (`parse_with_session_options`)."""
     return SweepRequest(args.task, args.out, tuple(args.variants), tuple(args.grid), args.sessions, args.minutes,
                         args.executor, args.workers, args.retries, args.teacher, args.seed, args.demonstration_minutes,
                         tuple(args.session_options))
-
-
-@dataclass(frozen=True)
-class SweepPlan:
-    """A sweep request, checked: its grid's points, each point's user layer, its folder's manifest."""
-
-    request: SweepRequest
-    axes: list[GridAxis]
-    points: list[Point]
-    layers: dict[Point, UserLayer]
-    manifest: dict[str, Any]
-
-    def settings(self, point: Point, variant: str, index: int) -> SessionSettings:
-        """The record of session `index` of `variant` at `point`."""
-        request = self.request
-        return job_settings(request.task, variant, request.seed + index, request.minutes, self.layers[point],
-                            request.demonstration_minutes)
-
-
-def plan_sweep(request: SweepRequest, version: str) -> SweepPlan:
-    """Check a sweep's request by making every point's and variant's session record: ConfigError
-    says what is wrong and what is allowed."""
-    if request.sessions < 1 or request.workers < 1 or request.retries < 0 or not request.minutes > 0:
-        raise ConfigError("--sessions, --workers and --minutes must be positive, --retries >= 0")
-    spec = task_spec(request.task)
-    axes = [GridAxis.parse(text) for text in request.grid]
-    check_grid_options(axes, option_names(spec), request.task)
-    points = grid_points(axes)
-    layer = check_session_options(request.task, list(request.variants), request.session_options)
-    layers = {}
-    for point in points:
-        try:
-            layers[point] = layer.over(user_layer_of(spec, point.values))
-        except ConfigError as error:
-            raise ConfigError(f"bad session options of --grid {point.label}: {error}") from None
-        check_layer(request.task, request.variants, layers[point], f"session options of --grid {point.label}")
-    plan = SweepPlan(request, axes, points, layers, {})
-    manifest = {"task": request.task, "variants": list(request.variants), "sessions": request.sessions,
-                "minutes": request.minutes, "seed": request.seed,
-                "grid": {axis.option: list(axis.values) for axis in axes},
-                "session_options": list(request.session_options),
-                "demonstration_minutes": request.demonstration_minutes, "teacher": request.teacher,
-                "code_version": version,
-                RECORDS: {f"{point.folder}/{variant}": plan.settings(point, variant, 0).comparable()
-                          for point in points for variant in request.variants if variant not in BASELINES}}
-    return dataclasses.replace(plan, manifest=manifest)
 
 
 def rerun_command(request: SweepRequest, point_options: list[str], variant: str) -> str:
@@ -188,38 +85,22 @@ def run_sweep(request: SweepRequest, prog: str = "python -m tasks.sweep") -> Non
     """Run a sweep: plan it (ConfigError before anything runs), run the sessions its folder lacks,
     write its tables and plots. A stop (Ctrl-C, SIGTERM, SIGHUP) raises Stopped once the running
     sessions have stopped."""
-    version = code_version()
-    plan = plan_sweep(request, version)
     executor = make_executor(request.executor, request.workers, retries=request.retries)
-    folder = SweepFolder(request.out)
-    grown_from = folder.open(plan.manifest)
-    points, variants, sessions, out = plan.points, list(request.variants), request.sessions, request.out
-    if grown_from is not None:
-        print(f"growing the sweep in {out} from {grown_from} to {sessions} sessions a variant "
-              f"(seeds {request.seed + grown_from}-{request.seed + sessions - 1} added)", flush=True)
-    todo = folder.unfinished(points, variants, sessions)
-    total = len(points) * len(variants) * sessions
-    jobs = [SessionJob(request.task, variant, request.seed + index, request.minutes,
-                       folder.session_dir(point, variant, index),
-                       None if variant in BASELINES else plan.settings(point, variant, index).to_dict(), request.teacher)
-            for point, variant, index in todo]
-    by_folder = {str(job.out): key for job, key in zip(jobs, todo)}
-    print(f"{len(points)} point(s) x {len(variants)} variant(s) x {sessions} session(s) = {total} "
-          f"sessions; {total - len(todo)} done already, {len(todo)} to run ({request.executor}, code {version})",
+    batch = open_batch(plan_sweep(request, code_version()), SweepFolder(request.out))
+    plan, folder, version, out = batch.plan, batch.folder, batch.version, request.out
+    points, variants, sessions = plan.points, list(request.variants), request.sessions
+    if batch.growth():
+        print(batch.growth(), flush=True)
+    print(f"{len(points)} point(s) x {len(variants)} variant(s) x {sessions} session(s) = {batch.total} "
+          f"sessions; {batch.done_before} done already, {len(batch.todo)} to run ({request.executor}, code {version})",
           flush=True)
 
-    def keep(summary: SessionSummary) -> None:
-        stop_if_signalled(summary)
-        folder.save_result(*by_folder[summary.session_dir], summary, version)
-
-    def failed(failure: Failure) -> None:
-        folder.save_failure(*by_folder[str(failure.job.out)], failure.attempts, failure.error)
+    def failed(session: Session, failure: Failure) -> None:
         print(f"\nfailed after {failure.attempts} attempt(s): {failure.job.variant} seed {failure.job.seed} of "
-              f"{by_folder[str(failure.job.out)][0].label}: {failure.error}", file=sys.stderr, flush=True)
+              f"{session[0].label}: {failure.error}", file=sys.stderr, flush=True)
 
     start = time.perf_counter()
-    if jobs:
-        executor.run(run_session_job, jobs, on_result=keep, on_failure=failed)
+    batch.run(executor, on_failure=failed)
     rows = sweep_rows(folder, points, variants, sessions)
     commands = [rerun_command(request, row.point.options, row.variant) for row in rows]
     write_csv(out / "sweep.csv", rows, commands)
@@ -230,7 +111,7 @@ def run_sweep(request: SweepRequest, prog: str = "python -m tasks.sweep") -> Non
         plot_option(out / f"plot-{axis.option}.png", axis, folder, points, variants, sessions, request.task)
     print(table)
     plots = ", ".join(str(out / f"plot-{axis.option}.png") for axis in plan.axes)
-    print(f"{len(todo)} sessions in {time.perf_counter() - start:.0f} s; wrote {out / 'sweep.csv'}, "
+    print(f"{len(batch.todo)} sessions in {time.perf_counter() - start:.0f} s; wrote {out / 'sweep.csv'}, "
           f"{out / 'sweep.md'}" + (f", {plots}" if plots else ""))
 
 

@@ -140,6 +140,29 @@ def test_corrupt_and_foreign_checkpoints_exit_2(evaluation, tmp_path, capsys):
     assert result.returncode == 2 and "'reacher', not 'pusher'" in result.stderr
 
 
+def test_an_interrupted_evaluation_finishes_only_the_missing_sessions(tmp_path, capsys):
+    """A folder with one of two sessions done (as a kill between them leaves it) runs the other
+    alone; the same folder with other settings is refused, naming them, and --force starts afresh."""
+    out = tmp_path / "evaluation"
+    common = ["--task", "reacher", "--variants", "home", "--sessions", "2", "--workers", "1", "--out", str(out)]
+    assert evaluate_here(capsys, *common, "--minutes", "0.05").returncode == 0
+    done = (out / "results" / "home-0.json").read_bytes()
+    (out / "results" / "home-1.json").unlink()  # the second session never ended
+    (out / "summary.json").unlink()
+    result = evaluate_here(capsys, *common, "--minutes", "0.05")
+    assert result.returncode == 0, result.stderr
+    assert "1 of 2 sessions done already, 1 to run" in result.stdout and "1/1 sessions" in result.stdout
+    assert (out / "results" / "home-0.json").read_bytes() == done  # not run again
+    with open(out / "curves.csv") as stream:  # the figures are of both sessions
+        assert {row["session"] for row in csv.DictReader(stream)} == {"0", "1"}
+    refused = evaluate_here(capsys, *common, "--minutes", "0.1")
+    assert refused.returncode == 2 and "holds another evaluation; minutes: the folder has 0.05, this command 0.1" \
+        in refused.stderr and "--force" in refused.stderr
+    afresh = evaluate_here(capsys, *common, "--minutes", "0.1", "--force")
+    assert afresh.returncode == 0 and "done already" not in afresh.stdout
+    assert json.loads((out / "evaluation.json").read_text())["minutes"] == 0.1
+
+
 def test_trailing_mean_and_minutes_to_95_percent():
     import numpy as np
 

@@ -104,7 +104,8 @@ OLD_SWEEP_MANIFEST = {"task": "reacher", "variants": ["A", "home"], "sessions": 
 
 def sweep_plan(*argv: str):
     from tasks.jobs import parse_with_session_options
-    from tasks.sweep import build_parser, plan_sweep, request_of
+    from tasks.batch import plan_sweep
+    from tasks.sweep import build_parser, request_of
     return plan_sweep(request_of(parse_with_session_options(build_parser(), list(argv))), "test")
 
 

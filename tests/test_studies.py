@@ -8,9 +8,10 @@ import pytest
 
 from benchmarks import ablation_study, car_study, teacher_study
 from benchmarks.studies import Part, run_study
+from tasks.batch import plan_sweep
 from tasks.jobs import parse_with_session_options
 from tasks.sweep import build_parser as sweep_parser
-from tasks.sweep import plan_sweep, request_of
+from tasks.sweep import request_of
 
 
 def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, capsys):

@@ -154,32 +154,46 @@ class SweepFolder:
     summary each, written atomically as it ends), DIR/sessions/POINT/VARIANT-I/ (its files),
     DIR/failures/ (sessions that failed on every attempt: tried again by the next run)."""
 
+    manifest_file = MANIFEST_FILE
+    noun, kind = "sweep", "a sweep"
+    """What the folder holds, for messages."""
+    markers: tuple[str, ...] = (MANIFEST_FILE,)
+    """The folder kinds' marker files (dcoach.folders.FOLDER_KINDS) this folder may hold."""
+    restart = "Give another --out, or the same settings to continue it"
+    """How to go on after a refusal, for the command that opens the folder."""
+    results_pattern = "*/*.json"
+    """The result files under results/, whatever their point."""
+
     def __init__(self, directory: Path):
         self.directory = Path(directory)
+
+    def point_part(self, point: Point) -> str:
+        """The point's folder under results/, sessions/ and failures/."""
+        return point.folder
 
     def open(self, manifest: dict[str, Any]) -> int | None:
         """Start the sweep in the folder, or continue the one there, or grow it by more sessions a
         variant (session i keeps its seed, so the finished ones stay valid). Returns the session
         count the folder had when it grows, else None. A different sweep, or fewer sessions, is
         refused (ConfigError naming what differs)."""
-        path = self.directory / MANIFEST_FILE
+        path = self.directory / self.manifest_file
         try:
-            refuse_kind(self.directory, "a sweep", "--out", MANIFEST_FILE)
+            refuse_kind(self.directory, self.kind, "--out", *self.markers)
         except FolderError as error:
             raise ConfigError(str(error)) from None
         if path.exists():
             saved = _read_record(path)
             if saved is None or not MANIFEST_CORE <= saved.keys():
                 raise ConfigError(f"{path} is damaged (not the JSON this testbed writes): give another --out, or "
-                                  "remove the folder to start the sweep again")
+                                  f"remove the folder to start the {self.noun} again")
             had, asked = saved.get("sessions"), manifest.get("sessions")
             counted = isinstance(had, int) and isinstance(asked, int)
             grows, shrinks = counted and asked > had, counted and asked < had
             differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest)
             if differences:
-                raise ConfigError(f"{self.directory} holds another sweep; " + "; ".join(differences)
-                                  + (" (a sweep grows by more sessions but does not shrink)" if shrinks else "")
-                                  + ". Give another --out, or the same settings to continue it")
+                raise ConfigError(f"{self.directory} holds another {self.noun}; " + "; ".join(differences)
+                                  + (f" ({self.kind} grows by more sessions but does not shrink)" if shrinks else "")
+                                  + f". {self.restart}")
             upgrade = RECORDS in manifest and RECORDS not in saved  # made before the folders kept records
             if upgrade:
                 saved = {**saved, RECORDS: manifest[RECORDS]}
@@ -191,13 +205,13 @@ class SweepFolder:
         return None
 
     def session_dir(self, point: Point, variant: str, index: int) -> Path:
-        return self.directory / SESSIONS_FOLDER / point.folder / f"{variant}-{index}"
+        return self.directory / SESSIONS_FOLDER / self.point_part(point) / f"{variant}-{index}"
 
     def result_path(self, point: Point, variant: str, index: int) -> Path:
-        return self.directory / RESULTS_FOLDER / point.folder / f"{variant}-{index}.json"
+        return self.directory / RESULTS_FOLDER / self.point_part(point) / f"{variant}-{index}.json"
 
     def failure_path(self, point: Point, variant: str, index: int) -> Path:
-        return self.directory / FAILURES_FOLDER / point.folder / f"{variant}-{index}.json"
+        return self.directory / FAILURES_FOLDER / self.point_part(point) / f"{variant}-{index}.json"
 
     def save_result(self, point: Point, variant: str, index: int, summary: SessionSummary,
                     code_version: str) -> None:
@@ -231,11 +245,31 @@ class SweepFolder:
     def finished(self) -> list["FinishedSession"]:
         """Every finished session in the folder (whatever its grid), in the order of their result
         files; a damaged file is left out (as `unfinished` counts it)."""
-        records = [_read_record(path) for path in sorted((self.directory / RESULTS_FOLDER).glob("*/*.json"))]
+        records = [_read_record(path) for path in sorted((self.directory / RESULTS_FOLDER).glob(self.results_pattern))]
         return [session for record in records if record is not None and (session := _finished(record)) is not None]
 
     def failure(self, point: Point, variant: str, index: int) -> dict | None:
         return _read_record(self.failure_path(point, variant, index))
+
+
+EVALUATION_MANIFEST = "evaluation.json"
+
+
+class EvaluationFolder(SweepFolder):
+    """An evaluation's folder (python -m tasks.evaluate --out): a sweep of one point, the point's
+    level left out: DIR/evaluation.json, DIR/results/VARIANT-I.json, DIR/sessions/VARIANT-I/,
+    DIR/failures/VARIANT-I.json, beside the figures (summary.json, curves.csv, curves.png)."""
+
+    manifest_file = EVALUATION_MANIFEST
+    noun, kind = "evaluation", "an evaluation"
+    markers = (EVALUATION_MANIFEST, "curves.csv")
+    restart = "Give another --out, the same settings to continue it, or --force to start it afresh"
+    results_pattern = "*.json"
+
+    def point_part(self, point: Point) -> str:
+        if point.values:
+            raise ValueError(f"an evaluation has one point, of no swept option, not {point.label}")
+        return ""
 
 
 MANIFEST_CORE = frozenset({"task", "variants", "sessions", "minutes", "grid"})
@@ -442,6 +476,6 @@ def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Po
     plt.close(figure)
 
 
-__all__ = ["GridAxis", "Point", "RECORDS", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
+__all__ = ["EVALUATION_MANIFEST", "EvaluationFolder", "GridAxis", "Point", "RECORDS", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
            "record_differences",
            "plot_option", "row_values", "sweep_rows", "write_csv"]
