@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="simulated teacher minutes per session (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR", help="folder for summary.json, curves and the sessions")
     parser.add_argument("--force", action="store_true",
-                        help="start afresh: replace the evaluation in DIR (without it, the same command resumes it)")
+                        help="start afresh, replacing the evaluation in DIR (default: resume it)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
                         help="sessions at once, one PyTorch thread each (default: %(default)s)")
     add_preset_option(parser)
