@@ -6,7 +6,7 @@ import dataclasses
 import tomllib
 import typing
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 from dcoach.errors import ConfigError
 
@@ -25,10 +25,19 @@ PLAIN_KINDS: dict[type, Any] = {
 """A plain field's type, and which values read back from a file are of it."""
 
 
+@runtime_checkable
+class LegacyDefaults(Protocol):
+    """A configuration class whose files from before some of its fields existed meant other
+    values than today's defaults by their absence (NetworkConfig, AgentConfig, TeacherConfig)."""
+
+    LEGACY_DEFAULTS: ClassVar[dict[str, Any]]
+    """Field name -> the value a file without it had."""
+
+
 def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     """An instance of dataclass `cls` from `config_to_dict`'s output.
 
-    Missing fields take the value `cls.LEGACY_DEFAULTS` names for them (what files written before
+    Missing fields take the value `cls.LEGACY_DEFAULTS` (`LegacyDefaults`) names for them (what files written before
     the field existed had), else their defaults; a field `cls` does not have raises ConfigError,
     naming it and the fields allowed (a file written by another version of the class), and so
     does a plain field (bool, int, float, str) given a value of another kind.
@@ -41,7 +50,8 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     if unknown:
         raise ConfigError(f"{cls.__name__} has no setting {', '.join(unknown)}; its settings are "
                           f"{', '.join(sorted(names))}")
-    kwargs = {name: value for name, value in getattr(cls, "LEGACY_DEFAULTS", {}).items() if name not in values}
+    legacy = cls.LEGACY_DEFAULTS if isinstance(cls, LegacyDefaults) else {}
+    kwargs = {name: value for name, value in legacy.items() if name not in values}
     for name, value in values.items():
         kind = hints[name]
         if kind in PLAIN_KINDS and not PLAIN_KINDS[kind](value):  # else a comparison in the class fails obscurely

@@ -114,12 +114,13 @@ def resolve_batch_teacher(task: str, text: str) -> str:
 
 
 def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
-    """Parse a command that passes the options after '--' to every session (evaluate, sweep): the
-    namespace gets them as `session_options` (its --preset first, if given), its task, variants and
-    teacher are checked (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
+    """Parse a command that passes the options after '--' to every session (evaluate, sweep: its
+    parser has `add_preset_option` and `add_teacher_option`): the namespace gets them as
+    `session_options` (its --preset first, if given), its task, variants and teacher are checked
+    (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
-    if vars(args).get("preset") is not None:  # evaluate and sweep have --preset; other callers may not
+    if args.preset is not None:
         session_options = ["--preset", args.preset, *session_options]
     args.session_options = session_options
     try:

@@ -15,6 +15,7 @@ from dcoach.folders import check_writable, refuse_kind
 from dcoach.policy_teacher import TeacherSource, checkpoint_digest, load_teacher_policy
 from dcoach.registry import TaskSpec
 from dcoach.session import SessionStore
+from dcoach.session.contract import scene_of
 from dcoach.session.keys import KeyMap
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE
 from dcoach.session.settings import SessionSettings, resolve_settings
@@ -89,7 +90,7 @@ def plan_request(spec: TaskSpec, request: SessionRequest) -> SessionPlan:
     if device.backend != "real" and real_only:  # else they would be ignored without a word
         raise ConfigError(f"{', '.join(real_only)} set the real arm's devices; this session runs in simulation "
                           f"(--backend {device.backend}): drop them, or add --backend real")
-    if device.backend == "real" and settings.env_value("scene", "plain") != "plain":
+    if device.backend == "real" and scene_of(settings.env) != "plain":
         raise ConfigError(f"--scene {settings.env.scene} exists in simulation only: a real arm's scene is what "
                           "its camera sees; use --scene plain (the default) with --backend real")
     backend = real_backend(device) if device.backend == "real" else None

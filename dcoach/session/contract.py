@@ -6,7 +6,7 @@ answering it too, itself or through a wrapper.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -51,6 +51,32 @@ class NamedActions(Protocol):
     """One name an action dimension."""
 
 
+@runtime_checkable
+class ObservationChoice(Protocol):
+    """An environment's settings that choose what it observes (the arm's: 'image' or 'state');
+    an environment without the choice observes images (Car Racing)."""
+
+    obs: str
+
+
+@runtime_checkable
+class SceneChoice(Protocol):
+    """An environment's settings that choose a simulated scene (the arm's: 'plain' or
+    'cluttered'); an environment without the choice has the plain one."""
+
+    scene: str
+
+
+def observation_of(env_config: Any) -> str:
+    """What an environment of these settings observes (`ObservationChoice`; else 'image')."""
+    return env_config.obs if isinstance(env_config, ObservationChoice) else "image"
+
+
+def scene_of(env_config: Any) -> str:
+    """The scene of an environment of these settings (`SceneChoice`; else 'plain')."""
+    return env_config.scene if isinstance(env_config, SceneChoice) else "plain"
+
+
 def action_names(env: gym.Env) -> tuple[str, ...] | None:
     """What each action dimension is called, where the environment says (`NamedActions`), else None."""
     inner = env.unwrapped
@@ -68,4 +94,5 @@ def teachable(env: gym.Env) -> TeachableEnv:
     return inner
 
 
-__all__ = ["NamedActions", "TeachableEnv", "action_names", "teachable"]
+__all__ = ["NamedActions", "ObservationChoice", "SceneChoice", "TeachableEnv", "action_names", "observation_of",
+           "scene_of", "teachable"]

@@ -24,6 +24,7 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.errors import ConfigError
 from dcoach.networks import NetworkConfig
 from dcoach.session.config import SessionConfig
+from dcoach.session.contract import observation_of
 from dcoach.registry import TaskSpec
 from dcoach.registry.preset_tables import DEFAULT_PRESET, PAPER_COMMON, check_preset
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
@@ -212,14 +213,9 @@ class SessionSettings:
         owner, name = key.split(".", 1)
         return getattr(self.config_of(owner), name)
 
-    def env_value(self, name: str, absent: Any) -> Any:
-        """The environment's setting `name`, or `absent` for a task whose environment has no such
-        setting (Car Racing has no observation or scene choice)."""
-        return getattr(self.env, name) if name in {field.name for field in dataclasses.fields(self.env)} else absent
-
     def check(self) -> None:
         """Raise ConfigError for settings that make no sense together."""
-        self.agent.spec.check_observation(self.env_value("obs", "image"))  # Car Racing: images only
+        self.agent.spec.check_observation(observation_of(self.env))  # Car Racing: images only
         if self.agent.demonstrates and self.agent.demonstration_minutes >= self.session.minutes:
             raise ConfigError(f"the demonstration ({self.agent.demonstration_minutes:g} min) is part of the "
                               f"teacher time (--minutes {self.session.minutes:g}) and must be shorter than it, so "
