@@ -83,15 +83,15 @@ def evaluation_request(args: argparse.Namespace) -> SweepRequest:
                         tuple(args.session_options))
 
 
-def evaluate_sessions(batch: Batch, workers: int) -> dict:
-    """Run the sessions the evaluation's folder lacks on `workers` processes, then write
+def evaluate_sessions(batch: Batch) -> dict:
+    """Run the sessions the evaluation's folder lacks on the request's processes, then write
     curves.csv, summary.json and curves.png from every finished session. Ctrl-C or SIGTERM stops
     all sessions and raises Stopped (the finished ones are kept: the same command finishes the
     rest); a session that fails stops the others too (JobFailed)."""
     request = batch.plan.request
     out, variants = request.out, list(request.variants)
     start = time.perf_counter()
-    batch.run(make_executor("local", workers))
+    batch.run(make_executor(request.executor, request.workers, retries=request.retries))
     [point] = batch.plan.points
     summaries = batch.summaries(point)
     metric = task_spec(request.task).metric
@@ -224,7 +224,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"resuming the evaluation in {args.out}: {batch.done_before} of {batch.total} sessions done already, "
               f"{len(batch.todo)} to run", flush=True)
     try:
-        summary = evaluate_sessions(batch, args.workers)
+        summary = evaluate_sessions(batch)
     except JobFailed as failed:
         job = failed.failure.job
         print(f"\n{parser.prog}: the {job.variant} session of seed {job.seed} failed, which stops the evaluation: "
