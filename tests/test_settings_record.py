@@ -138,3 +138,15 @@ def test_a_sweep_folder_compares_records_not_option_strings(tmp_path):
     assert "\n" not in message and "holds another sweep" in message
     assert "ae-threshold=0.005/A agent.ae_window: the folder has 50, this command 20" in message
     assert "ae-threshold=0.007/A agent.ae_window" in message and "session_options" not in message
+
+
+def test_an_evaluation_folder_names_the_variant_whose_settings_differ(tmp_path):
+    from dcoach.evaluation.sweep import EvaluationFolder
+    out = str(tmp_path / "evaluation")
+    folder = EvaluationFolder(tmp_path / "evaluation")
+    assert folder.open(sweep_plan(*SWEEP[:9], "--out", out).manifest) is None
+    with pytest.raises(ConfigError) as refused:
+        folder.open(sweep_plan(*SWEEP[:9], "--out", out, "--", "--ae-window", "20").manifest)
+    message = str(refused.value)
+    assert "holds another evaluation; variant A agent.ae_window: the folder has 50, this command 20" in message
+    assert "--force" in message

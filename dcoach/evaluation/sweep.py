@@ -10,7 +10,7 @@ import io
 import itertools
 import json
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -112,10 +112,12 @@ RECORDS = "records"
 by 'POINT/VARIANT'; a folder made before it existed has none."""
 
 
-def manifest_differences(saved: dict[str, Any], asked: dict[str, Any]) -> list[str]:
+def manifest_differences(saved: dict[str, Any], asked: dict[str, Any],
+                         label: Callable[[str], str] = str) -> list[str]:
     """What differs between a sweep folder's manifest and the sweep asked for (the code version may).
     Where both hold their sessions' records, the records are compared, setting by setting, and
-    the session options that made them are not (two spellings of the same settings agree)."""
+    the session options that made them are not (two spellings of the same settings agree);
+    `label` names a record's 'POINT/VARIANT' in the message."""
     saved, asked = {**MANIFEST_DEFAULTS, **saved}, {**MANIFEST_DEFAULTS, **asked}
     by_records = RECORDS in saved and RECORDS in asked
     ignored = {"code_version", RECORDS} | ({"session_options"} if by_records else set())
@@ -123,7 +125,7 @@ def manifest_differences(saved: dict[str, Any], asked: dict[str, Any]) -> list[s
     differences = [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
                    if saved.get(key) != asked.get(key)]
     if by_records:
-        differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])))
+        differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])), label)
     return differences
 
 
@@ -138,13 +140,15 @@ def _flat(record: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def record_differences(saved: dict[str, dict], asked: dict[str, dict]) -> list[str]:
+def record_differences(saved: dict[str, dict], asked: dict[str, dict],
+                       label: Callable[[str], str] = str) -> list[str]:
     """Each setting that differs between the records of the same point and variant, as
-    'POINT/VARIANT agent.ae_threshold: the folder has 0.005, this command 0.007'."""
+    'POINT/VARIANT agent.ae_threshold: the folder has 0.005, this command 0.007' (`label`
+    names the 'POINT/VARIANT')."""
     differences = []
     for name in sorted(set(saved) & set(asked)):
         had, wants = _flat(saved[name]), _flat(asked[name])
-        differences += [f"{name} {key.removeprefix('settings.')}: the folder has {had.get(key)!r}, this command "
+        differences += [f"{label(name)} {key.removeprefix('settings.')}: the folder has {had.get(key)!r}, this command "
                         f"{wants.get(key)!r}" for key in sorted(set(had) | set(wants)) if had.get(key) != wants.get(key)]
     return differences
 
@@ -171,6 +175,10 @@ class SweepFolder:
         """The point's folder under results/, sessions/ and failures/."""
         return point.folder
 
+    def record_label(self, name: str) -> str:
+        """A manifest's record key ('POINT/VARIANT') as a message names it."""
+        return name
+
     def open(self, manifest: dict[str, Any]) -> int | None:
         """Start the sweep in the folder, or continue the one there, or grow it by more sessions a
         variant (session i keeps its seed, so the finished ones stay valid). Returns the session
@@ -189,7 +197,8 @@ class SweepFolder:
             had, asked = saved.get("sessions"), manifest.get("sessions")
             counted = isinstance(had, int) and isinstance(asked, int)
             grows, shrinks = counted and asked > had, counted and asked < had
-            differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest)
+            differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest,
+                                               self.record_label)
             if differences:
                 raise ConfigError(f"{self.directory} holds another {self.noun}; " + "; ".join(differences)
                                   + (f" ({self.kind} grows by more sessions but does not shrink)" if shrinks else "")
@@ -265,6 +274,9 @@ class EvaluationFolder(SweepFolder):
     markers = (EVALUATION_MANIFEST, "curves.csv")
     restart = "Give another --out, the same settings to continue it, or --force to start it afresh"
     results_pattern = "*.json"
+
+    def record_label(self, name: str) -> str:
+        return f"variant {name.rsplit('/', 1)[-1]}"  # its one point needs no name
 
     def point_part(self, point: Point) -> str:
         if point.values:
