@@ -26,7 +26,8 @@ from dcoach.session.summary import SessionSummary
 from dcoach.registry import task_spec
 from dcoach.registry.preset_tables import PRESETS
 from dcoach.variants import is_variant, variant_names, variant_spec
-from tasks.settings import read_options, request_from_options
+from tasks.session_request import request_from_options
+from tasks.teaching_command_line import read_options
 
 BASELINES = ("ddpg", "teacher", "home")
 """Variants that are not D-COACH: stable-baselines3's DDPG on the negative cost (tasks/ddpg.py),
@@ -113,12 +114,13 @@ def resolve_batch_teacher(task: str, text: str) -> str:
 
 
 def parse_with_session_options(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
-    """Parse a command that passes the options after '--' to every session (evaluate, sweep): the
-    namespace gets them as `session_options` (its --preset first, if given), its task, variants and
-    teacher are checked (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
+    """Parse a command that passes the options after '--' to every session (evaluate, sweep: its
+    parser has `add_preset_option` and `add_teacher_option`): the namespace gets them as
+    `session_options` (its --preset first, if given), its task, variants and teacher are checked
+    (`teacher` becomes 'sim' or 'policy:ABSOLUTE PATH')."""
     own, session_options = split_session_options(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(own)
-    if vars(args).get("preset") is not None:  # evaluate and sweep have --preset; other callers may not
+    if args.preset is not None:
         session_options = ["--preset", args.preset, *session_options]
     args.session_options = session_options
     try:
@@ -232,7 +234,8 @@ def run_session_job(job: SessionJob) -> SessionSummary:
         else:
             summary = run_reference_job(task, variant, seed, minutes, out, job.teacher)
         return summary.replace(session_dir=str(out))
-    from tasks.settings import SessionRequest, plan_request
+    from tasks.session_plan import plan_request
+    from tasks.session_request import SessionRequest
     from tasks.teach import teach_plan
     spec = task_spec(task)
     # the batch owns its session folders: a session run again replaces its own files (force)

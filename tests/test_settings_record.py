@@ -12,7 +12,8 @@ from dcoach.session.settings import (LAYERS, SessionSettings, Setting, UserLayer
 from dcoach.registry import task_spec
 from dcoach.registry.preset_tables import PAPER_COMMON
 from dcoach.teachers import HUMAN_TEACHER
-from tasks.settings import read_command_line, settings_for_resume
+from tasks.resume_rules import settings_for_resume
+from tasks.teaching_command_line import read_command_line
 
 
 def test_each_layer_lies_over_the_one_below_and_says_so():
@@ -50,7 +51,7 @@ def test_the_layering_is_pure_and_refuses_what_is_no_setting():
 
 def test_a_grid_point_gives_its_user_layer_by_the_options_types():
     from dcoach.errors import OptionError
-    from tasks.settings import user_layer_of
+    from tasks.teaching_command_line import user_layer_of
     spec = task_spec("reacher")
     layer = user_layer_of(spec, (("preset", "paper"), ("ae-threshold", "0.007"), ("no-centred-input", "true"),
                                  ("quiet", "false")))
@@ -103,7 +104,8 @@ OLD_SWEEP_MANIFEST = {"task": "reacher", "variants": ["A", "home"], "sessions": 
 
 def sweep_plan(*argv: str):
     from tasks.jobs import parse_with_session_options
-    from tasks.sweep import build_parser, plan_sweep, request_of
+    from tasks.batch import plan_sweep
+    from tasks.sweep import build_parser, request_of
     return plan_sweep(request_of(parse_with_session_options(build_parser(), list(argv))), "test")
 
 
@@ -136,3 +138,15 @@ def test_a_sweep_folder_compares_records_not_option_strings(tmp_path):
     assert "\n" not in message and "holds another sweep" in message
     assert "ae-threshold=0.005/A agent.ae_window: the folder has 50, this command 20" in message
     assert "ae-threshold=0.007/A agent.ae_window" in message and "session_options" not in message
+
+
+def test_an_evaluation_folder_names_the_variant_whose_settings_differ(tmp_path):
+    from dcoach.evaluation.sweep import EvaluationFolder
+    out = str(tmp_path / "evaluation")
+    folder = EvaluationFolder(tmp_path / "evaluation")
+    assert folder.open(sweep_plan(*SWEEP[:9], "--out", out).manifest) is None
+    with pytest.raises(ConfigError) as refused:
+        folder.open(sweep_plan(*SWEEP[:9], "--out", out, "--", "--ae-window", "20").manifest)
+    message = str(refused.value)
+    assert "holds another evaluation; variant A agent.ae_window: the folder has 50, this command 20" in message
+    assert "--force" in message
