@@ -471,7 +471,7 @@ class DCoachAgent:
         train_encoder = not self.encoder_frozen
         with torch.set_grad_enabled(train_encoder):
             latent = self.network.encoder(x)
-        return x, latent, self.network.to_fitted(self.network.head(latent.flatten(1))), train_encoder
+        return x, latent, self.network.to_fitted(self.network.head_output(latent)), train_encoder
 
     @staticmethod
     def _policy_cost(action: torch.Tensor, labels: np.ndarray, weights: np.ndarray | None) -> torch.Tensor:

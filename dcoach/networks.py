@@ -9,6 +9,8 @@ A 1-D observation shape (a low-dimensional state) makes a network of the head al
 (an identity) and no decoder. Actions lie in per-dimension bounds [low, high] (default [-1, 1]): the
 head's tanh output t is mapped onto them (NetworkConfig.action_mapping) as low + (t + 1)(high - low) / 2
 ("scaled") or as clip(t, low, high) ("clipped", the reference's); on [-1, 1] both leave t as it is.
+The head reads the latent flattened (the reference's), or as keypoints (NetworkConfig.encoder_output):
+a spatial softmax over each feature map gives the expected image position of what it responds to.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from dcoach.errors import ConfigError
 
 ACTION_MAPPINGS = ("scaled", "clipped")
 """How the head's tanh output t becomes an action within [low, high] (NetworkConfig.action_mapping)."""
+ENCODER_OUTPUTS = ("flatten", "keypoints")
+"""What the policy head reads of the encoder's latent (NetworkConfig.encoder_output)."""
 
 
 @dataclass(frozen=True)
@@ -48,12 +52,28 @@ class NetworkConfig:
     bounds; clipped, as the reference code: t clipped to the bounds when acting, and labels made from t
     and fitted by it, so that e is in t's units (docs/car-racing.md, the action mapping)."""
 
-    LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False, "action_mapping": "scaled"}
+    encoder_output: str = "flatten"
+    """What the policy head reads of the latent: flatten or keypoints. flatten: every latent value, as
+    the paper; keypoints: a spatial softmax per feature map and its expected (x, y) in [-1, 1], 2 values
+    a map (Levine et al. 2016), which say where things are in the image, as the arm's actions do. The
+    decoder reads the latent itself either way (docs/architecture.md, the encoder options)."""
+    keypoint_maps: int = 0
+    """Feature maps the keypoints are taken from (encoder_output keypoints). 0: the latent's own maps
+    (2 x the last of conv_filters values); K > 0: K maps a 1x1 convolution makes of the latent first,
+    as robomimic's default image encoder (32)."""
+
+    LEGACY_DEFAULTS: ClassVar[dict] = {"negative_slope": 0.0, "centred_input": False, "action_mapping": "scaled",
+                                       "encoder_output": "flatten", "keypoint_maps": 0}
     """What a stored network made before a setting existed had instead of today's default."""
 
     def __post_init__(self) -> None:
         if self.action_mapping not in ACTION_MAPPINGS:
             raise ConfigError(f"unknown action_mapping {self.action_mapping!r}; allowed: {', '.join(ACTION_MAPPINGS)}")
+        if self.encoder_output not in ENCODER_OUTPUTS:
+            raise ConfigError(f"unknown encoder_output {self.encoder_output!r}; allowed: {', '.join(ENCODER_OUTPUTS)}")
+        if self.keypoint_maps < 0:
+            raise ConfigError(f"keypoint_maps must be >= 0 (0: one keypoint per latent feature map), "
+                              f"got {self.keypoint_maps}")
 
 
 def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -113,6 +133,32 @@ class Decoder(nn.Module):
         return self.layers(z)
 
 
+class SpatialSoftmax(nn.Module):
+    """Feature maps (B, C, H, W) -> keypoints (B, 2K): per map, a softmax over its H x W positions
+    (at a learnt temperature) and the expected position under it, x (columns, -1 at the left edge's
+    pixel centre, +1 at the right's) then y (rows, -1 at the top, +1 at the bottom), map by map.
+    `maps` > 0: a 1x1 convolution first turns the C maps into K = maps; 0: K = C, the maps themselves.
+
+    Levine, Finn, Darrell and Abbeel (2016), "End-to-end training of deep visuomotor policies";
+    Finn et al. (2016), "Deep spatial autoencoders for visuomotor learning".
+    """
+
+    def __init__(self, channels: int, height: int, width: int, maps: int = 0):
+        super().__init__()
+        self.projection: nn.Module = nn.Conv2d(channels, maps, kernel_size=1) if maps else nn.Identity()
+        self.maps = maps or channels
+        # log of the softmax's temperature, learnt as Levine et al.'s alpha (1 at the start)
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+        ys, xs = torch.meshgrid(torch.linspace(-1.0, 1.0, height), torch.linspace(-1.0, 1.0, width), indexing="ij")
+        self.register_buffer("grid", torch.stack([xs.reshape(-1), ys.reshape(-1)], dim=1), persistent=False)
+        """(H W, 2): each position's (x, y)."""
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        maps = self.projection(features).flatten(2)  # (B, K, H W)
+        attention = torch.softmax(maps * torch.exp(-self.log_temperature), dim=-1)
+        return (attention @ self.grid).flatten(1)  # (B, K, 2) -> (B, 2K): x0, y0, x1, y1, ...
+
+
 class PolicyHead(nn.Module):
     """Fully connected tanh layers: flattened latent (B, D) -> action (B, A) in [-1, 1]."""
 
@@ -170,8 +216,12 @@ class DCoachNetwork(nn.Module):
         self._scale = torch.from_numpy((self.action_high - self.action_low) / 2)
         self._low, self._high = torch.from_numpy(self.action_low), torch.from_numpy(self.action_high)
         if len(self.obs_shape) == 1:
+            if config.encoder_output != "flatten":
+                raise ConfigError(f"encoder_output {config.encoder_output} reads an image encoder's feature maps; a "
+                                  f"network for state observations has none: use encoder_output flatten with them")
             self.encoder: nn.Module = nn.Identity()
             self.decoder: nn.Module | None = None
+            self.readout: nn.Module = nn.Flatten()
             self.latent_size = self.obs_shape[0]
             self.head = PolicyHead(self.latent_size, action_size, config.hidden_units)
             return
@@ -189,7 +239,14 @@ class DCoachNetwork(nn.Module):
         with torch.no_grad():
             latent = self.encoder(torch.zeros(1, channels, height, width))
         self.latent_size = int(latent.numel())
-        self.head = PolicyHead(self.latent_size, action_size, config.hidden_units)
+        """Values of the latent (what the decoder reads)."""
+        # Flatten has no parameters, so a flattening network's weights are named as before keypoints existed.
+        self.readout = (SpatialSoftmax(latent.shape[1], latent.shape[2], latent.shape[3], config.keypoint_maps)
+                        if config.encoder_output == "keypoints" else nn.Flatten())
+        """Latent (B, F, h, w) -> what the head reads (B, D): flattened, or keypoints."""
+        with torch.no_grad():
+            head_input = self.readout(latent)
+        self.head = PolicyHead(int(head_input.shape[1]), action_size, config.hidden_units)
 
     @property
     def has_autoencoder(self) -> bool:
@@ -209,9 +266,14 @@ class DCoachNetwork(nn.Module):
         bound still pulls an output beyond it)."""
         return t if self.clipped else self.to_bounds(t)
 
+    def head_output(self, latent: torch.Tensor) -> torch.Tensor:
+        """The encoder's latent (B, F, h, w), or states (B, D) -> the head's tanh output (B, A), read
+        through `readout`."""
+        return self.head(self.readout(latent))
+
     def policy(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) within the bounds."""
-        return self.to_bounds(self.head(self.encoder(x).flatten(1)))
+        return self.to_bounds(self.head_output(self.encoder(x)))
 
     def reconstruct(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1] -> reconstructions of the same shape."""
@@ -222,7 +284,7 @@ class DCoachNetwork(nn.Module):
     def fitted(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1], or states (B, D) -> the outputs (B, A) labels are made from
         and fitted to (`to_fitted`)."""
-        return self.to_fitted(self.head(self.encoder(x).flatten(1)))
+        return self.to_fitted(self.head_output(self.encoder(x)))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The action (A,) float32 within the bounds for one uint8 image (H, W, C) or one state (D,)."""

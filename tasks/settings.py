@@ -18,7 +18,7 @@ from dcoach.arm.clutter import SCENES
 from dcoach.arm.env import OBSERVATIONS
 from dcoach.coach import CoachConfig
 from dcoach.errors import ConfigError, DCoachError, OptionError, SessionError
-from dcoach.networks import NetworkConfig
+from dcoach.networks import ENCODER_OUTPUTS, NetworkConfig
 from dcoach.session import SessionConfig, SessionStore
 from dcoach.session.cli_config import CommandOption, CommandParser, config_options, folder_path, given_path, integer_in
 from dcoach.session.outputs import COSTS_FILE, POLICY_FILE, REWARDS_FILE, SUMMARY_FILE, steps_file
@@ -82,7 +82,7 @@ def teaching_options(spec: TaskSpec) -> list[CommandOption]:
                       "the defaults: this testbed's or the paper's (default: %(default)s)"}),
         *config_options(SessionConfig, "session"),
         *config_options(AgentConfig, "agent", choices={"variant": variant_names()}),
-        *config_options(NetworkConfig, "agent"),
+        *config_options(NetworkConfig, "agent", choices={"encoder_output": ENCODER_OUTPUTS}),
         *config_options(CoachConfig, "agent"),
         CommandOption(("--teacher-preset",), "teacher_preset", "teacher", DEFAULT_TEACHER_PRESET,
                       {"choices": tuple(TEACHER_PRESETS), "help":
