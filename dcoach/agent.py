@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from dcoach.augmentation import random_shift
 from dcoach.buffer import CorrectionsBuffer
 from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.credit import CreditedSteps
@@ -36,6 +37,8 @@ if TYPE_CHECKING:
 DATASET_CAPACITY = 30_000
 """A variant that keeps every label (hg-dagger) has a buffer of at least this many (50 minutes of
 interventions at 10 Hz; an untouched buffer slot costs no memory)."""
+SHIFT_STREAM = 1
+"""The random shifts' generator is seeded with (seed, this): a stream apart from the buffer's draws."""
 OPTIMIZERS = ("adam", "reference")
 """How an agent minimises its costs (AgentConfig.optimizer)."""
 
@@ -53,7 +56,7 @@ def parse_per_dimension(text: str) -> float | tuple[float, ...]:
 class AgentConfig:
     """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
 
-    LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0, "ae_check_interval": 40}
+    LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0, "ae_check_interval": 40, "random_shift": 0}
     """What a session saved before a setting existed had instead of today's default."""
 
     variant: str = "A"
@@ -124,6 +127,11 @@ class AgentConfig:
     pretrain_max_updates: int = 4000
     """basic: the most pre-training updates. Pre-training stops there even if the error has not
     settled."""
+    random_shift: int = 0
+    """Random-shift augmentation: pixels a batch image may move by (0: none). Each image a batch
+    update draws from the buffer is padded by this many border pixels and cropped back at a random
+    offset, as DrQ (pad 4), so that the policy and the autoencoder learn what does not depend on a
+    few pixels' position; never the image the policy acts on (docs/teaching.md, encoder options)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Sizes of the networks."""
 
@@ -157,6 +165,9 @@ class AgentConfig:
         elif not (math.isfinite(self.credit_window) and self.credit_window == 0):
             raise ConfigError(f"credit_window must be a number of seconds >= 0 (0: no credit assignment), "
                               f"got {self.credit_window}")
+        if self.random_shift < 0:
+            raise ConfigError(f"agent random_shift must be a number of pixels >= 0 (0: no augmentation), "
+                              f"got {self.random_shift}")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"unknown optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
         if self.ae_threshold < 0 or self.ae_check_interval < 0:
@@ -270,6 +281,9 @@ class DCoachAgent:
             raise ConfigError(f"DCoachAgent learns variants {', '.join(names(lambda spec: spec.network))}, not "
                               f"{config.variant!r}; COACH is dcoach.coach.CoachAgent (dcoach.make_agent picks the learner)")
         config.spec.check_observation("state" if len(obs_shape) == 1 else "image")
+        if config.random_shift and len(obs_shape) == 1:
+            raise ConfigError(f"random_shift {config.random_shift} shifts images; state observations have no pixels "
+                              f"to shift: use random_shift 0 with them")
         self.config = config
         self.obs_shape = tuple(int(v) for v in obs_shape)
         self.action_size = int(action_size)
@@ -302,6 +316,8 @@ class DCoachAgent:
         self.buffer = CorrectionsBuffer(capacity, self.obs_shape, self.action_size,
                                         dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
         self.rng = np.random.default_rng(seed)
+        self.shift_rng = np.random.default_rng([seed, SHIFT_STREAM])
+        """The random shifts' own generator: with the shift on, the buffer draws the pairs it draws without."""
         self.step = 0
         self.encoder_frozen = False
         self.ae_errors: deque[float] = deque(maxlen=config.ae_window)
@@ -437,10 +453,18 @@ class DCoachAgent:
         if len(self.buffer) < self.config.buffer_min_size:
             return
         images, labels, weights = self.buffer.draw(self.config.batch_size, self.rng)
+        images = self.augment(images)
         self._update(images, labels, with_autoencoder=self.config.uses_autoencoder,
                      weights=None if np.all(weights == weights[0]) else weights)
         if self.config.freezes_encoder and not self.config.ae_check_interval:
             self._decide_freezing()
+
+    def augment(self, images: np.ndarray) -> np.ndarray:
+        """A batch of buffer images (B, H, W, C) as a batch update trains on: randomly shifted
+        (`random_shift`, DrQ) from the agent's shift generator, or as they are."""
+        if not self.config.random_shift:
+            return images
+        return random_shift(images, self.config.random_shift, self.shift_rng)
 
     def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool,
                 weights: np.ndarray | None = None) -> None:
@@ -558,6 +582,7 @@ class DCoachAgent:
             "ae_optimizer": self.ae_optimizer.state_dict() if self.ae_optimizer is not None else None,
             "buffer": self.buffer.state_dict(),
             "rng": self.rng.bit_generator.state,
+            "shift_rng": self.shift_rng.bit_generator.state,
             "step": self.step,
             "updates": self.updates,
             "encoder_frozen": self.encoder_frozen,
@@ -573,6 +598,8 @@ class DCoachAgent:
             self.ae_optimizer.load_state_dict(state["ae_optimizer"])
         self.buffer.load_state_dict(state["buffer"])
         self.rng.bit_generator.state = state["rng"]
+        if "shift_rng" in state:  # a state saved before the shift existed never drew from it
+            self.shift_rng.bit_generator.state = state["shift_rng"]
         self.step = state["step"]
         self.updates = state["updates"]
         self.encoder_frozen = state["encoder_frozen"]

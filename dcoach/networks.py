@@ -56,7 +56,7 @@ class NetworkConfig:
     """What the policy head reads of the latent: flatten or keypoints. flatten: every latent value, as
     the paper; keypoints: a spatial softmax per feature map and its expected (x, y) in [-1, 1], 2 values
     a map (Levine et al. 2016), which say where things are in the image, as the arm's actions do. The
-    decoder reads the latent itself either way (docs/architecture.md, the encoder options)."""
+    decoder reads the latent itself either way (docs/teaching.md, encoder options)."""
     keypoint_maps: int = 0
     """Feature maps the keypoints are taken from (encoder_output keypoints). 0: the latent's own maps
     (2 x the last of conv_filters values); K > 0: K maps a 1x1 convolution makes of the latent first,

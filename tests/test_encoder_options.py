@@ -1,5 +1,5 @@
-"""The encoder options: the spatial-softmax keypoint head (Levine et al. 2016), on its own, in the
-agent, in a session and in a checkpoint."""
+"""The encoder options: random-shift augmentation of the batch images (DrQ) and the spatial-softmax
+keypoint head (Levine et al. 2016), on their own, in the agent, in a session and in a checkpoint."""
 
 import json
 
@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from dcoach import AgentConfig, ConfigError, DCoachAgent, load_policy, save_policy
+from dcoach.augmentation import random_shift
 from dcoach.networks import DCoachNetwork, NetworkConfig, SpatialSoftmax
 from fake_env import teach
 from tasks.teach import run_teaching_command
@@ -23,7 +24,67 @@ def square_images(count: int, size: int = 32) -> np.ndarray:
     return images
 
 
+def test_the_shift_keeps_the_shape_moves_content_at_most_pad_pixels_and_differs_per_image():
+    images = square_images(8)
+    shifted = random_shift(images, 4, np.random.default_rng(3))
+    assert shifted.shape == images.shape and shifted.dtype == np.uint8
+    moves = []
+    for index in range(len(images)):
+        rows, cols = np.nonzero(shifted[index, :, :, 0] == 255)
+        assert len(rows) == 1, "the white pixel left the image or was repeated"
+        moves.append((rows[0] - (10 + index), cols[0] - 12))
+    assert all(abs(row) <= 4 and abs(col) <= 4 for row, col in moves), moves
+    assert len(set(moves)) > 1, "every image moved alike"
+    np.testing.assert_array_equal(shifted, random_shift(images, 4, np.random.default_rng(3)))
+    assert not np.array_equal(shifted, random_shift(images, 4, np.random.default_rng(4)))
+
+
+def test_the_border_is_repeated_into_the_space_the_shift_uncovers():
+    image = np.zeros((1, 8, 8, 1), dtype=np.uint8)
+    image[0, :, 0] = 200  # the left column
+    for seed in range(20):
+        shifted = random_shift(image, 2, np.random.default_rng(seed))
+        assert set(np.unique(shifted)) <= {0, 200}
+        assert np.all(shifted[0, :, 0] == 200) or np.all(shifted[0, :, 0] == 0)
+
+
+def test_no_shift_returns_the_images_and_draws_nothing():
+    images = square_images(4)
+    rng = np.random.default_rng(0)
+    state = json.dumps(rng.bit_generator.state)
+    assert random_shift(images, 0, rng) is images
+    assert json.dumps(rng.bit_generator.state) == state
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=0)
+    assert agent.augment(images) is images
+    with pytest.raises(ConfigError, match="pixels >= 0"):
+        random_shift(images, -1, rng)
+
+
+def test_batch_updates_train_on_shifted_images_and_draw_the_same_pairs():
+    plain = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B"), seed=5)
+    shifted = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B", random_shift=4), seed=5)
+    teach(plain, steps=60)
+    teach(shifted, steps=60)
+    # a separate stream: the buffer's generator has drawn the same pairs in both
+    assert plain.rng.bit_generator.state == shifted.rng.bit_generator.state
+    assert plain.updates == shifted.updates
+    assert any(not torch.equal(a, b) for a, b in zip(plain.network.parameters(), shifted.network.parameters()))
+
+
+def test_a_shifting_agent_continues_exactly_after_a_save():
+    config = AgentConfig(variant="B", random_shift=4)
+    agent = DCoachAgent((32, 32, 3), 2, config, seed=2)
+    teach(agent, steps=40)
+    copy = DCoachAgent((32, 32, 3), 2, config, seed=99)
+    copy.load_state_dict(agent.state_dict())
+    teach(agent, steps=30, seed=1)
+    teach(copy, steps=30, seed=1)
+    assert all(torch.equal(a, b) for a, b in zip(agent.network.parameters(), copy.network.parameters()))
+
+
 def test_options_that_need_images_are_refused_on_states():
+    with pytest.raises(ConfigError, match="random_shift 4 shifts images"):
+        DCoachAgent((4,), 2, AgentConfig(variant="C", random_shift=4))
     with pytest.raises(ConfigError, match="encoder_output keypoints .* state observations"):
         DCoachNetwork((4,), 2, KEYPOINTS)
     with pytest.raises(ConfigError, match="allowed: flatten, keypoints"):
@@ -85,14 +146,20 @@ def test_a_checkpoint_without_the_head_setting_loads_flattened(tmp_path):
     torch.save(payload, tmp_path / "old.pt")
     old, _ = load_policy(tmp_path / "old.pt")
     assert old.config.encoder_output == "flatten" and old.head.layers[0].in_features == 256
+    stored = AgentConfig().to_dict()
+    del stored["random_shift"]
+    assert AgentConfig.from_dict(stored).random_shift == 0
 
 
-@pytest.mark.parametrize("options", [["--encoder-output", "keypoints"]])
+@pytest.mark.parametrize("options", [["--random-shift", "4"], ["--encoder-output", "keypoints"]])
 def test_a_short_reacher_session_teaches_with_each_option(tmp_path, options):
     summary = run_teaching_command("reacher", ["--teacher", "sim", "--torch-threads", "1", "--quiet",
                                                "--minutes", "0.1", "--out", str(tmp_path), *options])
     assert summary.steps == 60 and summary.corrections > 0
     agent_config = json.loads((tmp_path / "summary.json").read_text())["agent_config"]
-    assert agent_config["network"]["encoder_output"] == "keypoints"
-    policy, _ = load_policy(tmp_path / "policy.pt", task="reacher")
-    assert isinstance(policy.readout, SpatialSoftmax)
+    if options[0] == "--random-shift":
+        assert agent_config["random_shift"] == 4
+    else:
+        assert agent_config["network"]["encoder_output"] == "keypoints"
+        policy, _ = load_policy(tmp_path / "policy.pt", task="reacher")
+        assert isinstance(policy.readout, SpatialSoftmax)

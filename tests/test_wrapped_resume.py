@@ -41,6 +41,7 @@ CASES = {
     "coach": ["--variant", "coach", "--obs", "state"],
     "hg-dagger": ["--variant", "hg-dagger", "--teacher-delay", "0.3", "--learning-rate", "5e-4"],
     "credit": ["--variant", "A", "--credit-window", "0.65", "--credit-start", "0.25"],
+    "random-shift": ["--variant", "A", "--random-shift", "4"],
     "keypoints": ["--variant", "B", "--encoder-output", "keypoints", "--keypoint-maps", "8"],
 }
 

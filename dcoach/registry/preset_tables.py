@@ -51,14 +51,15 @@ PAPER_COMMON: Mapping[str, PresetValue] = MappingProxyType({
     "AgentConfig.learning_rate_half_life": PresetValue(0.0, "reference"),
     "NetworkConfig.negative_slope": PresetValue(0.0, "reference"),
     "NetworkConfig.centred_input": PresetValue(False, "reference"),
-    # The paper's head reads the flattened latent.
+    # The paper's batches are the stored images as they are, and its head reads the flattened latent.
+    "AgentConfig.random_shift": PresetValue(0, "paper"),
     "NetworkConfig.encoder_output": PresetValue("flatten", "paper"),
     "NetworkConfig.keypoint_maps": PresetValue(0, "paper"),
 })
 """The paper preset's settings that are the same for every task: the paper's buffer, batch,
 replay and teacher; the reference code's optimisers (SGD on the policy, Adam on the autoencoder,
-constant learning rates), plain ReLU encoder on [0, 1] pixels, and its averaging window; the
-flattened latent, as the paper."""
+constant learning rates), plain ReLU encoder on [0, 1] pixels, and its averaging window; no
+augmentation and the flattened latent, as the paper."""
 
 ARM_E_WHY = ("per task: neither the paper nor the reference code gives e for the arm, and the reference's Car "
              "Racing e = 1 overshoots here: the tuned value (docs/presets.md#e)")
