@@ -130,8 +130,9 @@ class AgentConfig:
     random_shift: int = 0
     """Random-shift augmentation: pixels a batch image may move by (0: none). Each image a batch
     update draws from the buffer is padded by this many border pixels and cropped back at a random
-    offset, as DrQ (pad 4), so that the policy and the autoencoder learn what does not depend on a
-    few pixels' position; never the image the policy acts on (docs/teaching.md, encoder options)."""
+    offset for the policy cost, as DrQ (pad 4), so that a thousand stored images are not learnt by
+    heart; the autoencoder reconstructs them unshifted, and the image the policy acts on is never
+    shifted (docs/teaching.md, encoder options)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Sizes of the networks."""
 
@@ -453,31 +454,38 @@ class DCoachAgent:
         if len(self.buffer) < self.config.buffer_min_size:
             return
         images, labels, weights = self.buffer.draw(self.config.batch_size, self.rng)
-        images = self.augment(images)
         self._update(images, labels, with_autoencoder=self.config.uses_autoencoder,
-                     weights=None if np.all(weights == weights[0]) else weights)
+                     weights=None if np.all(weights == weights[0]) else weights, policy_images=self.augment(images))
         if self.config.freezes_encoder and not self.config.ae_check_interval:
             self._decide_freezing()
 
     def augment(self, images: np.ndarray) -> np.ndarray:
-        """A batch of buffer images (B, H, W, C) as a batch update trains on: randomly shifted
-        (`random_shift`, DrQ) from the agent's shift generator, or as they are."""
+        """A batch of buffer images (B, H, W, C) as a batch update's policy cost sees them: randomly
+        shifted (`random_shift`, DrQ) from the agent's shift generator, or as they are. The
+        autoencoder reconstructs them as they are: in a 3-minute reacher session that held out
+        at 0.025 where shifting its images too held out at 0.045 (docs/teaching.md)."""
         if not self.config.random_shift:
             return images
         return random_shift(images, self.config.random_shift, self.shift_rng)
 
     def _update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool,
-                weights: np.ndarray | None = None) -> None:
+                weights: np.ndarray | None = None, policy_images: np.ndarray | None = None) -> None:
         """One optimiser step of the policy cost (and the autoencoder cost) on observations (B, ...);
-        weights (B,): the policy cost is the weighted mean of the pairs' errors (None: the mean)."""
+        weights (B,): the policy cost is the weighted mean of the pairs' errors (None: the mean);
+        policy_images: what the policy cost sees instead of `images` (shifted ones; the autoencoder
+        reconstructs `images`), None or `images` itself: the same."""
         if self.config.optimizer == "reference":
-            self._reference_update(images, labels, with_autoencoder, weights)
+            self._reference_update(images, labels, with_autoencoder, weights, policy_images)
             return
-        x, latent, action, train_encoder = self._policy_forward(images)
+        apart = policy_images is not None and policy_images is not images
+        x, latent, action, train_encoder = self._policy_forward(policy_images if apart else images)
         loss = self._policy_cost(action, labels, weights)
         if with_autoencoder:
             # Trained while unfrozen; when frozen the error is still measured for the decision.
             with torch.set_grad_enabled(train_encoder):
+                if apart:  # the encoder's own pass over the images as they are
+                    x = observations_to_tensor(images)
+                    latent = self.network.encoder(x)
                 ae_loss = nn.functional.mse_loss(self.network.decoder(latent), x)
             self.ae_errors.append(float(ae_loss.detach()))
             if train_encoder:
@@ -508,10 +516,14 @@ class DCoachAgent:
         return (errors * share).sum() / share.sum()
 
     def _reference_update(self, images: np.ndarray, labels: np.ndarray, with_autoencoder: bool,
-                          weights: np.ndarray | None = None) -> None:
-        """The reference code's update: an SGD step on half the policy's mean square error, then
-        (while unfrozen) an Adam step on the autoencoder's error, each from its own forward pass."""
-        x, _, action, train_encoder = self._policy_forward(images)
+                          weights: np.ndarray | None = None, policy_images: np.ndarray | None = None) -> None:
+        """The reference code's update: an SGD step on half the policy's mean square error (on
+        `policy_images` if given), then (while unfrozen) an Adam step on the autoencoder's error on
+        `images`, each from its own forward pass."""
+        seen = images if policy_images is None else policy_images
+        x, _, action, train_encoder = self._policy_forward(seen)
+        if seen is not images:
+            x = observations_to_tensor(images)  # what the autoencoder reconstructs
         loss = 0.5 * self._policy_cost(action, labels, weights)
         self._set_learning_rate(self.optimizer)
         self.optimizer.zero_grad(set_to_none=True)

@@ -71,6 +71,24 @@ def test_batch_updates_train_on_shifted_images_and_draw_the_same_pairs():
     assert any(not torch.equal(a, b) for a, b in zip(plain.network.parameters(), shifted.network.parameters()))
 
 
+def test_the_policy_cost_sees_the_shifted_images_and_the_autoencoder_the_stored_ones():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant="B", random_shift=4), seed=1)
+    teach(agent, steps=30)
+    images, labels = agent.buffer.sample(8, agent.rng)
+    shifted = agent.augment(images)
+    assert not np.array_equal(shifted, images)
+
+    def reconstruction_error(batch: np.ndarray) -> float:
+        with torch.no_grad():
+            x = torch.from_numpy(batch).permute(0, 3, 1, 2).float() / 255
+            return float(torch.nn.functional.mse_loss(agent.network.reconstruct(x), x))
+
+    stored, moved = reconstruction_error(images), reconstruction_error(shifted)
+    assert stored != moved
+    agent._update(images, labels, with_autoencoder=True, policy_images=shifted)
+    assert agent.ae_errors[-1] == pytest.approx(stored, rel=1e-5)
+
+
 def test_a_shifting_agent_continues_exactly_after_a_save():
     config = AgentConfig(variant="B", random_shift=4)
     agent = DCoachAgent((32, 32, 3), 2, config, seed=2)
