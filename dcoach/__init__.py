@@ -21,12 +21,13 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("AgentConfig", "DCoachAgent", "LearnStats", "PretrainStats"), "dcoach.agent"),
     **dict.fromkeys(("CoachAgent", "CoachConfig", "RBFPolicy"), "dcoach.coach"),
     "CorrectionsBuffer": "dcoach.buffer",
+    "random_shift": "dcoach.augmentation",
     **dict.fromkeys(("load_policy", "save_policy"), "dcoach.checkpoint"),
     **dict.fromkeys(("ActionError", "CheckpointError", "ConfigError", "DCoachError", "DeviceError", "FolderError",
                      "SaveError", "ServoFault", "SessionError"), "dcoach.errors"),
     **dict.fromkeys(("Agent", "make_agent"), "dcoach.learners"),
-    **dict.fromkeys(("DCoachNetwork", "Decoder", "Encoder", "NetworkConfig", "PolicyHead", "images_to_tensor",
-                     "observations_to_tensor"), "dcoach.networks"),
+    **dict.fromkeys(("DCoachNetwork", "Decoder", "Encoder", "NetworkConfig", "PolicyHead", "SpatialSoftmax",
+                     "images_to_tensor", "observations_to_tensor"), "dcoach.networks"),
     **dict.fromkeys(("SimulatedTeacher", "TeacherConfig"), "dcoach.teachers"),
     **dict.fromkeys(("VariantSpec", "register_variant", "variant_names", "variant_spec"), "dcoach.variants"),
 }
@@ -50,13 +51,14 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
     from dcoach.agent import AgentConfig, DCoachAgent, LearnStats, PretrainStats
+    from dcoach.augmentation import random_shift
     from dcoach.buffer import CorrectionsBuffer
     from dcoach.checkpoint import load_policy, save_policy
     from dcoach.coach import CoachAgent, CoachConfig, RBFPolicy
     from dcoach.errors import (ActionError, CheckpointError, ConfigError, DCoachError, DeviceError, FolderError,
                                SaveError, ServoFault, SessionError)
     from dcoach.learners import Agent, make_agent
-    from dcoach.networks import (DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, images_to_tensor,
-                                 observations_to_tensor)
+    from dcoach.networks import (DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, SpatialSoftmax,
+                                 images_to_tensor, observations_to_tensor)
     from dcoach.teachers import SimulatedTeacher, TeacherConfig
     from dcoach.variants import VariantSpec, register_variant, variant_names, variant_spec
