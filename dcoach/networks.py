@@ -74,6 +74,9 @@ class NetworkConfig:
         if self.keypoint_maps < 0:
             raise ConfigError(f"keypoint_maps must be >= 0 (0: one keypoint per latent feature map), "
                               f"got {self.keypoint_maps}")
+        if self.keypoint_maps and self.encoder_output != "keypoints":
+            raise ConfigError(f"keypoint_maps {self.keypoint_maps} sets the keypoint head's maps: it needs "
+                              f"encoder_output keypoints, not {self.encoder_output}")
 
 
 def images_to_tensor(images: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -146,7 +149,6 @@ class SpatialSoftmax(nn.Module):
     def __init__(self, channels: int, height: int, width: int, maps: int = 0):
         super().__init__()
         self.projection: nn.Module = nn.Conv2d(channels, maps, kernel_size=1) if maps else nn.Identity()
-        self.maps = maps or channels
         # log of the softmax's temperature, learnt as Levine et al.'s alpha (1 at the start)
         self.log_temperature = nn.Parameter(torch.zeros(()))
         ys, xs = torch.meshgrid(torch.linspace(-1.0, 1.0, height), torch.linspace(-1.0, 1.0, width), indexing="ij")

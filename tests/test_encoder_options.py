@@ -107,6 +107,8 @@ def test_options_that_need_images_are_refused_on_states():
         DCoachNetwork((4,), 2, KEYPOINTS)
     with pytest.raises(ConfigError, match="allowed: flatten, keypoints"):
         NetworkConfig(encoder_output="pooled")
+    with pytest.raises(ConfigError, match="keypoint_maps 32 .* needs encoder_output keypoints, not flatten"):
+        NetworkConfig(keypoint_maps=32)
 
 
 def test_spatial_softmax_gives_the_position_of_a_single_peak():
