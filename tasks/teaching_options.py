@@ -12,7 +12,7 @@ from dcoach.arm.calibration import EXAMPLE_CALIBRATION
 from dcoach.arm.clutter import SCENES
 from dcoach.arm.env import OBSERVATIONS
 from dcoach.coach import CoachConfig
-from dcoach.networks import NetworkConfig
+from dcoach.networks import ENCODER_OUTPUTS, NetworkConfig
 from dcoach.policy_teacher import usage as teacher_kind_usage
 from dcoach.registry import TaskSpec
 from dcoach.registry.preset_tables import DEFAULT_PRESET, PRESETS
@@ -67,7 +67,7 @@ def teaching_options(spec: TaskSpec) -> list[CommandOption]:
                       "the defaults: this testbed's or the paper's (default: %(default)s)"}),
         *config_options(SessionConfig, "session"),
         *config_options(AgentConfig, "agent", choices={"variant": variant_names()}),
-        *config_options(NetworkConfig, "agent"),
+        *config_options(NetworkConfig, "agent", choices={"encoder_output": ENCODER_OUTPUTS}),
         *config_options(CoachConfig, "agent"),
         CommandOption(("--teacher-preset",), "teacher_preset", "teacher", DEFAULT_TEACHER_PRESET,
                       {"choices": tuple(TEACHER_PRESETS), "help":
