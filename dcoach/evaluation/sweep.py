@@ -10,7 +10,7 @@ import io
 import itertools
 import json
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -113,11 +113,12 @@ by 'POINT/VARIANT'; a folder made before it existed has none."""
 
 
 def manifest_differences(saved: dict[str, Any], asked: dict[str, Any],
-                         label: Callable[[str], str] = str) -> list[str]:
+                         label: Callable[[str], str] = str, defaults: Mapping[str, dict] | None = None) -> list[str]:
     """What differs between a sweep folder's manifest and the sweep asked for (the code version may).
     Where both hold their sessions' records, the records are compared, setting by setting, and
     the session options that made them are not (two spellings of the same settings agree);
-    `label` names a record's 'POINT/VARIANT' in the message."""
+    `label` names a record's 'POINT/VARIANT' in the message; `defaults` (`record_differences`)
+    what a setting that the folder's records lack meant for their sessions."""
     saved, asked = {**MANIFEST_DEFAULTS, **saved}, {**MANIFEST_DEFAULTS, **asked}
     by_records = RECORDS in saved and RECORDS in asked
     ignored = {"code_version", RECORDS} | ({"session_options"} if by_records else set())
@@ -125,7 +126,8 @@ def manifest_differences(saved: dict[str, Any], asked: dict[str, Any],
     differences = [f"{key}: the folder has {saved.get(key)!r}, this command {asked.get(key)!r}" for key in keys
                    if saved.get(key) != asked.get(key)]
     if by_records:
-        differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])), label)
+        differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])), label,
+                                          json.loads(json.dumps(defaults or {})))
     return differences
 
 
@@ -141,13 +143,15 @@ def _flat(record: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def record_differences(saved: dict[str, dict], asked: dict[str, dict],
-                       label: Callable[[str], str] = str) -> list[str]:
+                       label: Callable[[str], str] = str, defaults: Mapping[str, dict] | None = None) -> list[str]:
     """Each setting that differs between the records of the same point and variant, as
     'POINT/VARIANT agent.ae_threshold: the folder has 0.005, this command 0.007' (`label`
-    names the 'POINT/VARIANT')."""
+    names the 'POINT/VARIANT'). A setting the folder's record lacks was added since its sessions
+    ran, as its default did: it compares as `defaults`' record of the same name has it (the
+    record of no user setting; without one, as missing)."""
     differences = []
     for name in sorted(set(saved) & set(asked)):
-        had, wants = _flat(saved[name]), _flat(asked[name])
+        had, wants = {**_flat((defaults or {}).get(name, {})), **_flat(saved[name])}, _flat(asked[name])
         differences += [f"{label(name)} {key.removeprefix('settings.')}: the folder has {had.get(key)!r}, this command "
                         f"{wants.get(key)!r}" for key in sorted(set(had) | set(wants)) if had.get(key) != wants.get(key)]
     return differences
@@ -179,11 +183,12 @@ class SweepFolder:
         """A manifest's record key ('POINT/VARIANT') as a message names it."""
         return name
 
-    def open(self, manifest: dict[str, Any]) -> int | None:
+    def open(self, manifest: dict[str, Any], defaults: Mapping[str, dict] | None = None) -> int | None:
         """Start the sweep in the folder, or continue the one there, or grow it by more sessions a
         variant (session i keeps its seed, so the finished ones stay valid). Returns the session
         count the folder had when it grows, else None. A different sweep, or fewer sessions, is
-        refused (ConfigError naming what differs)."""
+        refused (ConfigError naming what differs); `defaults`: each record with no user setting,
+        what a setting added since the folder was made meant for its sessions."""
         path = self.directory / self.manifest_file
         try:
             refuse_kind(self.directory, self.kind, "--out", *self.markers)
@@ -198,7 +203,7 @@ class SweepFolder:
             counted = isinstance(had, int) and isinstance(asked, int)
             grows, shrinks = counted and asked > had, counted and asked < had
             differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest,
-                                               self.record_label)
+                                               self.record_label, defaults)
             if differences:
                 raise ConfigError(f"{self.directory} holds another {self.noun}; " + "; ".join(differences)
                                   + (f" ({self.kind} grows by more sessions but does not shrink)" if shrinks else "")

@@ -86,11 +86,6 @@ class UserLayer:
                 values.update(other)
         return UserLayer(values, preset, teacher_preset)
 
-    def comparable(self) -> dict[str, Any]:
-        """The record without its seeds: what the sessions of one point of a sweep share."""
-        session = {name: value for name, value in config_to_dict(self.session).items() if name != "seed"}
-        return {"preset": self.preset, "settings": self.resolved(), "session": session}
-
     def to_dict(self) -> dict[str, Any]:
         return {"values": dict(self.values), "preset": self.preset, "teacher_preset": self.teacher_preset}
 
