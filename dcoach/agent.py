@@ -63,7 +63,9 @@ class AgentConfig:
     on RBF features of the state (with --obs state; its settings are the --coach-* options);
     hg-dagger: HG-DAgger, the teacher takes over while the agent strays (--teacher-takeover) and the
     network, without the autoencoder, learns the teacher's actions, every one kept (Kelly et al.
-    2019)."""
+    2019); bd-coach: BD-COACH, a learned model of the teacher's h relabels the replayed images; clic:
+    CLIC-Explicit, the policy is pulled into the set of actions each correction marks as desired (Li et
+    al. 2025); both in docs/methods.md."""
     error_magnitude: float | tuple[float, ...] = field(default=0.3, metadata={"parse": parse_per_dimension})
     """e: how far a correction moves the label. In action units: one value for every dimension
     (--error-magnitude 0.3), or one per dimension, comma-separated (--error-magnitude 1,1,1)."""
@@ -124,6 +126,14 @@ class AgentConfig:
     pretrain_max_updates: int = 4000
     """basic: the most pre-training updates. Pre-training stops there even if the error has not
     settled."""
+    clic_anchor: float = 0.3
+    """clic: where the desired actions start along the correction, as a share of e h (gamma). The
+    desired set of a correction h of action a begins at a + gamma e h, so that a policy that
+    stays at a is not already inside it; the CLIC reference's 0.3 (docs/methods.md)."""
+    clic_angle: float = 90.0
+    """clic: the angle [deg] between e h and the counterexamples (alpha). They bound the desired set to
+    a cone about h of half this angle; 90 for a sign per dimension, whose true direction may be up to
+    45 deg off h (the reference's 30 is for unit-vector corrections; docs/methods.md)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)
     """Sizes of the networks."""
 
@@ -157,6 +167,9 @@ class AgentConfig:
         elif not (math.isfinite(self.credit_window) and self.credit_window == 0):
             raise ConfigError(f"credit_window must be a number of seconds >= 0 (0: no credit assignment), "
                               f"got {self.credit_window}")
+        if not (0.0 <= self.clic_anchor < 1.0 and 0.0 < self.clic_angle < 180.0):
+            raise ConfigError(f"clic_anchor must be in [0, 1) and clic_angle in (0, 180) degrees, got "
+                              f"{self.clic_anchor} and {self.clic_angle}")
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(f"unknown optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
         if self.ae_threshold < 0 or self.ae_check_interval < 0:
@@ -263,6 +276,9 @@ class DCoachAgent:
     """A D-COACH learner for image observations (H, W, C) uint8, or states (D,) float32 (variant C
     only), and actions (A,) within [action_low, action_high] per dimension (default [-1, 1]^A)."""
 
+    keeps_corrections: ClassVar[bool] = False
+    """Whether its buffer keeps each label's action and h too (a learner that relearns from them)."""
+
     def __init__(self, obs_shape: tuple[int, ...], action_size: int,
                  config: AgentConfig = AgentConfig(), seed: int = 0,
                  action_low: np.ndarray | None = None, action_high: np.ndarray | None = None):
@@ -300,7 +316,8 @@ class DCoachAgent:
         capacity = (max(config.buffer_capacity, DATASET_CAPACITY) if config.spec.keeps_every_label
                     else config.buffer_capacity)
         self.buffer = CorrectionsBuffer(capacity, self.obs_shape, self.action_size,
-                                        dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8)
+                                        dtype=np.float32 if len(self.obs_shape) == 1 else np.uint8,
+                                        keeps_corrections=self.keeps_corrections)
         self.rng = np.random.default_rng(seed)
         self.step = 0
         self.encoder_frozen = False

@@ -1,5 +1,7 @@
 """The corrections buffer B of Algorithm 2: (observation, label) pairs, first in first out, each
-with a weight (1, except for the pairs a credited correction made: its share of that correction)."""
+with a weight (1, except for the pairs a credited correction made: its share of that correction),
+and, for a learner that relearns from the corrections themselves (BD-COACH, CLIC), the action each
+label was made from and its h."""
 
 from __future__ import annotations
 
@@ -12,25 +14,39 @@ class CorrectionsBuffer:
     """At most `capacity` pairs of an observation and a float label (A,).
 
     Images (H, W, C) are kept as uint8 (a 64x64x3 image takes 12 KiB, so K = 1000 takes 12 MiB),
-    states (D,) as float32 (`dtype`); when full, the oldest pair is overwritten.
+    states (D,) as float32 (`dtype`); when full, the oldest pair is overwritten. With
+    `keeps_corrections`, each pair also keeps the action (A,) its label was made from and the
+    correction h (A,) that made it (`draw_corrections`).
     """
 
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], action_size: int,
-                 dtype: np.dtype | type = np.uint8):
+                 dtype: np.dtype | type = np.uint8, keeps_corrections: bool = False):
         if capacity < 1:
             raise ConfigError(f"buffer capacity must be at least 1, got {capacity}")
         self.capacity = capacity
         self.images = np.zeros((capacity, *obs_shape), dtype=dtype)
         self.labels = np.zeros((capacity, action_size), dtype=np.float32)
         self.weights = np.ones(capacity, dtype=np.float32)
+        self.keeps_corrections = keeps_corrections
+        self.actions = np.zeros((capacity, action_size), dtype=np.float32) if keeps_corrections else None
+        """The actions (capacity, A) the labels were made from (None unless `keeps_corrections`)."""
+        self.h = np.zeros((capacity, action_size), dtype=np.float32) if keeps_corrections else None
+        """The corrections h (capacity, A) that made the labels (None unless `keeps_corrections`)."""
         self.size = 0
         self.next_index = 0  # where the next pair goes: the oldest pair once full
 
     def __len__(self) -> int:
         return self.size
 
-    def append(self, image: np.ndarray, label: np.ndarray, weight: float = 1.0) -> None:
-        """Store one pair (and its weight), evicting the oldest when full."""
+    def append(self, image: np.ndarray, label: np.ndarray, weight: float = 1.0,
+               action: np.ndarray | None = None, h: np.ndarray | None = None) -> None:
+        """Store one pair (and its weight; with `keeps_corrections` the action (A,) and h (A,) it
+        was made from, which are then required), evicting the oldest when full."""
+        if self.keeps_corrections:
+            if action is None or h is None:
+                raise ConfigError("this corrections buffer keeps each label's action and h: give both")
+            self.actions[self.next_index] = action
+            self.h[self.next_index] = h
         self.images[self.next_index] = image
         self.labels[self.next_index] = label
         self.weights[self.next_index] = weight
@@ -58,6 +74,16 @@ class CorrectionsBuffer:
         index = rng.integers(0, self.size, size=count)
         return self.images[index], self.labels[index], self.weights[index]
 
+    def draw_corrections(self, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`count` corrections drawn uniformly with replacement: images (count, H, W, C), the
+        actions (count, A) they corrected and their h (count, A); needs `keeps_corrections`."""
+        if not self.keeps_corrections:
+            raise ConfigError("this corrections buffer keeps labels only, not the actions and h they were made from")
+        if self.size == 0:
+            raise ConfigError("cannot sample from an empty corrections buffer")
+        index = rng.integers(0, self.size, size=count)
+        return self.images[index], self.actions[index], self.h[index]
+
     def state_dict(self) -> dict:
         """The buffer's contents as its slots are laid out, for checkpoints: images (size, ...),
         labels (size, A), weights (size,) of slots 0 to size - 1, and where the next pair goes.
@@ -66,9 +92,12 @@ class CorrectionsBuffer:
         draws the same pairs from the same generator as the one it was saved from. Only the
         `size` slots in use are kept (a buffer that has not filled uses slots 0 to size - 1).
         """
-        return {"layout": "slots", "capacity": self.capacity, "size": self.size, "next_index": self.next_index,
-                "images": self.images[:self.size].copy(), "labels": self.labels[:self.size].copy(),
-                "weights": self.weights[:self.size].copy()}
+        state = {"layout": "slots", "capacity": self.capacity, "size": self.size, "next_index": self.next_index,
+                 "images": self.images[:self.size].copy(), "labels": self.labels[:self.size].copy(),
+                 "weights": self.weights[:self.size].copy()}
+        if self.keeps_corrections:
+            state.update(actions=self.actions[:self.size].copy(), h=self.h[:self.size].copy())
+        return state
 
     def load_state_dict(self, state: dict) -> None:
         """Restore contents saved by `state_dict` into a buffer of the same capacity and shapes.
@@ -78,6 +107,9 @@ class CorrectionsBuffer:
         though not the slots they were in, so draws after it differ from the saved buffer's once
         it had filled.
         """
+        if self.keeps_corrections and not {"actions", "h"} <= set(state):
+            raise ConfigError("the saved corrections buffer keeps labels only; this one also needs the actions and h "
+                              "they were made from (a session of another variant cannot be resumed into this one)")
         if state.get("layout") != "slots":
             self._load_oldest_first(state)
             return
@@ -97,6 +129,14 @@ class CorrectionsBuffer:
                 raise ConfigError(f"the saved corrections buffer's {name} have shape {tuple(got)}, this buffer "
                                   f"needs {wanted}")
         self.images[:size], self.labels[:size], self.weights[:size] = images, labels, weights
+        if self.keeps_corrections:
+            for name, column in (("actions", self.actions), ("h", self.h)):
+                saved = np.asarray(state[name])
+                if saved.shape != (size, column.shape[1]):
+                    raise ConfigError(f"the saved corrections buffer's {name} have shape {saved.shape}, this buffer "
+                                      f"needs {(size, column.shape[1])}")
+                column[:size] = saved
+                column[size:max(size, self.size)] = 0.0
         # Slots this buffer used beyond the saved ones are cleared; untouched ones are left
         # alone, so that a large buffer's unused memory is never written.
         stale = slice(size, max(size, self.size))

@@ -113,7 +113,7 @@ def test_a_saved_coach_policy_is_evaluated_on_the_state(evaluation, capsys):
 
 @pytest.mark.parametrize("args, message", [
     (["--task", "stacker", "--out", "x"], "unknown task 'stacker'; allowed: reacher, pusher"),
-    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, basic, coach, hg-dagger, ddpg, teacher, home"),
+    (["--task", "reacher", "--variants", "A", "Z", "--out", "x"], "unknown variant(s) Z; allowed: A, B, C, basic, coach, hg-dagger, bd-coach, clic, ddpg, teacher, home"),
     (["--task", "reacher", "--policy", "missing.pt"], "does not exist"),
     (["--task", "reacher", "--variants", "basic", "--minutes", "2", "--demonstration-minutes", "2", "--out", "x"],
      "must lie between 0 and --minutes 2"),

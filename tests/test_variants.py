@@ -79,15 +79,16 @@ def test_a_registered_variant_is_taught_resumed_and_replayed_through_the_command
 
 
 def test_the_registry_names_its_variants_and_refuses_a_name_twice():
-    assert variant_names() == ("A", "B", "C", "basic", "coach", "hg-dagger")
-    with pytest.raises(ConfigError, match="unknown variant 'Z'; allowed: A, B, C, basic, coach, hg-dagger"):
+    assert variant_names() == ("A", "B", "C", "basic", "coach", "hg-dagger", "bd-coach", "clic")
+    with pytest.raises(ConfigError, match="unknown variant 'Z'; allowed: A, B, C, basic, coach, hg-dagger, bd-coach, "
+                                          "clic"):
         AgentConfig(variant="Z")
     with pytest.raises(ConfigError, match="registered already"):
         register_variant(variant_spec("A"))
     with registered(HALF_STEP):
         config = AgentConfig(variant="A-half", ae_threshold=0.01)
         assert config.freezes_encoder and config.uses_autoencoder and not config.intervenes
-        with pytest.raises(ConfigError, match="on --obs state use one of C, coach, hg-dagger"):
+        with pytest.raises(ConfigError, match="on --obs state use one of C, coach, hg-dagger, bd-coach, clic"):
             DCoachAgent((4,), 2, config)
 
 
@@ -97,10 +98,11 @@ def test_what_the_shipped_variants_declare():
     assert [n for n, s in spec.items() if s.freezes] == ["A"]
     assert [n for n, s in spec.items() if s.demonstrates] == ["basic"]
     assert [n for n, s in spec.items() if s.intervenes] == ["hg-dagger"]
-    assert [n for n, s in spec.items() if "state" in s.observations] == ["C", "coach", "hg-dagger"]
+    assert [n for n, s in spec.items() if "state" in s.observations] == ["C", "coach", "hg-dagger", "bd-coach", "clic"]
     assert [n for n, s in spec.items() if s.credit_assignment] == ["A", "B", "C", "basic"]
     assert [n for n, s in spec.items() if not s.network] == ["coach"]
-    with pytest.raises(ConfigError, match="COACH learns a linear policy .* D-COACH variant \\(A, B, C, basic\\)"):
+    with pytest.raises(ConfigError,
+                       match="COACH learns a linear policy .* D-COACH variant \\(A, B, C, basic, bd-coach, clic\\)"):
         spec["coach"].check_observation("image")
 
 
@@ -109,6 +111,7 @@ def test_a_variant_that_cannot_be_rebuilt_from_a_log_says_why(tmp_path):
                            no_replay="its teacher model is not in the log")
     with registered(unlogged):
         with pytest.raises(SessionError, match=r"--variant is A-unlogged \(its teacher model is not in the log\); "
-                                               "replay trains variants A, B, C, hg-dagger, basic, coach from"):
+                                               "replay trains variants A, B, C, hg-dagger, basic, coach, bd-coach, "
+                                               "clic from"):
             refuse_replay(tmp_path, "A", "A-unlogged")
         refuse_replay(tmp_path, "basic", "hg-dagger")  # a basic session's labels rebuild the others

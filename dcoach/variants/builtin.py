@@ -1,4 +1,5 @@
-"""The variants the testbed ships: the paper's ablation A, B, C, basic D-COACH, COACH and HG-DAgger."""
+"""The variants the testbed ships: the paper's ablation A, B, C, basic D-COACH, COACH, HG-DAgger, and the
+method's successors BD-COACH and CLIC."""
 
 from __future__ import annotations
 
@@ -22,6 +23,18 @@ def rbf_learner(*args, **kwargs) -> "Agent":
     """COACH's RBF policy, `dcoach.coach.CoachAgent.from_spaces` (imported when first called)."""
     from dcoach.coach import CoachAgent
     return CoachAgent.from_spaces(*args, **kwargs)
+
+
+def bd_coach_learner(*args, **kwargs) -> "Agent":
+    """BD-COACH, `dcoach.bd_coach.BDCoachAgent.from_spaces` (imported when first called)."""
+    from dcoach.bd_coach import BDCoachAgent
+    return BDCoachAgent.from_spaces(*args, **kwargs)
+
+
+def clic_learner(*args, **kwargs) -> "Agent":
+    """CLIC-Explicit, `dcoach.clic.CLICAgent.from_spaces` (imported when first called)."""
+    from dcoach.clic import CLICAgent
+    return CLICAgent.from_spaces(*args, **kwargs)
 
 
 LABELS = Replay("labels", feed_labels)
@@ -52,3 +65,12 @@ register_variant(VariantSpec(
     "hg-dagger", "HG-DAgger", "HG-DAgger", network_learner, observations=("image", "state"), intervenes=True,
     keeps_every_label=True, replay=LABELS,
     summary="the teacher takes over while the agent strays; the network learns its actions (Kelly et al. 2019)"))
+register_variant(VariantSpec(
+    "bd-coach", "BD-COACH", "D-COACH", bd_coach_learner, observations=("image", "state"),
+    replay=Replay("h", feed_corrections, why="BD-COACH and CLIC learn from h and the actions it corrected"),
+    summary="a learned model of the teacher's h relabels the replayed images as pi(o) + e H(o, pi(o))"))
+register_variant(VariantSpec(
+    "clic", "CLIC", "D-COACH", clic_learner, observations=("image", "state"),
+    replay=Replay("h", feed_corrections, why="BD-COACH and CLIC learn from h and the actions it corrected"),
+    summary="CLIC-Explicit: the policy pulled into the set of actions each correction marks as desired "
+            "(Li et al. 2025)"))
