@@ -1,6 +1,7 @@
 """Train a fresh policy offline from a teaching session's recorded corrections.
 
-    python -m tasks.replay DIR [--variant A|B|C|basic|hg-dagger|coach] [--seed S] [--out OUT] [--episodes N]
+    python -m tasks.replay DIR [--variant A|B|C|basic|hg-dagger|coach|bd-coach|clic] [--seed S] [--out OUT]
+                               [--episodes N]
 
 The corrections of DIR's log (the images, and the labels the teacher's h made of the actions it
 saw) are fed to a new agent in the order and at the steps they were given, with the batch updates
@@ -9,7 +10,8 @@ the session's own variant and seed the replay rebuilds the session's policy exac
 hg-dagger learn from the labels (hg-dagger's are the teacher's own actions), and so does basic
 D-COACH, after pre-training its autoencoder on the demonstration the session folder keeps: a
 session of any of these replays into A, B, C or hg-dagger, and a basic session into basic too.
-COACH learns from h, so a COACH session replays into COACH. The new policy is written to
+COACH learns from h, so a COACH session replays into COACH; BD-COACH and CLIC learn from h and
+the actions it corrected, so their sessions replay into either. The new policy is written to
 OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's policy on held-out
 episodes.
 """
