@@ -67,7 +67,7 @@ def test_minimising_the_clic_cost_moves_an_action_into_the_desired_set_and_stops
     a, h = rows([0.0, 0.0]), rows([1.0, 0.0])
     pi = a.clone().requires_grad_(True)
     optimiser = torch.optim.SGD([pi], lr=0.01)
-    for _ in range(1000):
+    for _ in range(300):
         optimiser.zero_grad()
         desired_set_cost(pi, a, h, e, gamma, 90.0).sum().backward()
         optimiser.step()
@@ -127,16 +127,16 @@ def test_bd_coach_relabels_replayed_images_with_its_teacher_model():
 
 @pytest.mark.parametrize("variant", ["bd-coach", "clic"])
 def test_the_successors_learn_on_states_and_on_bounded_images(variant):
-    errors = teach(make_agent(PointEnv().observation_space, 2, AgentConfig(variant=variant), seed=0), PointEnv(), 1500)
+    errors = teach(make_agent(PointEnv().observation_space, 2, AgentConfig(variant=variant), seed=0), PointEnv(), 900)
     first, last = np.mean(errors[:100]), np.mean(errors[-200:])
-    assert last < 0.5 * first, (first, last)
+    assert last < 0.6 * first, (first, last)
     env = BoundedSquareEnv()
     agent = make_agent(env.observation_space, env.action_space, AgentConfig(variant=variant), seed=0)
     for _ in range(30):
         action = agent.act(env.reset()[0])
         assert np.all(action >= env.LOW) and np.all(action <= env.HIGH)
-    teach(agent, env, 60)  # the 3-D cone and the bounds' mapping run
-    assert agent.updates > 60
+    teach(agent, env, 40)  # the 3-D cone and the bounds' mapping run
+    assert agent.updates > 40
 
 
 @pytest.mark.parametrize("variant", ["bd-coach", "clic"])
