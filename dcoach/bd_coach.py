@@ -52,20 +52,16 @@ class BDCoachAgent(CorrectionLearner):
             self.teacher_model = TeacherModel(self.network.latent_size, self.action_size,
                                               tuple(self.config.network.hidden_units))
         self.optimizer.add_param_group({"params": list(self.teacher_model.parameters())})
-        network = self.network
         self._low = torch.as_tensor(self.label_low, dtype=torch.float32)
         self._high = torch.as_tensor(self.label_high, dtype=torch.float32)
-        # H sees actions as the head's tanh output: the fitted outputs themselves under the clipped
-        # mapping, the actions mapped back from the bounds otherwise.
-        self._offset = torch.zeros(()) if network.clipped or not network.bounded else network._offset
-        self._scale = torch.ones(()) if network.clipped or not network.bounded else network._scale
 
     def predicted_h(self, observations: torch.Tensor, fitted: torch.Tensor) -> torch.Tensor:
         """H's prediction (B, A) of the teacher's h for fitted outputs (B, A) on network inputs (B, ...)."""
         return self.teacher_model(self.network.encoder(observations).flatten(1), self._unit(fitted))
 
     def _unit(self, fitted: torch.Tensor) -> torch.Tensor:
-        return (fitted - self._offset) / self._scale
+        """H sees actions in the head's tanh units, whatever the bounds (`DCoachNetwork.to_head_units`)."""
+        return self.network.to_head_units(fitted)
 
     def _loss(self, x: torch.Tensor, bases: torch.Tensor, h: torch.Tensor, current: bool = False) -> torch.Tensor:
         """The policy's squared error against its labels plus H's against the corrections h.

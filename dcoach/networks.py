@@ -209,6 +209,13 @@ class DCoachNetwork(nn.Module):
         bound still pulls an output beyond it)."""
         return t if self.clipped else self.to_bounds(t)
 
+    def to_head_units(self, fitted: torch.Tensor) -> torch.Tensor:
+        """Fitted outputs (B, A) (`to_fitted`) -> the head's tanh units (B, A), [-1, 1] for an action
+        within the bounds: `to_fitted` undone (the scaled mapping's; the clipped one fits t itself)."""
+        if self.bounded and not self.clipped:
+            return (fitted - self._offset) / self._scale
+        return fitted
+
     def policy(self, x: torch.Tensor) -> torch.Tensor:
         """Images (B, C, H, W) in [0, 1], or states (B, D) -> actions (B, A) within the bounds."""
         return self.to_bounds(self.head(self.encoder(x).flatten(1)))

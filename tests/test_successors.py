@@ -203,3 +203,15 @@ def test_a_successor_teaches_the_car(tmp_path, variant):
                                                   "--variant", variant, "--minutes", "0.05", "--episode-steps", "60",
                                                   "--out", str(tmp_path / "car")])
     assert summary.variant == variant and summary.corrections > 0 and summary.steps > 0
+
+
+@pytest.mark.parametrize("mapping", ["scaled", "clipped"])
+def test_the_teacher_model_sees_actions_in_the_heads_units_under_either_mapping(mapping):
+    from dcoach.networks import NetworkConfig
+    env = BoundedSquareEnv()
+    agent = make_agent(env.observation_space, env.action_space,
+                       AgentConfig(variant="bd-coach", network=NetworkConfig(action_mapping=mapping)), seed=0)
+    t = torch.tensor([[-1.0, -1.0, -1.0], [0.0, 0.5, -0.5], [1.0, 1.0, 1.0]])
+    torch.testing.assert_close(agent.network.to_head_units(agent.network.to_fitted(t)), t)
+    if mapping == "scaled":  # the bounds' ends are the tanh's ends
+        torch.testing.assert_close(agent.network.to_head_units(torch.from_numpy(env.HIGH)[None]), torch.ones(1, 3))
