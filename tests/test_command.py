@@ -45,7 +45,8 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C', 'basic', 'coach', 'hg-dagger')"),
+    (["--variant", "D"], "invalid choice: 'D' (choose from 'A', 'B', 'C', 'basic', 'coach', 'hg-dagger', 'bd-coach', "
+                         "'clic')"),
     (["--minutes", "0"], "minutes must be a positive number"),
     (["--hz", "-5"], "control_hz must be a positive number"),
     (["--minutes", "abc"], "invalid float value"),

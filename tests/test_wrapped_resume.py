@@ -40,6 +40,8 @@ CASES = {
               "--pretrain-max-updates", "20", "--pretrain-batch-size", "8"],
     "coach": ["--variant", "coach", "--obs", "state"],
     "hg-dagger": ["--variant", "hg-dagger", "--teacher-delay", "0.3", "--learning-rate", "5e-4"],
+    "bd-coach": ["--variant", "bd-coach"],
+    "clic": ["--variant", "clic"],
     "credit": ["--variant", "A", "--credit-window", "0.65", "--credit-start", "0.25"],
 }
 
