@@ -120,6 +120,12 @@ def plan_sweep(request: SweepRequest, version: str) -> SweepPlan:
         except ConfigError as error:
             raise ConfigError(f"bad session options of --grid {point.label}: {error}") from None
         check_layer(request.task, request.variants, layers[point], f"session options of --grid {point.label}")
+        for variant in request.variants:
+            try:
+                baseline_held_out(variant, layers[point])
+            except ConfigError as error:
+                raise ConfigError(f"bad session options after '--' for {variant} ({' '.join(request.session_options)}): "
+                                  f"{error}") from None
     plan = SweepPlan(request, axes, points, layers, {})
     manifest = {"task": request.task, "variants": list(request.variants), "sessions": request.sessions,
                 "minutes": request.minutes, "seed": request.seed,

@@ -213,3 +213,14 @@ def test_the_emulated_arm_calibrates_end_to_end_moved_by_its_hand(emulated_arm, 
         assert (joint.id, joint.direction) == (expected.id, expected.direction)
         assert abs(joint.zero - expected.zero) <= 1  # the hand put it exactly at home
         assert joint.min == pytest.approx(low + 0.05, abs=0.005) and joint.max == pytest.approx(high - 0.05, abs=0.005)
+
+
+def test_ddpgs_held_out_options_are_checked_before_anything_runs(tmp_path, capsys):
+    from tasks.evaluate import main as evaluate
+    with pytest.raises(SystemExit) as ended:
+        evaluate(["--task", "reacher", "--variants", "ddpg", "--sessions", "1", "--minutes", "0.1",
+                  "--out", str(tmp_path / "e"), "--", "--held-out-episodes", "1", "--held-out-every", "-1"])
+    err = capsys.readouterr().err
+    assert ended.value.code == 2 and "Traceback" not in err
+    assert "bad session options after '--' for ddpg" in err and "held_out_every must be a number of minutes >= 0" in err
+    assert not (tmp_path / "e").exists()
