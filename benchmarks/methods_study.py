@@ -1,0 +1,67 @@
+"""The methods study: what learns fastest from corrections on images, and how it stands a teacher's
+mistakes. A, B, C, BD-COACH, CLIC-Explicit and HG-DAgger on the tuned preset, on the reacher, the
+cluttered pusher, Car Racing and Duckie Racing, 7 sessions a variant over 20 minutes, taught by
+the ideal simulated teacher on two seed sets; then on the reacher, one seed set, each of the CLIC
+repository's teacher models at one level (docs/teaching.md) and the human-like teacher. Every
+session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
+the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
+
+    python -m benchmarks.methods_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
+
+Each part is one `tasks.sweep` folder under DIR (`benchmarks.studies`: resumable, `--plan` prints
+the cost); DIR/sessions.csv holds each finished session's figures and `tasks.ablation` writes the
+report.
+"""
+
+from __future__ import annotations
+
+from benchmarks.ablation_study import report
+from benchmarks.car_study import CAR_PACE
+from benchmarks.claims_study import PUSHER_PACE, REACHER_PACE
+from benchmarks.duckie_study import DUCKIE_PACE
+from benchmarks.studies import Part, run_study
+
+METHODS = ("A", "B", "C", "bd-coach", "clic", "hg-dagger")
+"""The variants compared: the paper's ablation, its successors, and the intervention baseline."""
+HELD_OUT_CURVE = ("--held-out-episodes", "5", "--held-out-every", "2")
+"""The policy alone at minutes 0, 2, ..., 20, on the same 5 held-out episodes of its seed each time."""
+TASKS = (("reacher", (), REACHER_PACE), ("pusher-cluttered", ("--scene", "cluttered"), PUSHER_PACE),
+         ("car_racing", (), CAR_PACE), ("duckie", (), DUCKIE_PACE))
+"""(name, its options, pace): the pusher on its cluttered scene, where the image carries distractors."""
+TEACHER_NOISES = (("direction", ("teacher-direction-noise=60",)),
+                  ("biased-direction", ("teacher-direction-noise=30", "teacher-direction-bias=15")),
+                  ("magnitude", ("teacher-magnitude-noise=1",)),
+                  ("action", ("teacher-action-noise=0.5",)),
+                  ("partial", ("teacher-partial=0|1",)),
+                  ("threshold", ("teacher-threshold=0.2",)),
+                  ("absolute", ("teacher-absolute=true",)),
+                  ("human", ("teacher-preset=human",)))
+"""Each of CLIC's teacher models at one level (CLIC's own where it has one: docs/teaching.md): 60
+degrees turns a third of the signs of a 2-D correction, 30 with CLIC's bias of 15; then the
+human-like teacher (`--teacher-preset human`: late, mistaken, one key at a time)."""
+NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
+"""The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
+BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
+
+
+def plan() -> list[Part]:
+    """The ideal teacher on every task (seed sets 0 and 100), then the reacher's noisy teachers."""
+    parts = []
+    for seed in (0, 100):
+        for name, options, pace in TASKS:
+            task = name.split("-")[0]
+            parts.append(Part(f"{name}-s{seed}", task, METHODS, seed, grid=("preset=tuned",),
+                              options=(*options, *HELD_OUT_CURVE), pace=pace))
+    for noise, grid in TEACHER_NOISES:
+        variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
+        parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),
+                          options=HELD_OUT_CURVE, pace=REACHER_PACE))
+    return parts
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_study(plan(), __doc__.split("\n\n")[0], "python -m benchmarks.methods_study", argv, report)
+
+
+if __name__ == "__main__":
+    main()
