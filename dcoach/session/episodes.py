@@ -46,7 +46,8 @@ class SessionEpisodes(gym.Wrapper):
         self.episode_step += 1
         # A task scored by its return (Car Racing) has no cost: NaN keeps the record's columns aligned.
         self.record.add_step((len(self.record.time) + 1) * self.period, float(info.get("cost", math.nan)), False,
-                             self.episode, self.episode_step, demonstration=self.demonstrating, reward=float(reward))
+                             self.episode, self.episode_step, demonstration=self.demonstrating, reward=float(reward),
+                             action=action)
         if terminated or truncated:
             self.end_episode(bool(info.get("success", False)))
         return observation, reward, terminated, truncated, info

@@ -217,13 +217,15 @@ class TeachingSession:
             h, label, corrected = np.zeros_like(h), None, False
         if corrected:
             self.last_h = h
+        self.record.mark_step(action, info.get("teacher_action"), h, intervention=False, agent_step=agent_step)
         return self._end_step(observation, action, h, label, agent_step, credited, next_observation, next_info,
                               terminated or truncated)
 
     def _end_step(self, observation: np.ndarray, action: np.ndarray, h: np.ndarray, label: np.ndarray | None,
                   agent_step: int, credited: LabelledSteps | None, next_observation: np.ndarray, next_info: dict,
                   done: bool) -> StepEvent:
-        """Book a step the agent learnt from (corrected if it got a label) and move on to the next."""
+        """Book a step the agent learnt from (corrected if it got a label) and move on to the next
+        (the caller has marked its actions in the record)."""
         self._episode_actions.append(np.array(action, dtype=np.float32))
         self.episodes.mark_frozen(self.agent.encoder_frozen)
         if label is not None:
@@ -252,6 +254,8 @@ class TeachingSession:
         if self.learning:
             learner = cast(LabelLearner, agent)  # checked when the session was made
             label = learner.learn_from_label(observation, None if taken is None else action).label
+        self.record.mark_step(proposed, info.get("teacher_action"), np.zeros(action.shape, dtype=np.int8),
+                              intervention=taken is not None, agent_step=agent_step)
         return self._end_step(observation, action, np.zeros(action.shape, dtype=np.int8), label, agent_step, None,
                               next_observation, next_info, terminated or truncated)
 
@@ -266,6 +270,8 @@ class TeachingSession:
             next_observation, _, terminated, truncated, next_info = self.episodes.step(action)
         finally:
             self.episodes.demonstrating = False
+        self.record.mark_step(None, info.get("teacher_action"), np.zeros(action.shape, dtype=np.int8),
+                              intervention=True, agent_step=self.agent.step)
         self.demonstration.append(np.array(observation))
         self._episode_actions.append(action)
         event = StepEvent(step=self.steps - 1, time=self.record.time[-1], observation=observation, action=action,

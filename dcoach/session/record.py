@@ -53,10 +53,30 @@ class SessionRecord:
     """Whether the agent's encoder was frozen once it had learnt from the step."""
     reward: list[float] = field(default_factory=list)
     """The environment's reward for the step (episode returns are its sums)."""
+    action: list[list[float]] = field(default_factory=list)
+    """The action executed (A,): the policy's, or the teacher's while it drove (takeover, demonstration)."""
+    policy_action: list[list[float]] = field(default_factory=list)
+    """The policy's own action pi(s_t) (A,); NaN where it did not act (a demonstration step)."""
+    teacher_action: list[list[float]] = field(default_factory=list)
+    """The simulated teacher's (oracle's) action for s_t (A,), info['teacher_action']; NaN where the env has none."""
+    h: list[list[int]] = field(default_factory=list)
+    """The correction h_t (A,) in {-1, 0, 1} (0 where none, and on takeover and demonstration steps)."""
+    intervention: list[bool] = field(default_factory=list)
+    """Whether the teacher's own action was executed (an HG-DAgger takeover, a demonstration step)."""
+    agent_step: list[int] = field(default_factory=list)
+    """The agent's step count before it learnt from the step (the step a label was given at)."""
 
     def add_step(self, time: float, cost: float, corrected: bool, episode: int, episode_step: int,
-                 demonstration: bool = False, reward: float = math.nan) -> None:
-        """Append one step's entries (step_seconds is appended by whoever times the step)."""
+                 demonstration: bool = False, reward: float = math.nan, action: np.ndarray | None = None) -> None:
+        """Append one step's entries (step_seconds is appended by whoever times the step; the
+        teaching loop fills in the policy's and teacher's actions, h and the agent step with `mark_step`)."""
+        executed = [] if action is None else [float(value) for value in np.asarray(action).ravel()]
+        self.action.append(executed)
+        self.policy_action.append([math.nan] * len(executed))
+        self.teacher_action.append([math.nan] * len(executed))
+        self.h.append([0] * len(executed))
+        self.intervention.append(False)
+        self.agent_step.append(-1)
         self.reward.append(reward)
         self.demonstration.append(demonstration)
         self.frozen.append(False)
@@ -65,6 +85,26 @@ class SessionRecord:
         self.corrected.append(corrected)
         self.episode.append(episode)
         self.episode_step.append(episode_step)
+
+    def mark_step(self, policy_action: np.ndarray | None, teacher_action: np.ndarray | None, h: np.ndarray,
+                  intervention: bool, agent_step: int) -> None:
+        """What the teaching loop knows of the last step beyond the executed action: the policy's
+        own action (None: it did not act), the oracle's (None: the env gives none), h, whether the
+        teacher's action was executed, and the agent step it was learnt at."""
+        size = len(self.action[-1])
+        self.policy_action[-1] = ([math.nan] * size if policy_action is None
+                                  else [float(value) for value in np.asarray(policy_action).ravel()])
+        self.teacher_action[-1] = ([math.nan] * size if teacher_action is None
+                                   else [float(value) for value in np.asarray(teacher_action).ravel()])
+        self.h[-1] = [int(value) for value in np.asarray(h).ravel()]
+        self.intervention[-1] = bool(intervention)
+        self.agent_step[-1] = int(agent_step)
+
+    @property
+    def has_step_actions(self) -> bool:
+        """Whether every step's actions, h and agent step were kept (sessions saved before they
+        were have none)."""
+        return len(self.action) == len(self.time) and all(step >= 0 for step in self.agent_step)
 
     def end_episode(self, episode: int, length: float, success: bool) -> None:
         """Note that `episode` ended after `length` [s], at the session time of the last step."""
@@ -92,6 +132,9 @@ class SessionRecord:
             record.frozen = [False] * len(record.time)
         if len(record.reward) != len(record.time):  # saved before rewards were recorded
             record.reward = [math.nan] * len(record.time)
+        if len(record.action) != len(record.time):  # saved before each step's actions were kept: none
+            for name in ("action", "policy_action", "teacher_action", "h", "intervention", "agent_step"):
+                setattr(record, name, [])
         return record
 
     def episode_returns(self) -> list[tuple[int, float, float]]:
