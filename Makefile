@@ -37,7 +37,7 @@ lock:
 	rm -rf .venv-lock
 	$(PYTHON) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet $(TORCH)
-	.venv-lock/bin/python -m pip install --quiet --upgrade -e ".[dev,cluster]"
+	.venv-lock/bin/python -m pip install --quiet --upgrade -e ".[dev,cluster,datasets]"
 	.venv-lock/bin/python -m pip check
 	.venv-lock/bin/python -m pytest -q
 	{ echo "# The packages the suite passed on: written by 'make lock' on $$(date -u +%Y-%m-%d), installed by 'make'."; \

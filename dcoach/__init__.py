@@ -22,8 +22,8 @@ _EXPORTS: dict[str, str] = {
     **dict.fromkeys(("CoachAgent", "CoachConfig", "RBFPolicy"), "dcoach.coach"),
     "CorrectionsBuffer": "dcoach.buffer",
     **dict.fromkeys(("load_policy", "save_policy"), "dcoach.checkpoint"),
-    **dict.fromkeys(("ActionError", "CheckpointError", "ConfigError", "DCoachError", "DeviceError", "FolderError",
-                     "SaveError", "ServoFault", "SessionError"), "dcoach.errors"),
+    **dict.fromkeys(("ActionError", "CheckpointError", "ConfigError", "DatasetError", "DCoachError", "DeviceError",
+                     "FolderError", "SaveError", "ServoFault", "SessionError"), "dcoach.errors"),
     **dict.fromkeys(("Agent", "make_agent"), "dcoach.learners"),
     **dict.fromkeys(("DCoachNetwork", "Decoder", "Encoder", "NetworkConfig", "PolicyHead", "images_to_tensor",
                      "observations_to_tensor"), "dcoach.networks"),
@@ -53,8 +53,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
     from dcoach.buffer import CorrectionsBuffer
     from dcoach.checkpoint import load_policy, save_policy
     from dcoach.coach import CoachAgent, CoachConfig, RBFPolicy
-    from dcoach.errors import (ActionError, CheckpointError, ConfigError, DCoachError, DeviceError, FolderError,
-                               SaveError, ServoFault, SessionError)
+    from dcoach.errors import (ActionError, CheckpointError, ConfigError, DatasetError, DCoachError, DeviceError,
+                               FolderError, SaveError, ServoFault, SessionError)
     from dcoach.learners import Agent, make_agent
     from dcoach.networks import (DCoachNetwork, Decoder, Encoder, NetworkConfig, PolicyHead, images_to_tensor,
                                  observations_to_tensor)

@@ -44,3 +44,8 @@ class DeviceError(DCoachError):
 
 class ServoFault(DeviceError):
     """A servo reported a hardware error (overload, overheating, voltage...); the arm was stopped."""
+
+
+class DatasetError(DCoachError):
+    """A dataset folder (LeRobotDataset v3) is missing, malformed, or lacks what a command needs of
+    it (an image of the task's size, an action of the task's dimension, corrections for COACH)."""

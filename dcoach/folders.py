@@ -18,6 +18,7 @@ FOLDER_KINDS: tuple[tuple[str, str], ...] = (
     ("sweep.json", "a sweep (python -m tasks.sweep --out)"),
     ("session.json", "a teaching session (--session)"),
     ("curves.csv", "an evaluation (python -m tasks.evaluate --out)"),
+    ("meta/info.json", "a LeRobot dataset (python -m tasks.export --out)"),
 )
 """(marker file, what a folder holding it is), the first marker present deciding."""
 

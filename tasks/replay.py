@@ -1,6 +1,7 @@
 """Train a fresh policy offline from a teaching session's recorded corrections.
 
     python -m tasks.replay DIR [--variant A|B|C|basic|hg-dagger|coach] [--seed S] [--out OUT] [--episodes N]
+    python -m tasks.replay DATASET_DIR [--task TASK] [--variant V] [--image-key KEY] [options]
 
 The corrections of DIR's log (the images, and the labels the teacher's h made of the actions it
 saw) are fed to a new agent in the order and at the steps they were given, with the batch updates
@@ -12,6 +13,13 @@ session of any of these replays into A, B, C or hg-dagger, and a basic session i
 COACH learns from h, so a COACH session replays into COACH. The new policy is written to
 OUT/policy.pt (default DIR/replay-VARIANT) and scored with the session's policy on held-out
 episodes.
+
+DATASET_DIR, a LeRobotDataset v3.0 (python -m tasks.export writes one), is trained from the same
+way: one this testbed exported replays its session (its labels at their agent steps, its settings
+and seed: the policy of the session's own replay). Another project's dataset needs --task, an
+image of the task's size (or its state) and an action of the task's dimension; its labels are
+the teacher's actions where it flags interventions, else every frame's action, and COACH needs
+its h (complementary_info.h). What a dataset lacks is said, and it is refused.
 """
 
 from __future__ import annotations
@@ -30,14 +38,16 @@ from dcoach.agent import AgentConfig
 from dcoach.checkpoint import save_policy
 from dcoach.coach import CoachConfig
 from dcoach.config_io import config_from_dict
-from dcoach.errors import DCoachError, SessionError
+from dcoach.datasets import dataset_corrections, is_dataset, read_dataset
+from dcoach.errors import DatasetError, DCoachError, SessionError
 from dcoach.folders import check_writable, refuse_kind
 from dcoach.learners import Agent, make_agent
 from dcoach.session import POLICY_FILE, SessionStore, held_out_performance, held_out_returns, write_summary
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path, integer_in
 from dcoach.session.store import DEMONSTRATION_FILE
 from dcoach.session.outputs import SUMMARY_FILE
-from dcoach.registry import task_spec
+from dcoach.registry import TASKS, task_spec
+from dcoach.session.settings import UserLayer, resolve_settings
 from dcoach.variants import is_variant, names, variant_spec
 
 
@@ -105,6 +115,37 @@ def refuse_replay(directory: Path, session_variant: str, target: str) -> None:
                            f"{', '.join(replays_into('labels'))} into one of them")
 
 
+def _refuse_earlier_replay(out: Path, force: bool) -> None:
+    earlier = [name for name in (POLICY_FILE, SUMMARY_FILE) if (out / name).exists()]
+    if earlier and not force:
+        raise SessionError(f"{out} holds an earlier replay ({', '.join(earlier)}): give --out a new folder, or "
+                           "add --force to overwrite it")
+
+
+def _train(env: Any, config: AgentConfig, coach: CoachConfig, seed: int, corrections: dict[str, np.ndarray],
+           agent_steps: int, demonstration: np.ndarray | None, credited: bool) -> tuple[Agent, int]:
+    """A fresh agent fed `corrections` over `agent_steps` steps (after pre-training its autoencoder
+    on `demonstration`, where given): (agent, corrections fed)."""
+    agent = make_agent(env.observation_space, env.action_space, config, coach, seed=seed)
+    if demonstration is not None:
+        # as the session did right after its demonstration (which took no agent steps): the
+        # pre-training draws its batches from the agent's generator before any correction is learnt
+        agent.pretrain_autoencoder(demonstration)
+    return agent, replay_corrections(agent, corrections, agent_steps, credited=credited)
+
+
+def _score(result: dict[str, Any], env: Any, metric: str, episodes: int, agent: Agent, prefix: str = "") -> None:
+    """Put `agent`'s held-out figures into `result` (mean_cost and success_rate, or mean_return,
+    each name after `prefix`)."""
+    if metric == "return":
+        result[f"{prefix}mean_return"] = held_out_returns(env, agent.act, episodes)
+        return
+    cost, success = held_out_performance(env, agent.act, episodes)
+    result[f"{prefix}mean_cost"] = cost
+    if success is not None:
+        result[f"{prefix}success_rate"] = success
+
+
 def replay_session(directory: Path, variant: str | None = None, seed: int | None = None, out: Path | None = None,
                    episodes: int = 5, force: bool = False) -> dict[str, Any]:
     """Replay the session in `directory` into a fresh agent; write and score its policy (`force`:
@@ -122,23 +163,13 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     config = dataclasses.replace(saved_config, variant=target)
     demonstration = (_demonstration(store, state["agent"].get("pretrained") is not None, saved_config.variant, target)
                      if config.demonstrates else None)
+    out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
+    _refuse_earlier_replay(out, force)
     env = spec.make_env(config=config_from_dict(spec.env_config, env_settings["env"]),
                         task=config_from_dict(spec.task_config, env_settings["task"]))
-    agent = make_agent(env.observation_space, env.action_space, config, coach,
-                       seed=store.manifest["agent_seed"] if seed is None else seed)
-    if demonstration is not None:
-        # as the session did right after its demonstration (which took no agent steps): the
-        # pre-training draws its batches from the agent's generator before any correction is learnt
-        agent.pretrain_autoencoder(demonstration)
-    corrections = store.corrections()
     agent_steps = int(state["agent"]["step"])
-    fed = replay_corrections(agent, corrections, agent_steps, credited=bool(saved_config.credit_window))
-
-    out = Path(out) if out is not None else store.directory / f"replay-{config.variant}"
-    earlier = [name for name in (POLICY_FILE, SUMMARY_FILE) if (out / name).exists()]
-    if earlier and not force:
-        raise SessionError(f"{out} holds an earlier replay ({', '.join(earlier)}): give --out a new folder, or "
-                           "add --force to overwrite it")
+    agent, fed = _train(env, config, coach, store.manifest["agent_seed"] if seed is None else seed,
+                        store.corrections(), agent_steps, demonstration, bool(saved_config.credit_window))
     out.mkdir(parents=True, exist_ok=True)
     save_policy(out / POLICY_FILE, agent.policy, store.task,
                 metadata={"variant": config.variant, "replayed_from": str(store.directory)})
@@ -147,18 +178,63 @@ def replay_session(directory: Path, variant: str | None = None, seed: int | None
     result = {"task": store.task, "session": str(store.directory), "variant": config.variant,
               "session_variant": saved_config.variant, "corrections": fed, "agent_steps": agent_steps,
               "episodes": episodes}
-    replay_success = session_success = None
-    if spec.metric == "return":
-        result.update(mean_return=held_out_returns(env, agent.act, episodes),
-                      session_mean_return=held_out_returns(env, session_agent.act, episodes))
-    else:
-        replay_cost, replay_success = held_out_performance(env, agent.act, episodes)
-        session_cost, session_success = held_out_performance(env, session_agent.act, episodes)
-        result.update(mean_cost=replay_cost, session_mean_cost=session_cost)
+    _score(result, env, spec.metric, episodes, agent)
+    _score(result, env, spec.metric, episodes, session_agent, prefix="session_")
     env.close()
     result["encoder_frozen"] = agent.encoder_frozen
-    if replay_success is not None:
-        result.update(success_rate=replay_success, session_success_rate=session_success)
+    write_summary(out, result)
+    return result
+
+
+def replay_dataset(directory: Path, task: str | None = None, variant: str | None = None, seed: int | None = None,
+                   out: Path | None = None, episodes: int = 5, force: bool = False,
+                   image_key: str | None = None) -> dict[str, Any]:
+    """Train a fresh agent offline from the LeRobot dataset in `directory`; write and score its
+    policy. A dataset this testbed exported brings its session's task, settings and seed (`task`
+    and `variant` may be given to override them); another project's needs `task`, and is
+    trained with the task's default settings (`variant`: A by default)."""
+    frames = read_dataset(directory)
+    own = frames.metadata
+    task = task or (own or {}).get("task")
+    if task is None:
+        raise DatasetError(f"{directory} was not exported by this testbed (no meta/dcoach.json): say which task it "
+                           f"teaches with --task (one of {', '.join(TASKS)})")
+    spec = task_spec(task)
+    if own is not None and own.get("task") == task:
+        saved_config = config_from_dict(AgentConfig, own["settings"]["agent"])
+        coach = config_from_dict(CoachConfig, own["settings"].get("coach", {}))
+        env_config = config_from_dict(spec.env_config, own["settings"]["env"])
+        task_config = config_from_dict(spec.task_config, own["settings"]["task"])
+        agent_seed, session_variant, credited = own["agent_seed"], saved_config.variant, bool(saved_config.credit_window)
+    else:
+        settings = resolve_settings(spec, UserLayer())
+        saved_config, coach, env_config, task_config = settings.agent, settings.coach, settings.env, settings.task
+        agent_seed, session_variant, credited = settings.agent_seed, None, False
+    target = variant or saved_config.variant
+    if target not in replayable():
+        raise DatasetError(f"--variant {target} cannot be trained offline; one of {', '.join(replayable())}")
+    config = dataclasses.replace(saved_config, variant=target)
+    out = Path(out) if out is not None else Path(directory) / f"replay-{config.variant}"
+    _refuse_earlier_replay(out, force)
+    env = spec.make_env(config=env_config, task=task_config)
+    try:
+        fed = dataset_corrections(frames, env.observation_space.shape, env.action_space.shape[0],
+                                  config.spec.replay.learns_from, image_key)
+        if config.demonstrates and fed.demonstration is None:
+            raise DatasetError(f"{directory}: {target} pre-trains its autoencoder on a demonstration, and the dataset "
+                               "marks none (complementary_info.demonstration); train "
+                               f"{', '.join(replays_into('labels', demonstrates=False))} on it")
+        agent, count = _train(env, config, coach, agent_seed if seed is None else seed, fed.corrections,
+                              fed.agent_steps, fed.demonstration if config.demonstrates else None, credited)
+        out.mkdir(parents=True, exist_ok=True)
+        save_policy(out / POLICY_FILE, agent.policy, task,
+                    metadata={"variant": config.variant, "replayed_from": str(directory)})
+        result = {"task": task, "dataset": str(directory), "variant": config.variant, "session_variant": session_variant,
+                  "labels_from": fed.source, "corrections": count, "agent_steps": fed.agent_steps, "episodes": episodes}
+        _score(result, env, spec.metric, episodes, agent)
+    finally:
+        env.close()
+    result["encoder_frozen"] = agent.encoder_frozen
     write_summary(out, result)
     return result
 
@@ -168,7 +244,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = CommandParser(prog="python -m tasks.replay", description=summary, epilog=details,
                            short_usage=f"DIR [--variant {'|'.join(replayable())}] [options]",
                            formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("directory", type=Path, metavar="DIR", help="a session folder (made with --session)")
+    parser.add_argument("directory", type=Path, metavar="DIR",
+                        help="a session folder (made with --session), or a LeRobot dataset")
+    parser.add_argument("--task", choices=tuple(TASKS), default=None, metavar="TASK",
+                        help=f"a dataset's task: {', '.join(TASKS)} (default: its export's)")
+    parser.add_argument("--image-key", default=None, metavar="KEY",
+                        help="a dataset's image feature the policy sees (default: its only one)")
     parser.add_argument("--variant", choices=replayable(), default=None, metavar="VARIANT",
                         help=f"variant to train: {', '.join(replayable())} (default: the session's)")
     parser.add_argument("--seed", type=integer_in(0), default=None, metavar="N",
@@ -191,11 +272,21 @@ def main(argv: list[str] | None = None) -> None:
             refuse_kind(args.out, "a folder for a replay's policy.pt and summary.json", "--out")
         check_writable(args.out or args.directory, "--out" if args.out else "the session folder",
                        "give --out a folder you can write in")
-        result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes, args.force)
+        if is_dataset(args.directory):
+            result = replay_dataset(args.directory, args.task, args.variant, args.seed, args.out, args.episodes,
+                                    args.force, args.image_key)
+        else:
+            if args.task is not None or args.image_key is not None:
+                parser.error("--task and --image-key are for a dataset; a session folder names its own task")
+            result = replay_session(args.directory, args.variant, args.seed, args.out, args.episodes, args.force)
     except DCoachError as error:
         parser.error(str(error))
     print(json.dumps(result, indent=2))
     name, digits = ("return", 1) if "mean_return" in result else ("cost", 4)
+    if "dataset" in result:
+        print(f"trained variant {result['variant']} on {result['corrections']} labels ({result['labels_from']}) over "
+              f"{result['agent_steps']} steps: held-out mean {name} {result[f'mean_{name}']:.{digits}f}", file=sys.stderr)
+        return
     print(f"replayed {result['corrections']} corrections over {result['agent_steps']} steps into variant "
           f"{result['variant']}: held-out mean {name} {result[f'mean_{name}']:.{digits}f} (the session's policy, "
           f"variant {result['session_variant']}: {result[f'session_mean_{name}']:.{digits}f})", file=sys.stderr)

@@ -124,7 +124,7 @@ def test_falling_behind_warnings_come_without_blank_lines(capsys):
 
 
 HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.duckie", "tasks.evaluate", "tasks.sweep",
-                 "tasks.replay", "tasks.ablation", "tasks.emulate", "tasks.calibrate",
+                 "tasks.replay", "tasks.export", "tasks.ablation", "tasks.emulate", "tasks.calibrate",
                  "benchmarks.ablation_study", "benchmarks.teacher_study", "benchmarks.car_study",
                  "benchmarks.default_study", "benchmarks.speed", "benchmarks.real_backend", "benchmarks.under_load",
                  "benchmarks.scene_errors", "benchmarks.reacher_learning", "benchmarks.car_expert",
@@ -170,7 +170,7 @@ def test_help_gives_each_option_one_line_at_100_columns(command, monkeypatch, ca
     assert all(len(line) <= 100 for line in entries)
 
 
-@pytest.mark.parametrize("command", ("tasks.replay", "tasks.emulate", "tasks.calibrate"))
+@pytest.mark.parametrize("command", ("tasks.replay", "tasks.export", "tasks.emulate", "tasks.calibrate"))
 def test_help_gives_the_description_once(command, monkeypatch, capsys):
     lines, _ = help_of(command, monkeypatch, capsys)
     summary = lines[2]

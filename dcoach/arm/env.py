@@ -105,6 +105,9 @@ class ArmEnv(gym.Env):
     Reward: minus the cost. info: cost, teacher_action (2,), ee_px and object_px (2,) [full-frame px].
     """
 
+    camera_name = "overhead"
+    """The camera the image observation comes from (a dataset's observation.images.overhead)."""
+
     metadata = {"render_modes": ["rgb_array"], "render_fps": EnvConfig.control_hz}
     """gymnasium's render metadata: with it, gymnasium.make adds its own wrappers for render_mode
     'human' (a window) and 'rgb_array_list' (frames collected); render_fps is the control rate."""
@@ -135,12 +138,14 @@ class ArmEnv(gym.Env):
         self._clutter_rng: np.random.Generator | None = None
         task.bind(self.scene, self.workspace)
         self.ik = ArmIK(self.scene.arm_model, self.scene.home_q, config.ik)
+        limits = np.array([self.scene.model.joint(ARM_PREFIX + name).range for name in JOINT_NAMES])
+        bound = np.full(4, STATE_POSITION_BOUND)
+        self.state_space = gym.spaces.Box(np.concatenate([limits[:, 0], -bound]).astype(np.float32),
+                                          np.concatenate([limits[:, 1], bound]).astype(np.float32),
+                                          (len(JOINT_NAMES) + 4,), np.float32)
+        """The bounds of `state()`, whatever the policy observes."""
         if config.obs == "state":
-            limits = np.array([self.scene.model.joint(ARM_PREFIX + name).range for name in JOINT_NAMES])
-            bound = np.full(4, STATE_POSITION_BOUND)
-            self.observation_space = gym.spaces.Box(np.concatenate([limits[:, 0], -bound]).astype(np.float32),
-                                                    np.concatenate([limits[:, 1], bound]).astype(np.float32),
-                                                    (len(JOINT_NAMES) + 4,), np.float32)
+            self.observation_space = self.state_space
         else:
             self.observation_space = gym.spaces.Box(0, 255, (config.obs_height, config.obs_width, 3), np.uint8)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -215,13 +220,13 @@ class ArmEnv(gym.Env):
         return self.backend.observation(self.config.obs_height, self.config.obs_width)
 
     def state(self) -> np.ndarray:
-        """The low-dimensional observation (7,) float32 (see the class docstring), clipped to the
-        observation space (a joint may overshoot its limit by a hair in the physics)."""
+        """The low-dimensional observation (7,) float32 (see the class docstring), clipped to
+        `state_space` (a joint may overshoot its limit by a hair in the physics)."""
         workspace = self.workspace
         ee = (self.backend.ee_position()[:2] - workspace.center) / workspace.half_extent
         target = (self.backend.body_position(OBJECT_BODY)[:2] - workspace.center) / workspace.half_extent
         state = np.concatenate([self.backend.joint_positions(), ee, target]).astype(np.float32)
-        return np.clip(state, self.observation_space.low, self.observation_space.high)
+        return np.clip(state, self.state_space.low, self.state_space.high)
 
     def _info(self) -> dict[str, Any]:
         camera = self.backend.camera

@@ -57,6 +57,28 @@ def action_names(env: gym.Env) -> tuple[str, ...] | None:
     return tuple(str(name) for name in inner.action_names) if isinstance(inner, NamedActions) else None
 
 
+@runtime_checkable
+class ReportsState(Protocol):
+    """An environment that gives its low-dimensional state whatever the policy observes (the arm)."""
+
+    def state(self) -> np.ndarray:
+        """The state (D,) float32 of the world now."""
+
+
+@runtime_checkable
+class NamedCamera(Protocol):
+    """An environment whose image observation comes from a named camera (the arm's: overhead)."""
+
+    camera_name: str
+
+
+def camera_name(env: gym.Env) -> str:
+    """The camera the image observation comes from, where the environment says (`NamedCamera`),
+    else 'camera'."""
+    inner = env.unwrapped
+    return str(inner.camera_name) if isinstance(inner, NamedCamera) else "camera"
+
+
 def teachable(env: gym.Env) -> TeachableEnv:
     """env.unwrapped as a TeachableEnv; ConfigError if it does not answer the contract."""
     inner = env.unwrapped
@@ -68,4 +90,4 @@ def teachable(env: gym.Env) -> TeachableEnv:
     return inner
 
 
-__all__ = ["NamedActions", "TeachableEnv", "action_names", "teachable"]
+__all__ = ["NamedActions", "NamedCamera", "ReportsState", "TeachableEnv", "action_names", "camera_name", "teachable"]
