@@ -199,3 +199,13 @@ def test_rerun_reads_the_exported_folder_with_its_lerobot_loader(sessions, tmp_p
     first = next(entry for entry in reader.recordings() if entry.recording_id == "episode_0")
     entities = set(reader.store(store=first).schema().entity_paths())
     assert {f"/{VIDEO}", "/action", "/complementary_info.h", "/complementary_info.label", "/next.cost"} <= entities
+
+
+def test_image_stats_are_lerobots_per_channel_figures_in_0_1():
+    from dcoach.datasets.writer import feature_stats
+    frames = np.random.default_rng(2).integers(0, 256, (5, 8, 8, 3), dtype=np.uint8)
+    stats, pixels = feature_stats(frames, image=True), frames.reshape(-1, 3) / 255.0
+    assert np.array(stats["mean"]).shape == (3, 1, 1) and stats["count"] == [5]
+    assert np.allclose(np.ravel(stats["mean"]), pixels.mean(axis=0))
+    assert np.allclose(np.ravel(stats["std"]), pixels.std(axis=0))
+    assert np.array_equal(np.ravel(stats["max"]), pixels.max(axis=0))

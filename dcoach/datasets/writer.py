@@ -46,21 +46,36 @@ def _arrow_column(values: np.ndarray) -> Any:
     raise DatasetError(f"a dataset column holds scalars or vectors per frame, got shape {values.shape[1:]}")
 
 
+def _image_stats(frames: np.ndarray) -> dict[str, np.ndarray]:
+    """Per channel of (N, H, W, C) uint8 frames, in [0, 1]: exact, from each channel's histogram."""
+    levels = np.arange(256, dtype=np.float64) / 255.0
+    counts = np.stack([np.bincount(frames[..., channel].ravel(), minlength=256)
+                       for channel in range(frames.shape[3])]).astype(np.float64)  # (C, 256)
+    total = counts.sum(axis=1)
+    mean = counts @ levels / total
+    stats = {"min": np.array([levels[np.flatnonzero(row)[0]] for row in counts]),
+             "max": np.array([levels[np.flatnonzero(row)[-1]] for row in counts]),
+             "mean": mean, "std": np.sqrt(counts @ levels ** 2 / total - mean ** 2)}
+    cumulative = np.cumsum(counts, axis=1) / total[:, None]
+    for quantile in layout.QUANTILES:
+        stats[f"q{round(quantile * 100):02d}"] = np.array([levels[np.searchsorted(row, quantile)] for row in cumulative])
+    return stats
+
+
 def feature_stats(values: np.ndarray, image: bool = False) -> dict[str, list]:
     """LeRobot's stats of one feature: min, max, mean, std, count and the QUANTILES (q01 ... q99),
     per entry of a vector (NaN entries ignored), per channel of images (N, H, W, C) uint8 scaled to
-    [0, 1] (each as (C, 1, 1))."""
+    [0, 1] (each as (C, 1, 1); a quantile is the lowest level at or above that share of the pixels)."""
     if image:
-        data = values.astype(np.float32).transpose(0, 3, 1, 2).reshape(len(values), values.shape[3], -1) / 255.0
-        data = data.transpose(1, 0, 2).reshape(values.shape[3], -1).T  # (N * H * W, C)
+        stats = _image_stats(values)
     else:
         data = values.astype(np.float64).reshape(len(values), -1)
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN entry (no policy action in a demonstration)
-        stats = {"min": np.nanmin(data, axis=0), "max": np.nanmax(data, axis=0), "mean": np.nanmean(data, axis=0),
-                 "std": np.nanstd(data, axis=0)}
-        for quantile in layout.QUANTILES:
-            stats[f"q{round(quantile * 100):02d}"] = np.nanquantile(data, quantile, axis=0)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # an all-NaN entry (no policy action in a demonstration)
+            stats = {"min": np.nanmin(data, axis=0), "max": np.nanmax(data, axis=0),
+                     "mean": np.nanmean(data, axis=0), "std": np.nanstd(data, axis=0)}
+            for quantile in layout.QUANTILES:
+                stats[f"q{round(quantile * 100):02d}"] = np.nanquantile(data, quantile, axis=0)
     shaped = {name: (value.reshape(-1, 1, 1) if image else value).tolist() for name, value in stats.items()}
     shaped["count"] = [int(len(values))]
     return shaped
