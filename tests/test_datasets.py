@@ -124,6 +124,17 @@ def test_a_dataset_trains_the_policy_the_sessions_own_replay_does(sessions, tmp_
     assert other["variant"] == "A" and other["mean_cost"] != from_dataset["mean_cost"]
 
 
+def test_a_coach_session_on_states_goes_out_and_back_in_with_its_h(tmp_path):
+    session = teach(tmp_path / "coach", "--variant", "coach", "--obs", "state", "--seed", "5")
+    summary = export_session(session, tmp_path / "dataset")
+    frames = read_dataset(tmp_path / "dataset")
+    assert summary["video"] is None and not frames.image_keys and frames.columns["observation.state"].shape == (120, 7)
+    from_session = replay_session(session, out=tmp_path / "from-session", episodes=1)
+    from_dataset = replay_dataset(tmp_path / "dataset", out=tmp_path / "from-dataset", episodes=1)
+    assert from_dataset["variant"] == "coach" and from_dataset["corrections"] == from_session["corrections"] > 0
+    assert from_dataset["mean_cost"] == pytest.approx(from_session["mean_cost"], rel=1e-9, abs=1e-12)
+
+
 def foreign_dataset(directory: Path, size: int = 64, action_size: int = 2, flags: bool = True) -> Path:
     """A dataset of another project's shape: an image, an action, an intervention flag, no h or labels."""
     rng = np.random.default_rng(0)
