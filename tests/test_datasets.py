@@ -220,3 +220,28 @@ def test_image_stats_are_lerobots_per_channel_figures_in_0_1():
     assert np.allclose(np.ravel(stats["mean"]), pixels.mean(axis=0))
     assert np.allclose(np.ravel(stats["std"]), pixels.std(axis=0))
     assert np.array_equal(np.ravel(stats["max"]), pixels.max(axis=0))
+
+
+def test_images_kept_as_png_in_the_parquet_are_read_too(tmp_path):
+    import io
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    from PIL import Image
+    dataset = foreign_dataset(tmp_path / "png")
+    images = read_dataset(dataset).images("observation.images.front")
+    data = dataset / "data" / "chunk-000" / "file-000.parquet"
+    cells = []
+    for image in images:
+        stream = io.BytesIO()
+        Image.fromarray(image).save(stream, format="PNG")
+        cells.append({"bytes": stream.getvalue(), "path": None})
+    table = pq.read_table(data).append_column("observation.image", pa.array(cells))
+    pq.write_table(table, data)
+    info = json.loads((dataset / "meta" / "info.json").read_text())
+    info["features"]["observation.image"] = {"dtype": "image", "shape": [64, 64, 3], "names": None}
+    (dataset / "meta" / "info.json").write_text(json.dumps(info))
+    frames = read_dataset(dataset)
+    assert np.array_equal(frames.images("observation.image"), images)
+    with pytest.raises(DatasetError, match="the dataset has 2 .*choose one with --image-key"):
+        dataset_corrections(frames, (64, 64, 3), 2, "labels")
