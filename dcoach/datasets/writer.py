@@ -91,7 +91,7 @@ def _tasks_table(task: str) -> Any:
                                     "numpy_type": "int64", "metadata": None},
                                    {"name": None, "field_name": "__index_level_0__", "pandas_type": "unicode",
                                     "numpy_type": "object", "metadata": None}],
-                       # the pandas version that reads it back checks none of this beyond the index columns
+                       # LeRobot reads the file with pandas (3.1 in the loader test); the version named is a label
                        "creator": {"library": "pyarrow", "version": pa.__version__}, "pandas_version": "2.2.0"}
     table = pa.table({"task_index": pa.array([0], pa.int64()), "__index_level_0__": pa.array([task], pa.string())})
     return table.replace_schema_metadata({b"pandas": json.dumps(pandas_metadata).encode()})
