@@ -23,6 +23,7 @@ from dcoach.session.contract import teachable
 from dcoach.session.keys import KeyboardTeacher
 from dcoach.session.loop import Teacher
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
+from dcoach.provenance import code_version
 from dcoach.teachers import SimulatedTeacher
 from dcoach.viz import open_front_end, open_recorder
 from dcoach.session.summary import return_figures, summarise
@@ -181,7 +182,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
 
     store = plan.resumed
     if request.session is not None:
-        store = SessionStore.create(request.session, spec.name, settings.manifest())
+        store = SessionStore.create(request.session, spec.name, {**settings.manifest(), "commit": code_version()})
     on_pretrained = None
     if not config.quiet:
         def on_pretrained(stats: PretrainStats) -> None:

@@ -25,8 +25,8 @@ from dcoach.datasets.layout import INFO_PATH
 from dcoach.datasets.video import CODECS
 from dcoach.errors import DCoachError
 from dcoach.folders import check_writable, refuse_kind
+from dcoach.provenance import code_version
 from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFormatter, folder_path
-from tasks.sweep import code_version
 
 DATASET_PARTS = ("meta", "data", "videos")
 """What an earlier export left in a dataset folder (removed by --force)."""

@@ -22,7 +22,6 @@ import dataclasses
 import os
 import shlex
 import signal
-import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -43,23 +42,7 @@ from tasks.jobs import (BASELINES, SessionJob, add_preset_option, add_teacher_op
                         check_session_options, job_settings, parse_with_session_options, run_session_job,
                         stop_if_signalled)
 from tasks.settings import option_names, user_layer_of
-
-
-def code_version() -> str:
-    """The commit the sweep runs (with '+changes' for a dirty tree), or the package's version."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return commit + ("+changes" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        from importlib.metadata import PackageNotFoundError, version
-        try:
-            return "dcoach-arm-testbed " + version("dcoach-arm-testbed")
-        except PackageNotFoundError:
-            return "unknown"
+from dcoach.provenance import code_version
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -88,6 +88,7 @@ def test_the_dataset_holds_the_sessions_steps_corrections_and_episodes(sessions,
     metadata = frames.metadata
     assert metadata["task"] == "reacher" and metadata["variant"] == name and metadata["seed"] in (3, 4)
     assert metadata["settings"]["env"]["episode_seconds"] == 5.0 and metadata["agent_steps"] == 120
+    assert metadata["commit"] == SessionStore.open(session)[0].manifest["commit"] and metadata["commit"]
 
 
 @pytest.mark.skipif(not os.environ.get("DCOACH_LEROBOT_PYTHON"),
