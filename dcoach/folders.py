@@ -19,6 +19,7 @@ FOLDER_KINDS: tuple[tuple[str, str], ...] = (
     ("session.json", "a teaching session (--session)"),
     ("evaluation.json", "an evaluation (python -m tasks.evaluate --out)"),
     ("curves.csv", "an evaluation (python -m tasks.evaluate --out)"),
+    ("meta/info.json", "a LeRobot dataset (python -m tasks.export --out)"),
 )
 """(marker file, what a folder holding it is), the first marker present deciding."""
 

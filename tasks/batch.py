@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import subprocess
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,23 +26,6 @@ from tasks.jobs import (BASELINES, SessionJob, baseline_held_out, check_layer, c
                         stop_if_signalled)
 from tasks.teaching_command_line import user_layer_of
 from tasks.teaching_options import option_names
-
-
-def code_version() -> str:
-    """The commit the batch runs (with '+changes' for a dirty tree), or the package's version."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return commit + ("+changes" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        from importlib.metadata import PackageNotFoundError, version
-        try:
-            return "dcoach-arm-testbed " + version("dcoach-arm-testbed")
-        except PackageNotFoundError:
-            return "unknown"
 
 
 @dataclass(frozen=True)

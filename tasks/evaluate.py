@@ -58,7 +58,8 @@ from dcoach.session.cli_config import CommandParser, CompactRawDescriptionHelpFo
 from dcoach.registry import TASKS, task_spec
 from dcoach.variants import is_variant, variant_spec
 from dcoach.session.settings import resolve_settings
-from tasks.batch import Batch, SweepRequest, code_version, open_batch, plan_sweep
+from dcoach.provenance import code_version
+from tasks.batch import Batch, SweepRequest, open_batch, plan_sweep
 from tasks.jobs import (BASELINES, add_preset_option, add_teacher_option, check_session_options,
                         parse_with_session_options, session_layer)
 

@@ -32,7 +32,8 @@ from dcoach.evaluation.executor import Failure, Stopped, make_executor
 from dcoach.evaluation.sweep import SweepFolder, markdown_table, plot_option, sweep_rows, write_csv
 from dcoach.session.cli_config import CommandParser, folder_path
 from dcoach.registry import TASKS
-from tasks.batch import Session, SweepRequest, code_version, open_batch, plan_sweep
+from dcoach.provenance import code_version
+from tasks.batch import Session, SweepRequest, open_batch, plan_sweep
 from tasks.jobs import add_preset_option, add_teacher_option, parse_with_session_options
 
 

@@ -83,6 +83,28 @@ def action_names(env: gym.Env) -> tuple[str, ...] | None:
     return tuple(str(name) for name in inner.action_names) if isinstance(inner, NamedActions) else None
 
 
+@runtime_checkable
+class ReportsState(Protocol):
+    """An environment that gives its low-dimensional state whatever the policy observes (the arm)."""
+
+    def state(self) -> np.ndarray:
+        """The state (D,) float32 of the world now."""
+
+
+@runtime_checkable
+class NamedCamera(Protocol):
+    """An environment whose image observation comes from a named camera (the arm's: overhead)."""
+
+    camera_name: str
+
+
+def camera_name(env: gym.Env) -> str:
+    """The camera the image observation comes from, where the environment says (`NamedCamera`),
+    else 'camera'."""
+    inner = env.unwrapped
+    return str(inner.camera_name) if isinstance(inner, NamedCamera) else "camera"
+
+
 def teachable(env: gym.Env) -> TeachableEnv:
     """env.unwrapped as a TeachableEnv; ConfigError if it does not answer the contract."""
     inner = env.unwrapped
@@ -94,5 +116,5 @@ def teachable(env: gym.Env) -> TeachableEnv:
     return inner
 
 
-__all__ = ["NamedActions", "ObservationChoice", "SceneChoice", "TeachableEnv", "action_names", "observation_of",
-           "scene_of", "teachable"]
+__all__ = ["NamedActions", "NamedCamera", "ObservationChoice", "ReportsState", "SceneChoice", "TeachableEnv",
+           "action_names", "camera_name", "observation_of", "scene_of", "teachable"]
