@@ -114,12 +114,14 @@ def test_an_environment_that_paces_itself_is_not_paced_again_and_its_overruns_ar
     assert "falling behind real time" in capsys.readouterr().err
 
 
-def test_an_unpaced_session_runs_as_fast_as_it_can():
+def test_an_unpaced_session_runs_as_fast_as_it_can(monkeypatch):
+    """Without pacing nothing waits for the clock: no pacer runs and nothing sleeps (by what the
+    loop does, not by a wall time that a busy machine can stretch)."""
+    slept = []
+    monkeypatch.setattr(time, "sleep", lambda seconds: slept.append(seconds))
     session = make_session()
-    start = time.perf_counter()
     result = run_session(session, SessionConfig(minutes=0.5))  # 300 steps, 30 s of teacher time
-    assert result.steps == 300 and time.perf_counter() - start < 20
-    assert result.realtime_factor > 1.5
+    assert result.steps == 300 and result.pacing is None and not slept
 
 
 def test_an_exception_still_saves_and_is_not_hidden():
