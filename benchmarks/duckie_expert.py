@@ -77,8 +77,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--search-episodes", type=int, default=3, metavar="N",
                         help="episodes the controller's grid is searched on (default: %(default)s)")
     parser.add_argument("--policy", type=Path, nargs="?", const=SHIPPED_DUCKIE_TEACHER, default=None, metavar="PATH",
-                        help="an image policy drives beside the expert instead of the hand-tuned search (no PATH: "
-                             "the shipped one)")
+                        help="drive an image policy beside the expert (no PATH: the shipped one)")
     add_config_options(parser, DuckieExpertConfig, "expert")
     args = parser.parse_args(argv)
     expert_config = config_from_args(DuckieExpertConfig, args)

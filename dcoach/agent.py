@@ -130,17 +130,17 @@ class AgentConfig:
     """basic: the most pre-training updates. Pre-training stops there even if the error has not
     settled."""
     random_shift: int = 0
-    """Random-shift augmentation: pixels a batch image may move by (0: none). Each image a batch
+    """Random shift of batch images [px] (0: none). Each image a batch
     update draws from the buffer is padded by this many border pixels and cropped back at a random
     offset for the policy cost, as DrQ (pad 4), so that a thousand stored images are not learnt by
     heart; the autoencoder reconstructs them unshifted, and the image the policy acts on is never
     shifted (docs/teaching.md, encoder options)."""
     clic_anchor: float = 0.3
-    """clic: where the desired actions start along the correction, as a share of e h (gamma). The
+    """clic: start of the desired set / e h (gamma). Along the correction, where the
     desired set of a correction h of action a begins at a + gamma e h, so that a policy that
     stays at a is not already inside it; the CLIC reference's 0.3 (docs/methods.md)."""
     clic_angle: float = 90.0
-    """clic: the angle [deg] between e h and the counterexamples (alpha). They bound the desired set to
+    """clic: counterexamples' angle to e h [deg]. Alpha, the angle between e h and the counterexamples. They bound the desired set to
     a cone about h of half this angle; 90 for a sign per dimension, whose true direction may be up to
     45 deg off h (the reference's 30 is for unit-vector corrections; docs/methods.md)."""
     network: NetworkConfig = field(default_factory=NetworkConfig)

@@ -56,29 +56,29 @@ class TeacherConfig:
     over and handing back are late."""
 
     direction_noise: float = field(default=0.0, metadata={"flag": "--teacher-direction-noise"})
-    """Direction noise [degrees]: each correction is turned by this angle. It turns toward a random
+    """Direction noise: turn corrections by this [deg]. Each correction; it turns toward a random
     direction orthogonal to it, its length kept (CLIC's oracle_teacher_noise); 0: none."""
     direction_bias: float = field(default=0.0, metadata={"flag": "--teacher-direction-bias"})
-    """Bias of the direction noise [degrees]: added to its angle with a random sign per correction.
+    """Bias of the direction noise [deg]. Added to its angle with a random sign per correction.
     CLIC's biased directional noise adds 15 (if_biased_directional_noise); 0: none."""
     magnitude_noise: float = field(default=0.0, metadata={"flag": "--teacher-magnitude-noise"})
-    """Magnitude noise: each correction's length is scaled by a draw of U(0.001, this). CLIC's
+    """Magnitude noise: scale by U(0.001, this). Each correction's length is scaled by a draw of it; CLIC's
     oracle_teacher_magnitude_noise_parameter; 0: none. A relative correction h keeps only the signs,
     so there it shows through the dead zone; an absolute one keeps it whole."""
     action_noise: float = field(default=0.0, metadata={"flag": "--teacher-action-noise"})
-    """Gaussian noise on the teacher's action: its sigma as a fraction of |a_teacher - a_agent|. CLIC's
+    """Gaussian noise on the teacher's action [x |d|]. Its sigma as a fraction of |d| = |a_teacher - a_agent|; CLIC's
     oracle_teacher_Gaussian_noise uses 0.5 (sigma |d|/2); 0: none."""
     feedback_groups: tuple[tuple[int, ...], ...] = field(
-        default=(), metadata={"flag": "--teacher-partial", "parse": parse_groups, "metavar": "D[,D...][|D...]"})
-    """Partial feedback: groups of action dimensions, e.g. 0|1,2 ('|' between groups). Each correction
+        default=(), metadata={"flag": "--teacher-partial", "parse": parse_groups, "metavar": "GROUPS"})
+    """Partial feedback: dimension groups, e.g. 0|1,2. Groups of action dimensions, '|' between groups. Each correction
     covers only the group whose error is largest (a single group: always that one); the other
     dimensions get none. CLIC's oracle_teacher_only_one_dim; empty: every dimension."""
     feedback_threshold: float = field(default=0.0, metadata={"flag": "--teacher-threshold"})
-    """Feedback threshold: no correction while |a_teacher - a_agent| is at most this. Euclidean, over
+    """Feedback threshold: none while |d| <= this. No correction; |d| = |a_teacher - a_agent|, Euclidean, over
     every dimension, on what the teacher saw before its noise [action units]; CLIC's tasks use 0.2
     or 0.1 (feedback_threshold); 0: none."""
     absolute: bool = field(default=False, metadata={"flag": "--teacher-absolute"})
-    """Absolute corrections: the teacher gives the action it wants, the label itself. The learner takes
+    """Absolute corrections: the action itself. The teacher gives the action it wants, the label itself; the learner takes
     it in place of clip(a + e h), as HG-DAgger takes the teacher's action (CLIC's
     oracle_feedback_HGDagger); off: relative corrections h. Not with --teacher keyboard."""
 

@@ -253,7 +253,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--image-key", default=None, metavar="KEY",
                         help="a dataset's image feature the policy sees (default: its only one)")
     parser.add_argument("--variant", choices=replayable(), default=None, metavar="VARIANT",
-                        help=f"variant to train: {', '.join(replayable())} (default: the session's)")
+                        help=f"{', '.join(replayable())} (default: the session's)")
     parser.add_argument("--seed", type=integer_in(0), default=None, metavar="N",
                         help="seed of the new network and its buffer sampling (default: the session's)")
     parser.add_argument("--out", type=folder_path, default=None, metavar="OUT",

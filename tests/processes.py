@@ -57,8 +57,16 @@ def wait_for_tree(root_pid: int, count: int, deadline: float = DEADLINE, match: 
 @contextlib.contextmanager
 def started(args: list[str], **popen) -> Iterator[tuple[subprocess.Popen, set[tuple[int, str]]]]:
     """Popen(args) and the set of its descendants, which the test adds to as it sees them; on the way
-    out, the process and every one of them still running is killed, whatever the test found."""
-    process = subprocess.Popen(args, **popen)
+    out, the process and every one of them still running is killed, whatever the test found. The
+    process starts with SIGHUP at its default, as from a terminal (a suite run under nohup would
+    pass on SIGHUP ignored), before any `preexec_fn` of the test's own."""
+    own = popen.pop("preexec_fn", None)
+
+    def as_from_a_terminal() -> None:
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+        if own is not None:
+            own()
+    process = subprocess.Popen(args, preexec_fn=as_from_a_terminal, **popen)
     seen: set[tuple[int, str]] = set()
     try:
         yield process, seen

@@ -56,7 +56,9 @@ def test_writes_curves_summary_and_plot(evaluation):
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["variants"]) == ["A", "C", "coach", "hg-dagger", "ddpg", "teacher", "home"]
     held_out = summary["variants"]["hg-dagger"]["held_out_cost"]
-    assert held_out["low"] <= held_out["median"] <= held_out["high"] and "held_out_cost" not in summary["variants"]["ddpg"]
+    assert held_out["low"] <= held_out["median"] <= held_out["high"]
+    assert "held_out_cost" in summary["variants"]["ddpg"]  # its actor alone, as the options after '--' ask
+    assert "held_out_cost" not in summary["variants"]["teacher"]  # the references do not learn
     effort = summary["variants"]["teacher"]["teacher_minutes_to"]
     assert set(effort) == {"3x_teacher", "2x_teacher", "1.5x_teacher"}
     assert effort["2x_teacher"]["sessions_reaching"] == 2  # the teacher itself is at 1x from the start
