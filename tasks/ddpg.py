@@ -19,7 +19,7 @@ import numpy as np
 
 from dcoach.session import SessionConfig
 from dcoach.session.episodes import SessionEpisodes
-from dcoach.session.held_out import HeldOutEpisode, run_held_out, write_held_out
+from dcoach.session.held_out import HeldOutEpisode, in_step_order, scored_over_time, write_held_out
 from dcoach.session.summary import SessionSummary, baseline_summary
 from dcoach.registry import task_spec
 from tasks.session_end import held_out_figures, write_baseline
@@ -74,16 +74,18 @@ def actor_snapshots(every_steps: int):
 def held_out_curve(model, env, kept: dict[int, dict[str, Any]], final_steps: int, period: float, episodes: int,
                    seed: int) -> list[HeldOutEpisode]:
     """Each kept actor and the final one (at `final_steps`) alone, deterministic (no exploration
-    noise), over the session's `episodes` held-out episodes (`run_held_out`). period: control period [s]."""
+    noise), over the session's `episodes` held-out episodes (`scored_over_time`), each loaded into
+    the model as it is reached. period: control period [s]."""
     final = copy.deepcopy(model.actor.state_dict())
-    actors = {**{step: weights for step, weights in kept.items() if step < final_steps}, final_steps: final}
-    scored: list[HeldOutEpisode] = []
-    for step, weights in sorted(actors.items()):
-        model.actor.load_state_dict(weights)
-        scored += run_held_out(env, lambda observation: model.predict(observation, deterministic=True)[0],
-                               episodes, seed, minute=round(step * period / 60.0, 6))
-    model.actor.load_state_dict(final)
-    return scored
+
+    def actors():
+        for step, weights in in_step_order(kept, final_steps, final):
+            model.actor.load_state_dict(weights)
+            yield step, lambda observation: model.predict(observation, deterministic=True)[0]
+    try:
+        return scored_over_time(env, actors(), period, episodes, seed)
+    finally:
+        model.actor.load_state_dict(final)
 
 
 def run_ddpg(task: str, make_env, seed: int, minutes: float, out: Path,

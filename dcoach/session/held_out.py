@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import copy
 import csv
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -25,6 +25,7 @@ HELD_OUT_SEED = 1_000_000
 """Held-out episodes use seeds from here on, which no teaching session of a seed below it uses."""
 HELD_OUT_FILE = "held_out.csv"
 """The curve of the policy alone, one row per scored episode, in a session's output folders."""
+T = TypeVar("T")  # what a curve keeps a copy of at each step: a policy, or an actor's weights
 SNAPSHOT_TASK = "held-out snapshot"
 """The task name a snapshot's payload carries (a snapshot never leaves its session's state)."""
 
@@ -149,10 +150,25 @@ class PolicySnapshots:
         (simulation); [] otherwise. period: control period [s]."""
         if not teachable(env).replayable:
             return []
-        policies = {**{step: policy for step, policy in self.kept.items() if step < final_steps}, final_steps: final}
-        return [episode for step, policy in sorted(policies.items())
-                for episode in run_held_out(env, policy.act, episodes, seed, minute=round(step * period / 60.0, 6))]
+        return scored_over_time(env, ((step, policy.act) for step, policy in in_step_order(self.kept, final_steps, final)),
+                                period, episodes, seed)
 
 
-__all__ = ["HELD_OUT_FILE", "HELD_OUT_SEED", "HeldOutEpisode", "HeldOutPoint", "PolicySnapshots", "curve_points", "held_out_performance", "held_out_returns",
+def in_step_order(kept: Mapping[int, T], final_steps: int, final: T) -> list[tuple[int, T]]:
+    """The copies `kept` by step from before `final_steps`, then `final` at `final_steps` (in place
+    of a copy taken there), in the order of their steps."""
+    return sorted({**{step: held for step, held in kept.items() if step < final_steps}, final_steps: final}.items(),
+                  key=lambda item: item[0])
+
+
+def scored_over_time(env: gym.Env, acts: Iterable[tuple[int, Callable[[np.ndarray], np.ndarray]]], period: float,
+                     episodes: int, seed: int) -> list[HeldOutEpisode]:
+    """Each (step, act) policy alone over `episodes` held-out episodes (`run_held_out`), at the
+    minute of teacher time its step is (period: control period [s]). `acts` is taken one at a
+    time, after the episodes of the one before: a caller may load each policy as it is reached."""
+    return [episode for step, act in acts
+            for episode in run_held_out(env, act, episodes, seed, minute=round(step * period / 60.0, 6))]
+
+
+__all__ = ["HELD_OUT_FILE", "HELD_OUT_SEED", "HeldOutEpisode", "HeldOutPoint", "PolicySnapshots", "curve_points", "in_step_order", "scored_over_time", "held_out_performance", "held_out_returns",
            "run_held_out", "write_held_out"]
