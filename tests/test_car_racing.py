@@ -73,6 +73,25 @@ def test_the_same_seed_gives_the_same_track_observations_and_teacher(env):
     other.close()
 
 
+def test_an_action_repeat_holds_each_action_for_its_frames_and_sums_their_rewards():
+    every_frame, every_second = make_env(), make_env(CarRacingConfig(action_repeat=2, episode_steps=41))
+    assert every_second.control_period == pytest.approx(2 * every_frame.control_period) == pytest.approx(0.04)
+    actions = np.random.default_rng(1).uniform(ACTION_LOW, ACTION_HIGH, size=(20, 3)).astype(np.float32)
+    every_frame.reset(seed=5)
+    every_second.reset(seed=5)
+    for step, action in enumerate(actions):
+        rewards = [every_frame.step(action)[1] for _ in range(2)]
+        observation, reward, terminated, truncated, info = every_second.step(action)
+        np.testing.assert_array_equal(observation, every_frame.observation(every_frame.car_racing.state))
+        assert reward == pytest.approx(sum(rewards)) and not terminated and not truncated
+        assert every_second.steps == 2 * (step + 1)
+    *_, truncated, _ = every_second.step(actions[0])  # frame 41 is the episode's last: one frame held
+    assert truncated and every_second.steps == 41
+    with pytest.raises(ConfigError, match="action_repeat must be"):
+        CarRacingConfig(action_repeat=0)
+    every_frame.close(), every_second.close()
+
+
 def test_actions_are_clipped_to_the_bounds_and_the_teachers_lie_within_them(env):
     _, info = env.reset(seed=1)
     for _ in range(30):

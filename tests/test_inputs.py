@@ -137,7 +137,8 @@ def test_calibrate_refuses_an_out_that_is_a_folder(tmp_path, capsys):
     assert f"argument --out: {tmp_path} is a folder: give the file's name" in line
 
 
-@pytest.mark.parametrize("study", ["ablation_study", "teacher_study", "car_study", "claims_study", "duckie_study", "methods_study"])
+@pytest.mark.parametrize("study", ["ablation_study", "teacher_study", "car_study", "claims_study", "duckie_study", "methods_study",
+                                   "car_paper_study"])
 def test_a_study_report_with_nothing_finished_says_what_to_run(study, tmp_path, capsys):
     import importlib
     main = importlib.import_module(f"benchmarks.{study}").main

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import ablation_study, car_study, claims_study, duckie_study, methods_study, teacher_study
+from benchmarks import (ablation_study, car_paper_study, car_study, claims_study, duckie_study, methods_study,
+                        teacher_study)
 from benchmarks.studies import Part, run_study
 from tasks.batch import plan_sweep
 from tasks.jobs import parse_with_session_options
@@ -41,7 +42,8 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
     assert "unknown part(s) nope; the parts: one, car" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("study", [ablation_study, teacher_study, car_study, claims_study, duckie_study, methods_study])
+@pytest.mark.parametrize("study", [ablation_study, teacher_study, car_study, claims_study, duckie_study, methods_study,
+                                   car_paper_study])
 def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
     names = [part.name for part in study.plan()]
     assert len(names) == len(set(names))

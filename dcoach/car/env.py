@@ -5,7 +5,8 @@ The observation: the 96x96x3 state pixels, downsampled to `image_size` square an
 `colour`, turned grey (the paper's 64x64x1). Actions [steer, gas, brake] in [-1, 1] x [0, 1] x [0, 1].
 The episode's return is the environment's: +1000/N per new tile of a track of N tiles, -0.1 a
 frame, -100 for leaving the playfield; an episode ends with the lap, off the playfield, or after
-`episode_steps` frames.
+`episode_steps` frames. With `action_repeat` above 1 each action is held for that many frames (their
+rewards summed) and the policy sees only the last.
 """
 
 from __future__ import annotations
@@ -40,6 +41,9 @@ class CarRacingConfig:
     episode_steps: int = 1000
     """Frames after which an episode is truncated. gymnasium's limit for CarRacing-v3; 50 frames a
     second."""
+    action_repeat: int = 1
+    """Frames each action is held for. 1: the policy acts on every one of the 50 frames a second;
+    2: 25 times a second (how a slower learner's loop would step), so half the corrections."""
     lap_complete_percent: float = 0.95
     """Share of tiles visited that finishes a lap. The start tile ends a lap only once this share of
     the track's tiles has been visited."""
@@ -49,6 +53,8 @@ class CarRacingConfig:
             raise ConfigError(f"image_size must lie in [8, {box2d_car_racing.STATE_W}] px, got {self.image_size}")
         if self.episode_steps < 1:
             raise ConfigError(f"episode_steps must be >= 1, got {self.episode_steps}")
+        if not 1 <= self.action_repeat <= 10:
+            raise ConfigError(f"action_repeat must be an integer frame count in 1-10, got {self.action_repeat}")
         if not 0.0 < self.lap_complete_percent <= 1.0:
             raise ConfigError(f"lap_complete_percent must lie in (0, 1], got {self.lap_complete_percent}")
 
@@ -58,7 +64,13 @@ class StatePixelsCarRacing(box2d_car_racing.CarRacing):
     draws the 1000x800 window and shrinks it (most of a step's time); the score's digits are left
     out (unreadable at 96 px). Other render modes are gymnasium's."""
 
+    skip_pixels = False
+    """True while a frame's pixels will not be seen (an action held over several frames): its step
+    draws nothing."""
+
     def _render(self, mode: str):
+        if mode == "state_pixels" and self.skip_pixels:
+            return None
         if mode != "state_pixels" or "t" not in self.__dict__:
             return super()._render(mode)
         width, height = box2d_car_racing.STATE_W, box2d_car_racing.STATE_H
@@ -119,7 +131,8 @@ class CarRacingEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": box2d_car_racing.FPS}
 
     control_period = 1.0 / box2d_car_racing.FPS
-    """One action a frame [s]: the environment's 50 frames a second."""
+    """Seconds between two actions [s]: one frame of the environment's 50 a second, times
+    config.action_repeat (set per instance)."""
     replayable = True
     episodic_success = False
     action_names = ("steer", "gas", "brake")
@@ -138,8 +151,10 @@ class CarRacingEnv(gym.Env):
         channels = 3 if config.colour else 1
         self.observation_space = gym.spaces.Box(0, 255, (config.image_size, config.image_size, channels), np.uint8)
         self.action_space = gym.spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self.control_period = config.action_repeat / box2d_car_racing.FPS
         self.track: TrackGeometry | None = None
         self.steps = 0
+        """Frames since the episode's start (an action held for action_repeat frames counts them all)."""
 
     @property
     def home_action(self) -> np.ndarray:
@@ -178,8 +193,18 @@ class CarRacingEnv(gym.Env):
         if self.track is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(3), ACTION_LOW, ACTION_HIGH)
-        pixels, reward, terminated, _, inner_info = self.car_racing.step(action)
-        self.steps += 1
+        reward, terminated, inner_info = 0.0, False, {}
+        frames = min(self.config.action_repeat, self.config.episode_steps - self.steps)
+        for frame in range(frames):
+            self.car_racing.skip_pixels = frame < frames - 1
+            pixels, frame_reward, terminated, _, inner_info = self.car_racing.step(action)
+            reward += frame_reward
+            self.steps += 1
+            if terminated:
+                break
+        self.car_racing.skip_pixels = False
+        if pixels is None:  # the episode ended on a frame that was not drawn
+            pixels = self.car_racing._render("state_pixels")
         truncated = not terminated and self.steps >= self.config.episode_steps
         info = {"teacher_action": self.teacher_action(), "tiles": self.car_racing.tile_visited_count,
                 "track_tiles": len(self.track)}
