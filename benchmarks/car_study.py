@@ -1,8 +1,8 @@
 """The Car Racing experiment (the paper's headline): A tuned epsilon sweep, then A, B and C under
 both presets over 20 minutes, two seed sets of 7, taught by the state-based expert, every session
-ending with 10 held-out episodes of its policy alone; basic D-COACH and DDPG once; then the
-paper's own set-up, A, B and C taught by the shipped image teacher (`--teacher policy`), under each
-preset; then the claims report.
+ending with 10 held-out episodes of its policy alone; basic D-COACH and DDPG once; then the claims
+report. The paper's own set-up (the image teacher, the policy scored over time) is
+`benchmarks.car_paper_study`.
 
     python -m benchmarks.car_study --out DIR [--only NAME ...] [--workers W] [--plan | --report-only]
 
@@ -27,11 +27,10 @@ HELD_OUT = ("--held-out-episodes", "10")
 
 def plan() -> list[Part]:
     """The tuned epsilon sweep (A, 2 seeds), both presets on the first seed set, then on the second,
-    then basic D-COACH and DDPG, then A, B and C taught by the shipped image teacher."""
+    then basic D-COACH and DDPG."""
     def part(name: str, variants: tuple[str, ...], seed: int, grid: tuple[str, ...], options=HELD_OUT,
-             sessions: int = 7, pace: float = CAR_PACE, teacher: str = "sim") -> Part:
-        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace,
-                    teacher=teacher)
+             sessions: int = 7, pace: float = CAR_PACE) -> Part:
+        return Part(name, "car_racing", variants, seed, sessions=sessions, grid=grid, options=options, pace=pace)
     # The reference's epsilon (0.0011) lies below the 0.0022-0.0030 the tuned B's error settles at
     # on the car (car-tuned-s0, seeds 0-2), so A never froze: a sweep above it.
     parts = [part("car-epsilon-tuned", ("A",), 0, ("preset=tuned", "ae-threshold=0.003,0.004,0.006"), sessions=2)]
@@ -39,11 +38,8 @@ def plan() -> list[Part]:
         parts += [part(f"car-{preset}-s{seed}", ("A", "B", "C"), seed, (f"preset={preset}",))
                   for preset in ("tuned", "paper")]
     # DDPG learns from the env's reward alone and takes no session options.
-    parts += [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)), part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
-    # The paper's own set-up: every session taught by an image policy (the shipped checkpoint,
-    # itself taught with D-COACH), the teacher baseline that policy driving.
-    return parts + [part(f"car-policy-{preset}-s0", ("A", "B", "C"), 0, (f"preset={preset}",), teacher="policy")
-                    for preset in ("paper", "tuned")]
+    return parts + [part("car-basic-s0", ("basic",), 0, ("preset=tuned",)),
+                    part("car-ddpg", ("ddpg",), 0, (), (), pace=CAR_DDPG_PACE)]
 
 
 def main(argv: list[str] | None = None) -> None:

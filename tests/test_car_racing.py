@@ -329,6 +329,17 @@ def test_a_tiny_session_writes_the_return_metric(tmp_path):
     assert np.isfinite(replayed["mean_return"]) and "mean_cost" not in replayed
 
 
+def test_the_paper_preset_counts_teacher_time_at_the_papers_loop_rate(tmp_path):
+    from tasks.teach import run_teaching_command
+    for preset, rate, steps in (("paper", 20.5, 62), ("tuned", 50.0, 150)):
+        out = tmp_path / preset
+        run_teaching_command("car_racing", [*TINY, "--preset", preset, "--out", str(out), "--held-out-episodes", "1",
+                                            "--held-out-every", "0.025", "--episode-steps", "20"])
+        written = json.loads((out / "summary.json").read_text())
+        assert written["hz"] == rate and written["steps"] == steps  # 3 s of teacher time
+        assert [point["minute"] for point in written["held_out_curve"]] == pytest.approx([0, 0.025, 0.05], abs=1e-3)
+
+
 def test_a_tiny_evaluation_reports_return_against_teacher_time(tmp_path, capsys):
     from tasks.evaluate import main
     main(["--task", "car_racing", "--variants", "A", "--sessions", "1", "--minutes", "0.05", "--workers", "1",

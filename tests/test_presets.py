@@ -138,8 +138,8 @@ def test_every_reason_links_to_where_its_measurement_is():
 
 
 def test_every_paper_setting_names_a_real_option():
-    dests = set(setting_keys(task_spec("reacher")))
     for task in TASKS:
+        dests = set(setting_keys(task_spec(task)))
         for dest in {**PAPER_COMMON, **task_spec(task).paper_choices}:
             assert dest in dests, dest
 

@@ -78,12 +78,25 @@ def test_the_car_study_scores_every_taught_session_held_out():
             assert part.options == ("--held-out-episodes", "10")
     assert {part.grid for part in car_study.plan() if part.variants == ("A", "B", "C")} == {
         ("preset=tuned",), ("preset=paper",)}
-    taught_by_the_policy = [part for part in car_study.plan() if part.teacher == "policy"]
-    assert [part.grid for part in taught_by_the_policy] == [("preset=paper",), ("preset=tuned",)]
-    command = shlex.split(taught_by_the_policy[0].command_line(Path("study"), workers=2))
-    assert command[command.index("--teacher") + 1] == "policy"
-    assert taught_by_the_policy[0].sweep_request(Path("study"), workers=2).teacher.startswith("policy:/")
     assert "--teacher" not in car_study.plan()[0].command_line(Path("study"), workers=2)
+
+
+def test_the_papers_set_up_is_30_image_taught_sessions_a_variant_scored_over_time():
+    parts = {part.name: part for part in car_paper_study.plan()}
+    paper = [part for name, part in parts.items() if name.startswith("car-paper-policy")]
+    assert sum(part.sessions for part in paper) == 30 and {part.grid for part in paper} == {("preset=paper",)}
+    assert len({part.seed for part in paper}) == 3 and all(part.variants == ("A", "B", "C") for part in paper)
+    for part in parts.values():
+        assert part.task == "car_racing" and part.minutes == 20 and part.options == claims_study.HELD_OUT_CURVE
+    request = paper[0].sweep_request(Path("study"), workers=2)
+    assert request.teacher.startswith("policy:/")
+    command = shlex.split(paper[0].command_line(Path("study"), workers=2))
+    assert command[command.index("--teacher") + 1] == "policy"
+    # each rate point moves one setting of the base's, on the seeds of the base's first 7 sessions
+    for name in ("car-rate-alpha", "car-rate-tau", "car-rate-clock"):
+        assert parts[name].seed == paper[0].seed and parts[name].grid[0] == "preset=paper"
+        assert parts[name].teacher == paper[0].teacher and parts[name].sessions == 7 <= paper[0].sessions
+    assert parts["car-tuned-expert-s0"].teacher == "sim" == parts["car-paper-expert-s0"].teacher
 
 
 @pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129), ("SIGKILL", -9)])

@@ -44,6 +44,10 @@ class CarRacingConfig:
     action_repeat: int = 1
     """Frames each action is held for. 1: the policy acts on every one of the 50 frames a second;
     2: 25 times a second (how a slower learner's loop would step), so half the corrections."""
+    steps_per_second: float = 0.0
+    """Teacher-time steps a second (0: the frame rate). The session's clock: 0 counts time as the
+    car drives it, 50 / action_repeat steps a second; the paper's minutes were wall minutes of a
+    loop that ran about 20.5 steps a second (docs/evaluation.md#the-time-axis-simulated-minutes-here-wall-clock-minutes-in-the-paper), which 20.5 counts."""
     lap_complete_percent: float = 0.95
     """Share of tiles visited that finishes a lap. The start tile ends a lap only once this share of
     the track's tiles has been visited."""
@@ -55,6 +59,9 @@ class CarRacingConfig:
             raise ConfigError(f"episode_steps must be >= 1, got {self.episode_steps}")
         if not 1 <= self.action_repeat <= 10:
             raise ConfigError(f"action_repeat must be an integer frame count in 1-10, got {self.action_repeat}")
+        if not (self.steps_per_second == 0.0 or 1.0 <= self.steps_per_second <= 1000.0):
+            raise ConfigError(f"steps_per_second must be 0 (the frame rate) or lie in [1, 1000], got "
+                              f"{self.steps_per_second}")
         if not 0.0 < self.lap_complete_percent <= 1.0:
             raise ConfigError(f"lap_complete_percent must lie in (0, 1], got {self.lap_complete_percent}")
 
@@ -131,8 +138,9 @@ class CarRacingEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": box2d_car_racing.FPS}
 
     control_period = 1.0 / box2d_car_racing.FPS
-    """Seconds between two actions [s]: one frame of the environment's 50 a second, times
-    config.action_repeat (set per instance)."""
+    """Teacher time a step takes [s] (set per instance): one frame of the environment's 50 a
+    second times config.action_repeat, or 1 / config.steps_per_second. The car's physics advances
+    1/50 s a frame either way."""
     replayable = True
     episodic_success = False
     action_names = ("steer", "gas", "brake")
@@ -151,7 +159,8 @@ class CarRacingEnv(gym.Env):
         channels = 3 if config.colour else 1
         self.observation_space = gym.spaces.Box(0, 255, (config.image_size, config.image_size, channels), np.uint8)
         self.action_space = gym.spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
-        self.control_period = config.action_repeat / box2d_car_racing.FPS
+        self.control_period = (1.0 / config.steps_per_second if config.steps_per_second
+                               else config.action_repeat / box2d_car_racing.FPS)
         self.track: TrackGeometry | None = None
         self.steps = 0
         """Frames since the episode's start (an action held for action_repeat frames counts them all)."""

@@ -40,6 +40,8 @@ CAR_E_WHY = ("per task: the reference code's Car Racing e = 1,1,1 (its config1.i
              "(docs/presets.md#e)")
 CAR_ACTION_MAPPING_WHY = ("per task: the reference code's: gas and brake are the head's tanh clipped to [0, 1], "
                           "so that e = 1 is one tanh unit (docs/car-racing.md#the-action-mapping)")
+CAR_CLOCK_WHY = ("per task: the authors' plots count 20.5 steps a second of their loop "
+                 "(docs/evaluation.md#the-time-axis-simulated-minutes-here-wall-clock-minutes-in-the-paper)")
 SHIPPED_CAR_TEACHER = Path(car_module.__file__).with_name("teacher_policy.pt")
 """An image policy that D-COACH A learnt from the state-based expert (how it was made and its
 return: docs/car-racing.md): the paper's kind of simulated teacher, `--teacher policy`."""
@@ -170,7 +172,8 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
                               "AgentConfig.learning_rate_half_life": 2000.0},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(1.0, CAR_E_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.0011, CAR_EPSILON_WHY),
-                            "NetworkConfig.action_mapping": PresetValue("clipped", CAR_ACTION_MAPPING_WHY)}),
+                            "NetworkConfig.action_mapping": PresetValue("clipped", CAR_ACTION_MAPPING_WHY),
+                            "CarRacingConfig.steps_per_second": PresetValue(20.5, CAR_CLOCK_WHY)}),
     # Duckie Racing: the paper's Car Racing learner (Fig. 5: K = 1000, k = 20, b = 10, N = 8, alpha
     # = 0.6, tau = 0.000015) and e as for the car (the reference's e = 1, half of each action's
     # range). Chosen for learning: epsilon at the 0.0062-0.0094 the tuned B's error ends at after 3
