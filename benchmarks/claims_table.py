@@ -9,6 +9,7 @@ the same code that judges a study's sweep folders (`python -m tasks.ablation`).
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -56,13 +57,36 @@ def session_figures(session: PublishedSession) -> SessionFigures:
                              np.array([session.taught[minute] for minute in minutes]))
 
 
-def records_by_group(sessions: list[PublishedSession]) -> dict[tuple[str, str], dict[str, VariantRecord]]:
-    """(task, preset) -> variant -> its record over the published sessions."""
-    groups: dict[tuple[str, str], dict[str, list[SessionFigures]]] = defaultdict(lambda: defaultdict(list))
+def task_and_preset(session: PublishedSession) -> tuple[str, str]:
+    """The claims study's groups: one a task and preset (DDPG's preset is empty)."""
+    return session.figures["task"], session.figures["preset"]
+
+
+def records_by_group(sessions: list[PublishedSession],
+                     group_of: Callable[[PublishedSession], tuple[str, ...] | None] = task_and_preset,
+                     ) -> dict[tuple[str, ...], dict[str, VariantRecord]]:
+    """group -> variant -> its record over the published sessions; `group_of` names a session's
+    group (None: the session is in none)."""
+    groups: dict[tuple[str, ...], dict[str, list[SessionFigures]]] = defaultdict(lambda: defaultdict(list))
     for session in sessions:
-        groups[(session.figures["task"], session.figures["preset"])][session.variant].append(session_figures(session))
+        group = group_of(session)
+        if group is not None:
+            groups[group][session.variant].append(session_figures(session))
     return {key: {variant: variant_record(variant, figures) for variant, figures in variants.items()}
             for key, variants in groups.items()}
+
+
+def verdict_rows(records: dict[str, VariantRecord], cells: tuple[str, ...]) -> list[str]:
+    """The table's rows of one group: each claim its records speak to, after the group's `cells`
+    (its task, preset, ...), with the sessions a variant, the verdict, the curve and statistic it
+    read and the figures behind it."""
+    counts = ", ".join(f"{VARIANT_LABELS.get(name, name)} {record.count}" for name, record in sorted(records.items()))
+    rows = []
+    for verdict in claims(records):
+        curve = "held out (policy alone)" if verdict.curve == HELD_OUT else "taught"
+        rows.append(f"| {verdict.claim}: {verdict.title} | {' | '.join(cells)} | {counts} | **{verdict.outcome}** "
+                    f"| {curve} | {verdict.statistic} | {_figure(verdict)} |")
+    return rows
 
 
 def _figure(verdict: Verdict) -> str:
@@ -81,9 +105,5 @@ def claims_table(data: Path) -> str:
     lines = ["| claim | task | preset | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (task, preset), records in sorted(records_by_group(sessions).items()):
-        counts = ", ".join(f"{VARIANT_LABELS.get(name, name)} {record.count}" for name, record in sorted(records.items()))
-        for verdict in claims(records):
-            curve = "held out (policy alone)" if verdict.curve == HELD_OUT else "taught"
-            lines.append(f"| {verdict.claim}: {verdict.title} | {task} | {preset or NO_PRESET} | {counts} | **{verdict.outcome}** "
-                         f"| {curve} | {verdict.statistic} | {_figure(verdict)} |")
+        lines += verdict_rows(records, (task, preset or NO_PRESET))
     return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: [docs/data/{CLAIMS_DATA}](data/{CLAIMS_DATA}/).\n"

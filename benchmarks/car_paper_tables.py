@@ -1,0 +1,84 @@
+"""The paper's set-up on Car Racing as tables, from a published `benchmarks.car_paper_study`
+(docs/data/car-paper-*): the claims for each teacher and preset, and the correction-rate table.
+
+Both read the policy alone (the held-out curve, every 2 minutes of teacher time). The claims are
+judged by `dcoach.evaluation.claims`, as for the arm (`benchmarks.claims_table`); the rate table
+sets each rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from benchmarks.claims_table import NO_PRESET, records_by_group, verdict_rows
+from benchmarks.published import PublishedSession, read_study
+from dcoach.evaluation.spread import Spread
+
+TEACHERS = {"car-paper-policy": "the shipped image policy", "car-paper-expert": "the state-based expert",
+            "car-tuned-expert": "the state-based expert", "car-ddpg-curve": "none (DDPG learns from the reward)"}
+"""The claims' groups: each part (by the start of its name) and who taught its sessions; the
+rate parts are in none (they move a setting away from the paper's)."""
+RATE_BASE, RATE_SEEDS = "car-paper-policy-s0", 7
+"""The paper's set-up's sessions that the rate points are compared with: those of the seeds they share."""
+BASE_LABEL = "the paper's (alpha 0.6, tau 1.5e-05, 20.5 steps a second)"
+MINUTES = (10.0, 20.0)
+"""The held-out curve's minutes the rate table shows (claim 2 asks about the policy after minute 10)."""
+
+
+def teacher_group(session: PublishedSession) -> tuple[str, str, str] | None:
+    """A session's claims group: (task, who taught it, preset); None for a rate point's."""
+    for start, teacher in TEACHERS.items():
+        if session.part.startswith(start):
+            return session.figures["task"], teacher, session.figures["preset"] or NO_PRESET
+    return None
+
+
+def car_claims_table(data: Path, folder: str) -> str:
+    """Each claim for each teacher and preset of the published study in data/folder."""
+    lines = ["| claim | task | teacher | preset | sessions | verdict | curve | statistic | figures |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for group, records in sorted(records_by_group(read_study(data / folder), teacher_group).items()):
+        lines += verdict_rows(records, group)
+    return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"
+
+
+def _at(session: PublishedSession, minute: float) -> float | None:
+    """The held-out curve's value at `minute` (None: the curve has no point within a second of it)."""
+    near = [value for at, value in session.held_out.items() if abs(at - minute) < 1 / 60]
+    return near[0] if near else None
+
+
+def _spread(values: list[float | None], spec: str = "{:.0f}") -> str:
+    spread = Spread.of(values)
+    if spread is None:
+        return "-"
+    mean, median = (spec.format(value) for value in (spread.mean, spread.median))
+    return (f"{mean} [{spec.format(spread.mean_interval[0])}, {spec.format(spread.mean_interval[1])}]; median {median} "
+            f"[{spec.format(spread.median_interval[0])}, {spec.format(spread.median_interval[1])}]")
+
+
+def rate_points(sessions: list[PublishedSession]) -> dict[str, list[PublishedSession]]:
+    """Each setting of the rate study (the paper's first) -> its sessions."""
+    points: dict[str, list[PublishedSession]] = {BASE_LABEL: [s for s in sessions if s.part == RATE_BASE
+                                                              and s.seed < RATE_SEEDS]}
+    for session in sessions:
+        if session.part.startswith("car-rate-"):
+            label = " ".join(item.replace("=", " ") for item in session.point.split() if item != "preset=paper")
+            points.setdefault(label, []).append(session)
+    return {label: chosen for label, chosen in points.items() if chosen}
+
+
+def correction_rate_table(data: Path, folder: str) -> str:
+    """A row a rate point and variant: its sessions, corrections, the policy alone's return at
+    minutes 10 and 20 and its change between them (mean and median with 95% bootstrap intervals)."""
+    lines = ["| setting | variant | sessions | corrections, median | held out at minute 10 | held out at minute 20 "
+             "| change after minute 10 |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, sessions in rate_points(read_study(data / folder)).items():
+        for variant in sorted({session.variant for session in sessions}):
+            chosen = [session for session in sessions if session.variant == variant]
+            at = {minute: [_at(session, minute) for session in chosen] for minute in MINUTES}
+            change = [None if None in pair else pair[1] - pair[0] for pair in zip(*at.values())]
+            corrections = Spread.of([session.figures["corrections"] for session in chosen])
+            lines.append(f"| {label} | {variant} | {len(chosen)} | {corrections.median:.0f} | {_spread(at[10.0])} "
+                         f"| {_spread(at[20.0])} | {_spread(change)} |")
+    return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"

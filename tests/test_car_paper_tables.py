@@ -1,0 +1,60 @@
+"""The Car Racing set-up's tables, made from a published car_paper_study: the claims grouped by
+teacher (the rate points in none of them), and each rate point beside the paper's sessions of the
+same seeds."""
+
+import csv
+
+from benchmarks.car_paper_tables import BASE_LABEL, car_claims_table, correction_rate_table
+from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
+
+TEACHER, HOME = 900.0, -50.0
+
+
+def held_out(variant: str, seed: int, fall: float) -> dict[float, float]:
+    """Returns that climb to 800 by minute 8; B's fall by `fall` after minute 10."""
+    curve = {float(minute): HOME + (800 - HOME) * min(1.0, minute / 8) + seed for minute in range(0, 21, 2)}
+    if variant == "B":
+        curve.update({minute: curve[minute] - fall for minute in (12.0, 14.0, 16.0, 18.0, 20.0)})
+    return curve
+
+
+SESSIONS = [("car-paper-policy-s0", "preset=paper", seed, 300.0) for seed in range(8)] + [
+    ("car-rate-alpha", "preset=paper alpha=0.3", seed, 0.0) for seed in range(7)]
+"""(part, point, seed, how far B falls): the paper's set-up, 8 seeds; a rate point, 7."""
+
+
+def write_study(folder) -> None:
+    folder.mkdir(parents=True)
+    with open(folder / "sessions.csv", "w", newline="") as sessions, open(folder / "curves.csv", "w", newline="") as curves:
+        rows, points = csv.DictWriter(sessions, fieldnames=SESSION_FIELDS), csv.writer(curves)
+        rows.writeheader()
+        points.writerow(CURVE_FIELDS)
+        for part, point, seed, fall in SESSIONS:
+            for variant in ("A", "B"):
+                curve = held_out(variant, seed, fall)
+                rows.writerow({name: "" for name in SESSION_FIELDS} | {
+                    "part": part, "point": point, "variant": variant, "seed": seed, "commit": "c", "task": "car_racing",
+                    "preset": "paper", "metric": "return", "minutes": 20, "final": 850.0, "teacher": TEACHER,
+                    "home": HOME, "held_out": curve[20.0], "corrections": 1000 + seed, "realtime_factor": 3})
+                key = [part, point, variant, seed]
+                points.writerows([*key, "taught", f"{second / 60:.6g}", 850.0, ""] for second in range(10, 1201, 10))
+                points.writerows([*key, "held_out", f"{minute:g}", value, ""] for minute, value in curve.items())
+
+
+def test_the_claims_are_judged_per_teacher_on_the_papers_sessions_only(tmp_path):
+    write_study(tmp_path / "car")
+    table = car_claims_table(tmp_path, "car")
+    rows = [line for line in table.splitlines() if line.startswith("| 2:")]
+    assert rows and all(" | car_racing | the shipped image policy | paper | A 8, B 8 | " in row for row in rows)
+    dips = next(row for row in rows if "(dips)" in row)
+    assert "**reproduced**" in dips and "B: 8 of 8 sessions dip" in dips  # the rate point's B, which holds, is not in it
+
+
+def test_each_rate_point_stands_beside_the_papers_sessions_of_its_seeds(tmp_path):
+    write_study(tmp_path / "car")
+    rows = [line.split(" | ") for line in correction_rate_table(tmp_path, "car").splitlines()[2:] if line.startswith("| ")]
+    assert [(row[0].lstrip("| "), row[1], row[2]) for row in rows] == [
+        (BASE_LABEL, "A", "7"), (BASE_LABEL, "B", "7"), ("alpha 0.3", "A", "7"), ("alpha 0.3", "B", "7")]
+    base_b, alpha_b = rows[1], rows[3]
+    assert base_b[3] == "1003" and base_b[4].startswith("803 [") and base_b[5].startswith("503 [")  # seeds 0-6
+    assert base_b[6].startswith("-300 [-300, -300]") and alpha_b[6].startswith("0 [0, 0]")
