@@ -9,7 +9,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from dcoach.agent import PretrainStats
+from dcoach.agent import AgentConfig, PretrainStats
 from dcoach.checkpoint import Policy, save_policy
 from dcoach.session import POLICY_FILE, SessionRecord, SessionResult, TeachingSession, steps_file, write_steps, write_summary
 from dcoach.session.config import SessionConfig
@@ -32,6 +32,18 @@ def write_outputs(out: Path, summary: SessionSummary, record: SessionRecord, net
     write_summary(out, summary.to_dict())
     write_steps(out, record, summary.metric)
     save_policy(out / POLICY_FILE, network, summary.task, metadata={"variant": summary.variant, "seed": summary.seed})
+
+
+def freezing_rule(config: AgentConfig) -> str:
+    """The encoder's freezing rule as the session ran it, in words."""
+    if not config.spec.freezes:
+        return "encoder never frozen"
+    if not config.freezes_encoder:
+        return "encoder never frozen (epsilon 0)"
+    when = (f"decided every {config.ae_check_interval} steps" if config.ae_check_interval
+            else "decided after every batch update")
+    return (f"encoder frozen while the mean reconstruction error of the last {config.ae_window} batch updates is "
+            f"below epsilon {config.ae_threshold:g} ({when})")
 
 
 def finish_session(task_name: str, env: gym.Env, session: TeachingSession, settings: SessionSettings,
@@ -65,6 +77,10 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         figure = f"final return {returns.final_return:.1f} over {returns.return_episodes} episodes{references}"
     print(f"{label} done: {figure}, {summary.corrections} corrections"
           f" in {summary.steps} steps, {summary.wall_s:.1f} s wall, realtime x{summary.realtime_factor:.1f}")
+    if not config.quiet:
+        title, variant = agent.config.spec.title, agent.config.variant
+        method = title if title.endswith(variant) else f"{title} ({variant})"
+        print(f"{label} ran: preset {settings.preset}, {method}, {freezing_rule(agent.config)}")
     success = summary.success
     if success is not None and success.success_rate is not None:
         teacher_rate = success.teacher_success_rate
