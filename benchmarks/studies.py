@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from dcoach.errors import CheckpointError, ConfigError
-from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points
+from dcoach.evaluation.grid import GridAxis, Point, grid_points
+from dcoach.evaluation.sweep import SweepFolder
 from dcoach.processes import child_process
 from dcoach.session.cli_config import CommandParser, folder_path, integer_in
 

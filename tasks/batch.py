@@ -18,7 +18,8 @@ from typing import Any
 from dcoach.agent import AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Executor, Failure, JobFailed
-from dcoach.evaluation.sweep import RECORDS, GridAxis, Point, SweepFolder, check_grid_options, grid_points
+from dcoach.evaluation.grid import GridAxis, Point, check_grid_options, grid_points
+from dcoach.evaluation.sweep import RECORDS, SweepFolder
 from dcoach.registry import task_spec
 from dcoach.session.settings import SessionSettings, UserLayer
 from dcoach.session.summary import SessionSummary

@@ -29,7 +29,8 @@ from typing import NoReturn
 from dcoach.agent import AgentConfig
 from dcoach.errors import ConfigError
 from dcoach.evaluation.executor import Failure, Stopped, make_executor
-from dcoach.evaluation.sweep import SweepFolder, markdown_table, plot_option, sweep_rows, write_csv
+from dcoach.evaluation.sweep import SweepFolder
+from dcoach.evaluation.sweep_table import markdown_table, plot_option, sweep_rows, write_csv
 from dcoach.session.cli_config import CommandParser, folder_path
 from dcoach.registry import TASKS
 from dcoach.provenance import code_version

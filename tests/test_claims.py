@@ -243,7 +243,8 @@ def test_claim_one_by_the_success_rate_reads_the_final_policies_where_the_held_o
 def test_the_report_of_a_sweep_folder_reads_the_held_out_curves_its_sessions_have(tmp_path):
     """A sweep folder made by hand (no sessions run): summaries with held-out curves, costs.csv files."""
     import json
-    from dcoach.evaluation.sweep import MANIFEST_FILE, Point, SweepFolder
+    from dcoach.evaluation.grid import Point
+    from dcoach.evaluation.sweep import MANIFEST_FILE, SweepFolder
     from tasks.ablation import folder_report
     folder, point = SweepFolder(tmp_path), Point((("preset", "paper"),))
     (tmp_path / MANIFEST_FILE).write_text(json.dumps({"task": "reacher", "variants": ["A", "B"], "seed": 0,

@@ -22,7 +22,8 @@ from dcoach import load_policy
 from dcoach.arm.env import ArmEnv
 from dcoach.checkpoint import read_torch_file
 from dcoach.errors import CheckpointError, ConfigError, SessionError
-from dcoach.evaluation.sweep import SweepFolder, grid_points
+from dcoach.evaluation.grid import grid_points
+from dcoach.evaluation.sweep import SweepFolder
 from dcoach.session import SessionStore
 from dcoach.session.summary import SessionSummary
 from tasks.teach import SAVE_FAILED_STATUS

@@ -24,7 +24,8 @@ def test_plan_prints_each_parts_sessions_and_cost_and_runs_nothing(tmp_path, cap
     assert lines[1].split()[:3] == ["car", "6", "sessions"] and "~0.4 h" in lines[1]  # x 20 min x 0.4 / 2
     assert lines[2].split()[:4] == ["in", "all", "126", "sessions"] and "~1.4 h" in lines[2]
     assert not (tmp_path / "study").exists()
-    from dcoach.evaluation.sweep import Point, SweepFolder
+    from dcoach.evaluation.grid import Point
+    from dcoach.evaluation.sweep import SweepFolder
     from dcoach.session.summary import SessionSummary
     folder = SweepFolder(tmp_path / "study" / "car")
     for index in range(3):  # what the plan counts: a finished session's readable result file

@@ -14,7 +14,9 @@ import pytest
 
 from commands import run_here
 from dcoach.evaluation.executor import Failure, JobFailed, LocalExecutor, make_executor
-from dcoach.evaluation.sweep import GridAxis, Point, SweepFolder, grid_points, markdown_table, sweep_rows
+from dcoach.evaluation.grid import GridAxis, Point, grid_points
+from dcoach.evaluation.sweep import SweepFolder
+from dcoach.evaluation.sweep_table import markdown_table, sweep_rows
 from dcoach.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

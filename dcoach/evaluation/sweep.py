@@ -1,106 +1,26 @@
-"""Option sweeps: a grid over session options, its points' results kept one file a session (so a
-sweep resumes), and the figures per point and variant (a CSV, a Markdown table, a plot per option).
+"""A sweep's folder: its manifest (what it asks for), its points' results and failures kept one
+file a session (so a sweep resumes), and what differs between a folder and a request. The grid is
+`dcoach.evaluation.grid`, the figures `dcoach.evaluation.sweep_table`.
 """
 
 from __future__ import annotations
 
-import csv
-import difflib
-import io
-import itertools
 import json
-import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from dcoach.atomic_files import write_atomically
 from dcoach.errors import ConfigError, FolderError
+from dcoach.evaluation.grid import Point
 from dcoach.folders import refuse_kind
-from dcoach.evaluation.metrics import effort_figures, final_value, record_entry, session_curve
-from dcoach.evaluation.spread import Spread
-from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
-from dcoach.scoring import COST, Metric, metric_named
 from dcoach.session.summary import SessionSummary
 
 MANIFEST_FILE = "sweep.json"
 RESULTS_FOLDER = "results"
 SESSIONS_FOLDER = "sessions"
 FAILURES_FOLDER = "failures"
-
-
-@dataclass(frozen=True)
-class GridAxis:
-    """One swept option: `--grid error-magnitude=0.1,0.3` sweeps --error-magnitude over 0.1 and 0.3."""
-
-    option: str
-    """The session option without its dashes ('error-magnitude')."""
-    values: tuple[str, ...]
-
-    @classmethod
-    def parse(cls, text: str) -> "GridAxis":
-        name, separator, values = text.partition("=")
-        name = name.strip().lstrip("-")
-        items = tuple(value.strip() for value in values.split(",") if value.strip())
-        if not separator or not name or not items:
-            raise ConfigError(f"--grid takes OPTION=VALUE,VALUE,... (e.g. error-magnitude=0.1,0.3), got {text!r}")
-        if len(set(items)) != len(items):
-            raise ConfigError(f"--grid {name}: a value appears twice in {values!r}")
-        return cls(option=name, values=items)
-
-
-@dataclass(frozen=True)
-class Point:
-    """One point of a grid: a value for each swept option."""
-
-    values: tuple[tuple[str, str], ...]
-    """(option, value) pairs, in the grid's order."""
-
-    @property
-    def options(self) -> list[str]:
-        """The point's session options: ['--error-magnitude', '0.1', ...] (a boolean value 'true'
-        or 'false' becomes --option / --no-option)."""
-        options: list[str] = []
-        for option, value in self.values:
-            if value.lower() in ("true", "false"):
-                options.append(f"--{option}" if value.lower() == "true" else f"--no-{option}")
-            else:
-                options += [f"--{option}", value]
-        return options
-
-    @property
-    def label(self) -> str:
-        """'error-magnitude=0.1 learning-rate=0.002' ('defaults' for the grid of no option)."""
-        return " ".join(f"{option}={value}" for option, value in self.values) or "defaults"
-
-    @property
-    def folder(self) -> str:
-        """The point's folder name under results/ and sessions/."""
-        return ",".join(f"{option}={value}" for option, value in self.values).replace("/", "_") or "defaults"
-
-
-def check_grid_options(axes: list[GridAxis], options: Iterable[str], task: str = "TASK") -> None:
-    """Raise ConfigError for an axis that does not name one of the session `options` exactly
-    (names without dashes): an abbreviation would sweep the right option under a wrong key."""
-    options = sorted(set(options))
-    for axis in axes:
-        if axis.option not in options:
-            close = difflib.get_close_matches(axis.option, options, n=3, cutoff=0.6)
-            close = close or [option for option in options if option.startswith(axis.option)][:3]
-            raise ConfigError(f"--grid {axis.option}: no session option has that name (give it in full, without "
-                              "dashes" + (f"; did you mean {' or '.join(close)}?" if close else
-                                         f"; python -m tasks.{task} --help lists them") + ")")
-
-
-def grid_points(axes: list[GridAxis]) -> list[Point]:
-    """Every combination of the axes' values (one point of no option without axes)."""
-    names = [axis.option for axis in axes]
-    if len(set(names)) != len(names):
-        raise ConfigError(f"--grid names an option twice: {', '.join(names)}")
-    return [Point(tuple(zip(names, combination))) for combination in itertools.product(*(a.values for a in axes))]
 
 
 MANIFEST_DEFAULTS: dict[str, Any] = {"teacher": "sim"}
@@ -322,177 +242,5 @@ class FinishedSession:
     summary: SessionSummary
 
 
-@dataclass(frozen=True)
-class Row:
-    """The figures of one variant at one point of a sweep."""
-
-    point: Point
-    variant: str
-    sessions: int
-    """Sessions that finished."""
-    failed: int
-    record: VariantRecord | None
-    """The variant's record at the point (None when no session finished)."""
-    metric: Metric = COST
-    """The task's metric (a return task's columns say final_return)."""
-
-    @property
-    def figure_name(self) -> str:
-        return self.metric.name
-
-    @property
-    def figures(self) -> dict[str, Any] | None:
-        """summary.json's entry of the variant at the point (None when no session finished)."""
-        return None if self.record is None else record_entry(self.record)
-
-    def final(self) -> Spread | None:
-        """The final figures over the sessions, in the metric's own values."""
-        return None if self.record is None else self.record.final_shown()
-
-
-def sweep_rows(folder: SweepFolder, points: list[Point], variants: list[str], sessions: int) -> list[Row]:
-    """Per point and variant, the evaluation's figures over the finished sessions."""
-    rows = []
-    for point in points:
-        found: dict[str, list[SessionFigures]] = {variant: [] for variant in variants}
-        failed = {variant: 0 for variant in variants}
-        for variant in variants:
-            for index in range(sessions):
-                summary = folder.result(point, variant, index)
-                if summary is None:
-                    failed[variant] += folder.failure(point, variant, index) is not None
-                    continue
-                found[variant].append(SessionFigures.of(summary, *session_curve(
-                    folder.session_dir(point, variant, index), summary.metric)))
-        metric = next((s[0].metric for s in found.values() if s), COST)
-        for variant in variants:
-            rows.append(Row(point, variant, len(found[variant]), failed[variant],
-                            variant_record(variant, found[variant]) if found[variant] else None, metric))
-    return rows
-
-
-def row_values(row: Row) -> dict[str, Any]:
-    """A row as CSV cells: the point's options, the variant, and the figures."""
-    values: dict[str, Any] = dict(row.point.values)
-    final, name, record = row.final(), row.figure_name, row.record
-    values.update({"variant": row.variant, "sessions": row.sessions, "failed": row.failed,
-                   f"final_{name}_median": final and final.median, f"final_{name}_low": final and final.low,
-                   f"final_{name}_high": final and final.high})
-    if record is None:
-        return values | {column: None for column in row_figures(row.metric)}
-    speeds = Spread.of(record.minutes_to_95)
-    values["minutes_to_95_median"] = speeds and speeds.median
-    for factor in row.metric.effort_factors:
-        values[f"teacher_minutes_to_{factor:g}x"] = effort_figures(record.effort[factor])["median"]
-    values.update({"success_rate_median": record.success and record.success.median,
-                   "frozen_fraction_median": record.summary_median("frozen_fraction", every="frozen_fraction"),
-                   "unfreezes_median": record.summary_median("unfreezes", every="frozen_fraction"),
-                   f"held_out_{name}_median": record.held_out_final and record.shown_median(record.held_out_final),
-                   "realtime_factor_median": record.summary_median("realtime_factor")})
-    return values
-
-
-def row_figures(metric: Metric) -> list[str]:
-    """sweep.csv's figure columns after the final's, in order."""
-    return (["minutes_to_95_median"] + [f"teacher_minutes_to_{factor:g}x" for factor in metric.effort_factors]
-            + ["success_rate_median", "frozen_fraction_median", "unfreezes_median",
-               f"held_out_{metric.name}_median", "realtime_factor_median"])
-
-
-def _cell(value: Any, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return "inf" if math.isinf(value) else f"{value:.{digits}f}"
-    return str(value)
-
-
-def write_csv(path: Path, rows: list[Row], commands: list[str]) -> None:
-    """sweep.csv: one row per point and variant, with the command that reruns it alone."""
-    table = [row_values(row) | {"command": command} for row, command in zip(rows, commands)]
-    stream = io.StringIO()
-    writer = csv.DictWriter(stream, fieldnames=list(table[0]))
-    writer.writeheader()
-    for values in table:
-        writer.writerow({key: "" if value is None else value for key, value in values.items()})
-    write_atomically(path, lambda out: out.write(stream.getvalue()))
-
-
-def markdown_table(rows: list[Row]) -> str:
-    """The sweep's table: point, variant, sessions, median final (central 60%), minutes to 95%,
-    success (tasks that have it), time frozen (variants with an encoder), real-time factor."""
-    table = [(row, row_values(row)) for row in rows]
-    metric = rows[0].metric if rows else COST
-    name, digits = metric.name, metric.digits
-    has_success = any(values["success_rate_median"] is not None for _, values in table)
-    has_freezing = any(values["frozen_fraction_median"] is not None for _, values in table)
-    has_held_out = any(values[f"held_out_{name}_median"] is not None for _, values in table)
-    header = ["point", "variant", "sessions", f"final {name}", "central 60%", "min to 95%"] + (
-        ["success"] if has_success else []) + (["frozen"] if has_freezing else []) + (
-        [f"held-out {name}"] if has_held_out else []) + ["realtime"]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for row, values in table:
-        sessions = f"{row.sessions}" + (f" ({row.failed} failed)" if row.failed else "")
-        final = row.final()
-        band = "-" if final is None else f"{_cell(final.low, digits)}-{_cell(final.high, digits)}"
-        cells = [row.point.label, row.variant, sessions, _cell(values[f"final_{name}_median"], digits), band,
-                 _cell(values["minutes_to_95_median"], 1)]
-        if has_success:
-            cells.append(_cell(values["success_rate_median"], 2))
-        if has_freezing:
-            cells.append(_cell(values["frozen_fraction_median"], 2))
-        if has_held_out:
-            cells.append(_cell(values[f"held_out_{name}_median"], digits))
-        cells.append(_cell(values["realtime_factor_median"], 1))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def _as_number(value: str) -> float | None:
-    try:
-        return float(value)
-    except ValueError:
-        return None
-
-
-def plot_option(path: Path, axis: GridAxis, folder: SweepFolder, points: list[Point], variants: list[str],
-                sessions: int, task: str) -> None:
-    """The final cost (or return) against one swept option's values, a line per variant (the median of every
-    session at that value, whatever the other options) with a band over the central 60%."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    numbers = [_as_number(value) for value in axis.values]
-    numeric = all(number is not None for number in numbers)
-    xs = np.array(numbers if numeric else range(len(axis.values)), dtype=float)
-    figure, plot = plt.subplots(figsize=(7, 4.5))
-    metrics: set[str] = set()
-    for variant in variants:
-        medians, lows, highs = [], [], []
-        for value in axis.values:
-            finals = [final_value(summary) for point in points if dict(point.values)[axis.option] == value
-                      for index in range(sessions)
-                      if (summary := folder.result(point, variant, index)) is not None
-                      and final_value(summary) is not None]
-            metrics.update(summary.metric for point in points for index in range(sessions)
-                           if (summary := folder.result(point, variant, index)) is not None)
-            medians.append(np.median(finals) if finals else np.nan)
-            lows.append(np.percentile(finals, 20) if finals else np.nan)
-            highs.append(np.percentile(finals, 80) if finals else np.nan)
-        plot.plot(xs, medians, marker="o", label=variant)
-        plot.fill_between(xs, lows, highs, alpha=0.2)
-    if not numeric:
-        plot.set_xticks(xs, axis.values)
-    plot.set_xlabel(f"--{axis.option}")
-    name = metric_named(metrics.pop()).name if len(metrics) == 1 else COST.name
-    plot.set_ylabel(f"final {name} (median; band: central 60%)")
-    plot.set_title(f"{task}: final {name} against --{axis.option}", fontsize=10)
-    plot.legend(fontsize=8)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-
-
-__all__ = ["EVALUATION_MANIFEST", "EvaluationFolder", "GridAxis", "Point", "RECORDS", "Row", "SweepFolder", "grid_points", "manifest_differences", "markdown_table",
-           "record_differences",
-           "plot_option", "row_values", "sweep_rows", "write_csv"]
+__all__ = ["EVALUATION_MANIFEST", "EvaluationFolder", "FinishedSession", "RECORDS", "SweepFolder",
+           "manifest_differences", "record_differences"]
