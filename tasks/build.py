@@ -20,6 +20,7 @@ from dcoach.session import (CorrectionLog, SessionRecord, SessionResult, Session
                             TeachingSession)
 from dcoach.session.background import BackgroundWriter
 from dcoach.session.contract import teachable
+from dcoach.session.frames import FrameLog, FrameRecording
 from dcoach.session.keys import KeyboardTeacher
 from dcoach.session.loop import Teacher
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
@@ -71,15 +72,18 @@ def make_teacher(plan: SessionPlan, env) -> Teacher:
 
 class SessionSaver:
     """save(session, final) for run_session: a snapshot of the session is taken at once; its files
-    (state, new corrections, basic D-COACH's demonstration, summary, costs, policy) are written in
-    the background, or before returning when final. The first write that fails is kept as a
-    SaveError (`failure`) naming what failed, the last good save and how to continue; every later
-    call raises it, and nothing more is written. Corrections whose state was not committed are
-    given back to the log, so each is written once whatever fails when."""
+    (state, new corrections, the frames of a world that cannot be rewound, basic D-COACH's
+    demonstration, summary, costs, policy) are written in the background, or before returning when
+    final. The first write that fails is kept as a SaveError (`failure`) naming what failed, the
+    last good save and how to continue; every later call raises it, and nothing more is written.
+    Corrections and frames whose state was not committed are given back to their logs, so each is
+    written once whatever fails when."""
 
     def __init__(self, store: SessionStore, log: CorrectionLog, task_name: str, settings: SessionSettings,
-                 teacher: str = "sim"):
+                 teacher: str = "sim", frames: FrameLog | None = None):
         self.store, self.log, self.task_name, self.settings = store, log, task_name, settings
+        self.frames = frames
+        """The steps' frames to keep in the folder (None: the session's world is replayed instead)."""
         self.teacher = teacher
         """--teacher, for the command that continues the session."""
         self.metric = task_spec(task_name).metric
@@ -116,6 +120,7 @@ class SessionSaver:
         settings, store, log = self.settings, self.store, self.log
         state = session.state_dict()  # a deep copy: the loop may go on while it is written
         corrections = log.take()
+        frames = self.frames.take() if self.frames is not None else None
         # the store writes the demonstration only if its folder has none yet, so handing it on every save is cheap
         demonstration = session.pretrained_on
         record = SessionRecord.from_state(session.record.state_dict())
@@ -128,12 +133,14 @@ class SessionSaver:
         saved = (session.steps, session.steps * session.period)
 
         def write() -> None:
-            committed = store.log_chunks
+            committed, committed_frames = store.log_chunks, store.frame_chunks
             try:
-                store.save(state, corrections, demonstration)
+                store.save(state, corrections, demonstration, frames)
             except BaseException:
                 if store.log_chunks == committed:  # not part of the saved session: the next state takes them
                     log.give_back(corrections)
+                if self.frames is not None and store.frame_chunks == committed_frames:
+                    self.frames.give_back(frames)
                 raise
             self.saved = saved
             write_outputs(store.directory, running, record, network)
@@ -146,9 +153,9 @@ class SessionSaver:
 
 
 def session_saver(store: SessionStore, log: CorrectionLog, task_name: str, settings: SessionSettings,
-                  teacher: str = "sim") -> SessionSaver:
+                  teacher: str = "sim", frames: FrameLog | None = None) -> SessionSaver:
     """The saver of a session kept in `store` (see SessionSaver)."""
-    return SessionSaver(store, log, task_name, settings, teacher)
+    return SessionSaver(store, log, task_name, settings, teacher, frames)
 
 
 def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> SessionParts:
@@ -170,6 +177,13 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     resources.enter_context(contextlib.closing(env))
     if plan.teacher.kind == "policy":
         env = PolicyOracle(env, load_teacher_policy(plan.teacher.path, spec.name))
+    # A world that cannot be rewound keeps what the policy saw, for export; a folder that began
+    # keeping it goes on doing so.
+    frames = None
+    if (request.session is not None or plan.resumed is not None) and (
+            not teachable(env).replayable or (plan.resumed is not None and plan.resumed.records_frames)):
+        frames = FrameLog()
+        env = FrameRecording(env, frames)
     interaction = contextlib.ExitStack()
     resources.enter_context(interaction)
     try:
@@ -184,7 +198,9 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
 
     store = plan.resumed
     if request.session is not None:
-        store = SessionStore.create(request.session, spec.name, {**settings.manifest(), "commit": code_version()})
+        recording = {"records_frames": True} if frames is not None else {}
+        store = SessionStore.create(request.session, spec.name,
+                                    {**settings.manifest(), "commit": code_version(), **recording})
     on_pretrained = None
     if not config.quiet:
         def on_pretrained(stats: PretrainStats) -> None:
@@ -203,7 +219,7 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     log = CorrectionLog()
     save = None
     if store is not None:
-        save = session_saver(store, log, spec.name, settings, request.teacher)
+        save = session_saver(store, log, spec.name, settings, request.teacher, frames)
         save(session, True)  # the folder holds a resumable session from the first step on (SaveError if not)
     observers: list[StepObserver] = [log]
     recorder = None

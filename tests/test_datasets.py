@@ -4,8 +4,6 @@ own loader (in a separate environment, DCOACH_LEROBOT_PYTHON), and trained from 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +17,10 @@ from dcoach.session.record import SessionRecord
 from tasks.replay import replay_dataset, replay_session
 from tasks.teach import run_teaching_command
 from tests.commands import run_here
+from tests.lerobot_reading import needs_lerobot, read_with_lerobot
 
 pytest.importorskip("av", reason="the datasets extra (PyAV) is in requirements.lock: make installs it")
 
-ROOT = Path(__file__).resolve().parents[1]
 # 5-second episodes: 0.2 minutes are 120 steps in episodes of 50, 50 and 20 (the last one cut short)
 SESSION = ["--teacher", "sim", "--torch-threads", "1", "--quiet", "--minutes", "0.2", "--episode-seconds", "5"]
 VIDEO = "observation.images.overhead"
@@ -91,18 +89,12 @@ def test_the_dataset_holds_the_sessions_steps_corrections_and_episodes(sessions,
     assert metadata["commit"] == SessionStore.open(session)[0].manifest["commit"] and metadata["commit"]
 
 
-@pytest.mark.skipif(not os.environ.get("DCOACH_LEROBOT_PYTHON"),
-                    reason="LeRobot's loader does not fit the locked set (lerobot-dataset 0.4.4 pins opencv < 4.13, "
-                           "numpy < 2.3, packaging < 26): set DCOACH_LEROBOT_PYTHON to a Python that has it "
-                           "(docs/teaching.md)")
+@needs_lerobot
 @pytest.mark.parametrize("name", ["A", "hg-dagger"])
 def test_lerobots_own_loader_reads_the_dataset_as_the_session_logged_it(sessions, name, tmp_path):
     session, dataset = sessions[name]
     record, log = session_logs(session)
-    out = tmp_path / "loaded.npz"
-    subprocess.run([os.environ["DCOACH_LEROBOT_PYTHON"], str(ROOT / "tests" / "lerobot_loader.py"), str(dataset),
-                    str(out)], check=True, cwd=tmp_path, capture_output=True)
-    loaded = np.load(out)
+    loaded = read_with_lerobot(dataset, tmp_path)
     assert int(loaded["meta.total_episodes"]) == 3 and list(loaded["meta.episode_lengths"]) == [50, 50, 20]
     assert np.array_equal(loaded["episode_index"], record.episode)
     images = np.round(loaded[VIDEO] * 255).astype(np.uint8).transpose(0, 2, 3, 1)  # its (N, C, H, W) in [0, 1]

@@ -5,7 +5,6 @@ import dataclasses
 import ipaddress
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -22,6 +21,7 @@ from dcoach.arm.real import RealBackend
 from dcoach.arm.vision import find_colour
 from dcoach.errors import DeviceError, ServoFault
 from commands import run_here
+from emulated_arm import emulated_arm
 from sockets import listening_addresses
 from dcoach.arm.suite import reaching as reacher
 
@@ -205,19 +205,13 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
 
 def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path, capsys):
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    emulate = subprocess.Popen([sys.executable, "-m", "tasks.emulate"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
-    try:
-        banner = emulate.stdout.readline()
-        port, camera = banner.split("servos on ")[1].split(", camera at ")
-        camera = camera.strip()
-        listening = listening_addresses(emulate.pid)  # the camera stream, on loopback only
+    with emulated_arm() as arm:
+        listening = listening_addresses(arm.process.pid)  # the camera stream, on loopback only
         assert listening and all(ipaddress.ip_address(address).is_loopback for address, _ in listening), listening
         out = tmp_path / "real"
-        result = subprocess.run([sys.executable, "-m", "tasks.reacher", "--backend", "real", "--port", port,
-                                 "--camera", camera, "--teacher", "sim", "--minutes", "0.05", "--torch-threads", "1",
-                                 "--quiet", "--out", str(out)], cwd=ROOT, env=env, capture_output=True, text=True,
-                                timeout=120)
+        result = subprocess.run([sys.executable, "-m", "tasks.reacher", *arm.options(), "--teacher", "sim",
+                                 "--minutes", "0.05", "--torch-threads", "1", "--quiet", "--out", str(out)],
+                                cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
         assert result.returncode == 0, result.stderr
         summary = json.loads((out / "summary.json").read_text())
         assert summary["steps"] == 30 and summary["teacher_cost"] is None and summary["device"]["frames_read"] > 0
@@ -227,10 +221,6 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         assert "real time:" in result.stdout and "steps overran the 100 ms period" in result.stdout
         missing = run_here(capsys, "tasks.reacher", ["--backend", "real", "--teacher", "sim"])
         assert missing.returncode == 2 and "--backend real needs --camera" in missing.stderr
-    finally:
-        emulate.send_signal(signal.SIGINT)
-        emulate.wait(timeout=30)
-    assert emulate.returncode == 0
 
 
 def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulator, capsys):

@@ -2,11 +2,12 @@
 
 A session folder keeps every step's executed action, the policy's own action, the oracle's
 action, h, whether the teacher drove and the agent step (`SessionRecord`), and the corrections
-log keeps the labels; it does not keep every step's image. The images are regenerated: each
-episode is reset with its seed and the recorded actions are stepped through a fresh environment,
-which rebuilds the world exactly (a resumed session relies on the same), and every regenerated
-image that the corrections log also holds is checked against it. A world that cannot be rewound
-(the real arm) cannot be exported this way.
+log keeps the labels. A simulated session's folder does not keep every step's image: the images
+are regenerated, each episode reset with its seed and the recorded actions stepped through a
+fresh environment, which rebuilds the world exactly (a resumed session relies on the same). A
+session on a world that cannot be rewound (the real arm) recorded every step's observation in
+its folder as it went (`dcoach.session.frames`), and those are read instead; there must be one
+for every step. Either way, every image that the corrections log also holds is checked against it.
 
 Per frame (N = the session's steps):
 
@@ -29,6 +30,7 @@ Per frame (N = the session's steps):
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +41,9 @@ from dcoach.config_io import config_from_dict
 from dcoach.datasets.writer import Column, write_dataset
 from dcoach.errors import DatasetError, DCoachError
 from dcoach.registry import task_spec
-from dcoach.session.contract import ReportsState, action_names, camera_name, teachable
+from dcoach.session.contract import action_names, camera_name, teachable
+from dcoach.session.frames import FrameLog, FrameRecording
+from dcoach.session.outputs import SUMMARY_FILE
 from dcoach.session.record import SessionRecord, episode_seed
 from dcoach.session.store import SessionStore
 
@@ -48,41 +52,66 @@ EXPORT_VERSION = 1
 
 
 @dataclass
-class ReplayedObservations:
-    """What a session's recorded actions regenerate, one row per step."""
+class StepObservations:
+    """What each step of a session observed, one row per step: regenerated or recorded."""
 
     observations: np.ndarray
     """The observation each action was chosen on (N, *obs_shape)."""
     states: np.ndarray | None
     """The env's state (N, D) float32 beside an image observation, where the env reports one."""
+    recorded: bool
+    """Whether they were recorded as the session went (a world that cannot be rewound), not regenerated."""
 
 
-def replay_observations(env: Any, seed: int, record: SessionRecord) -> ReplayedObservations:
+def replay_observations(env: Any, seed: int, record: SessionRecord) -> StepObservations:
     """Step `env` through the session's episodes (each reset with its seed) with the recorded
-    actions, keeping the observation before each step."""
-    observations, states = [], []
-    reports_state = isinstance(env.unwrapped, ReportsState) and len(env.observation_space.shape) == 3
+    actions, keeping the observation before each step (as a session on the real arm records it)."""
+    log = FrameLog()
+    recording = FrameRecording(env, log)
     current = None
-    observation = None
     for episode, action in zip(record.episode, record.action):
         if episode != current:
-            observation, _ = env.reset(seed=episode_seed(seed, episode))
+            recording.reset(seed=episode_seed(seed, episode))
             current = episode
-        observations.append(np.array(observation))
-        if reports_state:
-            states.append(np.asarray(env.unwrapped.state(), dtype=np.float32))
-        observation, _, _, _, _ = env.step(np.asarray(action, dtype=np.float32))
-    return ReplayedObservations(np.stack(observations), np.stack(states) if states else None)
+        recording.step(np.asarray(action, dtype=np.float32))
+    rows = log.take()
+    if rows is None:
+        raise DatasetError("a session without steps has no observations to regenerate")
+    return StepObservations(rows["observation"], rows.get("state"), recorded=False)
 
 
-def _check_against_log(observations: np.ndarray, corrections: dict[str, np.ndarray], directory: Path) -> int:
-    """Raise DatasetError unless every logged correction's image equals the regenerated one;
+def recorded_observations(store: SessionStore, record: SessionRecord) -> StepObservations:
+    """The observations a session on a world that cannot be rewound recorded in its folder;
+    DatasetError unless there is one for every step of its record."""
+    rows = store.frames()
+    frames, steps = len(rows.get("observation", ())), len(record.time)
+    if frames != steps:
+        raise DatasetError(f"{store.directory}: the session's world cannot be rewound, so its images are the frames "
+                           f"its folder recorded, and it holds {frames} of them for {steps} steps (a part of it was "
+                           "taught by a version that did not record them, or in simulation): it cannot be exported")
+    return StepObservations(rows["observation"], rows.get("state"), recorded=True)
+
+
+def _ran_on_a_device(directory: Path) -> bool:
+    """Whether the session's summary names the devices of a real world (a session saved before
+    such sessions recorded their frames says so only there)."""
+    try:
+        return json.loads((directory / SUMMARY_FILE).read_text()).get("device") is not None
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _check_against_log(observed: StepObservations, corrections: dict[str, np.ndarray], directory: Path) -> int:
+    """Raise DatasetError unless every logged correction's image equals the step's observation;
     returns how many were compared."""
     if not corrections:
         return 0
     steps = corrections["step"].astype(np.int64)
     for row, step in enumerate(steps):
-        if not np.array_equal(observations[step], corrections["image"][row]):
+        if not np.array_equal(observed.observations[step], corrections["image"][row]):
+            if observed.recorded:
+                raise DatasetError(f"{directory}: the frame its folder recorded for step {step} differs from the "
+                                   "image its corrections log kept: the recorded frames are damaged or out of step")
             raise DatasetError(f"{directory}: the observation regenerated for step {step} differs from the one its "
                                "corrections log kept: the environment did not replay the session exactly, so its "
                                "images cannot be regenerated")
@@ -124,19 +153,24 @@ def export_session(directory: str | Path, out: str | Path, codec: str = "lossles
                             task=config_from_dict(spec.task_config, settings["task"]))
     except (KeyError, DCoachError) as error:
         raise DatasetError(f"{directory}: the session's environment cannot be made again: {error}") from error
+    # The task's env (in simulation) gives the rate, names and camera; only a session that
+    # recorded no frames is replayed through it.
+    recorded = store.records_frames or store.frame_chunks > 0
+    if not recorded and _ran_on_a_device(directory):
+        raise DatasetError(f"{directory}: the session ran on the real arm, a world that cannot be rewound, and was "
+                           "taught by a version that did not record its frames: its images are not in the folder "
+                           "and cannot be regenerated by replaying it")
     try:
         world = teachable(env)
-        if not world.replayable:
-            raise DatasetError(f"{directory}: the session ran on a world that cannot be rewound (the real arm): its "
-                               "images are not in the folder and cannot be regenerated by replaying it")
-        replayed = replay_observations(env, int(store.manifest["seed"]), record)
+        observed = (recorded_observations(store, record) if recorded
+                    else replay_observations(env, int(store.manifest["seed"]), record))
         fps = 1.0 / world.control_period
         names = action_names(env)
         camera = camera_name(env)
     finally:
         env.close()
     corrections = store.corrections()
-    checked = _check_against_log(replayed.observations, corrections, directory)
+    checked = _check_against_log(observed, corrections, directory)
 
     steps = len(record.time)
     size = len(record.action[0])
@@ -159,12 +193,12 @@ def export_session(directory: str | Path, out: str | Path, codec: str = "lossles
 
     columns: dict[str, Column] = {}
     images: dict[str, np.ndarray] = {}
-    if replayed.observations.ndim == 4:
-        images[f"observation.images.{camera}"] = replayed.observations
-        if replayed.states is not None:
-            columns["observation.state"] = Column(replayed.states)
+    if observed.observations.ndim == 4:
+        images[f"observation.images.{camera}"] = observed.observations
+        if observed.states is not None:
+            columns["observation.state"] = Column(observed.states)
     else:
-        columns["observation.state"] = Column(replayed.observations.astype(np.float32).reshape(steps, -1))
+        columns["observation.state"] = Column(observed.observations.astype(np.float32).reshape(steps, -1))
     columns |= {
         "action": Column(vector(record.action), names),
         "complementary_info.policy_action": Column(vector(record.policy_action), names),
@@ -192,4 +226,5 @@ def export_session(directory: str | Path, out: str | Path, codec: str = "lossles
     return {"dataset": str(out), "session": str(directory), "task": store.task, "frames": steps,
             "episodes": len(lengths), "corrections": int(np.sum(record.corrected)),
             "interventions": int(intervention.sum()), "images_checked_against_log": checked,
+            "images": "recorded" if observed.recorded else "regenerated",
             "video": codec if images else None}

@@ -3,12 +3,16 @@
     DIR/session.json        what the session is: task, seeds, settings (written once)
     DIR/state.pt            the whole teaching state at the last save (replaced atomically)
     DIR/corrections/N.npz   the corrections log, one chunk per save that had new corrections
+    DIR/frames/N.npz        on a world that cannot be rewound (the real arm): the observation
+                            (and the state beside an image) of every step, one compressed chunk
+                            per save that had new steps (a simulated session's are regenerated)
     DIR/demonstration.npz   basic D-COACH: the demonstration's images the autoencoder was pre-trained
                             on (written once, by the first save after the pre-training)
     DIR/summary.json, costs.csv, policy.pt   the --out files, kept current
 
-state.pt is the commit point: it names how many log chunks belong to it, so a chunk written
-by a save that was killed before its state.pt landed is ignored (and rewritten by the next save).
+state.pt is the commit point: it names how many chunks of each log belong to it, so a chunk
+written by a save that was killed before its state.pt landed is ignored (and rewritten by the
+next save), and the frames kept are those of the steps the state's record holds.
 It also holds each chunk's SHA-256 (and the demonstration's), and its own zip archive's checksums
 are checked on load, so a damaged state, log or demonstration is refused on resume instead of
 being taught on and saved over.
@@ -20,7 +24,7 @@ import hashlib
 import io
 import json
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,12 +36,14 @@ from dcoach.checkpoint import read_torch_file, torch_bytes, verify_archive
 from dcoach.errors import FolderError, SessionError
 from dcoach.folders import check_writable, refuse_kind
 from dcoach.session.loop import StepEvent
+from dcoach.session.pending import PendingRows
 
 SESSION_FORMAT = "dcoach-session"
 SESSION_VERSION = 1
 MANIFEST_FILE = "session.json"
 STATE_FILE = "state.pt"
 LOG_DIR = "corrections"
+FRAMES_DIR = "frames"
 DEMONSTRATION_FILE = "demonstration.npz"
 MANIFEST_FIELDS: dict[str, type | tuple[type, ...]] = {"task": str, "seed": int, "agent_seed": int,
                                                        "teacher_seed": int, "settings": dict}
@@ -45,7 +51,7 @@ MANIFEST_FIELDS: dict[str, type | tuple[type, ...]] = {"task": str, "seed": int,
 
 
 @dataclass
-class CorrectionLog:
+class CorrectionLog(PendingRows):
     """Every correction of a session, kept in memory until the next save writes it out.
 
     An observer of the session's steps: on each corrected step it keeps the agent step, the
@@ -53,8 +59,6 @@ class CorrectionLog:
     credited correction (credit assignment) is one row per step it was given to, each with that
     step's image, action, label and weight, and the agent step and time of the correction.
     """
-
-    pending: list[dict[str, Any]] = field(default_factory=list)
 
     def on_step(self, event: StepEvent) -> None:
         if event.label is None:
@@ -73,23 +77,6 @@ class CorrectionLog:
             self.pending.append({**common, "label": np.asarray(label, dtype=np.float32),
                                  "action": np.asarray(action, dtype=np.float32),
                                  "image": np.array(image), "weight": np.float32(weight)})
-
-    def take(self) -> dict[str, np.ndarray] | None:
-        """The pending corrections as arrays (one row each), or None if there are none; they are
-        no longer pending after this (`give_back` returns them if their save failed)."""
-        if not self.pending:
-            return None
-        taken = {name: np.stack([entry[name] for entry in self.pending]) for name in self.pending[0]}
-        self.pending = []
-        return taken
-
-    def give_back(self, corrections: dict[str, np.ndarray] | None) -> None:
-        """Put corrections taken for a save that failed back in front of the pending ones."""
-        if corrections is None:
-            return
-        names = list(corrections)
-        rows = [{name: corrections[name][i] for name in names} for i in range(len(corrections[names[0]]))]
-        self.pending = rows + self.pending
 
 
 def _to_saveable(value: Any) -> Any:
@@ -117,19 +104,30 @@ class SessionStore:
     """The folder of one teaching session. Create with `create`, reopen with `open`."""
 
     def __init__(self, directory: Path, manifest: dict[str, Any], log_chunks: int,
-                 log_digests: list[str] | None = None, demonstration_digest: str | None = None):
+                 log_digests: list[str] | None = None, demonstration_digest: str | None = None,
+                 frame_chunks: int = 0, frame_digests: list[str] | None = None):
         self.directory = directory
         self.manifest = manifest
         self.log_chunks = log_chunks
         """Chunks of the corrections log that the last saved state includes."""
         self.log_digests: list[str] = list(log_digests or [])
         """Their SHA-256 digests (hex), for the next state (empty for a state written without them)."""
+        self.frame_chunks = frame_chunks
+        """Chunks of recorded frames that the last saved state includes (0: none recorded)."""
+        self.frame_digests: list[str] = list(frame_digests or [])
+        """Their SHA-256 digests (hex)."""
         self.demonstration_digest = demonstration_digest
         """SHA-256 (hex) of the demonstration file the last saved state includes (None: no such file)."""
 
     @property
     def task(self) -> str:
         return self.manifest["task"]
+
+    @property
+    def records_frames(self) -> bool:
+        """Whether the session was begun on a world that cannot be rewound, and so records the
+        observation of every step (session.json's `records_frames`)."""
+        return bool(self.manifest.get("records_frames", False))
 
     @staticmethod
     def refuse_existing(directory: str | Path) -> None:
@@ -207,19 +205,26 @@ class SessionStore:
         demonstration_digest = payload.get("demonstration_digest")
         if demonstration_digest is not None and not isinstance(demonstration_digest, str):
             raise SessionError(f"{state_path} is not the state of this session (its demonstration digest is not one)")
+        frame_chunks, frame_digests = payload.get("frame_chunks", 0), payload.get("frame_digests", [])
+        if not isinstance(frame_chunks, int) or not isinstance(frame_digests, list) \
+                or len(frame_digests) != frame_chunks:
+            raise SessionError(f"{state_path} is not the state of this session (its frame digests do not match)")
         store = cls(directory, manifest, log_chunks=payload["log_chunks"], log_digests=digests,
-                    demonstration_digest=demonstration_digest)
-        store._verify_log(digests)
+                    demonstration_digest=demonstration_digest, frame_chunks=frame_chunks,
+                    frame_digests=frame_digests)
+        store._verify_chunks(LOG_DIR, store.log_chunks, digests, "corrections log chunk")
+        store._verify_chunks(FRAMES_DIR, frame_chunks, frame_digests, "recorded frames chunk")
         store._verify_demonstration()
         return store, _from_saveable(payload["state"])
 
-    def _verify_log(self, digests: list[str] | None) -> None:
-        """Raise SessionError if a chunk of the saved log is missing or damaged: against its SHA-256
-        in the state (`digests`), or, for a state written without them, its archive's checksums."""
-        for chunk in range(self.log_chunks):
-            path = self._chunk_path(chunk)
+    def _verify_chunks(self, folder: str, count: int, digests: list[str] | None, what: str) -> None:
+        """Raise SessionError if one of the `count` chunks of the saved log in `folder` is missing or
+        damaged: against its SHA-256 in the state (`digests`), or, for a state written without
+        them, its archive's checksums."""
+        for chunk in range(count):
+            path = self._chunk_path(chunk, folder)
             if not path.is_file():
-                raise SessionError(f"{self.directory}: corrections log chunk {path.name} is missing")
+                raise SessionError(f"{self.directory}: {what} {path.name} is missing")
             if digests is not None:
                 if hashlib.sha256(path.read_bytes()).hexdigest() != digests[chunk]:
                     raise SessionError(f"{path} is damaged: its contents are not those that were saved "
@@ -239,17 +244,28 @@ class SessionStore:
         if hashlib.sha256(path.read_bytes()).hexdigest() != self.demonstration_digest:
             raise SessionError(f"{path} is damaged: its contents are not those that were saved (SHA-256 differs)")
 
-    def _chunk_path(self, chunk: int) -> Path:
-        return self.directory / LOG_DIR / f"{chunk:06d}.npz"
+    def _chunk_path(self, chunk: int, folder: str = LOG_DIR) -> Path:
+        return self.directory / folder / f"{chunk:06d}.npz"
+
+    def _write_chunk(self, folder: str, chunk: int, rows: dict[str, np.ndarray], compressed: bool) -> str:
+        """Write `rows` as chunk number `chunk` of the log in `folder`; returns its SHA-256 (hex)."""
+        stream = io.BytesIO()
+        (np.savez_compressed if compressed else np.savez)(stream, **rows)
+        data = stream.getvalue()
+        (self.directory / folder).mkdir(exist_ok=True)
+        write_atomically(self._chunk_path(chunk, folder), lambda out: out.write(data), binary=True)
+        return hashlib.sha256(data).hexdigest()
 
     def save(self, state: dict[str, Any], corrections: dict[str, np.ndarray] | None,
-             demonstration: np.ndarray | None = None) -> None:
+             demonstration: np.ndarray | None = None, frames: dict[str, np.ndarray] | None = None) -> None:
         """Write the corrections made since the last save (`CorrectionLog.take`) as a new chunk of
-        the log, and basic D-COACH's `demonstration` images (n, H, W, C) uint8 if the folder has
-        none yet, then `state` (the commit point, with every file's SHA-256). `log_chunks` and the
-        demonstration's digest change only once the state is committed: after a failure the files
-        written are not part of the session (the next save writes them again)."""
+        the log, the frames of the steps since then (`FrameLog.take`) as a new compressed chunk of
+        the recorded frames, and basic D-COACH's `demonstration` images (n, H, W, C) uint8 if the
+        folder has none yet, then `state` (the commit point, with every file's SHA-256). The chunk
+        counts and the demonstration's digest change only once the state is committed: after a
+        failure the files written are not part of the session (the next save writes them again)."""
         chunks, digests = self.log_chunks, list(self.log_digests)
+        frame_chunks, frame_digests = self.frame_chunks, list(self.frame_digests)
         demonstration_digest = self.demonstration_digest
         if demonstration is not None and demonstration_digest is None:
             stream = io.BytesIO()
@@ -258,19 +274,19 @@ class SessionStore:
             write_atomically(self.directory / DEMONSTRATION_FILE, lambda out: out.write(data), binary=True)
             demonstration_digest = hashlib.sha256(data).hexdigest()
         if corrections is not None:
-            stream = io.BytesIO()
-            np.savez(stream, **corrections)
-            data = stream.getvalue()
-            write_atomically(self._chunk_path(chunks), lambda out: out.write(data), binary=True)
-            digests.append(hashlib.sha256(data).hexdigest())
+            digests.append(self._write_chunk(LOG_DIR, chunks, corrections, compressed=False))
             chunks += 1
+        if frames is not None:
+            frame_digests.append(self._write_chunk(FRAMES_DIR, frame_chunks, frames, compressed=True))
+            frame_chunks += 1
         payload = {"format": SESSION_FORMAT, "version": SESSION_VERSION, "task": self.task,
                    "log_chunks": chunks, "log_digests": digests, "demonstration_digest": demonstration_digest,
-                   "state": _to_saveable(state)}
+                   "frame_chunks": frame_chunks, "frame_digests": frame_digests, "state": _to_saveable(state)}
         # serialised first: torch reports a failed write (a full disk) as an obscure RuntimeError
         state_bytes = torch_bytes(payload)
         write_atomically(self.directory / STATE_FILE, lambda stream: stream.write(state_bytes), binary=True)
         self.log_chunks, self.log_digests = chunks, digests
+        self.frame_chunks, self.frame_digests = frame_chunks, frame_digests
         self.demonstration_digest = demonstration_digest
 
     def demonstration(self) -> np.ndarray | None:
@@ -287,12 +303,11 @@ class SessionStore:
                       if "allow_pickle" in str(error) else f"{type(error).__name__}: {error}")
             raise SessionError(f"{path} is corrupt: {reason}") from None
 
-    def corrections(self) -> dict[str, np.ndarray]:
-        """The whole corrections log of the saved state, oldest first: step, agent_step, time,
-        weight (n,), h, label, action (n, A), image (n, H, W, C)."""
+    def _read_chunks(self, folder: str, count: int) -> list[dict[str, np.ndarray]]:
+        """The `count` chunks of the saved log in `folder`, oldest first."""
         chunks = []
-        for chunk in range(self.log_chunks):
-            path = self._chunk_path(chunk)
+        for chunk in range(count):
+            path = self._chunk_path(chunk, folder)
             try:
                 with np.load(path, allow_pickle=False) as data:
                     chunks.append({name: data[name] for name in data.files})
@@ -302,8 +317,23 @@ class SessionStore:
                 reason = ("it holds pickled objects, not the plain arrays a session writes"
                           if "allow_pickle" in str(error) else f"{type(error).__name__}: {error}")
                 raise SessionError(f"{path} is corrupt: {reason}") from None
+        return chunks
+
+    def corrections(self) -> dict[str, np.ndarray]:
+        """The whole corrections log of the saved state, oldest first: step, agent_step, time,
+        weight (n,), h, label, action (n, A), image (n, H, W, C)."""
+        chunks = self._read_chunks(LOG_DIR, self.log_chunks)
         if not chunks:
             return {}
         for chunk in chunks:  # logs written before corrections had weights: every row weighs 1
             chunk.setdefault("weight", np.ones(len(chunk["label"]), dtype=np.float32))
+        return {name: np.concatenate([chunk[name] for chunk in chunks]) for name in chunks[0]}
+
+    def frames(self) -> dict[str, np.ndarray]:
+        """The recorded frames of the saved state, one row a step in step order: observation
+        (N, *obs_shape) as the policy saw it, and state (N, D) float32 beside an image where the
+        env reports one; empty if the session recorded none."""
+        chunks = self._read_chunks(FRAMES_DIR, self.frame_chunks)
+        if not chunks:
+            return {}
         return {name: np.concatenate([chunk[name] for chunk in chunks]) for name in chunks[0]}
