@@ -115,6 +115,7 @@ class SessionSaver:
             f"--resume {directory} --minutes {config.minutes:g}")
 
     def __call__(self, session: TeachingSession, final: bool) -> None:
+        self.writer.wait()  # the previous write may fail now: then nothing more is written
         if self._failure is not None:
             raise self._failure
         settings, store, log = self.settings, self.store, self.log

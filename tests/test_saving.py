@@ -261,6 +261,30 @@ def test_the_saver_gives_back_only_corrections_whose_state_was_not_committed(tmp
     assert len(log["step"]) == session.corrections and len(set(log["step"])) == len(log["step"])
 
 
+def test_a_save_asked_while_the_previous_one_fails_writes_nothing(tmp_path, monkeypatch):
+    import contextlib
+    import threading
+    from dcoach.errors import SaveError
+    from dcoach.registry import task_spec
+    from tasks.build import build_session
+    from tasks.session_plan import plan_session
+    plan = plan_session(task_spec("reacher"), [*FAST, "--minutes", "0.1", "--session", str(tmp_path / "session")])
+    with contextlib.ExitStack() as resources:
+        parts = build_session(plan, resources)
+        writes, written = [], threading.Event()
+
+        def failing_save(*args, **kwargs):  # the disk fills up under the first background write
+            writes.append(args)
+            written.wait()
+            raise OSError(28, "No space left on device")
+        monkeypatch.setattr(parts.store, "save", failing_save)
+        parts.save(parts.session, False)
+        threading.Timer(0.1, written.set).start()
+        with pytest.raises(SaveError, match="No space left"):
+            parts.save(parts.session, False)  # waits for the first, which failed: no second write begins
+        assert len(writes) == 1
+
+
 # -- damaged state is refused ------------------------------------------------------------------------------
 
 def overwrite(path: Path, offset: int, data: bytes) -> None:
