@@ -13,7 +13,9 @@ from dcoach.arm.calibration import EXAMPLE_CALIBRATION, Calibration
 from dcoach.datasets import export_session, read_dataset
 from dcoach.errors import DatasetError
 from dcoach.session import SessionStore
+from dcoach.session.frames import FrameLog, FrameRecording
 from dcoach.session.record import SessionRecord
+from dcoach.arm.suite import reaching as reacher
 from tasks.teach import run_teaching_command
 from tests.emulated_arm import emulated_arm
 from tests.lerobot_reading import needs_lerobot, read_with_lerobot
@@ -106,3 +108,32 @@ def test_lerobots_own_loader_reads_a_resumed_real_arm_session(real_sessions, tmp
     assert np.array_equal(loaded["episode_index"], record.episode)
     images = np.round(loaded[VIDEO] * 255).astype(np.uint8).transpose(0, 2, 3, 1)  # its (N, C, H, W) in [0, 1]
     assert np.array_equal(images[log["step"]], log["image"])
+
+
+def test_frames_are_one_a_step_and_belong_to_the_folder_once_its_state_is_saved(tmp_path):
+    env, log = reacher.make_env(), FrameLog()
+    recording = FrameRecording(env, log)
+    observation, _ = recording.reset(seed=0)
+    seen, states = [], []
+    for step in range(8):
+        seen.append(observation.copy())
+        states.append(env.unwrapped.state())
+        observation, *_ = recording.step(np.array([0.5, -0.5 + 0.1 * step], dtype=np.float32))
+    env.close()
+    store = SessionStore.create(tmp_path / "session", "reacher", {"seed": 0, "agent_seed": 1, "teacher_seed": 2,
+                                                                  "settings": {}, "records_frames": True})
+    taken = log.take()
+    store.save({"steps": 5}, None, frames={name: rows[:5] for name, rows in taken.items()})
+    (tmp_path / "session" / "state.pt.tmp").mkdir()  # the next save dies after its frames, before its state
+    rest = {name: rows[5:] for name, rows in taken.items()}
+    with pytest.raises(OSError):
+        store.save({"steps": 8}, None, frames=rest)
+    assert (tmp_path / "session" / "frames" / "000001.npz").is_file()
+    reopened, state = SessionStore.open(tmp_path / "session")
+    assert state == {"steps": 5} and reopened.records_frames and reopened.frame_chunks == 1
+    frames = reopened.frames()
+    assert np.array_equal(frames["observation"], seen[:5]) and np.array_equal(frames["state"], states[:5])
+    (tmp_path / "session" / "state.pt.tmp").rmdir()
+    reopened.save({"steps": 8}, None, frames=rest)  # a resume's save writes that chunk again
+    frames = SessionStore.open(tmp_path / "session")[0].frames()
+    assert np.array_equal(frames["observation"], seen) and np.array_equal(frames["state"], states)
