@@ -4,6 +4,10 @@ in their folders, and export from it: whole, and stopped, crashed in a save and 
 from __future__ import annotations
 
 import dataclasses
+import os
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +32,7 @@ pytest.importorskip("av", reason="the datasets extra (PyAV) is in requirements.l
 SESSION = ["--teacher", "sim", "--alpha", "1", "--torch-threads", "1", "--quiet", "--episode-seconds", "1",
            "--save-seconds", "1"]
 VIDEO = "observation.images.overhead"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +53,16 @@ def real_sessions(tmp_path_factory) -> dict[str, Path]:
         np.savez_compressed(resumed / "frames" / f"{store.frame_chunks:06d}.npz",
                             observation=np.zeros((5, 64, 64, 3), dtype=np.uint8))
         run_teaching_command("reacher", [*options, "--minutes", "0.06", "--resume", str(resumed)])
-    return {"whole": whole, "resumed": resumed}
+        interrupted = root / "interrupted"  # Ctrl-C in its terminal, once it has taught a few steps
+        process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *(o for o in options if o != "--quiet"),
+                                    "--progress-seconds", "0.5", "--minutes", "1", "--session", str(interrupted)],
+                                   cwd=ROOT, env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)),
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert "cost" in process.stdout.readline()  # the loop is running
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=120)
+        assert process.returncode == 130, stderr
+    return {"whole": whole, "resumed": resumed, "interrupted": interrupted}
 
 
 def exported(session: Path, out: Path) -> tuple[dict, SessionRecord, dict[str, np.ndarray], SessionStore]:
@@ -82,6 +96,14 @@ def test_a_resumed_real_arm_session_appends_its_frames_and_drops_an_uncommitted_
     images = frames.images(VIDEO)
     assert len(log["step"]) >= 24 and np.array_equal(images[log["step"]], log["image"])
     assert np.array_equal(images, store.frames()["observation"]) and images[18:].any()
+
+
+def test_a_real_arm_session_stopped_with_ctrl_c_keeps_a_frame_for_each_step_it_took(real_sessions, tmp_path):
+    summary, record, log, store = exported(real_sessions["interrupted"], tmp_path / "dataset")
+    assert 0 < summary["frames"] == len(record.time) < 600 and summary["images"] == "recorded"
+    frames = read_dataset(tmp_path / "dataset")
+    assert sum(frames.episode_lengths) == len(record.time)
+    assert len(log["step"]) > 0 and np.array_equal(frames.images(VIDEO)[log["step"]], log["image"])
 
 
 def test_frames_that_do_not_match_the_steps_are_refused(real_sessions, tmp_path):
