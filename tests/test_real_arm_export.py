@@ -38,7 +38,8 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def real_sessions(tmp_path_factory) -> dict[str, Path]:
     """'whole': 30 steps in one run; 'resumed': 18 steps, a save that died between its frames and
-    its state, then resumed to 36 steps."""
+    its state, then resumed to 36 steps; 'interrupted': a command stopped by SIGINT (as Ctrl-C
+    sends) a few steps into a minute."""
     root = tmp_path_factory.mktemp("real-sessions")
     # the example calibration with a patient bus: a loaded machine can hold a reply up for longer
     calibration = root / "calibration.toml"
@@ -49,11 +50,12 @@ def real_sessions(tmp_path_factory) -> dict[str, Path]:
         whole, resumed = root / "whole", root / "resumed"
         run_teaching_command("reacher", [*options, "--minutes", "0.05", "--session", str(whole)])
         run_teaching_command("reacher", [*options, "--minutes", "0.03", "--session", str(resumed)])
-        store, _ = SessionStore.open(resumed)  # what a save killed after its frames chunk leaves: one the state does not name
+        # what a save killed after its frames chunk leaves: a chunk the state does not name
+        store, _ = SessionStore.open(resumed)
         np.savez_compressed(resumed / "frames" / f"{store.frame_chunks:06d}.npz",
                             observation=np.zeros((5, 64, 64, 3), dtype=np.uint8))
         run_teaching_command("reacher", [*options, "--minutes", "0.06", "--resume", str(resumed)])
-        interrupted = root / "interrupted"  # Ctrl-C in its terminal, once it has taught a few steps
+        interrupted = root / "interrupted"
         process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *(o for o in options if o != "--quiet"),
                                     "--progress-seconds", "0.5", "--minutes", "1", "--session", str(interrupted)],
                                    cwd=ROOT, env=dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT)),
