@@ -178,6 +178,11 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
     resources.enter_context(contextlib.closing(env))
     if plan.teacher.kind == "policy":
         env = PolicyOracle(env, load_teacher_policy(plan.teacher.path, spec.name))
+    if plan.resumed is not None and plan.resumed.records_frames == teachable(env).replayable:
+        raise ConfigError(f"{plan.resumed.directory} ran on the real arm: resume it there (--backend real)"
+                          if plan.resumed.records_frames else
+                          f"{plan.resumed.directory} ran in simulation: resume it there (without --backend real); "
+                          "a session on the real arm starts with --session")
     # A world that cannot be rewound keeps what the policy saw, for export; a folder that began
     # keeping it goes on doing so.
     frames = None

@@ -122,6 +122,15 @@ def test_frames_that_do_not_match_the_steps_are_refused(real_sessions, tmp_path)
         export_session(session, tmp_path / "dataset")
 
 
+def test_a_real_arm_session_is_resumed_on_the_real_arm_only(real_sessions, capsys):
+    with pytest.raises(SystemExit) as stopped:
+        run_teaching_command("reacher", [*SESSION, "--minutes", "0.1", "--resume", str(real_sessions["whole"])])
+    assert stopped.value.code == 2
+    assert f"{real_sessions['whole']} ran on the real arm: resume it there (--backend real)" in capsys.readouterr().err
+    store, state = SessionStore.open(real_sessions["whole"])
+    assert len(state["record"]["time"]) == 30  # nothing was taught in simulation
+
+
 @needs_lerobot
 def test_lerobots_own_loader_reads_a_resumed_real_arm_session(real_sessions, tmp_path):
     export_session(real_sessions["resumed"], tmp_path / "dataset")
