@@ -231,11 +231,17 @@ def test_the_window_takes_held_keys_and_draws_the_target_and_correction(window_e
 
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="no Xvfb on this machine to open a real window")
 def test_the_window_opens_on_a_virtual_x_server(tmp_path):
-    display = ":93"
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)
+    # Xvfb picks a free display and writes its number once it accepts clients: two suites (or two
+    # workers of one) never share a display, and nothing waits a guessed time for the server.
+    ready, told = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(told), "-screen", "0", "800x600x24"], pass_fds=(told,),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(told)
     try:
-        time.sleep(1.0)
+        with os.fdopen(ready) as stream:
+            assert select.select([stream], [], [], 60)[0], "Xvfb opened no display within 60 s"
+            display = ":" + stream.readline().strip()
+        assert display != ":", "Xvfb ended without opening a display"
         code = ("from dcoach.arm.suite.reaching import make_env; from dcoach.session.keys import KeyMap; "
                 "from dcoach.viz.window import WindowFrontEnd; import pygame; env = make_env(); "
                 "w = WindowFrontEnd(env, KeyMap.arrows()); print(pygame.display.get_driver(), "

@@ -50,14 +50,15 @@ def test_a_task_spec_says_its_metric_and_its_own_defaults():
     assert task_spec("reacher").make_task(task_spec("reacher").task_config()).name == "reacher"
 
 
-def test_gymnasium_adds_its_wrappers_for_rgb_array_list_and_human():
+def test_gymnasium_adds_its_wrappers_for_rgb_array_list_and_human(monkeypatch):
     env = gym.make("dcoach/Reacher-v0", render_mode="rgb_array_list")
     env.reset(seed=0)
     env.step(env.action_space.sample())
     frames = env.render()
     assert len(frames) == 2 and frames[0].shape == (480, 640, 3)  # the reset's frame and the step's
     env.close()
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame's window, headless
+    # pygame's window, headless; set for this test alone, not for the tests the process runs after it
+    monkeypatch.setenv("SDL_VIDEODRIVER", os.environ.get("SDL_VIDEODRIVER", "dummy"))
     with pytest.warns(UserWarning, match="HumanRendering wrapper is being applied"):
         env = gym.make("dcoach/Reacher-v0", render_mode="human")
     assert isinstance(env, gym.wrappers.HumanRendering)
