@@ -24,8 +24,10 @@ $(STAMP): pyproject.toml $(LOCK)
 reacher: $(STAMP)
 	$(BIN)/python -m tasks.reacher --teacher sim
 
+# Two pytest workers, one a core of the 2-core machines the suite is kept under 12 minutes on (the tests
+# that start process pools of their own, sweeps and evaluations, would only crowd more).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 benchmark: $(STAMP)
 	$(BIN)/python -m benchmarks.speed
@@ -39,7 +41,7 @@ lock:
 	.venv-lock/bin/python -m pip install --quiet $(TORCH)
 	.venv-lock/bin/python -m pip install --quiet --upgrade -e ".[dev,cluster,datasets]"
 	.venv-lock/bin/python -m pip check
-	.venv-lock/bin/python -m pytest -q
+	.venv-lock/bin/python -m pytest -q -n 2
 	{ echo "# The packages the suite passed on: written by 'make lock' on $$(date -u +%Y-%m-%d), installed by 'make'."; \
 	  echo "# pyproject.toml keeps the ranges for installing the package into an environment of your own."; \
 	  .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -v '^pip==' | sed 's/+cpu$$//'; } > $(LOCK)

@@ -33,6 +33,10 @@ def teach(directory: Path, *options: str) -> Path:
     return directory
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_datasets")
+
+
 @pytest.fixture(scope="module")
 def sessions(tmp_path_factory) -> dict[str, tuple[Path, Path]]:
     """name -> (session folder, its exported dataset): D-COACH (A) and HG-DAgger, simulated teacher."""

@@ -28,6 +28,10 @@ def evaluate_here(capsys, *args: str) -> subprocess.CompletedProcess:
     return run_here(capsys, "tasks.evaluate", args)
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_evaluate")
+
+
 @pytest.fixture(scope="module")
 def evaluation(tmp_path_factory):
     out = tmp_path_factory.mktemp("evaluation")

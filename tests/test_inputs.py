@@ -149,6 +149,10 @@ def test_a_study_report_with_nothing_finished_says_what_to_run(study, tmp_path, 
     assert not (tmp_path / "missing").exists() and not any((tmp_path / "empty").iterdir())
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_inputs")
+
+
 @pytest.fixture(scope="module")
 def emulated_arm(tmp_path_factory):
     """`python -m tasks.emulate --hand`: (the process, its servo port, a calibration to read it

@@ -104,6 +104,10 @@ def read_only(tmp_path, saved):
     unmount(place)
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_saving")
+
+
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory) -> Path:
     """A 0.05-minute session folder (30 steps), to be copied, never changed."""

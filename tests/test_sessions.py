@@ -39,6 +39,10 @@ def folder_digest(directory: Path) -> dict[str, str]:
             for path in sorted(directory.rglob("*")) if path.is_file()}
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_sessions")
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory) -> Path:
     """A 0.25-minute session run without a stop (150 steps: the stops below fall mid-episode)."""

@@ -38,6 +38,11 @@ def read_csv(path: Path) -> list[dict]:
         return list(csv.DictReader(stream))
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the sweep below is run once, and the
+# tests that start a local Ray instance run one after the other, never two instances side by side.
+pytestmark = pytest.mark.xdist_group("ray")
+
+
 @pytest.fixture(scope="module")
 def local_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep") / "local"

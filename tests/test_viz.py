@@ -16,6 +16,10 @@ ROOT = Path(__file__).resolve().parents[1]
 STEPS = 120  # 0.2 simulated minutes at 10 Hz
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_viz")
+
+
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recorded")

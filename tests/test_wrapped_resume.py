@@ -102,6 +102,10 @@ def test_a_session_resumed_after_its_buffer_wrapped_ends_exactly_and_replays_exa
 BASIC = [*CASES["basic"], *SMALL]
 
 
+# One worker runs this module (pytest -n 2 --dist loadgroup): the module fixture below is made once.
+pytestmark = pytest.mark.xdist_group("test_wrapped_resume")
+
+
 @pytest.fixture(scope="module")
 def basic_session(tmp_path_factory):
     """A basic session folder, saved after its pre-training."""
