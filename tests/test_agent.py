@@ -15,7 +15,9 @@ def encoder_weights(agent: DCoachAgent) -> list[torch.Tensor]:
 @pytest.mark.parametrize("variant", ["A", "B", "C"])
 def test_every_variant_learns_on_the_fake_env(variant):
     agent = DCoachAgent((32, 32, 3), 2, AgentConfig(variant=variant), seed=0)
-    errors = teach(agent, steps=1500)
+    # After 600 steps the mean of the last 200 errors is 0.29-0.32 of the first 100's for every
+    # variant (0.20-0.21 after 1500): well inside the bound, at 40% of the steps.
+    errors = teach(agent, steps=600)
     first, last = np.mean(errors[:100]), np.mean(errors[-200:])
     assert last < 0.5 * first, (first, last)
 
