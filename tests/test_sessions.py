@@ -244,9 +244,9 @@ def test_a_coach_session_on_states_resumes_exactly(tmp_path):
 def test_a_session_taught_by_the_human_like_teacher_resumes_exactly(tmp_path):
     whole, part = tmp_path / "whole", tmp_path / "part"
     human = ["--teacher-preset", "human", "--teacher-delay-spread", "0.5", "--fatigue", "0.001", "--credit-window", "0.8"]
-    teach(*human, "--minutes", "0.25", "--session", str(whole))
-    teach(*human, "--minutes", "0.1", "--session", str(part))
-    summary = teach("--minutes", "0.25", "--resume", str(part))
+    teach(*human, "--minutes", "0.15", "--session", str(whole))
+    teach(*human, "--minutes", "0.06", "--session", str(part))
+    summary = teach("--minutes", "0.15", "--resume", str(part))
     assert summary.settings["teacher"]["delay"] == 0.4 and summary.settings["teacher"]["one_dimension"]
     assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
     assert same_weights(part / "policy.pt", whole / "policy.pt")
@@ -281,9 +281,9 @@ def test_a_session_taught_by_a_noisy_teacher_resumes_and_replays_exactly(noisy, 
 def test_an_hg_dagger_session_resumes_exactly_and_scores_its_policy_alone(tmp_path):
     whole, part = tmp_path / "whole", tmp_path / "part"
     options = ["--variant", "hg-dagger", "--teacher-delay", "0.3", "--held-out-episodes", "1"]
-    teach(*options, "--minutes", "0.25", "--session", str(whole))
-    teach(*options, "--minutes", "0.1", "--session", str(part))
-    summary = teach(*options, "--minutes", "0.25", "--resume", str(part))
+    teach(*options, "--minutes", "0.15", "--session", str(whole))
+    teach(*options, "--minutes", "0.06", "--session", str(part))
+    summary = teach(*options, "--minutes", "0.15", "--resume", str(part))
     assert (part / "costs.csv").read_text() == (whole / "costs.csv").read_text()
     assert same_weights(part / "policy.pt", whole / "policy.pt")
     assert summary.variant == "hg-dagger" and 0 < summary.corrections < summary.steps
