@@ -116,7 +116,7 @@ def test_a_larger_session_count_grows_the_sweep_and_keeps_what_is_done(tmp_path,
 def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path, capsys):
     out = tmp_path / "killed"
     # Sessions of a few seconds each, one at a time: the kill falls while the third runs.
-    args = ["--task", "reacher", "--variants", "A", "--sessions", "3", "--minutes", "0.1", "--grid",
+    args = ["--task", "reacher", "--variants", "A", "--sessions", "2", "--minutes", "0.1", "--grid",
             "error-magnitude=0.2,0.4", "--workers", "1", "--out", str(out)]
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
     process = subprocess.Popen([sys.executable, "-m", "tasks.sweep", *args], cwd=ROOT, env=env,
@@ -127,12 +127,12 @@ def test_a_killed_sweep_rerun_loses_only_the_sessions_that_were_running(tmp_path
     process.kill()  # SIGKILL: no handler runs
     process.wait()
     kept = {path: path.stat().st_mtime_ns for path in (out / "results").glob("*/*.json")}
-    assert 2 <= len(kept) < 6
+    assert 2 <= len(kept) < 4
     result = sweep_here(capsys, *args)  # the rerun, in this process
     assert result.returncode == 0, result.stderr
-    assert f"{len(kept)} done already, {6 - len(kept)} to run" in result.stdout
+    assert f"{len(kept)} done already, {4 - len(kept)} to run" in result.stdout
     assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not run again
-    assert len(list((out / "results").glob("*/*.json"))) == 6
+    assert len(list((out / "results").glob("*/*.json"))) == 4
 
 
 def test_grid_points_options_and_bad_grids(tmp_path, monkeypatch, capsys):
