@@ -25,6 +25,7 @@ from tests.emulated_arm import emulated_arm
 from tests.lerobot_reading import needs_lerobot, read_with_lerobot
 
 pytest.importorskip("av", reason="the datasets extra (PyAV) is in requirements.lock: make installs it")
+pytestmark = pytest.mark.xdist_group("test_real_arm_export")  # its module fixture: three sessions on the emulator
 
 # alpha 1: the teacher corrects nearly every step, so the corrections log holds nearly every image
 # the session saw; 1-second episodes of 10 steps; a save every second of wall time (several
