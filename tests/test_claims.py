@@ -91,6 +91,10 @@ def test_the_claims_hold_where_the_curves_show_them_and_not_otherwise():
     assert by_claim(level, 2, "B against A").outcome == NOT_SEPARATED  # equal curves: the interval holds 0
     assert by_claim(level, 2, "absolute rule").outcome == NOT_REPRODUCED
     assert [v.claim for v in claims({"A": a})] == []  # A alone tests no claim
+    # C at half of A's gain, give or take each session's noise: the interval of C - A/2 holds 0
+    spread_a = record("A", [summary(0.1 + 0.04 * (i - 1), seed=i) for i in range(3)], [steady] * 3)
+    half_c = record("C", [summary(0.15 + 0.04 * (1 - i), seed=i) for i in range(3)], [steady] * 3)
+    assert by_claim(claims({"A": spread_a, "C": half_c}), 1).outcome == NOT_SEPARATED
 
 
 def test_the_claims_read_the_held_out_curve_where_every_session_has_one():

@@ -120,7 +120,8 @@ def claim_one(a: VariantRecord, c: VariantRecord) -> Verdict:
         low, high = difference_interval(c_gains, [0.5 * g for g in a_gains])
         details.append(f"mean C - mean A / 2: 95% interval [{amount(low, a.metric)}, {amount(high, a.metric)}]"
                        + (f" (holds 0: {a.count} and {c.count} sessions do not separate them)" if low <= 0 <= high else ""))
-        outcome = REPRODUCED if by_mean < 0.5 else NOT_REPRODUCED
+        # C's mean gain below half of A's is C - A/2 below 0: the interval decides, as for claim 2
+        outcome = REPRODUCED if high < 0 else NOT_REPRODUCED if low > 0 else NOT_SEPARATED
         if by_median is not None and (by_median < 0.5) != (by_mean < 0.5):
             details.append(f"means and medians disagree: by medians it is {'' if by_median < 0.5 else 'not '}reproduced")
     return Verdict(1, "C below half of A's improvement", outcome, kind,
