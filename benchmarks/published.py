@@ -188,11 +188,18 @@ def main(argv: list[str] | None = None) -> None:
                                      description="Publish a study's finished sessions as docs/data files.")
     parser.add_argument("study", type=Path, help="the study's folder (one sweep folder per part)")
     parser.add_argument("--out", type=Path, required=True, help="the published folder (docs/data/NAME)")
+    parser.add_argument("--parts", nargs="+", metavar="NAME",
+                        help="publish only these parts (default: every part; a part still running is better left out)")
     args = parser.parse_args(argv)
     folders = sorted(path for path in args.study.iterdir() if (path / "sweep.json").is_file()) \
         if args.study.is_dir() else []
     if not folders:
         parser.error(f"{args.study} holds no sweep folder (a study's DIR, with one folder per part)")
+    unknown = sorted(set(args.parts or ()) - {folder.name for folder in folders})
+    if unknown:
+        parser.error(f"--parts {' '.join(unknown)}: not a part of {args.study}; its parts: "
+                     f"{', '.join(folder.name for folder in folders)}")
+    folders = [folder for folder in folders if args.parts is None or folder.name in args.parts]
     count = publish(folders, args.out)
     print(f"wrote {count} sessions to {args.out}/ ({SESSIONS_FILE}, {CURVES_FILE}, {SETTINGS_FILE})")
 
