@@ -221,6 +221,11 @@ def test_the_commands_teach_on_the_emulator_and_refuse_a_missing_camera(tmp_path
         assert "real time:" in result.stdout and "steps overran the 100 ms period" in result.stdout
         missing = run_here(capsys, "tasks.reacher", ["--backend", "real", "--teacher", "sim"])
         assert missing.returncode == 2 and "--backend real needs --camera" in missing.stderr
+        simulated = tmp_path / "simulated"  # a session taught in simulation is not resumed on the arm
+        tiny = ["--teacher", "sim", "--torch-threads", "1", "--quiet"]
+        assert run_here(capsys, "tasks.reacher", [*tiny, "--minutes", "0.02", "--session", str(simulated)]).returncode == 0
+        moved = run_here(capsys, "tasks.reacher", [*tiny, *arm.options(), "--minutes", "0.05", "--resume", str(simulated)])
+        assert moved.returncode == 2 and f"{simulated} ran in simulation: resume it there" in moved.stderr
 
 
 def test_a_real_arm_step_that_overruns_its_period_is_counted_and_reported(emulator, capsys):
