@@ -16,7 +16,7 @@ import pytest
 from dcoach.errors import ConfigError
 from dcoach.session import Command, SessionStore
 from dcoach.session.keys import HeldKeys, KeyboardTeacher, KeyEvent, KeyMap
-from dcoach.session.terminal import KeyDecoder
+from dcoach.session.terminal import KeyDecoder, TerminalFrontEnd
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -156,8 +156,10 @@ def test_the_terminal_teacher_through_a_pty(tmp_path):
     try:
         output = read_until(master, b"episode 0", timeout=120)  # the status line: the loop runs
         assert b"keyboard teacher: left -x   right +x   up +y   down -y" in output
-        for _ in range(20):  # "right" held for about 1 s: the terminal repeats it
+        written = []
+        for _ in range(40):  # "right" held for about 2 s: the terminal repeats it
             os.write(master, b"\x1b[C")
+            written.append(time.monotonic())
             time.sleep(0.05)
         time.sleep(0.5)
         os.write(master, b"\x1b[A")  # one tap of "up"
@@ -176,8 +178,11 @@ def test_the_terminal_teacher_through_a_pty(tmp_path):
     h = store.corrections()["h"].tolist()
     steps = store.corrections()["step"]
     rights = [i for i, row in enumerate(h) if row == [1, 0]]
-    assert len(rights) >= 8  # about 10 steps of a 1 s hold at 10 Hz
-    assert np.all(np.diff(steps[rights]) == 1)  # on consecutive steps: the held key kept correcting
+    assert len(rights) >= 8  # about 20 steps of a 2 s hold at 10 Hz; 8 even at x0.4 real time
+    # On consecutive steps: the held key kept correcting, except where this test itself, descheduled
+    # on a busy machine, paused its repeats for longer than the terminal's hold.
+    pauses = int(np.sum(np.diff(written) > TerminalFrontEnd.hold_seconds))
+    assert 1 + int(np.sum(np.diff(steps[rights]) != 1)) <= 1 + pauses, (steps[rights], pauses)
     assert h[-1] == [0, 1] and h.count([0, 1]) <= 2  # the tap: one step (two if it straddled a tick)
     assert len(h) == len(rights) + h.count([0, 1])
     assert 0.5 < summary["realtime_factor"] < 1.2  # paced at the control rate
