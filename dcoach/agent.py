@@ -136,8 +136,8 @@ class AgentConfig:
     heart; the autoencoder reconstructs them unshifted, and the image the policy acts on is never
     shifted (docs/teaching.md, encoder options)."""
     clic_anchor: float = 0.3
-    """clic: start of the desired set / e h (gamma). Along the correction, where the
-    desired set of a correction h of action a begins at a + gamma e h, so that a policy that
+    """clic: start of the desired set / e h (gamma). The desired set of a correction h of
+    action a begins at a + gamma e h along it, so that a policy that
     stays at a is not already inside it; the CLIC reference's 0.3 (docs/methods.md)."""
     clic_angle: float = 90.0
     """clic: counterexamples' angle to e h [deg]. Alpha, the angle between e h and the counterexamples. They bound the desired set to

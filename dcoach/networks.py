@@ -53,12 +53,12 @@ class NetworkConfig:
     and fitted by it, so that e is in t's units (docs/car-racing.md, the action mapping)."""
 
     encoder_output: str = "flatten"
-    """What the head reads: flatten or keypoints. Of the latent, flatten: every latent value, as
+    """What the head reads: flatten or keypoints. flatten: every latent value, as
     the paper; keypoints: a spatial softmax per feature map and its expected (x, y) in [-1, 1], 2 values
     a map (Levine et al. 2016), which say where things are in the image, as the arm's actions do. The
     decoder reads the latent itself either way (docs/teaching.md, encoder options)."""
     keypoint_maps: int = 0
-    """Maps for keypoints (0: the latent's own). The feature maps the keypoints are taken from; 0: the latent's own maps
+    """Maps for keypoints (0: the latent's own). The feature maps the keypoints are taken from; 0: those
     (2 x the last of conv_filters values); K > 0: K maps a 1x1 convolution makes of the latent first,
     as robomimic's default image encoder (32)."""
 

@@ -56,7 +56,7 @@ class TeacherConfig:
     over and handing back are late."""
 
     direction_noise: float = field(default=0.0, metadata={"flag": "--teacher-direction-noise"})
-    """Direction noise: turn corrections by this [deg]. Each correction; it turns toward a random
+    """Direction noise: turn corrections by this [deg]. Each correction turns toward a random
     direction orthogonal to it, its length kept (CLIC's oracle_teacher_noise); 0: none."""
     direction_bias: float = field(default=0.0, metadata={"flag": "--teacher-direction-bias"})
     """Bias of the direction noise [deg]. Added to its angle with a random sign per correction.
@@ -74,7 +74,7 @@ class TeacherConfig:
     covers only the group whose error is largest (a single group: always that one); the other
     dimensions get none. CLIC's oracle_teacher_only_one_dim; empty: every dimension."""
     feedback_threshold: float = field(default=0.0, metadata={"flag": "--teacher-threshold"})
-    """Feedback threshold: none while |d| <= this. No correction; |d| = |a_teacher - a_agent|, Euclidean, over
+    """Feedback threshold: none while |d| <= this. No correction is given; |d| = |a_teacher - a_agent|, Euclidean, over
     every dimension, on what the teacher saw before its noise [action units]; CLIC's tasks use 0.2
     or 0.1 (feedback_threshold); 0: none."""
     absolute: bool = field(default=False, metadata={"flag": "--teacher-absolute"})

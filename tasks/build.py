@@ -183,11 +183,10 @@ def build_session(plan: SessionPlan, resources: contextlib.ExitStack) -> Session
                           if plan.resumed.records_frames else
                           f"{plan.resumed.directory} ran in simulation: resume it there (without --backend real); "
                           "a session on the real arm starts with --session")
-    # A world that cannot be rewound keeps what the policy saw, for export; a folder that began
-    # keeping it goes on doing so.
+    # A world that cannot be rewound keeps what the policy saw, for export (a resumed folder ran on
+    # the same kind of world, checked above, so it goes on keeping it).
     frames = None
-    if (request.session is not None or plan.resumed is not None) and (
-            not teachable(env).replayable or (plan.resumed is not None and plan.resumed.records_frames)):
+    if (request.session is not None or plan.resumed is not None) and not teachable(env).replayable:
         frames = FrameLog()
         env = FrameRecording(env, frames)
     interaction = contextlib.ExitStack()
