@@ -1,6 +1,7 @@
 """The emulated XM430-W350 against its e-manual: register semantics and every instruction, through
 dynamixel-sdk on a real pty (servos on a bench), and random instruction streams that never crash it."""
 
+import gc
 import time
 
 import dynamixel_sdk as sdk
@@ -25,13 +26,20 @@ def bus(monkeypatch):
     """Servos 1 and 2 on a bench at 57600 baud, and an SDK port and packet handler on its pty.
     (The bench moves its shafts when a packet comes: watch them through the bus.) The SDK's latency
     timer is set as for a slow adapter, 250 ms instead of 16: the bench answers from this process,
-    which a loaded machine can hold up past the SDK's 34 ms reply timeout."""
+    which a loaded machine can hold up past the SDK's 34 ms reply timeout. For the same reason the
+    garbage collector waits until the test is over: a full collection of a suite worker's heap holds
+    the interpreter lock that the bench's thread needs to answer, and can outlast even 500 ms."""
     monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 250)
-    with ServoBench([1, 2]) as bench:
-        port = sdk.PortHandler(bench.port_path)
-        assert port.openPort() and port.setBaudRate(57600)
-        yield bench, port, sdk.PacketHandler(2.0)
-        port.closePort()
+    gc.collect()
+    gc.disable()
+    try:
+        with ServoBench([1, 2]) as bench:
+            port = sdk.PortHandler(bench.port_path)
+            assert port.openPort() and port.setBaudRate(57600)
+            yield bench, port, sdk.PacketHandler(2.0)
+            port.closePort()
+    finally:
+        gc.enable()
 
 
 def ok(result):
