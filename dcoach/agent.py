@@ -29,7 +29,7 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 from dcoach.networks import DCoachNetwork, NetworkConfig, images_to_tensor, observations_to_tensor, unit_bounds
-from dcoach.variants import VariantSpec, names, variant_spec
+from dcoach.variants import OfVariant, names, variant_spec
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -53,7 +53,7 @@ def parse_per_dimension(text: str) -> float | tuple[float, ...]:
 
 
 @dataclass(frozen=True)
-class AgentConfig:
+class AgentConfig(OfVariant):
     """Hyperparameters of the D-COACH agent. Paper values where the paper gives them."""
 
     LEGACY_DEFAULTS: ClassVar[dict] = {"learning_rate_hold": 0.0, "ae_check_interval": 40, "random_shift": 0}
@@ -208,26 +208,6 @@ class AgentConfig:
             return base
         decayed = base * 0.5 ** (max(0.0, step - self.learning_rate_hold) / self.learning_rate_half_life)
         return max(self.learning_rate_floor, decayed)
-
-    @property
-    def spec(self) -> VariantSpec:
-        """The variant's spec: what it trains, whether it freezes, demonstrates, lets the teacher take over."""
-        return variant_spec(self.variant)
-
-    @property
-    def uses_autoencoder(self) -> bool:
-        """Whether the autoencoder cost is trained (variants A and B)."""
-        return self.spec.uses_autoencoder
-
-    @property
-    def demonstrates(self) -> bool:
-        """Whether a session opens with a demonstration (basic D-COACH)."""
-        return self.spec.demonstrates
-
-    @property
-    def intervenes(self) -> bool:
-        """Whether the teacher takes over instead of correcting (HG-DAgger)."""
-        return self.spec.intervenes
 
     @property
     def freezes_encoder(self) -> bool:

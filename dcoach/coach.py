@@ -30,14 +30,14 @@ from dcoach.config_io import config_from_dict, config_to_dict
 from dcoach.credit import CreditedSteps
 from dcoach.errors import ConfigError
 from dcoach.networks import action_bounds, unit_bounds
-from dcoach.variants import VariantSpec, family, variant_spec
+from dcoach.variants import OfVariant, family
 
 if TYPE_CHECKING:
     import gymnasium as gym
 
 
 @dataclass(frozen=True)
-class CoachConfig:
+class CoachConfig(OfVariant):
     """Hyperparameters of COACH (`--variant coach`, on `--obs state`)."""
 
     error_magnitude: float = field(default=5.0, metadata={"flag": "--coach-error-magnitude"})
@@ -81,23 +81,6 @@ class CoachConfig:
 
     variant: ClassVar[str] = "coach"
     """The variant whose learner this configures (`dcoach.variants`)."""
-
-    @property
-    def spec(self) -> VariantSpec:
-        return variant_spec(self.variant)
-
-    @property
-    def uses_autoencoder(self) -> bool:
-        return self.spec.uses_autoencoder
-
-    @property
-    def demonstrates(self) -> bool:
-        """COACH opens no session with a demonstration (basic D-COACH does)."""
-        return self.spec.demonstrates
-
-    @property
-    def intervenes(self) -> bool:
-        return self.spec.intervenes
 
     demonstration_minutes = 0.0
     credit_window = 0.0

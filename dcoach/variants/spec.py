@@ -172,6 +172,33 @@ def variant_spec(name: str) -> VariantSpec:
     return spec
 
 
+class OfVariant:
+    """What a learner's settings (`AgentConfig`, `CoachConfig`) read of their variant's spec: a
+    mixin for a class with a `variant` name."""
+
+    variant: str
+
+    @property
+    def spec(self) -> VariantSpec:
+        """The variant's spec: what it trains, whether it freezes, demonstrates, lets the teacher take over."""
+        return variant_spec(self.variant)
+
+    @property
+    def uses_autoencoder(self) -> bool:
+        """Whether the autoencoder cost is trained (variants A and B)."""
+        return self.spec.uses_autoencoder
+
+    @property
+    def demonstrates(self) -> bool:
+        """Whether a session opens with a demonstration (basic D-COACH)."""
+        return self.spec.demonstrates
+
+    @property
+    def intervenes(self) -> bool:
+        """Whether the teacher takes over instead of correcting (HG-DAgger)."""
+        return self.spec.intervenes
+
+
 def variant_names() -> tuple[str, ...]:
     """Every registered variant, in the order they were registered."""
     return tuple(_REGISTRY)
