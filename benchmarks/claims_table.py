@@ -19,8 +19,9 @@ from dcoach.evaluation.claims import HELD_OUT, Verdict, claims
 from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
 from dcoach.session.summary import SessionSummary
 
-CLAIMS_DATA = "claims-2026-12-18"
-"""The published claims study (benchmarks/claims_study.py) the summary's table reads."""
+CLAIMS_DATA = ("claims-2026-12-18",)
+"""The published parts of the claims study (benchmarks/claims_study.py) the summary's table reads:
+a folder a publication, each holding the parts finished by then (`benchmarks.published --parts`)."""
 TEACHER = "the state-based expert (sim)"
 """Who taught the claims study's sessions."""
 NO_PRESET = "none (DDPG learns from the reward)"
@@ -101,9 +102,10 @@ def _figure(verdict: Verdict) -> str:
 def claims_table(data: Path) -> str:
     """The summary page's table: each claim on each task and preset of the claims study, its
     verdict, the curve and statistic it read and the figures behind it."""
-    sessions = read_study(data / CLAIMS_DATA)
+    sessions = [session for folder in CLAIMS_DATA for session in read_study(data / folder)]
     lines = ["| claim | task | preset | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (task, preset), records in sorted(records_by_group(sessions).items()):
         lines += verdict_rows(records, (task, preset or NO_PRESET))
-    return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: [docs/data/{CLAIMS_DATA}](data/{CLAIMS_DATA}/).\n"
+    links = ", ".join(f"[docs/data/{folder}](data/{folder}/)" for folder in CLAIMS_DATA)
+    return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: {links}.\n"

@@ -17,12 +17,12 @@ def held_out(variant: str, seed: int) -> dict[float, float]:
     return curve
 
 
-def write_study(folder) -> None:
+def write_study(folder, variants=("A", "B")) -> None:
     folder.mkdir(parents=True)
     with open(folder / "sessions.csv", "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=SESSION_FIELDS)
         writer.writeheader()
-        for variant in ("A", "B"):
+        for variant in variants:
             for seed in range(5):
                 writer.writerow({name: "" for name in SESSION_FIELDS} | {
                     "part": "reacher-s0", "point": "preset=paper", "variant": variant, "seed": seed, "commit": "c",
@@ -32,7 +32,7 @@ def write_study(folder) -> None:
     with open(folder / "curves.csv", "w", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(CURVE_FIELDS)
-        for variant in ("A", "B"):
+        for variant in variants:
             for seed in range(5):
                 key = ["reacher-s0", "preset=paper", variant, seed]
                 writer.writerows([*key, "taught", f"{second / 60:.6g}", 0.015, ""] for second in range(10, 1201, 10))
@@ -41,8 +41,11 @@ def write_study(folder) -> None:
 
 
 def test_a_published_dip_of_b_after_minute_10_is_found_on_the_held_out_curve(tmp_path):
-    write_study(tmp_path / CLAIMS_DATA)
-    sessions = read_study(tmp_path / CLAIMS_DATA)
+    """The table reads every publication of the study: here A's sessions in the first, B's in the last."""
+    for index, folder in enumerate(CLAIMS_DATA):
+        write_study(tmp_path / folder, [variant for variant in ("A", "B")
+                                        if min(("A", "B").index(variant), len(CLAIMS_DATA) - 1) == index])
+    sessions = [session for folder in CLAIMS_DATA for session in read_study(tmp_path / folder)]
     assert len(sessions) == 10 and sessions[5].held_out[14.0] > sessions[0].held_out[14.0]
     rows = {line.split(" | ")[0].lstrip("| "): line for line in claims_table(tmp_path).splitlines()
             if line.startswith("| 2:")}
