@@ -19,7 +19,7 @@ from dcoach.evaluation.claims import HELD_OUT, Verdict, claims
 from dcoach.evaluation.variant_figures import SessionFigures, VariantRecord, variant_record
 from dcoach.session.summary import SessionSummary
 
-CLAIMS_DATA = ("claims-2026-12-18",)
+CLAIMS_DATA = ("claims-2026-12-18", "claims-2026-12-24")
 """The published parts of the claims study (benchmarks/claims_study.py) the summary's table reads:
 a folder a publication, each holding the parts finished by then (`benchmarks.published --parts`)."""
 TEACHER = "the state-based expert (sim)"

@@ -137,6 +137,24 @@ def test_a_variant_that_never_reaches_a_level_shows_as_never():
     assert any("95% of its own final gain" in line and "not comparable" in line for line in three.details)
 
 
+def test_a_cost_whose_home_is_within_the_teachers_multiples_is_read_as_shares_of_the_way():
+    """The pusher's home (0.145) is within 2x and 1.5x its teacher's cost (0.125): standing still
+    would reach them at minute 0, so claim 3 reads 50% and 80% of the way from home to the teacher."""
+    curve = points([0.145, 0.14, 0.134, 0.128, 0.126, 0.125, 0.125, 0.125, 0.125, 0.125, 0.125])
+    pusher = [summary(0.125, home=0.145, teacher=0.125, seed=i, task="pusher", curve=curve) for i in range(3)]
+    a = record("A", pusher, [np.full(len(SECONDS), 0.125)] * 3)
+    c = record("C", pusher, [np.full(len(SECONDS), 0.125)] * 3)
+    three = by_claim(claims({"A": a, "C": c}), 3)
+    assert "already within 2x the teacher's cost" in three.details[0] and "median home 0.1450" in three.details[0]
+    # 50% of the way is 0.135 (minute 4), 80% is 0.129 (minute 6).
+    assert any(line.startswith("50% of the way from home to the teacher, A: median 4.0 min") for line in three.details)
+    assert any(line.startswith("80% of the way from home to the teacher, C: median 6.0 min") for line in three.details)
+    assert not any(line.startswith("2x the teacher's cost") for line in three.details)
+    reacher = record("A", [summary(0.012, seed=i, curve=curve) for i in range(3)], [learns_then(0.02)] * 3)
+    assert any(line.startswith("2x the teacher's cost, A:") for line in by_claim(claims({"A": reacher, "C": reacher}),
+                                                                                   3).details)
+
+
 def test_a_return_level_is_a_share_of_the_way_from_home_to_the_teacher():
     curve = points([-50.0, 400.0, 500.0, 700.0, 750.0, 800.0, 800.0, 800.0, 800.0, 800.0, 800.0], name="return")
     a = record("A", [returns(800.0).replace(held_out_curve=tuple(curve))], [learns_then(0.02)])

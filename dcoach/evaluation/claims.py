@@ -19,8 +19,8 @@ excess over the floor more than UNLEARN_RISE above its early one), and dips: per
 rise above the running best after minute 10, counted where it exceeds UNLEARN_RISE of the way from
 home to the teacher (a dip that recovers escapes both other measures).
 (3) How fast each variant learns: minutes to fixed levels (2x and 1.5x the teacher's cost; for a
-return, 50% and 80% of the way from home to the teacher), a session that never reaches one shown
-as never; the minutes to 95% of its own final gain beside, labelled (a variant that barely learns
+return, or a cost whose home level is already within those, 50% and 80% of the way from home to the
+teacher), a session that never reaches one shown as never; the minutes to 95% of its own final gain beside, labelled (a variant that barely learns
 reaches its own small gain soonest).
 (4) DDPG, learning from the reward alone, shows no improvement in 20 minutes: its gain (the last
 GAIN_WINDOW minutes over the better of the first GAIN_WINDOW minutes and the home level, as a
@@ -38,8 +38,9 @@ import numpy as np
 
 from dcoach.evaluation.curve import HELD_OUT, TAUGHT
 from dcoach.evaluation.spread import Spread, describe, difference_interval
-from dcoach.evaluation.variant_figures import (CHECKPOINT_MINUTES, GAIN_WINDOW, SPAN_APART, UNLEARN_EARLY,
-                                              UNLEARN_FROM, UNLEARN_LATE, UNLEARN_RISE, VariantRecord, reach_levels)
+from dcoach.evaluation.variant_figures import (CHECKPOINT_MINUTES, GAIN_WINDOW, SHARE_LEVELS, SPAN_APART,
+                                              UNLEARN_EARLY, UNLEARN_FROM, UNLEARN_LATE, UNLEARN_RISE, ReachLevel,
+                                              VariantRecord, reach_levels)
 from dcoach.scoring import Metric
 
 NO_GAIN = 0.10
@@ -197,12 +198,38 @@ def reach_words(spread: Spread | None, minutes: tuple[float | None, ...]) -> str
     return f"median {spread.median:.1f} min [{next(bound)}, {next(bound)}], {reached} of {len(minutes)} reached"
 
 
+def within_home(records: dict[str, VariantRecord], level: ReachLevel) -> bool:
+    """Whether `level` is no better than the home level in most sessions of `records`: standing
+    still reaches it, so minutes to it measure nothing (the pusher's home is within 1.2x its teacher's cost)."""
+    losses = [(s.home, level.loss(s.home, s.teacher)) for record in records.values() for s in record.sessions]
+    known_losses = [(home, loss) for home, loss in losses if home is not None and loss is not None]
+    return 2 * sum(loss >= home for home, loss in known_losses) > len(known_losses)
+
+
+def home_within_words(records: dict[str, VariantRecord], levels: tuple[ReachLevel, ...]) -> str:
+    """Why claim 3 reads shares of the way instead of `levels`: the median home and teacher levels."""
+    first = next(iter(records.values()))
+    home, teacher = (Spread.of([getattr(s, name) for record in records.values() for s in record.sessions
+                                if getattr(s, name) is not None]) for name in ("home", "teacher"))
+    where = ("" if home is None or teacher is None else
+             f" (median home {amount(abs(home.median), first.metric)} against a teacher of "
+             f"{amount(abs(teacher.median), first.metric)})")
+    return (f"the home level on {first.task} is already within {' and '.join(level.label for level in levels)}{where}: "
+            f"standing still reaches them, so the levels are shares of the way from home to the teacher instead")
+
+
 def claim_three(records: dict[str, VariantRecord]) -> Verdict:
-    """Minutes to fixed levels per variant, and (labelled) minutes to 95% of its own final gain."""
+    """Minutes to fixed levels per variant, and (labelled) minutes to 95% of its own final gain. A
+    cost's levels are multiples of the teacher's, unless the home level already reaches one of
+    them (`within_home`): then shares of the way from home to the teacher, as for a return."""
     kind = compared_curve(*records.values())
     metric = next(iter(records.values())).metric
     lines = []
-    for level in reach_levels(metric):
+    levels = reach_levels(metric)
+    if any(level.multiple is not None and within_home(records, level) for level in levels):
+        lines.append(home_within_words(records, levels))
+        levels = SHARE_LEVELS
+    for level in levels:
         for variant, record in records.items():
             figures = record.on(kind)
             lines.append(f"{level.label}, {variant}: {reach_words(figures.reach_spread(level), figures.reach[level])}")

@@ -71,13 +71,24 @@ class ReachLevel:
         return self.multiple * teacher if self.multiple is not None else home + self.share * (teacher - home)
 
 
-def reach_levels(metric: Metric) -> tuple[ReachLevel, ...]:
-    """Claim 3's levels for `metric`: REACH_FACTORS x the teacher's cost, or REACH_SHARES of the way
-    from home to the teacher's return."""
-    if metric.higher_is_better:
-        return tuple(ReachLevel(f"{share:.0%} of the way from home to the teacher", share=share)
+SHARE_LEVELS = tuple(ReachLevel(f"{share:.0%} of the way from home to the teacher", share=share)
                      for share in REACH_SHARES)
+"""Claim 3's levels as REACH_SHARES of the way from home to the teacher: a return's, and a cost's
+where its home level is already within the multiples of the teacher's (`within_home`)."""
+
+
+def reach_levels(metric: Metric) -> tuple[ReachLevel, ...]:
+    """Claim 3's levels for `metric`: REACH_FACTORS x the teacher's cost, or SHARE_LEVELS of a return."""
+    if metric.higher_is_better:
+        return SHARE_LEVELS
     return tuple(ReachLevel(f"{factor:g}x the teacher's {metric.name}", multiple=factor) for factor in REACH_FACTORS)
+
+
+def measured_levels(metric: Metric) -> tuple[ReachLevel, ...]:
+    """Every level a curve's minutes to reach are measured for: `reach_levels`, and for a cost the
+    SHARE_LEVELS too (claim 3 reads them where the multiples are within home)."""
+    levels = reach_levels(metric)
+    return levels if metric.higher_is_better else levels + SHARE_LEVELS
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,7 +202,7 @@ class CurveFigures:
     dip_share: tuple[float | None, ...]
     """The dip as a share of the session's span (None where the span is not positive)."""
     reach: dict[ReachLevel, tuple[float | None, ...]]
-    """Claim-3 level (`reach_levels`) -> minutes to reach it per session (None: never)."""
+    """Claim-3 level (`measured_levels`) -> minutes to reach it per session (None: never)."""
     gain: tuple[float | None, ...]
     values_at: dict[int, Spread | None]
     """The mean level over the minute before each CHECKPOINT_MINUTES."""
@@ -226,7 +237,7 @@ def curve_figures(kind: str, sessions: Sequence[SessionFigures]) -> CurveFigures
                         for s, dip in zip(sessions, dips)),
         reach={level: tuple(None if (loss := level.loss(s.home, s.teacher)) is None else curve.minutes_to(loss)
                             for s, curve in zip(sessions, curves))
-               for level in reach_levels(metric)},
+               for level in measured_levels(metric)},
         gain=tuple(gain_share(curve, s.home, s.teacher) for s, curve in zip(sessions, curves)),
         values_at={minute: Spread.of([curve.level_between(minute - 1, minute) for curve in curves])
                    for minute in CHECKPOINT_MINUTES})
@@ -321,7 +332,7 @@ def variant_record(variant: str, sessions: Sequence[SessionFigures]) -> VariantR
                           if all(s.held_out_success is not None for s in sessions) else None))
 
 
-__all__ = ["CHECKPOINT_MINUTES", "CurveFigures", "GAIN_WINDOW", "REACH_FACTORS", "REACH_SHARES", "ReachLevel", "SPAN_APART",
-           "SessionFigures", "UNLEARN_EARLY", "UNLEARN_FROM", "UNLEARN_LATE", "UNLEARN_RISE", "VariantRecord",
-           "curve_figures", "gain_share", "minutes_to_95_on", "reach_levels", "rise_after", "summary_levels",
-           "unlearning_ratio", "variant_record"]
+__all__ = ["CHECKPOINT_MINUTES", "CurveFigures", "GAIN_WINDOW", "REACH_FACTORS", "REACH_SHARES", "ReachLevel",
+           "SHARE_LEVELS", "SPAN_APART", "SessionFigures", "UNLEARN_EARLY", "UNLEARN_FROM", "UNLEARN_LATE",
+           "UNLEARN_RISE", "VariantRecord", "curve_figures", "gain_share", "measured_levels", "minutes_to_95_on",
+           "reach_levels", "rise_after", "summary_levels", "unlearning_ratio", "variant_record"]
