@@ -19,8 +19,9 @@ HELD_OUT_CURVE = ("--held-out-episodes", "5", "--held-out-every", "2")
 REACHER_PACE = 0.15
 """Wall minutes per simulated minute of a reacher session with its held-out curve, on one core
 (the session at x10-x12 real time, and 55 held-out episodes of 30 s each)."""
-PUSHER_PACE = 0.25
-"""The same for the pusher (contacts make its physics slower; its episodes end early when the puck leaves)."""
+PUSHER_PACE = 0.12
+"""The same for the pusher: its 42 sessions took 2972 s on 2 workers (2026-12-24, commit 1f1ca92,
+nothing else running), 0.118; its episodes end early when the puck leaves."""
 
 
 def plan() -> list[Part]:
