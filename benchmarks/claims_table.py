@@ -99,10 +99,15 @@ def _figure(verdict: Verdict) -> str:
     return "; ".join(lines or verdict.details[-1:]).replace("|", "/")
 
 
+def claims_sessions(data: Path) -> list[PublishedSession]:
+    """Every published session of the claims study: those of each folder of CLAIMS_DATA in `data`."""
+    return [session for folder in CLAIMS_DATA for session in read_study(data / folder)]
+
+
 def claims_table(data: Path) -> str:
     """The summary page's table: each claim on each task and preset of the claims study, its
     verdict, the curve and statistic it read and the figures behind it."""
-    sessions = [session for folder in CLAIMS_DATA for session in read_study(data / folder)]
+    sessions = claims_sessions(data)
     lines = ["| claim | task | preset | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (task, preset), records in sorted(records_by_group(sessions).items()):

@@ -2,9 +2,10 @@
 minute 10 on the held-out curve while A holds is judged so, on the held-out curve."""
 
 import csv
+from collections import defaultdict
 
-from benchmarks.claims_table import CLAIMS_DATA, claims_table
-from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS, read_study
+from benchmarks.claims_table import CLAIMS_DATA, claims_sessions, claims_table
+from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
 
 TEACHER, HOME = 0.01, 0.14
 
@@ -42,10 +43,12 @@ def write_study(folder, variants=("A", "B")) -> None:
 
 def test_a_published_dip_of_b_after_minute_10_is_found_on_the_held_out_curve(tmp_path):
     """The table reads every publication of the study: here A's sessions in the first, B's in the last."""
-    for index, folder in enumerate(CLAIMS_DATA):
-        write_study(tmp_path / folder, [variant for variant in ("A", "B")
-                                        if min(("A", "B").index(variant), len(CLAIMS_DATA) - 1) == index])
-    sessions = [session for folder in CLAIMS_DATA for session in read_study(tmp_path / folder)]
+    variants_in = defaultdict(list)
+    variants_in[CLAIMS_DATA[0]].append("A")
+    variants_in[CLAIMS_DATA[-1]].append("B")
+    for folder in CLAIMS_DATA:
+        write_study(tmp_path / folder, variants_in[folder])
+    sessions = claims_sessions(tmp_path)
     assert len(sessions) == 10 and sessions[5].held_out[14.0] > sessions[0].held_out[14.0]
     rows = {line.split(" | ")[0].lstrip("| "): line for line in claims_table(tmp_path).splitlines()
             if line.startswith("| 2:")}

@@ -20,8 +20,8 @@ rise above the running best after minute 10, counted where it exceeds UNLEARN_RI
 home to the teacher (a dip that recovers escapes both other measures).
 (3) How fast each variant learns: minutes to fixed levels (2x and 1.5x the teacher's cost; for a
 return, or a cost whose home level is already within those, 50% and 80% of the way from home to the
-teacher), a session that never reaches one shown as never; the minutes to 95% of its own final gain beside, labelled (a variant that barely learns
-reaches its own small gain soonest).
+teacher), a session that never reaches one shown as never; the minutes to 95% of its own final
+gain beside, labelled (a variant that barely learns reaches its own small gain soonest).
 (4) DDPG, learning from the reward alone, shows no improvement in 20 minutes: its gain (the last
 GAIN_WINDOW minutes over the better of the first GAIN_WINDOW minutes and the home level, as a
 share of the way from home to the teacher) below NO_GAIN. A session whose home and teacher levels
