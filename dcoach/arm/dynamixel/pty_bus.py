@@ -34,6 +34,10 @@ class PtyBus:
         self._stop = threading.Event()
         self.hung_up = False
         self._thread: threading.Thread | None = None
+        # Wakes the thread's select at once to end it, so that the pty's descriptors are closed only
+        # after the thread is done with them: a number closed under a waiting select can be handed to
+        # the next file the process opens, whose bytes the thread would then read.
+        self._wake_read, self._wake_write = os.pipe()
 
     def line_baud(self) -> int | None:
         """The speed the client set its port to [bit/s] (None: not a standard one)."""
@@ -50,9 +54,8 @@ class PtyBus:
         pending: list[tuple[float, bytes]] = []  # (when [monotonic s], bytes), in sending order
         while not self._stop.is_set() and not self.hung_up:
             wait = 0.05 if not pending else max(0.0, pending[0][0] - time.monotonic())
-            try:
-                ready, _, _ = select.select([self.master], [], [], wait)
-            except (OSError, ValueError):  # the port was closed (hung up) meanwhile
+            ready, _, _ = select.select([self.master, self._wake_read], [], [], wait)
+            if self._wake_read in ready:
                 return
             while pending and pending[0][0] <= time.monotonic():
                 _, data = pending.pop(0)
@@ -80,15 +83,26 @@ class PtyBus:
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
 
+    def _end_thread(self) -> None:
+        """Wake the thread and wait for it to end (unless this is that thread)."""
+        os.write(self._wake_write, b"x")
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+
     def hang_up(self) -> None:
         """The port goes away, as an unplugged USB adapter would: the client's reads fail."""
+        if self.hung_up:
+            return
         self.hung_up = True
+        self._end_thread()
         os.close(self._slave)
         os.close(self.master)
 
     def stop(self) -> None:
+        """End the thread and close the pty (and hang up, if it has not)."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        if not self.hung_up:
-            self.hang_up()
+        self.hang_up()
+        if self._wake_read >= 0:
+            os.close(self._wake_read)
+            os.close(self._wake_write)
+            self._wake_read = self._wake_write = -1
