@@ -37,9 +37,15 @@ def _claims(data: Path) -> str:
     return claims_table(data)
 
 
+def _methods(task: str) -> Callable[[Path], str]:
+    from benchmarks.methods_table import methods_table
+    return methods_table(task)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
     "default-study": _default_study,
     "claims": _claims,
+    **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},
     **RESULT_TABLES,
 }
 """Each generated block's name and the function that makes its markdown from docs/data."""

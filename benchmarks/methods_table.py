@@ -1,0 +1,111 @@
+"""The methods study's table (docs/methods.md), from its published parts (docs/data/methods-*).
+
+A row is one part's variant: a task, the seed set and the teacher (the ideal simulated teacher, or
+one of the CLIC repository's teacher models). Its figures are the policy's alone, read off each
+session's held-out curve (5 episodes every 2 minutes of teacher time): the held-out figure against
+the session's teacher at fixed minutes, and the minutes until the held-out curve first reaches
+claim 3's levels (2x and 1.5x the teacher's cost, or 50% and 80% of the way from home to the
+teacher's return). A session that never reaches a level counts as infinitely slow, so that a
+median of "never" says most did not.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.published import PublishedSession, read_study
+from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, groups, markdown, spread
+from dcoach.evaluation.curve import HELD_OUT, Curve
+from dcoach.evaluation.spread import bootstrap_interval
+from dcoach.evaluation.variant_figures import ReachLevel, reach_levels
+from dcoach.scoring import metric_named
+
+METHODS_DATA = ("methods-2026-12-24",)
+"""The published parts of the methods study (benchmarks/methods_study.py): a folder a publication."""
+CHECKPOINTS = (4.0, 8.0, 20.0)
+"""Minutes of teacher time at which the held-out figure is given (the targets' 4 and 8, the end)."""
+IDEAL = "ideal"
+"""The teacher column of a part without a teacher model."""
+
+
+def methods_sessions(data: Path) -> list[PublishedSession]:
+    """Every published session of the methods study: those of each folder of METHODS_DATA in `data`."""
+    return [session for folder in METHODS_DATA for session in read_study(data / folder)]
+
+
+def held_out_over_teacher(minute: float) -> Figure:
+    """The policy alone at `minute` over the session's teacher's figure on the same episodes."""
+    def ratio(session: PublishedSession) -> float | None:
+        value, teacher = session.held_out.get(minute), session.figures.get("teacher")
+        return None if value is None or not teacher else value / teacher
+    return ratio
+
+
+def minutes_to(level: ReachLevel) -> Figure:
+    """Teacher minutes until the session's held-out curve first reaches `level` (inf: never; None
+    where its home or teacher level is unknown)."""
+    def minutes(session: PublishedSession) -> float | None:
+        metric = metric_named(session.metric)
+        home, teacher = (None if session.figures.get(name) is None else metric.loss(session.figures[name])
+                         for name in ("home", "teacher"))
+        loss = level.loss(home, teacher)
+        if loss is None or not session.held_out:
+            return None
+        points = sorted(session.held_out.items())
+        curve = Curve(HELD_OUT, np.array([minute for minute, _ in points]),
+                      metric.losses(np.array([value for _, value in points])))
+        reached = curve.minutes_to(loss)
+        return math.inf if reached is None else reached
+    return minutes
+
+
+def minutes_cell(of: Figure) -> Callable[[Sessions], str]:
+    """'median [95% interval] (k of n)': minutes over the sessions, k of them reaching the level."""
+    def cell(sessions: Sessions) -> str:
+        numbers = np.array([value for value in map(of, sessions) if value is not None], dtype=float)
+        if not len(numbers):
+            return "-"
+
+        def shown(value: float) -> str:
+            return "never" if math.isinf(value) else f"{value:g}"
+        low, high = bootstrap_interval(numbers, np.median)  # the evaluation's: a bound of inf is "never"
+        return (f"{shown(float(np.median(numbers)))} [{shown(low)}-{shown(high)}] "
+                f"({int(np.sum(np.isfinite(numbers)))} of {len(numbers)})")
+    return cell
+
+
+def teacher_of(point: str) -> str:
+    """A part's teacher from its sweep point ('preset=tuned teacher-absolute=true' ->
+    'teacher-absolute=true'; IDEAL without a teacher setting)."""
+    settings = [token for token in point.split() if token.startswith("teacher")]
+    return " ".join(settings) or IDEAL
+
+
+def seeds_of(sessions: Sessions) -> str:
+    seeds = sorted(session.seed for session in sessions)
+    return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
+
+
+def methods_table(task: str) -> Callable[[Path], str]:
+    """The methods study's table of `task`: each published part's variants, the policy alone against
+    the teacher at CHECKPOINTS and the minutes to claim 3's levels (a task's metric sets its levels)."""
+    def table(data: Path) -> str:
+        sessions = [session for session in methods_sessions(data) if session.figures["task"] == task]
+        links = ", ".join(f"[docs/data/{folder}](data/{folder}/)" for folder in METHODS_DATA)
+        if not sessions:
+            return f"No part of the methods study on {task} is published yet (data: {links}).\n"
+        metric = metric_named(sessions[0].metric)
+        shown = "held-out return / expert's" if metric.higher_is_better else "held-out cost / teacher's"
+        columns = [SESSIONS, *(Column(f"{shown} at {minute:g} min: median / mean", spread(held_out_over_teacher(minute)))
+                               for minute in CHECKPOINTS),
+                   *(Column(f"minutes to {level.label}: median (reached)", minutes_cell(minutes_to(level)))
+                     for level in reach_levels(metric))]
+        parts = list(dict.fromkeys(session.part for session in sessions))
+        rows = [((seeds_of(members), teacher_of(point), variant), members)
+                for _, point, variant, members in groups(sessions, parts)]
+        return markdown(("seeds", "teacher", "variant"), rows, columns) + f"\nData: {links}.\n"
+    return table

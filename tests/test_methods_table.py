@@ -1,0 +1,43 @@
+"""The methods study's table, made from a published part: the policy alone against the teacher at
+fixed minutes, and the minutes to claim 3's levels, a session that never reaches one counting as
+never."""
+
+import csv
+
+from benchmarks.methods_table import METHODS_DATA, methods_table
+from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
+
+TEACHER, HOME = 0.01, 0.14
+
+
+def held_out(variant: str) -> dict[float, float]:
+    """A is at 2x the teacher's cost from minute 4 and at 1.2x from minute 8; C stays at 3x."""
+    if variant == "C":
+        return {float(minute): 3 * TEACHER for minute in range(0, 21, 2)}
+    return {float(minute): (HOME if minute < 4 else 2 * TEACHER if minute < 8 else 1.2 * TEACHER)
+            for minute in range(0, 21, 2)}
+
+
+def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
+    folder = tmp_path / METHODS_DATA[0]
+    folder.mkdir()
+    key = {"part": "reacher-s0", "point": "preset=tuned", "commit": "c", "task": "reacher", "preset": "tuned",
+           "metric": "cost", "minutes": 20, "final": 0.015, "teacher": TEACHER, "home": HOME, "corrections": 100,
+           "realtime_factor": 10}
+    with open(folder / "sessions.csv", "w", newline="") as sessions, open(folder / "curves.csv", "w", newline="") as curves:
+        rows, points = csv.DictWriter(sessions, fieldnames=SESSION_FIELDS), csv.writer(curves)
+        rows.writeheader()
+        points.writerow(CURVE_FIELDS)
+        for variant in ("A", "C"):
+            for seed in range(5):
+                rows.writerow({name: "" for name in SESSION_FIELDS} | key | {
+                    "variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]})
+                points.writerows(["reacher-s0", "preset=tuned", variant, seed, "held_out", f"{minute:g}", value, ""]
+                                 for minute, value in held_out(variant).items())
+    table = methods_table("reacher")(tmp_path)
+    a, c = ([line for line in table.splitlines() if line.startswith(f"| 0-4 | ideal | {variant} |")][0]
+            for variant in ("A", "C"))
+    assert a.split(" | ")[4:] == ["2.00 [2.00-2.00] / 2.00 [2.00-2.00]", "1.20 [1.20-1.20] / 1.20 [1.20-1.20]",
+                                  "1.20 [1.20-1.20] / 1.20 [1.20-1.20]", "4 [4-4] (5 of 5)", "8 [8-8] (5 of 5) |"]
+    assert c.endswith("| never [never-never] (0 of 5) | never [never-never] (0 of 5) |")
+    assert "No part of the methods study on car_racing" in methods_table("car_racing")(tmp_path)
