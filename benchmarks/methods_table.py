@@ -100,8 +100,8 @@ def methods_table(task: str) -> Callable[[Path], str]:
             return f"No part of the methods study on {task} is published yet (data: {links}).\n"
         metric = metric_named(sessions[0].metric)
         shown = "held-out return / expert's" if metric.higher_is_better else "held-out cost / teacher's"
-        columns = [SESSIONS, *(Column(f"{shown} at {minute:g} min: median / mean", spread(held_out_over_teacher(minute)))
-                               for minute in CHECKPOINTS),
+        columns = [SESSIONS, *(Column(f"{shown} at {minute:g} min: median / mean",
+                                      spread(held_out_over_teacher(minute))) for minute in CHECKPOINTS),
                    *(Column(f"minutes to {level.label}: median (reached)", minutes_cell(minutes_to(level)))
                      for level in reach_levels(metric))]
         parts = list(dict.fromkeys(session.part for session in sessions))

@@ -24,7 +24,8 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
     key = {"part": "reacher-s0", "point": "preset=tuned", "commit": "c", "task": "reacher", "preset": "tuned",
            "metric": "cost", "minutes": 20, "final": 0.015, "teacher": TEACHER, "home": HOME, "corrections": 100,
            "realtime_factor": 10}
-    with open(folder / "sessions.csv", "w", newline="") as sessions, open(folder / "curves.csv", "w", newline="") as curves:
+    with open(folder / "sessions.csv", "w", newline="") as sessions, \
+            open(folder / "curves.csv", "w", newline="") as curves:
         rows, points = csv.DictWriter(sessions, fieldnames=SESSION_FIELDS), csv.writer(curves)
         rows.writeheader()
         points.writerow(CURVE_FIELDS)

@@ -1,7 +1,9 @@
 """The emulated XM430-W350 against its e-manual: register semantics and every instruction, through
 dynamixel-sdk on a real pty (servos on a bench), and random instruction streams that never crash it."""
 
+import functools
 import time
+import warnings
 
 import dynamixel_sdk as sdk
 import pytest
@@ -41,18 +43,24 @@ def ok(result):
     return value[0] if value else None
 
 
-def polled(read, port, *args):
+def polled(bench, read, port, *args):
     """The value of an SDK read made while polling (`read(port, *args)`). A read that got no reply
     is made again, at most twice, as the driver's own exchanges retry (`dcoach.arm.dynamixel.driver`):
     in 2 of 3 suite runs one polling read of one test got no reply within 500 ms, a test's first
     exchanges having been answered (the cause is not found yet). Every other exchange must succeed
-    at once."""
+    at once. A lost reply is reported as a warning with what the `bench` saw, to find the cause."""
     for _ in range(2):
+        handled = bench.chain.packets_handled
+        start = time.monotonic()
         result = read(port, *args)
         if result[-2] != sdk.COMM_RX_TIMEOUT:
             return ok(result)
+        waited = time.monotonic() - start
         time.sleep(0.05)
-        port.readPort(port.getBytesAvailable())  # a reply that came late
+        late = port.readPort(port.getBytesAvailable())  # a reply that came late
+        warnings.warn(f"a polling read got no reply in {waited:.3f} s; the bench handled "
+                      f"{bench.chain.packets_handled - handled} packet(s) meanwhile, and {len(late)} byte(s) came in "
+                      f"the next 50 ms", stacklevel=2)
     return ok(read(port, *args))
 
 
@@ -85,7 +93,7 @@ def test_ping_broadcast_ping_and_read_write_move_the_shaft(bus):
     ok(packets.write1ByteTxRx(port, 1, table.TORQUE_ENABLE, 1))
     ok(packets.write4ByteTxRx(port, 1, table.GOAL_POSITION, 3000))
     assert ok(packets.read1ByteTxRx(port, 1, table.MOVING)) == 1
-    wait_for(lambda: polled(packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION) == 3000)
+    wait_for(lambda: polled(bench, packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION) == 3000)
     assert ok(packets.read1ByteTxRx(port, 1, table.MOVING)) == 0
     assert ok(packets.read1ByteTxRx(port, 1, table.MOVING_STATUS)) & 1  # in position
     assert ok(packets.read2ByteTxRx(port, 1, table.PRESENT_INPUT_VOLTAGE)) == 120
@@ -100,7 +108,7 @@ def test_sync_bulk_and_fast_reads_and_writes(bus):
     bulk_write.addParam(1, table.GOAL_POSITION, 4, list(u32(1000)))
     bulk_write.addParam(2, table.LED, 1, [1])
     assert bulk_write.txPacket() == sdk.COMM_SUCCESS
-    wait_for(lambda: polled(packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION) == 1000)
+    wait_for(lambda: polled(bench, packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION) == 1000)
     bulk_read = sdk.GroupBulkRead(port, packets)
     bulk_read.addParam(1, table.PRESENT_POSITION, 4)
     bulk_read.addParam(2, table.LED, 1)
@@ -112,7 +120,8 @@ def test_sync_bulk_and_fast_reads_and_writes(bus):
     sync_write.addParam(1, list(u32(500)))
     sync_write.addParam(2, list(u32(3500)))
     assert sync_write.txPacket() == sdk.COMM_SUCCESS
-    wait_for(lambda: [polled(packets.read4ByteTxRx, port, i, table.PRESENT_POSITION) for i in (1, 2)] == [500, 3500])
+    positions = [functools.partial(polled, bench, packets.read4ByteTxRx, port, i, table.PRESENT_POSITION) for i in (1, 2)]
+    wait_for(lambda: [position() for position in positions] == [500, 3500])
     sync_read = sdk.GroupSyncRead(port, packets, table.PRESENT_POSITION, 4)
     sync_read.addParam(1)
     sync_read.addParam(2)
@@ -188,8 +197,9 @@ def test_extended_position_homing_offset_and_clear_multi_turn(bus):
     ok(packets.write1ByteTxRx(port, 1, table.OPERATING_MODE, table.EXTENDED_POSITION_CONTROL))
     ok(packets.write1ByteTxRx(port, 1, table.TORQUE_ENABLE, 1))
     ok(packets.write4ByteTxRx(port, 1, table.GOAL_POSITION, 2 * 4096 + 1100))  # two turns on
-    wait_for(lambda: polled(packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION) == 2 * 4096 + 1100, seconds=6)
-    wait_for(lambda: polled(packets.read1ByteTxRx, port, 1, table.MOVING) == 0)
+    position = functools.partial(polled, bench, packets.read4ByteTxRx, port, 1, table.PRESENT_POSITION)
+    wait_for(lambda: position() == 2 * 4096 + 1100, seconds=6)
+    wait_for(lambda: polled(bench, packets.read1ByteTxRx, port, 1, table.MOVING) == 0)
     ok(packets.clearMultiTurn(port, 1))
     assert ok(packets.read4ByteTxRx(port, 1, table.PRESENT_POSITION)) == 1100  # within one turn, plus the offset
     assert bench.chain.servos[1].goal == 1100  # so it stays where it is
@@ -201,7 +211,7 @@ def test_velocity_mode_and_indirect_addresses(bus):
     ok(packets.write1ByteTxRx(port, 1, table.TORQUE_ENABLE, 1))
     assert packets.write4ByteTxRx(port, 1, table.GOAL_VELOCITY, 300)[1] == ERROR_DATA_LIMIT  # past the limit 200
     ok(packets.write4ByteTxRx(port, 1, table.GOAL_VELOCITY, 100))
-    wait_for(lambda: polled(packets.read4ByteTxRx, port, 1, table.PRESENT_VELOCITY) == 100)
+    wait_for(lambda: polled(bench, packets.read4ByteTxRx, port, 1, table.PRESENT_VELOCITY) == 100)
     # Indirect Address 1..5 -> LED and Goal Position, 6..10 -> Moving and Present Position.
     for n, address in enumerate([table.LED, *range(116, 120), table.MOVING, *range(132, 136)]):
         ok(packets.write2ByteTxRx(port, 2, 168 + 2 * n, address))
@@ -211,7 +221,7 @@ def test_velocity_mode_and_indirect_addresses(bus):
     assert servo.memory[table.LED] == 1 and servo.goal == 2500
     # Through the indirect data: Moving falls to 0 once the velocity is under the moving threshold,
     # which may be a few steps after the position first reads 2500.
-    wait_for(lambda: polled(packets.readTxRx, port, 2, 229, 5) == [0, *u32(2500)])
+    wait_for(lambda: polled(bench, packets.readTxRx, port, 2, 229, 5) == [0, *u32(2500)])
     assert ok(packets.read1ByteTxRx(port, 2, table.MOVING)) == 0
 
 
