@@ -21,7 +21,8 @@ from dcoach.car import CarRacingConfig, ExpertConfig, make_env
 from dcoach.errors import DCoachError
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
 from dcoach.registry.task_specs import SHIPPED_CAR_TEACHER
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, add_config_options, config_from_args
+from dcoach.session.cli_config import (CompactRawDescriptionHelpFormatter, add_config_options, config_from_args,
+                                       integer_in)
 
 
 def run_track(env, seed: int) -> tuple[float, int, int, int]:
@@ -38,8 +39,9 @@ def run_track(env, seed: int) -> tuple[float, int, int, int]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.car_expert", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--tracks", type=int, default=20, metavar="N", help="tracks to drive (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
+    parser.add_argument("--tracks", type=integer_in(1), default=20, metavar="N",
+                        help="tracks to drive (default: %(default)s)")
+    parser.add_argument("--seed", type=integer_in(0), default=0, metavar="S",
                         help="track i is reset with seed S + i (default: %(default)s)")
     parser.add_argument("--policy", type=Path, nargs="?", const=SHIPPED_CAR_TEACHER, default=None, metavar="PATH",
                         help="drive with this policy instead of the expert (no PATH: the shipped one)")

@@ -153,16 +153,17 @@ def print_case(name: str, measured: Penetration, seconds: float) -> None:
 
 
 def main() -> None:
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in  # in here: it loads torch
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.contacts", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=5, metavar="N", help="seeds 0 to N-1 (default: %(default)s)")
-    parser.add_argument("--trials", type=int, default=200, metavar="N",
+    parser.add_argument("--seeds", type=integer_in(1), default=5, metavar="N",
+                        help="seeds 0 to N-1 (default: %(default)s)")
+    parser.add_argument("--trials", type=integer_in(1), default=200, metavar="N",
                         help="random joint targets per seed (default: %(default)s)")
-    parser.add_argument("--episodes", type=int, default=3, metavar="N",
+    parser.add_argument("--episodes", type=integer_in(1), default=3, metavar="N",
                         help="pusher episodes of random actions per seed (default: %(default)s)")
-    parser.add_argument("--expert", type=int, default=20, metavar="N",
+    parser.add_argument("--expert", type=integer_in(0), default=20, metavar="N",
                         help="pusher episodes of the scripted expert, 0: none (default: %(default)s)")
     args = parser.parse_args()
     import mujoco as mj

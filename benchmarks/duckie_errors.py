@@ -25,7 +25,7 @@ from dcoach.checkpoint import load_policy  # noqa: E402
 from dcoach.duckie import make_env  # noqa: E402
 from dcoach.errors import ConfigError, DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
-from dcoach.session.cli_config import CompactHelpFormatter  # noqa: E402
+from dcoach.session.cli_config import CompactHelpFormatter, integer_in  # noqa: E402
 from dcoach.session.held_out import HELD_OUT_SEED  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 
@@ -62,8 +62,10 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=CompactHelpFormatter)
     parser.add_argument("policies", nargs="+", type=Path, metavar="POLICY.pt",
                         help="a duckie session's policy.pt taught with the autoencoder (A or B)")
-    parser.add_argument("--episodes", type=int, default=5, metavar="N", help="new episodes a policy (default: %(default)s)")
-    parser.add_argument("--frames", type=int, default=300, metavar="N", help="frames an episode (default: %(default)s)")
+    parser.add_argument("--episodes", type=integer_in(1), default=5, metavar="N",
+                        help="new episodes a policy (default: %(default)s)")
+    parser.add_argument("--frames", type=integer_in(1), default=300, metavar="N",
+                        help="frames an episode (default: %(default)s)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     for policy in args.policies:

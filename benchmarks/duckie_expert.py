@@ -29,7 +29,8 @@ from dcoach.errors import DCoachError
 from dcoach.policy_teacher import PolicyOracle, load_teacher_policy
 from dcoach.registry.task_specs import SHIPPED_DUCKIE_TEACHER
 from dcoach.duckie import DuckieConfig, DuckieExpertConfig, DuckieRacingEnv, LaneControllerGains, lane_controller_action
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, add_config_options, config_from_args
+from dcoach.session.cli_config import (CompactRawDescriptionHelpFormatter, add_config_options, config_from_args,
+                                       integer_in)
 
 SPEEDS = (0.8, 1.0)
 DISTANCE_GAINS = (5.0, 10.0, 20.0)
@@ -73,8 +74,9 @@ def controller(gains: LaneControllerGains):
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_expert", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=20, metavar="N", help="episodes, seeds 0..N-1 (default: 20)")
-    parser.add_argument("--search-episodes", type=int, default=3, metavar="N",
+    parser.add_argument("--episodes", type=integer_in(1), default=20, metavar="N",
+                        help="episodes, seeds 0..N-1 (default: 20)")
+    parser.add_argument("--search-episodes", type=integer_in(1), default=3, metavar="N",
                         help="episodes the controller's grid is searched on (default: %(default)s)")
     parser.add_argument("--policy", type=Path, nargs="?", const=SHIPPED_DUCKIE_TEACHER, default=None, metavar="PATH",
                         help="drive an image policy beside the expert (no PATH: the shipped one)")

@@ -25,7 +25,7 @@ import numpy as np
 from benchmarks.duckie_expert import expert, standing
 from dcoach.duckie import DuckieConfig, DuckieRacingEnv, LaneControllerGains
 from dcoach.duckie.track import LANE_OFFSET, wrap
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
 Driver = Callable[[DuckieRacingEnv, dict, np.random.Generator], np.ndarray]
 """driver(env, info, rng) -> action (2,): one frame's action on the state."""
@@ -100,8 +100,9 @@ def image_policy(path: Path) -> Driver:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_metric", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=10, metavar="N", help="episodes, seeds 0..N-1 (default: 10)")
-    parser.add_argument("--noise", type=float, nargs="+", default=[1.0, 3.0], metavar="SD",
+    parser.add_argument("--episodes", type=integer_in(1), default=10, metavar="N",
+                        help="episodes, seeds 0..N-1 (default: 10)")
+    parser.add_argument("--noise", type=number_above(0), nargs="+", default=[1.0, 3.0], metavar="SD",
                         help="the weaving drivers' angular noise (default: 1 3)")
     parser.add_argument("--policy", nargs="+", type=Path, metavar="POLICY.pt",
                         help="instead: the expert and these image policies, from the camera")

@@ -26,7 +26,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import torch  # noqa: E402
 
 from benchmarks.speed import report, time_session_parts, timed  # noqa: E402
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # noqa: E402
+from dcoach.registry import TASKS  # noqa: E402
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, number_above  # noqa: E402
 
 
 @contextlib.contextmanager
@@ -77,10 +78,10 @@ def learner_cost(task: str, minutes: float, variant: str) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.duckie_speed", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=1.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=1.0, metavar="X",
                         help="simulated minutes of the session (default: %(default)s)")
     parser.add_argument("--variant", default="A", help="the session's variant (default: %(default)s)")
-    parser.add_argument("--learner-cost", nargs="+", metavar="TASK",
+    parser.add_argument("--learner-cost", nargs="+", metavar="TASK", choices=TASKS,
                         help="instead: these tasks' learner cost in CPU time")
     args = parser.parse_args()
     torch.set_num_threads(1)

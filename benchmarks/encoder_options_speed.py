@@ -22,7 +22,7 @@ import torch
 
 from dcoach.agent import AgentConfig, DCoachAgent
 from dcoach.networks import NetworkConfig
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in
 
 OPTIONS: dict[str, dict] = {
     "none": {},
@@ -79,8 +79,9 @@ def measure(size: int, updates: int, variant: str) -> list[str]:
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.encoder_options_speed", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--size", type=int, default=64, help="image side in pixels (default: 64, the reacher's)")
-    parser.add_argument("--updates", type=int, default=300, help="batch updates per option (default: 300)")
+    parser.add_argument("--size", type=integer_in(1), default=64,
+                        help="image side in pixels (default: 64, the reacher's)")
+    parser.add_argument("--updates", type=integer_in(1), default=300, help="batch updates per option (default: 300)")
     parser.add_argument("--variant", default="B", help="B: every update trains the autoencoder (default: B)")
     args = parser.parse_args()
     torch.set_num_threads(1)

@@ -24,6 +24,7 @@ from benchmarks.speed import report, timed
 from dcoach.agent import AgentConfig
 from dcoach.learners import make_agent
 from dcoach.networks import DCoachNetwork, images_to_tensor
+from dcoach.session.cli_config import integer_in
 
 IMAGES = gym.spaces.Box(0, 255, (64, 64, 3), np.uint8)
 ACTIONS = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -89,8 +90,9 @@ def seconds_of(step) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.method_costs", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=200, help="timed batch updates per method (default: 200)")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
+    parser.add_argument("--repeats", type=integer_in(1), default=200,
+                        help="timed batch updates per method (default: 200)")
+    parser.add_argument("--threads", type=integer_in(1), default=1, help="torch threads (default: 1)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)

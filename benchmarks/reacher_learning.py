@@ -58,7 +58,8 @@ def main() -> None:
     if "--" in argv:
         extra = argv[argv.index("--") + 1:]
         argv = argv[:argv.index("--")]
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.reacher_learning", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
@@ -66,9 +67,9 @@ def main() -> None:
                         help="the variants to run (default: A B C)")
     parser.add_argument("--seeds", default="0-6", metavar="SEEDS",
                         help="the seeds, a range or a list: 0-6 or 0,3,5 (default: %(default)s)")
-    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=10.0, metavar="X",
                         help="simulated minutes per session (default: %(default)s)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, metavar="N",
+    parser.add_argument("--workers", type=integer_in(1), default=os.cpu_count() or 1, metavar="N",
                         help="sessions in parallel (default: one per core, %(default)s here)")
     args = parser.parse_args(argv)
     if "--variant" in extra:

@@ -72,15 +72,16 @@ def teach(args: list[str], out: Path) -> dict:
 
 
 def main() -> None:
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.real_backend", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=10.0, metavar="X",
                         help="teacher minutes of each learning session (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, metavar="N",
+    parser.add_argument("--seed", type=integer_in(0), default=0, metavar="N",
                         help="seed of the poses and of both sessions (default: %(default)s)")
-    parser.add_argument("--poses", type=int, default=20, metavar="N",
+    parser.add_argument("--poses", type=integer_in(1), default=20, metavar="N",
                         help="still poses for the agreement check (default: %(default)s)")
     args = parser.parse_args()
 

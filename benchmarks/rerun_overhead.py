@@ -18,13 +18,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def main() -> None:
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.rerun_overhead", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=10.0, metavar="X",
                         help="simulated minutes of each session (default: %(default)s)")
-    parser.add_argument("--frame-every", type=int, default=10, metavar="N",
+    parser.add_argument("--frame-every", type=integer_in(1), default=10, metavar="N",
                         help="the recording's --rerun-frame-every (default: %(default)s)")
     args = parser.parse_args()
     from dcoach.session.settings import UserLayer

@@ -28,7 +28,7 @@ from dcoach.arm.clutter import WORKSPACE_GEOM  # noqa: E402
 from dcoach.checkpoint import load_policy  # noqa: E402
 from dcoach.errors import ConfigError, DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
-from dcoach.session.cli_config import CompactHelpFormatter  # noqa: E402
+from dcoach.session.cli_config import CompactHelpFormatter, integer_in  # noqa: E402
 from dcoach.session.record import episode_seed  # noqa: E402
 from dcoach.session.held_out import HELD_OUT_SEED  # noqa: E402
 from dcoach.registry.task_specs import task_spec  # noqa: E402
@@ -77,9 +77,10 @@ def main(argv: list[str] | None = None) -> None:
                                      formatter_class=CompactHelpFormatter)
     parser.add_argument("policies", nargs="+", type=Path, metavar="POLICY.pt",
                         help="a session's policy.pt trained with the autoencoder (A or B)")
-    parser.add_argument("--scenes", type=int, default=40, metavar="N",
+    parser.add_argument("--scenes", type=integer_in(1), default=40, metavar="N",
                         help="new cluttered episodes a policy (default: %(default)s)")
-    parser.add_argument("--steps", type=int, default=20, metavar="N", help="steps of each episode (default: %(default)s)")
+    parser.add_argument("--steps", type=integer_in(1), default=20, metavar="N",
+                        help="steps of each episode (default: %(default)s)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     for policy in args.policies:

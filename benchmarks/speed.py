@@ -20,7 +20,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # noqa: E402
+from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, number_above  # noqa: E402
 
 
 def timed(fn, repeats: int) -> np.ndarray:
@@ -86,7 +86,7 @@ def time_session_parts(parts: dict[str, tuple[type, str]]) -> Iterator[dict[str,
 def main() -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.speed", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=10.0, metavar="X",
                         help="simulated minutes of the whole session (default: %(default)s)")
     parser.add_argument("--variant", default="A", help="the whole session's variant (default: %(default)s)")
     args = parser.parse_args()

@@ -55,15 +55,17 @@ def swept(executor: str, sessions: int, minutes: float, workers: int, out: Path)
 
 
 def main() -> None:
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.sweep_overhead", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--sessions", type=int, default=4, metavar="N",
+    parser.add_argument("--sessions", type=integer_in(1), default=4, metavar="N",
                         help="reacher sessions, run alone and as a sweep (default: %(default)s)")
-    parser.add_argument("--minutes", type=float, default=10.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=10.0, metavar="X",
                         help="simulated minutes a session (default: %(default)s)")
-    parser.add_argument("--workers", type=int, default=2, metavar="N", help="sessions in parallel (default: %(default)s)")
+    parser.add_argument("--workers", type=integer_in(1), default=2, metavar="N",
+                        help="sessions in parallel (default: %(default)s)")
     parser.add_argument("--executors", nargs="+", default=["local", "ray"], metavar="EXECUTOR",
                         help="the sweep executors to time (default: local ray)")
     args = parser.parse_args()

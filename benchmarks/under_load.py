@@ -72,18 +72,19 @@ def emulator_recipe(minutes: float, threads: int) -> dict:
 
 
 def main() -> None:
-    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter  # in here: it loads torch
+    # in here: it loads torch
+    from dcoach.session.cli_config import CompactRawDescriptionHelpFormatter, integer_in, number_above
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.under_load", description=__doc__,
                                      formatter_class=CompactRawDescriptionHelpFormatter)
-    parser.add_argument("--minutes", type=float, default=1.0, metavar="X",
+    parser.add_argument("--minutes", type=number_above(0), default=1.0, metavar="X",
                         help="simulated minutes per session (default: %(default)s)")
-    parser.add_argument("--hogs", type=int, default=2, metavar="N",
+    parser.add_argument("--hogs", type=integer_in(0), default=2, metavar="N",
                         help="busy processes beside the session (default: %(default)s)")
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], metavar="N",
+    parser.add_argument("--threads", type=integer_in(1), nargs="+", default=[1, 2], metavar="N",
                         help="PyTorch threads to try (default: 1 2)")
     parser.add_argument("--omp-active", action="store_true", help="also try OMP_WAIT_POLICY=ACTIVE")
-    parser.add_argument("--emulator-minutes", type=float, default=0.5, metavar="X",
+    parser.add_argument("--emulator-minutes", type=number_above(0, inclusive=True), default=0.5, metavar="X",
                         help="real minutes of the emulator recipe, 0: skip it (default: %(default)s)")
     args = parser.parse_args()
 

@@ -164,6 +164,10 @@ class AgentConfig(OfVariant):
         for name, value in positive.items():
             if not value > 0:
                 raise ConfigError(f"agent {name} must be > 0, got {value}")
+        if self.buffer_min_size > self.buffer_capacity:
+            raise ConfigError(f"agent buffer_min_size (k, {self.buffer_min_size}) must be at most buffer_capacity "
+                              f"(K, {self.buffer_capacity}): batch updates start when the buffer holds k pairs, and it "
+                              f"never holds more than K")
         if self.credit_window:
             if not spec.credit_assignment:
                 credited = ", ".join(names(lambda other: other.credit_assignment))

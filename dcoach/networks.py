@@ -67,6 +67,8 @@ class NetworkConfig:
     """What a stored network made before a setting existed had instead of today's default."""
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.negative_slope < 1.0:
+            raise ConfigError(f"negative_slope must be in [0, 1) (0: plain ReLUs), got {self.negative_slope}")
         if self.action_mapping not in ACTION_MAPPINGS:
             raise ConfigError(f"unknown action_mapping {self.action_mapping!r}; allowed: {', '.join(ACTION_MAPPINGS)}")
         if self.encoder_output not in ENCODER_OUTPUTS:

@@ -8,6 +8,7 @@ default. The suite checks that docs/options.md is current.
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from dcoach.session.cli_config import CommandOption
@@ -55,7 +56,8 @@ def options_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(prog="python -m tasks.options", description=__doc__.split("\n\n")[0]).parse_args(argv)
     print(options_markdown(), end="")
 
 

@@ -11,9 +11,9 @@ measurements; the reasons link to them) are written by hand. The suite checks th
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -99,15 +99,14 @@ def write_presets(path: Path = DOCS_PRESETS) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    if argv == ["--write"]:
+    parser = argparse.ArgumentParser(prog="python -m tasks.presets",
+                                     description="Print the presets' tables as Markdown (docs/presets.md's).")
+    parser.add_argument("--write", action="store_true", help="rewrite the tables of docs/presets.md, its notes kept")
+    if parser.parse_args(argv).write:
         write_presets()
         print(f"wrote the tables of {DOCS_PRESETS}")
-    elif not argv:
-        print(presets_markdown(), end="")
     else:
-        raise SystemExit("usage: python -m tasks.presets [--write]  (--write: the tables of docs/presets.md, "
-                         "its notes kept)")
+        print(presets_markdown(), end="")
 
 
 if __name__ == "__main__":

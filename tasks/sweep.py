@@ -87,8 +87,9 @@ def run_sweep(request: SweepRequest, prog: str = "python -m tasks.sweep") -> Non
     """Run a sweep: plan it (ConfigError before anything runs), run the sessions its folder lacks,
     write its tables and plots. A stop (Ctrl-C, SIGTERM, SIGHUP) raises Stopped once the running
     sessions have stopped."""
+    planned = plan_sweep(request, code_version())  # ConfigError before the executor or the folder is made
     executor = make_executor(request.executor, request.workers, retries=request.retries)
-    batch = open_batch(plan_sweep(request, code_version()), SweepFolder(request.out))
+    batch = open_batch(planned, SweepFolder(request.out))
     plan, folder, version, out = batch.plan, batch.folder, batch.version, request.out
     points, variants, sessions = plan.points, list(request.variants), request.sessions
     if batch.growth():

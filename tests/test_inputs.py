@@ -48,6 +48,8 @@ def reacher(argv: list[str]) -> None:
     (["--bus-retries", "-1"], "argument --bus-retries: must be an integer >= 0, got -1"),
     (["--error-magnitude", "abc"], "argument --error-magnitude: expected a number or comma-separated numbers, "
                                    "got 'abc'"),
+    (["--buffer-min-size", "5000"], "agent buffer_min_size (k, 5000) must be at most buffer_capacity (K, 1000)"),
+    (["--negative-slope", "-1"], "negative_slope must be in [0, 1) (0: plain ReLUs), got -1.0"),
 ])
 def test_a_teaching_option_out_of_its_range_is_refused(argv, message, capsys):
     assert message in refusal(reacher, ["--teacher", "sim", *argv], capsys)
@@ -78,6 +80,11 @@ def test_out_naming_an_existing_file_is_refused_and_the_file_kept(command, befor
     line = refusal(command, [*before, "--out", str(existing)], capsys)
     assert f"argument --out: {existing} is a file, not a folder: give a folder" in line
     assert existing.read_text() == "keep me"
+
+
+def test_sweep_refuses_no_workers_before_it_starts(tmp_path, capsys):
+    line = refusal(sweep, ["--workers", "0", "--out", str(tmp_path / "sweep")], capsys)
+    assert "--sessions, --workers and --minutes must be positive" in line and not (tmp_path / "sweep").exists()
 
 
 def test_replay_refuses_a_negative_seed(capsys):
