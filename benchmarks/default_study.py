@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.bootstrap import bootstrap_interval
 from benchmarks.studies import Part, run_study
+from dcoach.evaluation.spread import bootstrap_interval
 
 MINUTES = 10.0
 """The default command's teacher time (tasks.reacher --minutes)."""
@@ -76,8 +76,8 @@ def _figure(values: np.ndarray) -> str:
     """'median [90% interval] / mean [90% interval]' of per-session ratios."""
     if len(values) == 0:
         return "-"
-    low, high = bootstrap_interval(values, np.median, level=0.9)
-    mean_low, mean_high = bootstrap_interval(values, np.mean, level=0.9)
+    low, high = bootstrap_interval(values, np.median, confidence=0.9)
+    mean_low, mean_high = bootstrap_interval(values, np.mean, confidence=0.9)
     return (f"{np.median(values):.2f} [{low:.2f}-{high:.2f}] / "
             f"{np.mean(values):.2f} [{mean_low:.2f}-{mean_high:.2f}]")
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.bootstrap import LEVEL, bootstrap_interval
 from benchmarks.published import PublishedSession, read_finals
+from dcoach.evaluation.spread import bootstrap_interval
 
 Sessions = Sequence[PublishedSession]
 Figure = Callable[[PublishedSession], "float | None"]

@@ -6,11 +6,9 @@ from __future__ import annotations
 import csv
 import re
 
-import numpy as np
 import pytest
 
 from benchmarks import report
-from benchmarks.bootstrap import bootstrap_interval
 from benchmarks.published_tables import ABLATION, part_table, read_published
 
 FIELDS = ("part", "point", "variant", "seed", "code", "final_cost", "final_return", "held_out_cost", "held_out_return",
@@ -23,17 +21,6 @@ def write_finals(path, rows):
         writer = csv.DictWriter(stream, fieldnames=FIELDS)
         writer.writeheader()
         writer.writerows({name: row.get(name, "") for name in FIELDS} for row in rows)
-
-
-def test_the_bootstrap_interval_is_the_resampled_statistic_s_percentiles():
-    # Of the 27 equally likely resamples of (1, 2, 4), one has mean 1 (3.7%) and three mean 4/3
-    # (11.1% more), one mean 4 and three 10/3: the 95% interval reaches 1 and 4, the 90% one does not.
-    values = np.array([1.0, 2.0, 4.0])
-    assert bootstrap_interval(values, np.mean) == pytest.approx((1.0, 4.0))
-    assert bootstrap_interval(values, np.mean, level=0.9) == pytest.approx((4 / 3, 10 / 3))
-    assert bootstrap_interval(np.array([0.5]), np.median) == (0.5, 0.5)
-    with pytest.raises(ValueError, match="non-empty"):
-        bootstrap_interval(np.array([]), np.mean)
 
 
 def test_a_part_s_table_gives_median_and_mean_of_per_session_ratios_with_their_intervals(tmp_path):
