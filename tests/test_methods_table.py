@@ -4,7 +4,10 @@ never."""
 
 import csv
 
-from benchmarks.methods_table import METHODS_DATA, methods_table
+from PIL import Image
+
+from benchmarks.methods_figures import draw_task, relative_curve
+from benchmarks.methods_table import METHODS_DATA, methods_sessions, methods_table
 from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
 
 TEACHER, HOME = 0.01, 0.14
@@ -42,3 +45,9 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
                                   "1.20 [1.20-1.20] / 1.20 [1.20-1.20]", "4 [4-4] (5 of 5)", "8 [8-8] (5 of 5) |"]
     assert c.endswith("| never [never-never] (0 of 5) | never [never-never] (0 of 5) |")
     assert "No part of the methods study on car_racing" in methods_table("car_racing")(tmp_path)
+
+    sessions = methods_sessions(tmp_path)
+    minutes, relative = relative_curve(sessions[0])
+    assert minutes[[0, 2, 4]].tolist() == [0.0, 4.0, 8.0] and relative[[2, 4]].tolist() == [2.0, 1.2]
+    draw_task("reacher", sessions, tmp_path / "methods-reacher.png")  # one panel: one part, one teacher
+    assert Image.open(tmp_path / "methods-reacher.png").size == (572, 462)
