@@ -94,7 +94,7 @@ def _figure(verdict: Verdict) -> str:
     """The lines behind a verdict that carry its comparison (the paper's comparison and the
     per-variant spreads are in the claims report of the study's folders)."""
     keys = {1: ("Car Racing", "C's share", "mean C - mean A / 2", "disagree"), 2: ("mean B - mean A", "unlearning ratio", "sessions dip"),
-            3: ("the teacher's", "of the way"), 4: ("gain",)}[verdict.claim]
+            3: ("the teacher's", "of the way"), 4: ("gain", "span")}[verdict.claim]
     lines = [line for line in verdict.details if any(key in line for key in keys)]
     return "; ".join(lines or verdict.details[-1:]).replace("|", "/")
 
