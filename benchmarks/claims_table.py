@@ -110,7 +110,9 @@ def claims_table(data: Path) -> str:
     sessions = claims_sessions(data)
     lines = ["| claim | task | preset | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for (task, preset), records in sorted(records_by_group(sessions).items()):
+    # each task's presets, then its DDPG (no preset)
+    groups = sorted(records_by_group(sessions).items(), key=lambda item: (item[0][0], not item[0][1], item[0][1]))
+    for (task, preset), records in groups:
         lines += verdict_rows(records, (task, preset or NO_PRESET))
     links = ", ".join(f"[docs/data/{folder}](data/{folder}/)" for folder in CLAIMS_DATA)
     return "\n".join(lines) + f"\n\nTeacher: {TEACHER}; data: {links}.\n"
