@@ -16,9 +16,10 @@ from benchmarks.studies import ARM_DDPG_PACE, Part, run_study
 
 HELD_OUT_CURVE = ("--held-out-episodes", "5", "--held-out-every", "2")
 """The policy alone at minutes 0, 2, ..., 20, on the same 5 held-out episodes of its seed each time."""
-REACHER_PACE = 0.15
-"""Wall minutes per simulated minute of a reacher session with its held-out curve, on one core
-(the session at x10-x12 real time, and 55 held-out episodes of 30 s each)."""
+REACHER_PACE = 0.11
+"""Wall minutes per simulated minute of a reacher session with its held-out curve, on one core:
+the methods study's reacher-s0 (A, B, C, BD-COACH, CLIC, HG-DAgger) took 2684 s for 42 sessions on
+2 workers (2026-12-24, commit e5919cb, nothing else running), 0.107."""
 PUSHER_PACE = 0.12
 """The same for the pusher: its 42 sessions took 2972 s on 2 workers (2026-12-24, commit 1f1ca92,
 nothing else running), 0.118; its episodes end early when the puck leaves."""

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.methods_table import methods_sessions, seeds_of, teacher_of
+from benchmarks.methods_table import IDEAL, methods_sessions, seeds_of, teacher_of
 from benchmarks.published import PublishedSession
 from dcoach.evaluation.figure import line_style, tidy_log_axis
 from dcoach.evaluation.variant_figures import REACH_FACTORS
@@ -44,7 +44,8 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
         panels[(session.part, teacher_of(session.point))][session.variant].append(session)
     metric = metric_named(sessions[0].metric)
     figure, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False, sharey=True)
-    for axis, ((part, teacher), variants) in zip(axes[0], sorted(panels.items())):
+    order = sorted(panels.items(), key=lambda item: (item[0][1] != IDEAL, item[0]))  # the ideal teacher's first
+    for axis, ((part, teacher), variants) in zip(axes[0], order):
         for index, (variant, members) in enumerate(variants.items()):
             curves = [relative_curve(member) for member in members]
             common = sorted(set.intersection(*(set(minutes.tolist()) for minutes, _ in curves)))

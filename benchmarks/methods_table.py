@@ -107,5 +107,6 @@ def methods_table(task: str) -> Callable[[Path], str]:
         parts = list(dict.fromkeys(session.part for session in sessions))
         rows = [((seeds_of(members), teacher_of(point), variant), members)
                 for _, point, variant, members in groups(sessions, parts)]
+        rows.sort(key=lambda row: (row[0][1] != IDEAL, row[0][1]))  # the ideal teacher's parts first
         return markdown(("seeds", "teacher", "variant"), rows, columns) + f"\nData: {links}.\n"
     return table
