@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.claims_table import session_figures
 from benchmarks.published import PublishedSession, read_study
 from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, groups, markdown, spread
-from dcoach.evaluation.curve import HELD_OUT, Curve
 from dcoach.evaluation.spread import bootstrap_interval
 from dcoach.evaluation.variant_figures import ReachLevel, reach_levels
 from dcoach.scoring import metric_named
@@ -49,16 +49,11 @@ def minutes_to(level: ReachLevel) -> Figure:
     """Teacher minutes until the session's held-out curve first reaches `level` (inf: never; None
     where its home or teacher level is unknown)."""
     def minutes(session: PublishedSession) -> float | None:
-        metric = metric_named(session.metric)
-        home, teacher = (None if session.figures.get(name) is None else metric.loss(session.figures[name])
-                         for name in ("home", "teacher"))
-        loss = level.loss(home, teacher)
-        if loss is None or not session.held_out:
+        figures = session_figures(session)
+        loss = level.loss(figures.home, figures.teacher)
+        if loss is None or figures.held_out is None:
             return None
-        points = sorted(session.held_out.items())
-        curve = Curve(HELD_OUT, np.array([minute for minute, _ in points]),
-                      metric.losses(np.array([value for _, value in points])))
-        reached = curve.minutes_to(loss)
+        reached = figures.held_out.minutes_to(loss)
         return math.inf if reached is None else reached
     return minutes
 
