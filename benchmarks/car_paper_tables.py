@@ -1,45 +1,23 @@
-"""The paper's set-up on Car Racing as tables, from a published `benchmarks.car_paper_study`
-(docs/data/car-paper-*): the claims for each teacher and preset, and the correction-rate table.
+"""The correction-rate table of the paper's set-up on Car Racing, from a published
+`benchmarks.car_paper_study` (docs/data/car-paper-*); its claims for each teacher and preset are
+`benchmarks.claims_table.claims_by_teacher_table`'s.
 
-Both read the policy alone (the held-out curve, every 2 minutes of teacher time). The claims are
-judged by `dcoach.evaluation.claims`, as for the arm (`benchmarks.claims_table`); the rate table
-sets each rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
+The table reads the policy alone (the held-out curve, every 2 minutes of teacher time) and sets each
+rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from benchmarks.claims_table import NO_PRESET, records_by_group, verdict_rows
 from benchmarks.published import PublishedSession, read_study
 from dcoach.evaluation.spread import Spread
 
-TEACHERS = {"car-paper-policy": "the shipped image policy", "car-paper-expert": "the state-based expert",
-            "car-tuned-expert": "the state-based expert", "car-ddpg-curve": "none (DDPG learns from the reward)"}
-"""The claims' groups: each part (by the start of its name) and who taught its sessions; the
-rate parts are in none (they move a setting away from the paper's)."""
 RATE_BASE, RATE_SEEDS = "car-paper-policy-s0", 7
 """The paper's set-up's sessions that the rate points are compared with: those of the seeds they share."""
 BASE_LABEL = "the paper's (alpha 0.6, tau 1.5e-05, 20.5 steps a second)"
 MINUTES = (10.0, 20.0)
 """The held-out curve's minutes the rate table shows (claim 2 asks about the policy after minute 10)."""
-
-
-def teacher_group(session: PublishedSession) -> tuple[str, str, str] | None:
-    """A session's claims group: (task, who taught it, preset); None for a rate point's."""
-    for start, teacher in TEACHERS.items():
-        if session.part.startswith(start):
-            return session.figures["task"], teacher, session.figures["preset"] or NO_PRESET
-    return None
-
-
-def car_claims_table(data: Path, folder: str) -> str:
-    """Each claim for each teacher and preset of the published study in data/folder."""
-    lines = ["| claim | task | teacher | preset | sessions | verdict | curve | statistic | figures |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for group, records in sorted(records_by_group(read_study(data / folder), teacher_group).items()):
-        lines += verdict_rows(records, group)
-    return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"
 
 
 def _at(session: PublishedSession, minute: float) -> float | None:

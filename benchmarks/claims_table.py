@@ -26,6 +26,8 @@ TEACHER = "the state-based expert (sim)"
 """Who taught the claims study's sessions."""
 NO_PRESET = "none (DDPG learns from the reward)"
 """The preset column of a group with no preset: DDPG's, which takes neither preset."""
+NO_TEACHER = "none (DDPG learns from the reward)"
+"""The teacher column of DDPG's group."""
 VARIANT_LABELS = {"ddpg": "DDPG"}
 
 
@@ -97,6 +99,32 @@ def _figure(verdict: Verdict) -> str:
             3: ("the teacher's", "of the way"), 4: ("gain", "span")}[verdict.claim]
     lines = [line for line in verdict.details if any(key in line for key in keys)]
     return "; ".join(lines or verdict.details[-1:]).replace("|", "/")
+
+
+PART_TEACHERS = {"car-paper-policy": "the shipped image policy", "car-paper-expert": "the state-based expert",
+                 "car-tuned-expert": "the state-based expert", "car-ddpg-curve": NO_TEACHER,
+                 "duckie-s0": "the state-based expert", "duckie-basic": "the state-based expert",
+                 "duckie-ddpg": NO_TEACHER, "duckie-policy": "the shipped image policy"}
+"""The teacher-grouped studies' parts (the car's paper set-up, Duckie Racing), each by the start of
+its name, and who taught its sessions; a part named by none (the car's rate points, which move a
+setting away from the paper's) is in no group."""
+
+
+def teacher_group(session: PublishedSession) -> tuple[str, str, str] | None:
+    """A session's group in a teacher-grouped study: (task, who taught it, preset); None for none."""
+    for start, teacher in PART_TEACHERS.items():
+        if session.part.startswith(start):
+            return session.figures["task"], teacher, session.figures["preset"] or NO_PRESET
+    return None
+
+
+def claims_by_teacher_table(data: Path, folder: str) -> str:
+    """Each claim for each task, teacher and preset of the published study in data/folder."""
+    lines = ["| claim | task | teacher | preset | sessions | verdict | curve | statistic | figures |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for group, records in sorted(records_by_group(read_study(data / folder), teacher_group).items()):
+        lines += verdict_rows(records, group)
+    return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"
 
 
 def claims_sessions(data: Path) -> list[PublishedSession]:

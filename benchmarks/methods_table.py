@@ -22,7 +22,7 @@ from benchmarks.published import PublishedSession, read_study
 from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, groups, markdown, spread
 from dcoach.evaluation.spread import bootstrap_interval
 from dcoach.evaluation.variant_figures import ReachLevel, reach_levels
-from dcoach.scoring import metric_named
+from dcoach.scoring import Metric, metric_named
 
 METHODS_DATA = ("methods-2026-12-24",)
 """The published parts of the methods study (benchmarks/methods_study.py): a folder a publication."""
@@ -85,6 +85,16 @@ def seeds_of(sessions: Sessions) -> str:
     return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
 
 
+def held_out_columns(metric: Metric) -> list[Column]:
+    """The policy alone's columns: against the teacher at CHECKPOINTS, then the minutes to claim 3's
+    levels (`metric` sets the levels and says cost or return)."""
+    shown = "held-out return / expert's" if metric.higher_is_better else "held-out cost / teacher's"
+    return [*(Column(f"{shown} at {minute:g} min: median / mean", spread(held_out_over_teacher(minute)))
+              for minute in CHECKPOINTS),
+            *(Column(f"minutes to {level.label}: median (reached)", minutes_cell(minutes_to(level)))
+              for level in reach_levels(metric))]
+
+
 def methods_table(task: str) -> Callable[[Path], str]:
     """The methods study's table of `task`: each published part's variants, the policy alone against
     the teacher at CHECKPOINTS and the minutes to claim 3's levels (a task's metric sets its levels)."""
@@ -93,12 +103,7 @@ def methods_table(task: str) -> Callable[[Path], str]:
         links = ", ".join(f"[docs/data/{folder}](data/{folder}/)" for folder in METHODS_DATA)
         if not sessions:
             return f"No part of the methods study on {task} is published yet (data: {links}).\n"
-        metric = metric_named(sessions[0].metric)
-        shown = "held-out return / expert's" if metric.higher_is_better else "held-out cost / teacher's"
-        columns = [SESSIONS, *(Column(f"{shown} at {minute:g} min: median / mean",
-                                      spread(held_out_over_teacher(minute))) for minute in CHECKPOINTS),
-                   *(Column(f"minutes to {level.label}: median (reached)", minutes_cell(minutes_to(level)))
-                     for level in reach_levels(metric))]
+        columns = [SESSIONS, *held_out_columns(metric_named(sessions[0].metric))]
         parts = list(dict.fromkeys(session.part for session in sessions))
         rows = [((seeds_of(members), teacher_of(point), variant), members)
                 for _, point, variant, members in groups(sessions, parts)]

@@ -37,6 +37,17 @@ def _claims(data: Path) -> str:
     return claims_table(data)
 
 
+def _duckie(data: Path) -> str:
+    from benchmarks.duckie_tables import duckie_table
+    return duckie_table(data)
+
+
+def _duckie_claims(data: Path) -> str:
+    from benchmarks.claims_table import claims_by_teacher_table
+    from benchmarks.duckie_tables import DUCKIE_DATA
+    return claims_by_teacher_table(data, DUCKIE_DATA)
+
+
 def _methods(task: str) -> Callable[[Path], str]:
     from benchmarks.methods_table import methods_table
     return methods_table(task)
@@ -45,6 +56,8 @@ def _methods(task: str) -> Callable[[Path], str]:
 TABLES: dict[str, Callable[[Path], str]] = {
     "default-study": _default_study,
     "claims": _claims,
+    "duckie-study": _duckie,
+    "duckie-claims": _duckie_claims,
     **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},
     **RESULT_TABLES,
 }

@@ -2,10 +2,9 @@
 teacher (the rate points in none of them), and each rate point beside the paper's sessions of the
 same seeds."""
 
-import csv
-
-from benchmarks.car_paper_tables import BASE_LABEL, car_claims_table, correction_rate_table
-from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
+from benchmarks.car_paper_tables import BASE_LABEL, correction_rate_table
+from benchmarks.claims_table import claims_by_teacher_table
+from tests.published_study import Written, write_published
 
 TEACHER, HOME = 900.0, -50.0
 
@@ -24,26 +23,17 @@ SESSIONS = [("car-paper-policy-s0", "preset=paper", seed, 300.0) for seed in ran
 
 
 def write_study(folder) -> None:
-    folder.mkdir(parents=True)
-    with open(folder / "sessions.csv", "w", newline="") as sessions, open(folder / "curves.csv", "w", newline="") as curves:
-        rows, points = csv.DictWriter(sessions, fieldnames=SESSION_FIELDS), csv.writer(curves)
-        rows.writeheader()
-        points.writerow(CURVE_FIELDS)
-        for part, point, seed, fall in SESSIONS:
-            for variant in ("A", "B"):
-                curve = held_out(variant, seed, fall)
-                rows.writerow({name: "" for name in SESSION_FIELDS} | {
-                    "part": part, "point": point, "variant": variant, "seed": seed, "commit": "c", "task": "car_racing",
-                    "preset": "paper", "metric": "return", "minutes": 20, "final": 850.0, "teacher": TEACHER,
-                    "home": HOME, "held_out": curve[20.0], "corrections": 1000 + seed, "realtime_factor": 3})
-                key = [part, point, variant, seed]
-                points.writerows([*key, "taught", f"{second / 60:.6g}", 850.0, ""] for second in range(10, 1201, 10))
-                points.writerows([*key, "held_out", f"{minute:g}", value, ""] for minute, value in curve.items())
+    write_published(folder, (Written({
+        "part": part, "point": point, "variant": variant, "seed": seed, "commit": "c", "task": "car_racing",
+        "preset": "paper", "metric": "return", "minutes": 20, "final": 850.0, "teacher": TEACHER, "home": HOME,
+        "held_out": held_out(variant, seed, fall)[20.0], "corrections": 1000 + seed, "realtime_factor": 3},
+        held_out(variant, seed, fall), {second / 60: 850.0 for second in range(10, 1201, 10)})
+        for part, point, seed, fall in SESSIONS for variant in ("A", "B")))
 
 
 def test_the_claims_are_judged_per_teacher_on_the_papers_sessions_only(tmp_path):
     write_study(tmp_path / "car")
-    table = car_claims_table(tmp_path, "car")
+    table = claims_by_teacher_table(tmp_path, "car")
     rows = [line for line in table.splitlines() if line.startswith("| 2:")]
     assert rows and all(" | car_racing | the shipped image policy | paper | A 8, B 8 | " in row for row in rows)
     dips = next(row for row in rows if "(dips)" in row)

@@ -1,11 +1,10 @@
 """The summary page's claims table, made from a published study: a study whose B dips after
 minute 10 on the held-out curve while A holds is judged so, on the held-out curve."""
 
-import csv
 from collections import defaultdict
 
 from benchmarks.claims_table import CLAIMS_DATA, claims_sessions, claims_table
-from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
+from tests.published_study import Written, write_published
 
 TEACHER, HOME = 0.01, 0.14
 
@@ -19,26 +18,12 @@ def held_out(variant: str, seed: int) -> dict[float, float]:
 
 
 def write_study(folder, variants=("A", "B")) -> None:
-    folder.mkdir(parents=True)
-    with open(folder / "sessions.csv", "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=SESSION_FIELDS)
-        writer.writeheader()
-        for variant in variants:
-            for seed in range(5):
-                writer.writerow({name: "" for name in SESSION_FIELDS} | {
-                    "part": "reacher-s0", "point": "preset=paper", "variant": variant, "seed": seed, "commit": "c",
-                    "task": "reacher", "preset": "paper", "metric": "cost", "minutes": 20, "final": 0.015,
-                    "teacher": TEACHER, "home": HOME, "held_out": held_out(variant, seed)[20.0], "corrections": 100,
-                    "realtime_factor": 10})
-    with open(folder / "curves.csv", "w", newline="") as stream:
-        writer = csv.writer(stream)
-        writer.writerow(CURVE_FIELDS)
-        for variant in variants:
-            for seed in range(5):
-                key = ["reacher-s0", "preset=paper", variant, seed]
-                writer.writerows([*key, "taught", f"{second / 60:.6g}", 0.015, ""] for second in range(10, 1201, 10))
-                writer.writerows([*key, "held_out", f"{minute:g}", value, ""]
-                                 for minute, value in held_out(variant, seed).items())
+    write_published(folder, (Written({
+        "part": "reacher-s0", "point": "preset=paper", "variant": variant, "seed": seed, "commit": "c",
+        "task": "reacher", "preset": "paper", "metric": "cost", "minutes": 20, "final": 0.015, "teacher": TEACHER,
+        "home": HOME, "held_out": held_out(variant, seed)[20.0], "corrections": 100, "realtime_factor": 10},
+        held_out(variant, seed), {second / 60: 0.015 for second in range(10, 1201, 10)})
+        for variant in variants for seed in range(5)))
 
 
 def test_a_published_dip_of_b_after_minute_10_is_found_on_the_held_out_curve(tmp_path):

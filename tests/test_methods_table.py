@@ -2,13 +2,11 @@
 fixed minutes, and the minutes to claim 3's levels, a session that never reaches one counting as
 never."""
 
-import csv
-
 from PIL import Image
 
 from benchmarks.methods_figures import draw_task, relative_curve
 from benchmarks.methods_table import METHODS_DATA, methods_sessions, methods_table
-from benchmarks.published import CURVE_FIELDS, SESSION_FIELDS
+from tests.published_study import Written, write_published
 
 TEACHER, HOME = 0.01, 0.14
 
@@ -22,22 +20,12 @@ def held_out(variant: str) -> dict[float, float]:
 
 
 def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
-    folder = tmp_path / METHODS_DATA[0]
-    folder.mkdir()
     key = {"part": "reacher-s0", "point": "preset=tuned", "commit": "c", "task": "reacher", "preset": "tuned",
            "metric": "cost", "minutes": 20, "final": 0.015, "teacher": TEACHER, "home": HOME, "corrections": 100,
            "realtime_factor": 10}
-    with open(folder / "sessions.csv", "w", newline="") as sessions, \
-            open(folder / "curves.csv", "w", newline="") as curves:
-        rows, points = csv.DictWriter(sessions, fieldnames=SESSION_FIELDS), csv.writer(curves)
-        rows.writeheader()
-        points.writerow(CURVE_FIELDS)
-        for variant in ("A", "C"):
-            for seed in range(5):
-                rows.writerow({name: "" for name in SESSION_FIELDS} | key | {
-                    "variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]})
-                points.writerows(["reacher-s0", "preset=tuned", variant, seed, "held_out", f"{minute:g}", value, ""]
-                                 for minute, value in held_out(variant).items())
+    write_published(tmp_path / METHODS_DATA[0], (
+        Written(key | {"variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]}, held_out(variant))
+        for variant in ("A", "C") for seed in range(5)))
     table = methods_table("reacher")(tmp_path)
     a, c = ([line for line in table.splitlines() if line.startswith(f"| 0-4 | ideal | {variant} |")][0]
             for variant in ("A", "C"))
