@@ -87,7 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="how fast the hand turns a joint (default: %(default)s rad/s)")
     bench = parser.add_argument_group("servos on a bench (no arm, no camera)")
     bench.add_argument("--bench", action="store_true", help="emulate the servos alone, free to turn")
-    bench.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252"), nargs="+", default=[1, 2, 3],
+    bench.add_argument("--ids", type=integer_in(0, 252, "a Dynamixel id from 0 to 252, the ids separated by spaces (1 2 3)"),
+                       nargs="+", default=[1, 2, 3],
                        metavar="ID", help="the bench's servo ids, base to elbow (default: 1 2 3)")
     bench.add_argument("--baud", type=int, default=57600, choices=sorted(BAUD_RATES.values()), metavar="BAUD",
                        help="the bench servos' baud rate (default: 57600, the factory's)")
