@@ -109,7 +109,8 @@ def emulate(argv: list[str]) -> None:
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--bench", "--ids", "0", "300"], "argument --ids: must be a Dynamixel id from 0 to 252, the ids separated by spaces (1 2 3), got 300"),
+    (["--bench", "--ids", "0", "300"],
+     "argument --ids: must be a Dynamixel id from 0 to 252, the ids separated by spaces (1 2 3), got 300"),
     (["--bench", "--ids", "1", "1"], "argument --ids: each servo needs its own id, got 1 1"),
     (["--http-port", "80000"], "argument --http-port: must be a port from 0 to 65535 (0: any free one), got 80000"),
     (["--http-port", "-1"], "argument --http-port: must be a port from 0 to 65535 (0: any free one), got -1"),
@@ -130,7 +131,7 @@ def calibrate(argv: list[str], stdin: io.StringIO | None = None) -> None:
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--ids", "1", "2", "300"], "argument --ids: must be a Dynamixel id from 0 to 252, the ids separated by spaces (1 2 3), got 300"),
+    (["--ids", "1", "2", "300"], "argument --ids: must be a Dynamixel id from 0 to 252, got 300"),
     (["--ids", "1", "2", "2"], "argument --ids: each joint's servo needs its own id, got 1 2 2"),
     (["--baud", "12345"], "argument --baud: invalid choice: 12345"),
     (["--out", ""], "argument --out: needs a path, got an empty one"),
