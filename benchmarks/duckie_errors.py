@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -33,27 +34,42 @@ BATCH = 8
 """Frames a measured batch (the task's N)."""
 
 
-def batch_errors(policy: Path, episodes: int, frames: int) -> np.ndarray:
-    """Each batch's mean reconstruction error (batches,) over the episodes' expert-driven frames."""
+def image_policy(policy: Path) -> DCoachNetwork:
+    """The duckie image policy in `policy` taught with its autoencoder; ConfigError for any other kind."""
     network, metadata = load_policy(policy, task="duckie")
     if not isinstance(network, DCoachNetwork) or network.decoder is None:
-        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; the error needs "
+        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; this needs "
                           "an image policy taught with its autoencoder (variant A or B)")
+    return network
+
+
+def expert_episodes(episodes: int, frames: int) -> Iterator[np.ndarray]:
+    """The camera's frames (T, H, W, C) uint8, T <= `frames`, of `episodes` new episodes (the held-out
+    episodes' seeds, which no teaching session uses) driven by the expert."""
     env = make_env()
+    try:
+        for episode in range(episodes):
+            observation, info = env.reset(seed=episode_seed(HELD_OUT_SEED, episode))
+            images = [observation]
+            for _ in range(frames - 1):
+                observation, _, terminated, truncated, info = env.step(info["teacher_action"])
+                images.append(observation)
+                if terminated or truncated:
+                    break
+            yield np.stack(images)
+    finally:
+        env.close()
+
+
+def batch_errors(policy: Path, episodes: int, frames: int) -> np.ndarray:
+    """Each batch's mean reconstruction error (batches,) over the episodes' expert-driven frames."""
+    network = image_policy(policy)
     errors = []
-    for episode in range(episodes):
-        observation, info = env.reset(seed=episode_seed(HELD_OUT_SEED, episode))
-        images = [observation]
-        for _ in range(frames - 1):
-            observation, _, terminated, truncated, info = env.step(info["teacher_action"])
-            images.append(observation)
-            if terminated or truncated:
-                break
+    for images in expert_episodes(episodes, frames):
         for start in range(0, len(images) - BATCH + 1, BATCH):
-            x = observations_to_tensor(np.stack(images[start:start + BATCH]))
+            x = observations_to_tensor(images[start:start + BATCH])
             with torch.no_grad():
                 errors.append(float(torch.nn.functional.mse_loss(network.reconstruct(x), x)))
-    env.close()
     return np.array(errors)
 
 

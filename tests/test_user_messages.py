@@ -130,7 +130,8 @@ HELP_COMMANDS = ("tasks.reacher", "tasks.pusher", "tasks.car_racing", "tasks.duc
                  "benchmarks.scene_errors", "benchmarks.reacher_learning", "benchmarks.car_expert",
                  "benchmarks.contacts", "benchmarks.rerun_overhead", "benchmarks.sweep_overhead",
                  "benchmarks.duckie_expert", "benchmarks.duckie_speed", "benchmarks.duckie_figures",
-                 "benchmarks.duckie_metric", "benchmarks.duckie_errors", "benchmarks.claims_study",
+                 "benchmarks.duckie_metric", "benchmarks.duckie_errors", "benchmarks.duckie_saturation",
+                 "benchmarks.claims_study",
                  "benchmarks.car_paper_study")
 """Every command in tasks/ and benchmarks/ with its own argparse command line."""
 
