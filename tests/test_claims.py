@@ -83,7 +83,7 @@ def test_the_claims_hold_where_the_curves_show_them_and_not_otherwise():
     found = claims({"A": a, "B": b, "C": slow_c})
     one = by_claim(found, 1)
     assert one.outcome == REPRODUCED and one.curve == TAUGHT and "mean" in one.statistic
-    assert any("not on the arm" in line for line in one.details)
+    assert any("on Car Racing only: reacher extends it" in line for line in one.details)
     assert by_claim(found, 2, "B against A").outcome == REPRODUCED
     assert by_claim(found, 2, "absolute rule").outcome == REPRODUCED
     level = claims({"A": a, "B": a, "C": level_c})

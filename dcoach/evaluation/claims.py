@@ -46,7 +46,7 @@ from dcoach.scoring import Metric
 NO_GAIN = 0.10
 """A gain below this share of the way from the home level to the teacher's counts as none."""
 PAPER_ABLATION_TASKS = ("car_racing",)
-"""Where the paper compared A, B and C (its Car Racing); it made no such comparison on an arm."""
+"""Where the paper compared A, B and C (its Car Racing); it made no such comparison on the arm or on Duckie Racing."""
 
 REPRODUCED, NOT_REPRODUCED, NOT_SEPARATED, UNKNOWN, MEASURED = (
     "reproduced", "not reproduced", "not separated", "-", "measured")
@@ -110,7 +110,7 @@ def claim_one(a: VariantRecord, c: VariantRecord) -> Verdict:
     a_spread, c_spread = Spread.of(a_gains), Spread.of(c_gains)
     by_mean, by_median = share_of(c_spread, a_spread, "mean"), share_of(c_spread, a_spread, "median")
     where = ("the paper's own comparison (Car Racing)" if a.task in PAPER_ABLATION_TASKS else
-             f"the paper compared A, B and C on Car Racing only, not on the arm: {a.task} extends it")
+             f"the paper compared A, B and C on Car Racing only: {a.task} extends it")
     details = [f"{where}",
                f"improvement over home, A: {describe(a_spread, a.metric.digits)}",
                f"improvement over home, C: {describe(c_spread, c.metric.digits)}",
