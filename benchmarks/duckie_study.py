@@ -17,11 +17,11 @@ from __future__ import annotations
 from benchmarks.ablation_study import report
 from benchmarks.studies import Part, run_study
 
-DUCKIE_PACE = 0.5
+DUCKIE_PACE = 0.2
 """Wall minutes a simulated minute of a Duckie Racing session with its held-out curve takes on one
-core: the session at about x3 real time, and 60 held-out episodes of up to 20 s each."""
-DUCKIE_DDPG_PACE = 1.4
-"""The same for DDPG (as on the car: the same 50 Hz, the same 10 gradient steps a simulated second)."""
+core (duckie-s0 on 2026-12-25: 42 sessions of 20 minutes in 5 094 s on 2 workers)."""
+DUCKIE_DDPG_PACE = 0.75
+"""The same for DDPG (2026-12-25: about 14.5 wall minutes a 20-minute session, two at a time)."""
 HELD_OUT_CURVE = ("--held-out-episodes", "10", "--held-out-every", "4")
 """The policy alone at minutes 0, 4, ..., 20, on the same 10 held-out episodes of its seed each time."""
 
