@@ -34,12 +34,13 @@ BATCH = 8
 """Frames a measured batch (the task's N)."""
 
 
-def image_policy(policy: Path) -> DCoachNetwork:
-    """The duckie image policy in `policy` taught with its autoencoder; ConfigError for any other kind."""
+def image_policy(policy: Path, needs: str = "an image policy taught with its autoencoder (variant A or B)",
+                 ) -> DCoachNetwork:
+    """The duckie image policy in `policy` (one with an encoder and a decoder); ConfigError for a state
+    or COACH policy, saying that the measurement `needs` what."""
     network, metadata = load_policy(policy, task="duckie")
-    if not isinstance(network, DCoachNetwork) or network.decoder is None:
-        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; this needs "
-                          "an image policy taught with its autoencoder (variant A or B)")
+    if not isinstance(network, DCoachNetwork) or not network.has_autoencoder:
+        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; this needs {needs}")
     return network
 
 

@@ -25,9 +25,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from benchmarks.duckie_errors import expert_episodes  # noqa: E402
-from dcoach.checkpoint import load_policy  # noqa: E402
-from dcoach.errors import ConfigError, DCoachError  # noqa: E402
+from benchmarks.duckie_errors import expert_episodes, image_policy  # noqa: E402
+from dcoach.errors import DCoachError  # noqa: E402
 from dcoach.networks import DCoachNetwork, observations_to_tensor  # noqa: E402
 from dcoach.session.cli_config import CompactHelpFormatter, integer_in  # noqa: E402
 
@@ -56,41 +55,28 @@ class Saturation:
     """Each action dimension's standard deviation over the frames."""
 
 
-def image_network(policy: Path) -> DCoachNetwork:
-    """The duckie image policy in `policy`, any variant; ConfigError for a state or COACH policy."""
-    network, metadata = load_policy(policy, task="duckie")
-    if not isinstance(network, DCoachNetwork) or len(network.obs_shape) != 3:
-        raise ConfigError(f"{policy} holds a {metadata.get('variant') or metadata['kind']} policy; the saturation "
-                          "is measured on an image policy (variant A, B or C)")
-    return network
-
-
 def saturation(network: DCoachNetwork, frames: list[np.ndarray]) -> Saturation:
     """The head of `network` over `frames` (each (T, H, W, C) uint8)."""
-    latents, layer_outputs, preactivations, actions = [], [], [], []
+    # PolicyHead is Linear, Tanh pairs: each Linear's output is a layer's pre-activation.
     linear_layers = [layer for layer in network.head.layers if isinstance(layer, torch.nn.Linear)]
+    latents: list[torch.Tensor] = []
+    preactivations: list[list[torch.Tensor]] = [[] for _ in linear_layers]
     with torch.no_grad():
         for images in frames:
             latent = network.encoder(observations_to_tensor(images))
             latents.append(latent.flatten(1))
             t = network.readout(latent)
-            outputs = []
-            for linear in linear_layers:
-                pre = linear(t)
-                t = torch.tanh(pre)
-                outputs.append(t)
-            layer_outputs.append(outputs[:-1])
-            preactivations.append(pre)
-            actions.append(network.to_bounds(t))
+            for layer, linear in enumerate(linear_layers):
+                preactivations[layer].append(linear(t))
+                t = torch.tanh(preactivations[layer][-1])
     latent = torch.cat(latents).abs()
-    hidden = [torch.cat([outputs[i] for outputs in layer_outputs]) for i in range(len(linear_layers) - 1)]
-    pre = torch.cat(preactivations)
-    action = torch.cat(actions)
+    *hidden, output = (torch.tanh(torch.cat(layer)) for layer in preactivations)
+    action = network.to_bounds(output)
     return Saturation(
         frames=int(latent.shape[0]), latent_max=float(latent.max()), latent_mean=float(latent.mean()),
         hidden_saturated=tuple(float((h.abs() > SATURATED).float().mean()) for h in hidden),
-        output_preactivation=tuple(pre.abs().mean(0).tolist()),
-        output_saturated=tuple((torch.tanh(pre).abs() > SATURATED).float().mean(0).tolist()),
+        output_preactivation=tuple(torch.cat(preactivations[-1]).abs().mean(0).tolist()),
+        output_saturated=tuple((output.abs() > SATURATED).float().mean(0).tolist()),
         action_mean=tuple(action.mean(0).tolist()), action_std=tuple(action.std(0).tolist()))
 
 
@@ -116,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     try:
-        networks = [image_network(policy) for policy in args.policies]
+        networks = [image_policy(policy, "an image policy (variant A, B or C)") for policy in args.policies]
     except DCoachError as error:
         parser.error(str(error))
     frames = list(expert_episodes(args.episodes, args.frames))
