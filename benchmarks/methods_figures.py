@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.methods_table import IDEAL, methods_sessions, seeds_of, teacher_of
+from benchmarks.methods_table import IDEAL, methods_sessions, seeds_of, teacher_of, variant_of
 from benchmarks.published import PublishedSession
 from dcoach.evaluation.figure import line_style, tidy_log_axis
 from dcoach.evaluation.variant_figures import REACH_FACTORS
@@ -34,18 +34,24 @@ def relative_curve(session: PublishedSession) -> tuple[np.ndarray, np.ndarray]:
 
 
 def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
-    """One figure of `task`'s sessions: a panel per (part's seed set, teacher), a line per variant."""
+    """One figure of `task`'s sessions: a panel per (seed set, teacher), a line per variant and its
+    part's learner settings (the parts of one seed set and teacher share a panel)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels: dict[tuple[str, str], dict[str, list[PublishedSession]]] = defaultdict(lambda: defaultdict(list))
+    by_part: dict[str, list[PublishedSession]] = defaultdict(list)
     for session in sessions:
-        panels[(session.part, teacher_of(session.point))][session.variant].append(session)
+        by_part[session.part].append(session)
+    panels: dict[tuple[str, str], dict[str, list[PublishedSession]]] = defaultdict(lambda: defaultdict(list))
+    for members in by_part.values():
+        for session in members:
+            panels[(teacher_of(session.point), seeds_of(members))][variant_of(session.point, session.variant)].append(
+                session)
     metric = metric_named(sessions[0].metric)
     figure, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False, sharey=True)
-    order = sorted(panels.items(), key=lambda item: (item[0][1] != IDEAL, item[0]))  # the ideal teacher's first
-    for axis, ((part, teacher), variants) in zip(axes[0], order):
+    order = sorted(panels.items(), key=lambda item: (item[0][0] != IDEAL, item[0]))  # the ideal teacher's first
+    for axis, ((teacher, seeds), variants) in zip(axes[0], order):
         for index, (variant, members) in enumerate(variants.items()):
             curves = [relative_curve(member) for member in members]
             common = sorted(set.intersection(*(set(minutes.tolist()) for minutes, _ in curves)))
@@ -63,7 +69,7 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
                 axis.axhline(factor, color="grey", linestyle=style, label=f"{factor:g}x the teacher")
             axis.axhline(1.0, color="k", linestyle="--", label="the teacher")
             axis.set_yscale("log")
-        axis.set_title(f"{task}, seeds {seeds_of(next(iter(variants.values())))}, teacher: {teacher}", fontsize=9)
+        axis.set_title(f"{task}, seeds {seeds}, teacher: {teacher}", fontsize=9)
         axis.set_xlabel("teacher time [simulated min]")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)

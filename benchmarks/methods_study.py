@@ -39,19 +39,28 @@ TEACHER_NOISES = (("direction", ("teacher-direction-noise=60",)),
 """Each of CLIC's teacher models at one level (CLIC's own where it has one: docs/teaching.md): 60
 degrees turns a third of the signs of a 2-D correction, 30 with CLIC's bias of 15; then the
 human-like teacher (`--teacher-preset human`: late, mistaken, one key at a time)."""
+ENCODER_OPTIONS = (("shift", ("random-shift=4",), 1.3),)
+"""(name, its settings, its update's cost over none): the encoder options the tuned default may take
+on the reacher, A and C with each on both seed sets. DrQ's shift of 4 pixels: its 3-minute pointer
+halved A's held-out cost on two seeds, at 1.3x an update (docs/teaching.md, encoder options)."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
 
 
 def plan() -> list[Part]:
-    """The ideal teacher on every task (seed sets 0 and 100), then the reacher's noisy teachers."""
+    """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options (both
+    seed sets), then the reacher's noisy teachers."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:
             task = name.split("-")[0]
             parts.append(Part(f"{name}-s{seed}", task, METHODS, seed, grid=("preset=tuned",),
                               options=(*options, *HELD_OUT_CURVE), pace=pace))
+    for seed in (0, 100):
+        for name, settings, cost in ENCODER_OPTIONS:
+            parts.append(Part(f"reacher-{name}-s{seed}", "reacher", ("A", "C"), seed, grid=("preset=tuned", *settings),
+                              options=HELD_OUT_CURVE, pace=REACHER_PACE * cost))
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
         parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),

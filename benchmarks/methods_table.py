@@ -80,6 +80,14 @@ def teacher_of(point: str) -> str:
     return " ".join(settings) or IDEAL
 
 
+def variant_of(point: str, variant: str) -> str:
+    """A row's method: its variant with the part's learner settings beside it ('preset=tuned
+    random-shift=4', 'C' -> 'C, random-shift=4'; the preset and the teacher's settings are not the
+    learner's)."""
+    settings = [token for token in point.split() if not token.startswith(("teacher", "preset="))]
+    return ", ".join([variant, *settings])
+
+
 def seeds_of(sessions: Sessions) -> str:
     seeds = sorted(session.seed for session in sessions)
     return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
@@ -105,7 +113,7 @@ def methods_table(task: str) -> Callable[[Path], str]:
             return f"No part of the methods study on {task} is published yet (data: {links}).\n"
         columns = [SESSIONS, *held_out_columns(metric_named(sessions[0].metric))]
         parts = list(dict.fromkeys(session.part for session in sessions))
-        rows = [((seeds_of(members), teacher_of(point), variant), members)
+        rows = [((seeds_of(members), teacher_of(point), variant_of(point, variant)), members)
                 for _, point, variant, members in groups(sessions, parts)]
         rows.sort(key=lambda row: (row[0][1] != IDEAL, row[0][1]))  # the ideal teacher's parts first
         return markdown(("seeds", "teacher", "variant"), rows, columns) + f"\nData: {links}.\n"

@@ -23,10 +23,13 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
     key = {"part": "reacher-s0", "point": "preset=tuned", "commit": "c", "task": "reacher", "preset": "tuned",
            "metric": "cost", "minutes": 20, "final": 0.015, "teacher": TEACHER, "home": HOME, "corrections": 100,
            "realtime_factor": 10}
+    shifted = key | {"part": "reacher-shift-s0", "point": "preset=tuned random-shift=4", "variant": "C"}
     write_published(tmp_path / METHODS_DATA[0], (
-        Written(key | {"variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]}, held_out(variant))
-        for variant in ("A", "C") for seed in range(5)))
+        *(Written(key | {"variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]}, held_out(variant))
+          for variant in ("A", "C") for seed in range(5)),
+        *(Written(shifted | {"seed": seed, "held_out": 3 * TEACHER}, held_out("C")) for seed in range(5))))
     table = methods_table("reacher")(tmp_path)
+    assert "| 0-4 | ideal | C, random-shift=4 | 5 | 3.00" in table  # the part's learner setting beside its variant
     a, c = ([line for line in table.splitlines() if line.startswith(f"| 0-4 | ideal | {variant} |")][0]
             for variant in ("A", "C"))
     assert a.split(" | ")[4:] == ["2.00 [2.00-2.00] / 2.00 [2.00-2.00]", "1.20 [1.20-1.20] / 1.20 [1.20-1.20]",
@@ -37,5 +40,5 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
     sessions = methods_sessions(tmp_path)
     minutes, relative = relative_curve(sessions[0])
     assert minutes[[0, 2, 4]].tolist() == [0.0, 4.0, 8.0] and relative[[2, 4]].tolist() == [2.0, 1.2]
-    draw_task("reacher", sessions, tmp_path / "methods-reacher.png")  # one panel: one part, one teacher
+    draw_task("reacher", sessions, tmp_path / "methods-reacher.png")  # one panel: one seed set, one teacher
     assert Image.open(tmp_path / "methods-reacher.png").size == (572, 462)
