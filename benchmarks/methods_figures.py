@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.methods_table import IDEAL, methods_sessions, seeds_of, teacher_of, variant_of
+from benchmarks.methods_table import IDEAL, by_part, methods_sessions, seeds_of, teacher_of, variant_of
 from benchmarks.published import PublishedSession
 from dcoach.evaluation.figure import line_style, tidy_log_axis
 from dcoach.evaluation.variant_figures import REACH_FACTORS
@@ -40,11 +40,8 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    by_part: dict[str, list[PublishedSession]] = defaultdict(list)
-    for session in sessions:
-        by_part[session.part].append(session)
     panels: dict[tuple[str, str], dict[str, list[PublishedSession]]] = defaultdict(lambda: defaultdict(list))
-    for members in by_part.values():
+    for members in by_part(sessions).values():
         for session in members:
             panels[(teacher_of(session.point), seeds_of(members))][variant_of(session.point, session.variant)].append(
                 session)

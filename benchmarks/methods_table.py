@@ -88,6 +88,14 @@ def variant_of(point: str, variant: str) -> str:
     return ", ".join([variant, *settings])
 
 
+def by_part(sessions: Sessions) -> dict[str, list[PublishedSession]]:
+    """The sessions by their part, in the order the parts first come."""
+    parts: dict[str, list[PublishedSession]] = {}
+    for session in sessions:
+        parts.setdefault(session.part, []).append(session)
+    return parts
+
+
 def seeds_of(sessions: Sessions) -> str:
     seeds = sorted(session.seed for session in sessions)
     return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
@@ -118,3 +126,44 @@ def methods_table(task: str) -> Callable[[Path], str]:
         rows.sort(key=lambda row: (row[0][1] != IDEAL, row[0][1]))  # the ideal teacher's parts first
         return markdown(("seeds", "teacher", "variant"), rows, columns) + f"\nData: {links}.\n"
     return table
+
+
+DEFAULT_TARGETS = ((4.0, 2.0), (8.0, 1.5))
+"""The tuned default's targets on the reacher (issue: the default chosen for learning): the policy
+alone at most 2x the teacher's cost by minute 4 and 1.5x by minute 8, as the median of 7 on each
+seed set."""
+CANDIDATES = ("A", "B", "C")
+"""The variants the tuned default is chosen among (the D-COACH variants, with their encoder
+options); BD-COACH, CLIC and HG-DAgger are measured against them in the methods table."""
+
+
+def targets_cell(sessions: Sessions) -> str:
+    """Per seed set, whether the median held-out ratio meets each of DEFAULT_TARGETS ('met' / 'not
+    met'), the medians given: '0-6: 3.26 > 2, 1.92 > 1.5 (not met)'."""
+    parts = []
+    for members in by_part(sessions).values():  # a part is one seed set
+        medians = [np.median([value for value in map(held_out_over_teacher(minute), members) if value is not None]
+                             or [math.nan]) for minute, _ in DEFAULT_TARGETS]
+        met = all(value <= bound for value, (_, bound) in zip(medians, DEFAULT_TARGETS))
+        shown = ", ".join(f"{value:.2f} {'<=' if value <= bound else '>'} {bound:g}"
+                          for value, (_, bound) in zip(medians, DEFAULT_TARGETS))
+        parts.append(f"{seeds_of(members)}: {shown} ({'met' if met else 'not met'})")
+    return "; ".join(parts)
+
+
+def default_candidates_table(data: Path) -> str:
+    """The tuned default's candidates on the reacher with the ideal teacher: each D-COACH variant and
+    encoder option of the methods study pooled over the seed sets it ran on (the held-out figure at
+    the targets' minutes, the minutes to 2x and 1.5x), and the targets' check per seed set."""
+    sessions = [session for session in methods_sessions(data) if session.figures["task"] == "reacher"
+                and teacher_of(session.point) == IDEAL and session.variant in CANDIDATES]
+    if not sessions:
+        return "No part of the methods study on the reacher is published yet.\n"
+    rows: dict[str, list[PublishedSession]] = {}
+    for session in sessions:
+        rows.setdefault(variant_of(session.point, session.variant), []).append(session)
+    columns = [SESSIONS, *held_out_columns(metric_named("cost")),
+               Column("the targets (2x by minute 4, 1.5x by minute 8): medians per seed set", targets_cell)]
+    labelled = [((method, ", ".join(seeds_of(part) for part in by_part(members).values())), members)
+                for method, members in rows.items()]
+    return markdown(("variant", "seeds"), labelled, columns)

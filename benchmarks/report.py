@@ -48,6 +48,11 @@ def _duckie_claims(data: Path) -> str:
     return claims_by_teacher_table(data, DUCKIE_DATA)
 
 
+def _default_candidates(data: Path) -> str:
+    from benchmarks.methods_table import default_candidates_table
+    return default_candidates_table(data)
+
+
 def _methods(task: str) -> Callable[[Path], str]:
     from benchmarks.methods_table import methods_table
     return methods_table(task)
@@ -58,6 +63,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "claims": _claims,
     "duckie-study": _duckie,
     "duckie-claims": _duckie_claims,
+    "methods-default-candidates": _default_candidates,
     **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},
     **RESULT_TABLES,
 }

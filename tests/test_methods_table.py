@@ -5,7 +5,7 @@ never."""
 from PIL import Image
 
 from benchmarks.methods_figures import draw_task, relative_curve
-from benchmarks.methods_table import METHODS_DATA, methods_sessions, methods_table
+from benchmarks.methods_table import METHODS_DATA, default_candidates_table, methods_sessions, methods_table
 from tests.published_study import Written, write_published
 
 TEACHER, HOME = 0.01, 0.14
@@ -36,6 +36,10 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
                                   "1.20 [1.20-1.20] / 1.20 [1.20-1.20]", "4 [4-4] (5 of 5)", "8 [8-8] (5 of 5) |"]
     assert c.endswith("| never [never-never] (0 of 5) | never [never-never] (0 of 5) |")
     assert "No part of the methods study on car_racing" in methods_table("car_racing")(tmp_path)
+
+    candidates = default_candidates_table(tmp_path).splitlines()
+    assert candidates[2].startswith("| A | 0-4 | 5 |") and candidates[2].endswith("| 0-4: 2.00 <= 2, 1.20 <= 1.5 (met) |")
+    assert candidates[4].startswith("| C, random-shift=4 | 0-4 | 5 |") and candidates[4].endswith("(not met) |")
 
     sessions = methods_sessions(tmp_path)
     minutes, relative = relative_curve(sessions[0])
