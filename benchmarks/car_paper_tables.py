@@ -13,7 +13,11 @@ from pathlib import Path
 from benchmarks.published import PublishedSession, read_study
 from dcoach.evaluation.spread import Spread
 
-RATE_BASE, RATE_SEEDS = "car-paper-policy-s0", 7
+CAR_PAPER_DATA = "car-paper-2026-12-25"
+"""The published parts of `benchmarks.car_paper_study` the car's page reads (`benchmarks.published --parts`)."""
+PAPER_PART = "car-paper-policy"
+"""The start of the names of the paper set-up's parts, one a seed set."""
+RATE_BASE, RATE_SEEDS = f"{PAPER_PART}-s0", 7
 """The paper's set-up's sessions that the rate points are compared with: those of the seeds they share."""
 BASE_LABEL = "the paper's (alpha 0.6, tau 1.5e-05, 20.5 steps a second)"
 MINUTES = (10.0, 20.0)

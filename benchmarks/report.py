@@ -48,6 +48,17 @@ def _duckie_claims(data: Path) -> str:
     return claims_by_teacher_table(data, DUCKIE_DATA)
 
 
+def _car_paper_claims(data: Path) -> str:
+    from benchmarks.car_paper_tables import CAR_PAPER_DATA
+    from benchmarks.claims_table import claims_by_teacher_table
+    return claims_by_teacher_table(data, CAR_PAPER_DATA)
+
+
+def _car_paper_rates(data: Path) -> str:
+    from benchmarks.car_paper_tables import CAR_PAPER_DATA, correction_rate_table
+    return correction_rate_table(data, CAR_PAPER_DATA)
+
+
 def _default_candidates(data: Path) -> str:
     from benchmarks.methods_table import default_candidates_table
     return default_candidates_table(data)
@@ -63,6 +74,8 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "claims": _claims,
     "duckie-study": _duckie,
     "duckie-claims": _duckie_claims,
+    "car-paper-claims": _car_paper_claims,
+    "car-paper-rates": _car_paper_rates,
     "methods-default-candidates": _default_candidates,
     **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},
     **RESULT_TABLES,

@@ -2,7 +2,7 @@
 teacher (the rate points in none of them), and each rate point beside the paper's sessions of the
 same seeds."""
 
-from benchmarks.car_paper_tables import BASE_LABEL, correction_rate_table
+from benchmarks.car_paper_tables import BASE_LABEL, CAR_PAPER_DATA, correction_rate_table
 from benchmarks.claims_table import claims_by_teacher_table
 from tests.published_study import Written, write_published
 
@@ -48,3 +48,16 @@ def test_each_rate_point_stands_beside_the_papers_sessions_of_its_seeds(tmp_path
     base_b, alpha_b = rows[1], rows[3]
     assert base_b[3] == "1003" and base_b[4].startswith("803 [") and base_b[5].startswith("503 [")  # seeds 0-6
     assert base_b[6].startswith("-300 [-300, -300]") and alpha_b[6].startswith("0 [0, 0]")
+
+
+def test_the_figure_draws_the_papers_sessions_mean_over_the_minutes_all_of_them_have(tmp_path):
+    from benchmarks.car_paper_figures import draw, mean_curve, paper_sessions
+    write_study(tmp_path / "data" / CAR_PAPER_DATA)
+    sessions = paper_sessions(tmp_path / "data")
+    assert {session.part for session in sessions} == {"car-paper-policy-s0"} and len(sessions) == 16
+    b = [session.held_out for session in sessions if session.variant == "B"]
+    minutes, mean, interval = mean_curve(b[:-1] + [{minute: b[-1][minute] for minute in (0.0, 12.0, 20.0)}])
+    assert minutes.tolist() == [0.0, 12.0, 20.0]
+    assert mean[2] == (HOME + 850 - 300) + 3.5 and interval[0][2] <= mean[2] <= interval[1][2]  # seeds 0-7
+    draw(sessions, tmp_path / "figure.png")
+    assert (tmp_path / "figure.png").stat().st_size > 10_000
