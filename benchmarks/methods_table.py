@@ -24,7 +24,7 @@ from dcoach.evaluation.spread import bootstrap_interval
 from dcoach.evaluation.variant_figures import ReachLevel, reach_levels
 from dcoach.scoring import Metric, metric_named
 
-METHODS_DATA = ("methods-2026-12-24",)
+METHODS_DATA = ("methods-2026-12-24", "methods-2026-12-25")
 """The published parts of the methods study (benchmarks/methods_study.py): a folder a publication."""
 CHECKPOINTS = (4.0, 8.0, 20.0)
 """Minutes of teacher time at which the held-out figure is given (the targets' 4 and 8, the end)."""
