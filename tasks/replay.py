@@ -194,7 +194,7 @@ def replay_dataset(directory: Path, task: str | None = None, variant: str | None
     """Train a fresh agent offline from the LeRobot dataset in `directory`; write and score its
     policy. A dataset this testbed exported brings its session's task, settings and seed (`task`
     and `variant` may be given to override them); another project's needs `task`, and is
-    trained with the task's default settings (`variant`: A by default)."""
+    trained with the task's tuned settings (`variant`: its tuned default)."""
     frames = read_dataset(directory)
     own = frames.metadata
     task = task or (own or {}).get("task")

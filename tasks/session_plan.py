@@ -25,6 +25,29 @@ from tasks.session_request import DeviceSettings, SessionRequest
 from tasks.teaching_command_line import read_command_line, teaching_usage_error
 
 
+FREEZING_OPTIONS = ("AgentConfig.ae_threshold", "AgentConfig.ae_check_interval")
+"""The settings of the encoder's freezing rule: they act on a variant that freezes (A) only."""
+AUTOENCODER_OPTIONS = ("AgentConfig.ae_learning_rate", "AgentConfig.ae_window")
+"""The settings of the autoencoder's training and of its error's running mean (the freezing rule's,
+and B's reported error): they act on a variant that trains one (A, B)."""
+
+
+def refuse_idle_options(spec: TaskSpec, settings: SessionSettings, given: Sequence[str]) -> None:
+    """Raise ConfigError if a setting the user gave (`given`, keys) acts on a part of the method the
+    session's variant does not have: its freezing rule, or its autoencoder."""
+    from tasks.teaching_options import option_flag
+    variant = settings.agent.spec
+    idle = [key for key in given if (key in FREEZING_OPTIONS and not variant.freezes)
+            or (key in AUTOENCODER_OPTIONS and not variant.uses_autoencoder)]
+    if idle:
+        what = "trains no autoencoder" if not variant.uses_autoencoder else "never freezes its encoder"
+        source = ("--variant" if "AgentConfig.variant" in given
+                  else f"the {settings.preset} preset's default on the {spec.name}")
+        raise ConfigError(f"{', '.join(option_flag(spec, key) for key in idle)}: variant {settings.agent.variant} "
+                          f"({source}) {what}, so it would change nothing: drop it, or teach a variant that has "
+                          "it (--variant A)")
+
+
 @dataclass(frozen=True)
 class SessionPlan:
     """A teaching session's request, checked: what `tasks.build.build_session` makes a session of."""
@@ -63,12 +86,15 @@ def plan_request(spec: TaskSpec, request: SessionRequest) -> SessionPlan:
         settings = settings_for_resume(spec, request.user, store.manifest)
         check_teacher_policy(settings.teacher_policy, teacher)
         refuse_finished(store.directory, saved_state, settings.session)
+    elif request.settings is not None:  # a sweep's job: its options are the sweep's, for all its variants
+        settings = request.settings
     else:
-        settings = request.settings if request.settings is not None else resolve_settings(spec, request.user)
-        if teacher.kind == "policy":
-            load_teacher_policy(teacher.path, spec.name)  # a bad checkpoint is refused before anything is made
-            settings = dataclasses.replace(settings, teacher_policy={
-                "path": str(teacher.path), "sha256": checkpoint_digest(teacher.path)})
+        settings = resolve_settings(spec, request.user)
+        refuse_idle_options(spec, settings, list(request.user.values))
+    if store is None and teacher.kind == "policy":
+        load_teacher_policy(teacher.path, spec.name)  # a bad checkpoint is refused before anything is made
+        settings = dataclasses.replace(settings, teacher_policy={
+            "path": str(teacher.path), "sha256": checkpoint_digest(teacher.path)})
     settings.check()
     settings.agent.spec.check_teacher(teacher.kind)
     if settings.teacher.absolute and not teacher.simulated:

@@ -26,7 +26,7 @@ def reacher_here(capsys, *args: str, task: str = "reacher") -> subprocess.Comple
     return run_here(capsys, f"tasks.{task}", args)
 
 
-def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
+def test_the_default_reacher_command_runs_c_and_writes_the_three_files(tmp_path):
     out = tmp_path / "run"
     result = run("--teacher", "sim", "--minutes", "0.1", "--progress-seconds", "3", "--out", str(out))
     assert result.returncode == 0, result.stderr
@@ -35,13 +35,13 @@ def test_reacher_command_runs_and_writes_the_three_files(tmp_path):
     for key in ("task", "variant", "seed", "minutes", "steps", "corrections", "final_cost", "teacher_cost",
                 "home_cost", "wall_s", "realtime_factor"):
         assert key in summary, key
-    assert summary["task"] == "reacher" and summary["variant"] == "A" and summary["steps"] == 60
+    assert summary["task"] == "reacher" and summary["variant"] == "C" and summary["steps"] == 60  # the tuned default
     assert 0 < summary["teacher_cost"] < summary["home_cost"] <= 1
     rows = (out / "costs.csv").read_text().splitlines()
     assert rows[0] == "time_s,cost,corrected,demonstration,frozen" and len(rows) == 61
     assert sum(int(row.split(",")[2]) for row in rows[1:]) == summary["corrections"]
     network, metadata = load_policy(out / "policy.pt", task="reacher")
-    assert metadata["variant"] == "A" and network.obs_shape == (64, 64, 3)
+    assert metadata["variant"] == "C" and network.obs_shape == (64, 64, 3)
 
 
 @pytest.mark.parametrize("args, message", [

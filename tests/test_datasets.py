@@ -40,7 +40,7 @@ def sessions(tmp_path_factory) -> dict[str, tuple[Path, Path]]:
     """name -> (session folder, its exported dataset): D-COACH (A) and HG-DAgger, simulated teacher."""
     root = tmp_path_factory.mktemp("datasets")
     made = {}
-    for name, options in {"A": ("--seed", "3"), "hg-dagger": ("--variant", "hg-dagger", "--seed", "4")}.items():
+    for name, options in {"A": ("--variant", "A", "--seed", "3"), "hg-dagger": ("--variant", "hg-dagger", "--seed", "4")}.items():
         session = teach(root / f"session-{name}", *options)
         export_session(session, root / f"dataset-{name}")
         made[name] = (session, root / f"dataset-{name}")

@@ -13,7 +13,6 @@ from dcoach.registry import TASKS, task_spec
 from dcoach.registry.preset_tables import PAPER_COMMON, PRESETS
 from tasks.jobs import check_session_options
 from tasks.presets import NOTES_MARKER, presets_markdown, presets_notes
-from tasks.presets import presets_markdown
 from dcoach.session.settings import resolve_settings, setting_keys
 from tasks.teaching_command_line import read_command_line
 from tasks.teach import run_teaching_command
@@ -70,6 +69,24 @@ def test_the_cluttered_scene_has_its_own_epsilon_under_each_preset_and_an_explic
     paper = settings(task, "--preset", "paper", "--scene", "cluttered")
     assert paper.agent.replay_interval == 10 and paper.agent.optimizer == "reference" and paper.env.scene == "cluttered"
     assert paper.agent.learning_rate == settings(task, "--preset", "paper").agent.learning_rate
+
+
+def test_the_reachers_tuned_variant_is_c_and_the_paper_keeps_a():
+    assert settings("reacher").agent.variant == "C" and settings("reacher", "--preset", "paper").agent.variant == "A"
+    assert settings("reacher", "--scene", "cluttered").agent.variant == "A"  # not measured there: A stays
+    assert settings("reacher", "--variant", "B").agent.variant == "B"
+    assert {settings(task).agent.variant for task in TASKS if task != "reacher"} == {"A"}
+
+
+@pytest.mark.parametrize(("options", "refused"), [
+    (["--ae-threshold", "0.01"], "--ae-threshold: variant C (the tuned preset's default on the reacher) trains no "
+                                 "autoencoder, so it would change nothing"),
+    (["--variant", "B", "--ae-check-interval", "40"], "--ae-check-interval: variant B (--variant) never freezes its "
+                                                      "encoder")])
+def test_an_option_the_sessions_variant_does_not_have_is_refused(options, refused, capsys):
+    with pytest.raises(SystemExit) as stop:
+        run_teaching_command("reacher", ["--teacher", "sim", *options])
+    assert stop.value.code == 2 and refused in capsys.readouterr().err
 
 
 def test_a_bad_preset_is_refused_naming_the_presets(capsys):

@@ -25,7 +25,10 @@ FAST = ["--teacher", "sim", "--torch-threads", "1", "--quiet"]
 
 
 def teach(*args: str) -> dict:
-    return run_teaching_command("reacher", [*FAST, *args])
+    """A reacher session of `args`; a new one teaches the full method, A, unless `args` name a variant
+    (its autoencoder and freezing state are what a resume has most to restore)."""
+    full_method = [] if "--resume" in args or "--variant" in args else ["--variant", "A"]
+    return run_teaching_command("reacher", [*FAST, *full_method, *args])
 
 
 def same_weights(a: Path, b: Path) -> bool:
@@ -121,7 +124,8 @@ store.save(state, None)
 def test_ctrl_c_during_a_session_leaves_a_resumable_folder(uninterrupted, tmp_path):
     directory = tmp_path / "session"
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *FAST[:-1], "--minutes", "0.25",
+    process = subprocess.Popen([sys.executable, "-m", "tasks.reacher", *FAST[:-1], "--variant", "A",
+                                "--minutes", "0.25",
                                 "--progress-seconds", "0.5", "--session", str(directory)],
                                cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert "cost" in process.stdout.readline()  # the loop is running

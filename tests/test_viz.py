@@ -24,7 +24,8 @@ pytestmark = pytest.mark.xdist_group("test_viz")
 def recorded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recorded")
     from tasks.reacher import main
-    main(["--teacher", "sim", "--minutes", "0.2", "--quiet", "--torch-threads", "1", "--out", str(folder / "out"),
+    main(["--teacher", "sim", "--variant", "A", "--minutes", "0.2", "--quiet", "--torch-threads", "1",
+          "--out", str(folder / "out"),
           "--rerun", f"save:{folder / 'session.rrd'}"])
     import rerun.chunk
     reader = rerun.chunk.RrdReader(folder / "session.rrd")

@@ -35,6 +35,8 @@ PAPER_SOURCES = ("paper", "reference")
 
 
 PAPER_COMMON: Mapping[str, PresetValue] = MappingProxyType({
+    # The paper's method is A (a task's tuned default may be another variant).
+    "AgentConfig.variant": PresetValue("A", "paper"),
     "AgentConfig.buffer_capacity": PresetValue(1000, "paper"),
     "AgentConfig.buffer_min_size": PresetValue(20, "paper"),
     "AgentConfig.replay_interval": PresetValue(10, "paper"),
