@@ -205,7 +205,8 @@ def test_a_session_its_record_cannot_make_fails_the_job_instead_of_hanging_the_p
     from dcoach.session.settings import UserLayer, resolve_settings
     from dcoach.registry import task_spec
     from tasks.jobs import SessionJob, run_session_job
-    settings = resolve_settings(task_spec("reacher"), UserLayer({"SessionConfig.minutes": 0.01}))
+    settings = resolve_settings(task_spec("reacher"), UserLayer({"SessionConfig.minutes": 0.01,
+                                                                  "AgentConfig.variant": "A"}))
     refused = dataclasses.replace(settings, env=dataclasses.replace(settings.env, obs="state"))  # A needs images
     with pytest.raises(RuntimeError, match="the A session of seed 3 cannot be made: variant A trains an image"):
         run_session_job(SessionJob("reacher", "A", 3, 0.01, tmp_path / "A-0", refused.to_dict()))

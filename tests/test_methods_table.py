@@ -25,9 +25,11 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
            "realtime_factor": 10}
     shifted = key | {"part": "reacher-shift-s0", "point": "preset=tuned random-shift=4", "variant": "C"}
     write_published(tmp_path / METHODS_DATA[0], (
-        *(Written(key | {"variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]}, held_out(variant))
-          for variant in ("A", "C") for seed in range(5)),
-        *(Written(shifted | {"seed": seed, "held_out": 3 * TEACHER}, held_out("C")) for seed in range(5))))
+        Written(key | {"variant": variant, "seed": seed, "held_out": held_out(variant)[20.0]}, held_out(variant))
+        for variant in ("A", "C") for seed in range(5)))
+    # a later publication's part: the tables read every publication
+    write_published(tmp_path / METHODS_DATA[-1], (
+        Written(shifted | {"seed": seed, "held_out": 3 * TEACHER}, held_out("C")) for seed in range(5)))
     table = methods_table("reacher")(tmp_path)
     assert "| 0-4 | ideal | C, random-shift=4 | 5 | 3.00" in table  # the part's learner setting beside its variant
     a, c = ([line for line in table.splitlines() if line.startswith(f"| 0-4 | ideal | {variant} |")][0]
