@@ -44,7 +44,7 @@ def draw(sessions: list[PublishedSession], path: Path) -> None:
     teacher = float(np.mean([session.figures["teacher"] for session in sessions]))
     figure, axes = plt.subplots(1, 2, figsize=(10.4, 4.2), sharey=True)
     for axis, curve_of, title in ((axes[0], lambda s: s.held_out, "the policy alone (held out)"),
-                                  (axes[1], lambda s: s.taught, "the taught session (the paper's measure)")):
+                                  (axes[1], lambda s: s.taught, "the taught session (what the paper plotted)")):
         for index, (variant, members) in enumerate(sorted(variants.items())):
             minutes, mean, interval = mean_curve([curve_of(member) for member in members])
             if not len(minutes):
@@ -56,11 +56,12 @@ def draw(sessions: list[PublishedSession], path: Path) -> None:
                               **{"markersize": 4, **style})
             axis.fill_between(minutes, interval[0], interval[1], alpha=0.15, color=line.get_color())
         axis.axhline(teacher, color="k", linestyle="--", label=f"the image teacher ({teacher:.0f})")
-        axis.set_title(f"Car Racing, paper preset, image teacher: {title}", fontsize=9)
+        axis.set_title(title, fontsize=9)
         axis.set_xlabel("teacher time [min at 20.5 steps a second]")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7, loc="lower right")
     axes[0].set_ylabel("return (mean, 95% interval)")
+    figure.suptitle("Car Racing, the paper preset, taught by the shipped image policy", fontsize=10)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)

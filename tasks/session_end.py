@@ -36,6 +36,12 @@ def write_outputs(out: Path, summary: SessionSummary, record: SessionRecord, net
 
 def freezing_rule(config: AgentConfig) -> str:
     """The encoder's freezing rule as the session ran it, in words."""
+    if not config.spec.network:
+        return "no encoder"
+    if config.spec.demonstrates:
+        return "encoder pre-trained as an autoencoder on the demonstration's images, then fixed (the head alone learns)"
+    if not config.spec.uses_autoencoder:
+        return "no autoencoder: the encoder learns from the policy's cost alone, never frozen"
     if not config.spec.freezes:
         return "encoder never frozen"
     if not config.freezes_encoder:
