@@ -41,9 +41,9 @@ CHECK_SEED = 200
 
 
 def plan() -> list[Part]:
-    """The candidates and B on the first seed set, the chosen one and B on the second, then the
-    default command (whatever the registry's tuned default is), B and the previous default on
-    unseen seeds."""
+    """The candidates and B on the first seed set, the chosen one and B on the second, then A at the
+    registry's tuned freezing (the default command's when A was the reacher's default), B and the
+    previous default on unseen seeds."""
     parts = []
     for seed, grid in ((0, CANDIDATES), (100, CHOSEN)):
         parts += [Part(f"tuned-freezing-s{seed}", "reacher", ("A",), seed, grid=grid, options=HELD_OUT,

@@ -2,7 +2,8 @@
 mistakes. A, B, C, BD-COACH, CLIC-Explicit and HG-DAgger on the tuned preset, on the reacher, the
 cluttered pusher, Car Racing and Duckie Racing, 7 sessions a variant over 20 minutes, taught by
 the ideal simulated teacher on two seed sets; then on the reacher, one seed set, each of the CLIC
-repository's teacher models at one level (docs/teaching.md) and the human-like teacher. Every
+repository's teacher models at one level (docs/teaching.md) and the human-like teacher; and A and
+C with DrQ's random shift on both reacher seed sets (candidates for the tuned default). Every
 session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
 the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
 

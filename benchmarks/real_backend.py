@@ -65,9 +65,10 @@ def agreement(poses: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def teach(args: list[str], out: Path) -> dict:
+    """A reacher session of A (the full method, as the published ratio was measured) with `args`; its summary."""
     env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
-    subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--quiet", "--torch-threads", "1",
-                    "--out", str(out), *args], cwd=ROOT, env=env, check=True)
+    subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--variant", "A", "--quiet",
+                    "--torch-threads", "1", "--out", str(out), *args], cwd=ROOT, env=env, check=True)
     return json.loads((out / "summary.json").read_text())
 
 

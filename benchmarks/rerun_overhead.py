@@ -32,7 +32,9 @@ def main() -> None:
     from tasks.session_request import RecordingSettings, SessionRequest
     from tasks.teach import teach_request
 
-    common = SessionRequest(UserLayer({"SessionConfig.quiet": True, "SessionConfig.minutes": args.minutes}))
+    # A, the full method: its reconstruction is one of the recorded tracks (docs/results/speed.md measured it).
+    common = SessionRequest(UserLayer({"SessionConfig.quiet": True, "SessionConfig.minutes": args.minutes,
+                                       "AgentConfig.variant": "A"}))
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "session.rrd"
         plain = teach_request("reacher", common).to_dict()

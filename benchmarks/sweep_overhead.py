@@ -24,10 +24,12 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE = """
 import sys
 from pathlib import Path
-from tasks.jobs import SessionJob, run_session_job
+from dcoach.session.settings import UserLayer
+from tasks.jobs import SessionJob, job_settings, run_session_job
 out, minutes, seeds = Path(sys.argv[1]), float(sys.argv[2]), [int(s) for s in sys.argv[3:]]
 for seed in seeds:
-    run_session_job(SessionJob("reacher", "A", seed, minutes, out / f"A-{seed}"))
+    settings = job_settings("reacher", "A", seed, minutes, UserLayer()).to_dict()
+    run_session_job(SessionJob("reacher", "A", seed, minutes, out / f"A-{seed}", settings))
 """
 
 

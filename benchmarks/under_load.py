@@ -49,10 +49,10 @@ def session_env(omp_active: bool = False) -> dict[str, str]:
 
 
 def teach(args: list[str], env: dict[str, str]) -> dict:
-    """A reacher session with `args`; its summary.json."""
+    """A reacher session of A (the full method, as docs/results/speed.md measured it) with `args`; its summary.json."""
     with tempfile.TemporaryDirectory() as scratch:
-        subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--quiet", "--out", scratch,
-                        *args], cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run([sys.executable, "-m", "tasks.reacher", "--teacher", "sim", "--variant", "A", "--quiet",
+                        "--out", scratch, *args], cwd=ROOT, env=env, check=True, stdout=subprocess.DEVNULL)
         return json.loads((Path(scratch) / "summary.json").read_text())
 
 

@@ -41,7 +41,7 @@ def freezing_rule(config: AgentConfig) -> str:
     if config.spec.demonstrates:
         return "encoder pre-trained as an autoencoder on the demonstration's images, then fixed (the head alone learns)"
     if not config.spec.uses_autoencoder:
-        return "no autoencoder: the encoder learns from the policy's cost alone, never frozen"
+        return "no autoencoder, never frozen"
     if not config.spec.freezes:
         return "encoder never frozen"
     if not config.freezes_encoder:

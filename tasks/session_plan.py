@@ -29,7 +29,7 @@ FREEZING_OPTIONS = ("AgentConfig.ae_threshold", "AgentConfig.ae_check_interval")
 """The settings of the encoder's freezing rule: they act on a variant that freezes (A) only."""
 AUTOENCODER_OPTIONS = ("AgentConfig.ae_learning_rate", "AgentConfig.ae_window")
 """The settings of the autoencoder's training and of its error's running mean (the freezing rule's,
-and B's reported error): they act on a variant that trains one (A, B)."""
+and the reported error): they act on a variant that has one (A, B, basic)."""
 
 
 def refuse_idle_options(spec: TaskSpec, settings: SessionSettings, given: Sequence[str]) -> None:
@@ -37,12 +37,16 @@ def refuse_idle_options(spec: TaskSpec, settings: SessionSettings, given: Sequen
     session's variant does not have: its freezing rule, or its autoencoder."""
     from tasks.teaching_options import option_flag
     variant = settings.agent.spec
+    autoencoder = variant.uses_autoencoder or variant.demonstrates
     idle = [key for key in given if (key in FREEZING_OPTIONS and not variant.freezes)
-            or (key in AUTOENCODER_OPTIONS and not variant.uses_autoencoder)]
+            or (key in AUTOENCODER_OPTIONS and not autoencoder)]
     if idle:
-        what = "trains no autoencoder" if not variant.uses_autoencoder else "never freezes its encoder"
-        source = ("--variant" if "AgentConfig.variant" in given
-                  else f"the {settings.preset} preset's default on the {spec.name}")
+        what = "has no autoencoder" if not autoencoder else "has no freezing rule"
+        chosen = settings.sources.get("AgentConfig.variant")
+        sources = {"user": "--variant", "preset": f"the {settings.preset} preset's",
+                   "scene": f"the {settings.preset} preset's on --scene {settings.env.scene}"}
+        source = sources.get(chosen.layer if chosen is not None else "user",
+                             f"the {settings.preset} preset's default on the {spec.name}")
         raise ConfigError(f"{', '.join(option_flag(spec, key) for key in idle)}: variant {settings.agent.variant} "
                           f"({source}) {what}, so it would change nothing: drop it, or teach a variant that has "
                           "it (--variant A)")

@@ -31,8 +31,7 @@ def test_the_default_reacher_command_runs_c_and_writes_the_three_files(tmp_path)
     result = run("--teacher", "sim", "--minutes", "0.1", "--progress-seconds", "3", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "cost" in result.stdout and "realtime x" in result.stdout
-    assert ("[reacher C seed 0] ran: preset tuned, variant C, no autoencoder: the encoder learns from the policy's "
-            "cost alone, never frozen") in result.stdout
+    assert "[reacher C seed 0] ran: preset tuned, variant C, no autoencoder, never frozen" in result.stdout
     summary = json.loads((out / "summary.json").read_text())
     for key in ("task", "variant", "seed", "minutes", "steps", "corrections", "final_cost", "teacher_cost",
                 "home_cost", "wall_s", "realtime_factor"):

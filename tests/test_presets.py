@@ -79,10 +79,10 @@ def test_the_reachers_tuned_variant_is_c_and_the_paper_keeps_a():
 
 
 @pytest.mark.parametrize(("options", "refused"), [
-    (["--ae-threshold", "0.01"], "--ae-threshold: variant C (the tuned preset's default on the reacher) trains no "
+    (["--ae-threshold", "0.01"], "--ae-threshold: variant C (the tuned preset's default on the reacher) has no "
                                  "autoencoder, so it would change nothing"),
-    (["--variant", "B", "--ae-check-interval", "40"], "--ae-check-interval: variant B (--variant) never freezes its "
-                                                      "encoder")])
+    (["--variant", "B", "--ae-check-interval", "40"], "--ae-check-interval: variant B (--variant) has no freezing rule"),
+    (["--variant", "basic", "--ae-threshold", "0.01"], "--ae-threshold: variant basic (--variant) has no freezing rule")])
 def test_an_option_the_sessions_variant_does_not_have_is_refused(options, refused, capsys):
     with pytest.raises(SystemExit) as stop:
         run_teaching_command("reacher", ["--teacher", "sim", *options])
