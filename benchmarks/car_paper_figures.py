@@ -10,13 +10,13 @@ episodes while the teacher corrects them (the taught curve, every 10 seconds).
 from __future__ import annotations
 
 import argparse
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from benchmarks.car_paper_tables import CAR_PAPER_DATA, PAPER_PART
 from benchmarks.published import PublishedSession, read_study
+from benchmarks.published_tables import grouped
 from dcoach.evaluation.figure import line_style
 from dcoach.evaluation.spread import bootstrap_interval
 
@@ -38,9 +38,7 @@ def draw(sessions: list[PublishedSession], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    variants: dict[str, list[PublishedSession]] = defaultdict(list)
-    for session in sessions:
-        variants[session.variant].append(session)
+    variants = grouped(sessions, lambda session: session.variant)
     teacher = float(np.mean([session.figures["teacher"] for session in sessions]))
     figure, axes = plt.subplots(1, 2, figsize=(10.4, 4.2), sharey=True)
     for axis, curve_of, title in ((axes[0], lambda s: s.held_out, "the policy alone (held out)"),

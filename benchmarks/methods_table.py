@@ -19,7 +19,7 @@ import numpy as np
 
 from benchmarks.claims_table import session_figures
 from benchmarks.published import PublishedSession, read_study
-from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, groups, markdown, spread
+from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, grouped, groups, markdown, spread
 from dcoach.evaluation.spread import bootstrap_interval
 from dcoach.evaluation.variant_figures import ReachLevel, reach_levels
 from dcoach.scoring import Metric, metric_named
@@ -90,10 +90,7 @@ def variant_of(point: str, variant: str) -> str:
 
 def by_part(sessions: Sessions) -> dict[str, list[PublishedSession]]:
     """The sessions by their part, in the order the parts first come."""
-    parts: dict[str, list[PublishedSession]] = {}
-    for session in sessions:
-        parts.setdefault(session.part, []).append(session)
-    return parts
+    return grouped(sessions, lambda session: session.part)
 
 
 def seeds_of(sessions: Sessions) -> str:
@@ -159,9 +156,7 @@ def default_candidates_table(data: Path) -> str:
                 and teacher_of(session.point) == IDEAL and session.variant in CANDIDATES]
     if not sessions:
         return "No part of the methods study on the reacher is published yet.\n"
-    rows: dict[str, list[PublishedSession]] = {}
-    for session in sessions:
-        rows.setdefault(variant_of(session.point, session.variant), []).append(session)
+    rows = grouped(sessions, lambda session: variant_of(session.point, session.variant))
     columns = [SESSIONS, *held_out_columns(metric_named("cost")),
                Column("the targets (2x by minute 4, 1.5x by minute 8): medians per seed set", targets_cell)]
     labelled = [((method, ", ".join(seeds_of(part) for part in by_part(members).values())), members)

@@ -10,7 +10,7 @@ not hold is not computed here: its table leaves it out.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -163,12 +163,19 @@ def setting(point: str, key: str, default: str = "-") -> str:
     return pairs.get(key, default)
 
 
+def grouped(sessions: Iterable[PublishedSession], key: Callable[[PublishedSession], Hashable],
+            ) -> dict[Hashable, list[PublishedSession]]:
+    """The sessions by `key` of each, in the order each key first comes."""
+    found: dict[Hashable, list[PublishedSession]] = {}
+    for session in sessions:
+        found.setdefault(key(session), []).append(session)
+    return found
+
+
 def groups(sessions: Sessions, parts: Sequence[str]) -> list[tuple[str, str, str, list[PublishedSession]]]:
     """(part, point, variant, sessions) for each group of `parts`, in the order of the parts and of the file."""
-    found: dict[tuple[str, str, str], list[PublishedSession]] = {}
-    for part in parts:
-        for session in select(sessions, part):
-            found.setdefault((session.part, session.point, session.variant), []).append(session)
+    found = grouped((session for part in parts for session in select(sessions, part)),
+                    lambda session: (session.part, session.point, session.variant))
     return [(*key, members) for key, members in found.items()]
 
 

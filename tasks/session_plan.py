@@ -23,6 +23,7 @@ from dcoach.viz import RerunTarget, display_set, parse_rerun_target
 from tasks.resume_rules import check_teacher_policy, refuse_finished, settings_for_resume
 from tasks.session_request import DeviceSettings, SessionRequest
 from tasks.teaching_command_line import read_command_line, teaching_usage_error
+from tasks.teaching_options import option_flag
 
 
 FREEZING_OPTIONS = ("AgentConfig.ae_threshold", "AgentConfig.ae_check_interval")
@@ -35,7 +36,6 @@ and the reported error): they act on a variant that has one (A, B, basic)."""
 def refuse_idle_options(spec: TaskSpec, settings: SessionSettings, given: Sequence[str]) -> None:
     """Raise ConfigError if a setting the user gave (`given`, keys) acts on a part of the method the
     session's variant does not have: its freezing rule, or its autoencoder."""
-    from tasks.teaching_options import option_flag
     variant = settings.agent.spec
     autoencoder = variant.uses_autoencoder or variant.demonstrates
     idle = [key for key in given if (key in FREEZING_OPTIONS and not variant.freezes)
