@@ -172,6 +172,14 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
     # the shoulder's forward range would push the tip through it, and the table pushes back.
     clear = [home, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0])]
     steps = iter(range(4))
+    reads = [0]  # present positions the calibration has read back so far
+    read_ticks = arm.read_ticks
+
+    def counted_read():
+        ticks = read_ticks()
+        reads[0] += 1
+        return ticks
+    arm.read_ticks = counted_read
 
     def wait(prompt):
         """The user: moves the joint through `shown` while the samples are taken, then home."""
@@ -188,7 +196,11 @@ def test_calibration_records_zeros_and_limits_from_moving_the_joints(emulator):
             if q is None:
                 return True
             emulator.move_by_hand(q)
-            time.sleep(0.03)
+            # The hand holds the pose until the bus has been read there (a read that began after
+            # the move), however busy the machine: counted, not timed.
+            seen, deadline = reads[0] + 2, time.monotonic() + 60
+            while reads[0] < seen and time.monotonic() < deadline:
+                time.sleep(0.002)
             return False
         return done
 
