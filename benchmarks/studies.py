@@ -35,6 +35,11 @@ ARM_DDPG_PACE = 0.75
 """The same for a DDPG session on an arm task (x1.3 real time: a minute of the reacher in 45 s
 beside two study sessions on 2 cores)."""
 
+AS_PUBLISHED = {"random-shift": "0"}
+"""Settings every part of a D-COACH learner pins unless it names them itself, so that it reruns as
+its data was published whatever the defaults have become since: the reacher's tuned default took
+DrQ's random shift after the studies ran without it (docs/presets.md#the-reachers-tuned-variant)."""
+
 
 @dataclass(frozen=True)
 class Part:
@@ -69,6 +74,17 @@ class Part:
         """Machine time on one core [min] at the measured pace."""
         return self.session_count * self.minutes * self.pace
 
+    @property
+    def session_options(self) -> tuple[str, ...]:
+        """Options for every session: its own, then each of `AS_PUBLISHED` it names in neither its
+        grid nor its options (none for a part of baselines alone, which take no learner's settings)."""
+        from tasks.jobs import BASELINES
+        if all(variant in BASELINES for variant in self.variants):
+            return self.options
+        named = " ".join((*self.grid, *self.options))
+        return (*self.options, *(item for name, value in AS_PUBLISHED.items() if name not in named
+                                 for item in (f"--{name}", value)))
+
     def finished_count(self, out: Path) -> int:
         """How many of its sessions have finished in the study folder `out`."""
         return self.session_count - len(SweepFolder(out / self.name).unfinished(self.points, list(self.variants),
@@ -80,7 +96,7 @@ class Part:
         from tasks.batch import SweepRequest
         return SweepRequest(self.task, out / self.name, self.variants, self.grid, self.sessions, self.minutes,
                             workers=workers, teacher=check_batch(self.task, self.variants, self.teacher),
-                            seed=self.seed, session_options=self.options)
+                            seed=self.seed, session_options=self.session_options)
 
     def command_line(self, out: Path, workers: int) -> str:
         """The command that runs its sweep alone (for people: the study runs it without one)."""
@@ -89,7 +105,7 @@ class Part:
                            "--sessions", str(self.sessions), "--minutes", f"{self.minutes:g}", "--seed", str(self.seed),
                            *grid, *(["--teacher", self.teacher] if self.teacher != "sim" else []),
                            "--workers", str(workers), "--out", str(out / self.name),
-                           *(["--", *self.options] if self.options else [])])
+                           *(["--", *self.session_options] if self.session_options else [])])
 
 
 def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str] | None = None,

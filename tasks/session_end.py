@@ -52,6 +52,17 @@ def freezing_rule(config: AgentConfig) -> str:
             f"below epsilon {config.ae_threshold:g} ({when})")
 
 
+def encoder_options(config: AgentConfig) -> str:
+    """The encoder options the session ran with, in words ('' for none, or no encoder)."""
+    if not config.spec.network:
+        return ""
+    options = [f"batch images shifted by up to {config.random_shift} pixels (DrQ)"] if config.random_shift else []
+    if config.network.encoder_output != "flatten":
+        options.append(f"head on the latent's {config.network.encoder_output} (spatial softmax)"
+                       if config.network.encoder_output == "keypoints" else f"head on {config.network.encoder_output}")
+    return "".join(f", {option}" for option in options)
+
+
 def finish_session(task_name: str, env: gym.Env, session: TeachingSession, settings: SessionSettings,
                    result: SessionResult, outs: Sequence[Path], recording: Path | None = None) -> SessionSummary:
     """Measure the references, print the summary and write the output files of a session
@@ -86,7 +97,8 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
     if not config.quiet:
         title, variant = agent.config.spec.title, agent.config.variant
         method = title if title.endswith(variant) else f"{title} ({variant})"
-        print(f"{label} ran: preset {settings.preset}, {method}, {freezing_rule(agent.config)}")
+        print(f"{label} ran: preset {settings.preset}, {method}, {freezing_rule(agent.config)}"
+              f"{encoder_options(agent.config)}")
     success = summary.success
     if success is not None and success.success_rate is not None:
         teacher_rate = success.teacher_success_rate

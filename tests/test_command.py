@@ -26,23 +26,26 @@ def reacher_here(capsys, *args: str, task: str = "reacher") -> subprocess.Comple
     return run_here(capsys, f"tasks.{task}", args)
 
 
-def test_the_default_reacher_command_runs_c_and_writes_the_three_files(tmp_path):
+def test_the_default_reacher_command_runs_a_with_the_shift_and_writes_the_three_files(tmp_path):
     out = tmp_path / "run"
     result = run("--teacher", "sim", "--minutes", "0.1", "--progress-seconds", "3", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert "cost" in result.stdout and "realtime x" in result.stdout
-    assert "[reacher C seed 0] ran: preset tuned, variant C, no autoencoder, never frozen" in result.stdout
+    assert ("[reacher A seed 0] ran: preset tuned, variant A, encoder frozen while the mean reconstruction error of "
+            "the last 50 batch updates is below epsilon 0.005 (decided after every batch update), batch images shifted "
+            "by up to 4 pixels (DrQ)") in result.stdout
     summary = json.loads((out / "summary.json").read_text())
     for key in ("task", "variant", "seed", "minutes", "steps", "corrections", "final_cost", "teacher_cost",
                 "home_cost", "wall_s", "realtime_factor"):
         assert key in summary, key
-    assert summary["task"] == "reacher" and summary["variant"] == "C" and summary["steps"] == 60  # the tuned default
+    assert summary["task"] == "reacher" and summary["variant"] == "A" and summary["steps"] == 60  # the tuned default
     assert 0 < summary["teacher_cost"] < summary["home_cost"] <= 1
     rows = (out / "costs.csv").read_text().splitlines()
     assert rows[0] == "time_s,cost,corrected,demonstration,frozen" and len(rows) == 61
     assert sum(int(row.split(",")[2]) for row in rows[1:]) == summary["corrections"]
     network, metadata = load_policy(out / "policy.pt", task="reacher")
-    assert metadata["variant"] == "C" and network.obs_shape == (64, 64, 3)
+    assert metadata["variant"] == "A" and network.obs_shape == (64, 64, 3)
+    assert summary["settings"]["agent"]["random_shift"] == 4
 
 
 @pytest.mark.parametrize("args, message", [

@@ -71,16 +71,24 @@ def test_the_cluttered_scene_has_its_own_epsilon_under_each_preset_and_an_explic
     assert paper.agent.learning_rate == settings(task, "--preset", "paper").agent.learning_rate
 
 
-def test_the_reachers_tuned_variant_is_c_and_the_paper_keeps_a():
-    assert settings("reacher").agent.variant == "C" and settings("reacher", "--preset", "paper").agent.variant == "A"
-    assert settings("reacher", "--scene", "cluttered").agent.variant == "A"  # not measured there: A stays
-    assert settings("reacher", "--variant", "B").agent.variant == "B"
-    assert {settings(task).agent.variant for task in TASKS if task != "reacher"} == {"A"}
+def test_the_reachers_tuned_default_is_a_with_the_shift_and_the_paper_keeps_neither(capsys):
+    tuned, paper = settings("reacher"), settings("reacher", "--preset", "paper")
+    assert (tuned.agent.variant, tuned.agent.random_shift) == ("A", 4)
+    assert (paper.agent.variant, paper.agent.random_shift) == ("A", 0)
+    assert settings("reacher", "--scene", "cluttered").agent.random_shift == 0  # not measured there: no shift
+    assert settings("reacher", "--variant", "C").agent.random_shift == 4  # the shift is the encoder's, any variant
+    assert {settings(task).agent.random_shift for task in TASKS if task != "reacher"} == {0}
+    # A state observation has no pixels: the preset's shift gives way, the user's own is refused.
+    state = settings("reacher", "--obs", "state", "--variant", "C")
+    assert state.agent.random_shift == 0 and "no pixels" in state.sources["AgentConfig.random_shift"].source
+    with pytest.raises(SystemExit) as stop:
+        run_teaching_command("reacher", ["--teacher", "sim", "--obs", "state", "--variant", "C", "--random-shift", "4"])
+    assert stop.value.code == 2 and "state observations have no pixels to shift" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("options", "refused"), [
-    (["--ae-threshold", "0.01"], "--ae-threshold: variant C (the tuned preset's default on the reacher) has no "
-                                 "autoencoder, so it would change nothing"),
+    (["--variant", "C", "--ae-threshold", "0.01"], "--ae-threshold: variant C (--variant) has no "
+                                                   "autoencoder, so it would change nothing"),
     (["--variant", "B", "--ae-check-interval", "40"], "--ae-check-interval: variant B (--variant) has no freezing rule"),
     (["--variant", "basic", "--ae-threshold", "0.01"], "--ae-threshold: variant basic (--variant) has no freezing rule")])
 def test_an_option_the_sessions_variant_does_not_have_is_refused(options, refused, capsys):

@@ -94,21 +94,32 @@ class UserLayer:
         return cls(dict(data.get("values", {})), data.get("preset"), data.get("teacher_preset"))
 
 
-def scene_of(spec: TaskSpec, user: Mapping[str, Any]) -> str:
-    """The scene a session of `spec` runs in: the user's, else its env's default ('plain' for an
-    env that has no scenes)."""
-    key = f"{spec.env_config.__name__}.scene"
+def env_choice(spec: TaskSpec, user: Mapping[str, Any], name: str, fallback: str) -> str:
+    """The value of env setting `name` a session of `spec` runs with: the user's, else its env's
+    default, else `fallback` (an env without that setting)."""
+    key = f"{spec.env_config.__name__}.{name}"
     if key in user:
         return user[key]
     defaults = {f.name: f.default for f in dataclasses.fields(spec.env_config)}
-    return defaults.get("scene", "plain")
+    return defaults.get(name, fallback)
+
+
+def scene_of(spec: TaskSpec, user: Mapping[str, Any]) -> str:
+    """The scene a session of `spec` runs in ('plain' for an env that has no scenes)."""
+    return env_choice(spec, user, "scene", "plain")
+
+
+PIXEL_SETTINGS = {"AgentConfig.random_shift": 0}
+"""Settings that act on an image's pixels, with the value a task's or preset's choice gives way to
+on a state observation (--obs state), which has none: a value the user gives is theirs, and refused."""
+PIXEL_WHY = "per observation: a state observation has no pixels to act on"
 
 
 def layered_settings(spec: TaskSpec, user: UserLayer) -> dict[str, Setting]:
     """Every setting of a session of `spec` with the layer it came from: the dataclasses' defaults,
     the task's own table, the preset (the paper's common values and the task's choices under
-    `paper`; the teacher preset's values), the scene's choices for that preset, then `user`.
-    Pure: the same layers give the same settings. A key the user gives that is no setting raises
+    `paper`; the teacher preset's values), the scene's choices for that preset, `PIXEL_SETTINGS` on
+    a state observation, then `user`. Pure: the same layers give the same settings. A key the user gives that is no setting raises
     ConfigError."""
     preset = check_preset(user.preset or DEFAULT_PRESET)
     teacher_preset = user.teacher_preset or DEFAULT_TEACHER_PRESET
@@ -129,6 +140,9 @@ def layered_settings(spec: TaskSpec, user: UserLayer) -> dict[str, Setting]:
     scene = scene_of(spec, user.values)
     settings.update({key: Setting(entry.value, "scene", entry.source)
                      for key, entry in spec.scene_choices.get(scene, {}).get(preset, {}).items()})
+    if env_choice(spec, user.values, "obs", "image") == "state":
+        settings.update({key: Setting(value, settings[key].layer, PIXEL_WHY) for key, value in PIXEL_SETTINGS.items()
+                         if settings[key].layer != "default" and settings[key].value != value})
     settings.update({key: Setting(value, "user") for key, value in user.values.items()})
     return settings
 
