@@ -65,6 +65,16 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     return cls(**kwargs)
 
 
+def legacy_dict(cls: type, values: dict[str, Any]) -> dict[str, Any]:
+    """`config_to_dict`'s output of a `cls` with each field `cls.LEGACY_DEFAULTS` names (and its nested
+    configurations' too) at that value: what a file written before those fields existed meant."""
+    legacy = cls.LEGACY_DEFAULTS if isinstance(cls, LegacyDefaults) else {}
+    hints = typing.get_type_hints(cls)
+    return {name: legacy[name] if name in legacy
+            else legacy_dict(hints[name], value) if dataclasses.is_dataclass(hints[name]) and isinstance(value, dict)
+            else value for name, value in values.items()}
+
+
 def read_toml(path: str | Path, what: str, hint: str = "") -> dict[str, Any]:
     """The tables of TOML file `path`; a missing or malformed file raises ConfigError naming
     `what` it should have been (and `hint`, how to make one)."""

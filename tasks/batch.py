@@ -77,12 +77,13 @@ class SweepPlan:
                             request.demonstration_minutes)
 
     def default_records(self) -> dict[str, dict[str, Any]]:
-        """Each point's and variant's record with none of the user's settings but the preset: what a
-        setting added since a folder was made meant for its sessions (they ran as its default)."""
+        """Each point's and variant's record with none of the user's settings but the preset, each
+        setting with a legacy value at it: what a setting added since a folder was made meant for
+        its sessions (they ran as the code did before it existed)."""
         request = self.request
         return {f"{point.folder}/{variant}": job_settings(
                     request.task, variant, request.seed, request.minutes, UserLayer(preset=self.layers[point].preset),
-                    request.demonstration_minutes).comparable()
+                    request.demonstration_minutes).comparable_before()
                 for point in self.points for variant in request.variants if variant not in BASELINES}
 
 

@@ -263,21 +263,20 @@ def test_a_studys_sessions_csv_has_a_row_for_each_finished_session(local_sweep, 
     assert int(rows[3]["corrections"]) == kept["corrections"] and rows[3]["code"]
 
 
-def test_a_folder_made_before_a_setting_existed_resumes_as_its_default_did(tmp_path):
+def test_a_folder_made_before_a_setting_existed_resumes_as_the_code_ran_before_it(tmp_path):
     """A sweep folder whose records lack a setting added since (here agent.random_shift) ran its
-    sessions as the setting's default does: the same request resumes it, one that turns the new
-    setting on is refused, naming it."""
+    sessions as the code did before it existed (its legacy value, no shift), whatever the default
+    is now: a request at that value resumes it, the default's shift on the reacher is refused."""
     from tasks.batch import SweepRequest, open_batch, plan_sweep
-    request = SweepRequest("reacher", tmp_path, ("A",), ("error-magnitude=0.2",), 1, 0.05, "local", 1, 0, "sim", 0,
-                           2.0, ())
-    plan = plan_sweep(request, "test")
-    open_batch(plan, SweepFolder(tmp_path))
+
+    def plan(*options: str):
+        return plan_sweep(SweepRequest("reacher", tmp_path, ("A",), ("error-magnitude=0.2",), 1, 0.05, "local", 1, 0,
+                                       "sim", 0, 2.0, options), "test")
+    open_batch(plan(), SweepFolder(tmp_path))
     manifest = json.loads((tmp_path / "sweep.json").read_text())
     for record in manifest["records"].values():
         del record["settings"]["agent"]["random_shift"]
     (tmp_path / "sweep.json").write_text(json.dumps(manifest))
-    assert open_batch(plan, SweepFolder(tmp_path)).todo  # resumes: nothing ran yet
-    shifted = plan_sweep(SweepRequest("reacher", tmp_path, ("A",), ("error-magnitude=0.2",), 1, 0.05, "local", 1, 0,
-                                      "sim", 0, 2.0, ("--random-shift", "4")), "test")
+    assert open_batch(plan("--random-shift", "0"), SweepFolder(tmp_path)).todo  # resumes: nothing ran yet
     with pytest.raises(ConfigError, match="agent.random_shift: the folder has 0, this command 4"):
-        open_batch(shifted, SweepFolder(tmp_path))
+        open_batch(plan(), SweepFolder(tmp_path))

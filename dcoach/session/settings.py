@@ -20,7 +20,7 @@ import numpy as np
 
 from dcoach.agent import AgentConfig
 from dcoach.coach import CoachConfig
-from dcoach.config_io import config_from_dict, config_to_dict
+from dcoach.config_io import config_from_dict, config_to_dict, legacy_dict
 from dcoach.errors import ConfigError
 from dcoach.networks import NetworkConfig
 from dcoach.session.config import SessionConfig
@@ -186,6 +186,15 @@ class SessionSettings:
         """The record without its seeds: what the sessions of one point of a sweep share."""
         session = {name: value for name, value in config_to_dict(self.session).items() if name != "seed"}
         return {"preset": self.preset, "settings": self.resolved(), "session": session}
+
+    def comparable_before(self) -> dict[str, Any]:
+        """`comparable` with every setting that has a legacy value (`LEGACY_DEFAULTS`) at it: what a
+        record made before such a setting existed meant by lacking it."""
+        record = self.comparable()
+        configs = {"agent": self.agent, "teacher": self.teacher, "env": self.env, "task": self.task, "coach": self.coach}
+        record["settings"] = {**record["settings"], **{name: legacy_dict(type(config), record["settings"][name])
+                                                      for name, config in configs.items()}}
+        return record
 
     def to_dict(self) -> dict[str, Any]:
         """The whole record, the session's own configuration too (a worker's form of it)."""
