@@ -3,7 +3,8 @@ mistakes. A, B, C, BD-COACH, CLIC-Explicit and HG-DAgger on the tuned preset, on
 cluttered pusher, Car Racing and Duckie Racing, 7 sessions a variant over 20 minutes, taught by
 the ideal simulated teacher on two seed sets; then on the reacher, one seed set, each of the CLIC
 repository's teacher models at one level (docs/teaching.md) and the human-like teacher; and A and
-C with DrQ's random shift on both reacher seed sets (candidates for the tuned default). Every
+C with DrQ's random shift on both reacher seed sets (candidates for the tuned default), and A with
+the shift at more batch updates a step. Every
 session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
 the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
 
@@ -44,14 +45,22 @@ ENCODER_OPTIONS = (("shift", ("random-shift=4",), 1.3),)
 """(name, its settings, its update's cost over none): the encoder options the tuned default may take
 on the reacher, A and C with each on both seed sets. DrQ's shift of 4 pixels: its 3-minute pointer
 halved A's held-out cost on two seeds, at 1.3x an update (docs/teaching.md, encoder options)."""
+UPDATE_RATES = ("random-shift=4", "replay-interval=1,2")
+"""The tuned default (A with the shift) with a batch update every step and every 2nd against its
+every 5th: DrQ's augmentation is what lets a learner take more updates of the same data without
+learning it by heart, and without it every step cost 1.8x for a modest gain (docs/hyperparameters.md).
+10 minutes a session, past the targets' minutes 4 and 8."""
+UPDATE_MINUTES = 10.0
+UPDATE_COST = 2.0
+"""The mean update's cost over the default's (measured without the shift: 1.8x at every step)."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
 
 
 def plan() -> list[Part]:
-    """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options (both
-    seed sets), then the reacher's noisy teachers."""
+    """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options and
+    update rates (both seed sets), then the reacher's noisy teachers."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:
@@ -62,6 +71,9 @@ def plan() -> list[Part]:
         for name, settings, cost in ENCODER_OPTIONS:
             parts.append(Part(f"reacher-{name}-s{seed}", "reacher", ("A", "C"), seed, grid=("preset=tuned", *settings),
                               options=HELD_OUT_CURVE, pace=REACHER_PACE * cost))
+    for seed in (0, 100):
+        parts.append(Part(f"reacher-updates-s{seed}", "reacher", ("A",), seed, grid=("preset=tuned", *UPDATE_RATES),
+                          options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_COST))
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
         parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),
