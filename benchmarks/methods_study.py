@@ -3,8 +3,8 @@ mistakes. A, B, C, BD-COACH, CLIC-Explicit and HG-DAgger on the tuned preset, on
 cluttered pusher, Car Racing and Duckie Racing, 7 sessions a variant over 20 minutes, taught by
 the ideal simulated teacher on two seed sets; then on the reacher, one seed set, each of the CLIC
 repository's teacher models at one level (docs/teaching.md) and the human-like teacher; and A and
-C with DrQ's random shift on both reacher seed sets (candidates for the tuned default), and A with
-the shift at more batch updates a step. Every
+C with DrQ's random shift on both reacher seed sets (candidates for the tuned default), A with
+the shift at more batch updates a step, and the default so chosen on unseen seeds. Every
 session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
 the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
 
@@ -53,6 +53,12 @@ learning it by heart, and without it every step cost 1.8x for a modest gain (doc
 UPDATE_MINUTES = 10.0
 UPDATE_COST = 2.0
 """The mean update's cost over the default's (measured without the shift: 1.8x at every step)."""
+CHOSEN_DEFAULT = ("random-shift=4", "replay-interval=1")
+"""The reacher's tuned default chosen by the parts above (A with these), named so that its check
+measures it whatever the default is by then."""
+CHECK_SEED = 200
+"""The seed set the chosen default is checked on, over the whole 20 minutes: neither of the sets it
+was chosen on."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
@@ -74,6 +80,8 @@ def plan() -> list[Part]:
     for seed in (0, 100):
         parts.append(Part(f"reacher-updates-s{seed}", "reacher", ("A",), seed, grid=("preset=tuned", *UPDATE_RATES),
                           options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_COST))
+    parts.append(Part(f"reacher-default-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
+                      grid=("preset=tuned", *CHOSEN_DEFAULT), options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_COST))
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
         parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),
