@@ -35,10 +35,13 @@ ARM_DDPG_PACE = 0.75
 """The same for a DDPG session on an arm task (x1.3 real time: a minute of the reacher in 45 s
 beside two study sessions on 2 cores)."""
 
-AS_PUBLISHED = {"random-shift": "0"}
-"""Settings every part of a D-COACH learner pins unless it names them itself, so that it reruns as
-its data was published whatever the defaults have become since: the reacher's tuned default took
-DrQ's random shift after the studies ran without it (docs/presets.md#the-reachers-tuned-variant)."""
+AS_PUBLISHED: dict[str, dict[str, str]] = {"reacher": {"random-shift": "0", "replay-interval": "5"}}
+"""By task, the tuned learner settings (AgentConfig's, by option) its studies were published with
+before its tuned default changed them: the reacher's took DrQ's random shift and a batch update
+every step after they ran (docs/presets.md#the-reachers-tuned-variant). A part of tuned sessions
+pins each it does not name itself, so that it reruns as published; a part that runs the paper
+preset as well pins none (the pins would change its paper sessions): its tuned sessions rerun at
+today's default."""
 
 
 @dataclass(frozen=True)
@@ -76,14 +79,21 @@ class Part:
 
     @property
     def session_options(self) -> tuple[str, ...]:
-        """Options for every session: its own, then each of `AS_PUBLISHED` it names in neither its
-        grid nor its options (none for a part of baselines alone, which take no learner's settings)."""
+        """Options for every session: its own, then the pins of `AS_PUBLISHED` for its task (none
+        for a part of baselines alone, which take no learner's settings)."""
         from tasks.jobs import BASELINES
         if all(variant in BASELINES for variant in self.variants):
             return self.options
+        return (*self.options, *(item for name, value in self.pins().items() for item in (f"--{name}", value)))
+
+    def pins(self) -> dict[str, str]:
+        """The settings of `AS_PUBLISHED` it pins: none if it runs the paper preset, else those it
+        names in neither its grid nor its options."""
+        presets = {value for point in self.points for option, value in point.values if option == "preset"}
+        if "paper" in presets:
+            return {}
         named = " ".join((*self.grid, *self.options))
-        return (*self.options, *(item for name, value in AS_PUBLISHED.items() if name not in named
-                                 for item in (f"--{name}", value)))
+        return {name: value for name, value in AS_PUBLISHED.get(self.task, {}).items() if name not in named}
 
     def finished_count(self, out: Path) -> int:
         """How many of its sessions have finished in the study folder `out`."""

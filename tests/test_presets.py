@@ -73,9 +73,10 @@ def test_the_cluttered_scene_has_its_own_epsilon_under_each_preset_and_an_explic
 
 def test_the_reachers_tuned_default_is_a_with_the_shift_and_the_paper_keeps_neither(capsys):
     tuned, paper = settings("reacher"), settings("reacher", "--preset", "paper")
-    assert (tuned.agent.variant, tuned.agent.random_shift) == ("A", 4)
-    assert (paper.agent.variant, paper.agent.random_shift) == ("A", 0)
-    assert settings("reacher", "--scene", "cluttered").agent.random_shift == 0  # not measured there: no shift
+    assert (tuned.agent.variant, tuned.agent.random_shift, tuned.agent.replay_interval) == ("A", 4, 1)
+    assert (paper.agent.variant, paper.agent.random_shift, paper.agent.replay_interval) == ("A", 0, 10)
+    cluttered = settings("reacher", "--scene", "cluttered").agent  # not measured there: as before
+    assert (cluttered.random_shift, cluttered.replay_interval) == (0, 5)
     assert settings("reacher", "--variant", "C").agent.random_shift == 4  # the shift is the encoder's, any variant
     assert {settings(task).agent.random_shift for task in TASKS if task != "reacher"} == {0}
     # A state observation has no pixels: the preset's shift gives way, the user's own is refused.

@@ -57,6 +57,20 @@ def test_every_part_is_a_sweep_the_sweep_command_accepts(study, tmp_path):
         assert request_of(parse_with_session_options(sweep_parser(), command[3:])) == request
 
 
+def test_a_reacher_part_of_tuned_sessions_reruns_as_published_whatever_the_default_is_now(tmp_path):
+    """The reacher's tuned default took the shift and an update every step after the studies ran:
+    their tuned parts pin what they ran with; a part naming a pinned setting keeps its own."""
+    def agent(part: Part, point: int = 0):
+        return plan_sweep(part.sweep_request(tmp_path, workers=1), "test").settings(part.points[point], "A", 0).agent
+    published = agent(Part("p", "reacher", ("A",), 0, grid=("preset=tuned",)))
+    assert (published.random_shift, published.replay_interval) == (0, 5)
+    shifted = agent(Part("p", "reacher", ("A",), 0, grid=("preset=tuned", "random-shift=4")))
+    assert (shifted.random_shift, shifted.replay_interval) == (4, 5)
+    both = Part("p", "reacher", ("A",), 0, grid=("preset=tuned,paper",))
+    assert both.pins() == {} and agent(both, 1).replay_interval == 10  # the paper's sessions stay the paper's
+    assert Part("p", "pusher", ("A",), 0, grid=("preset=tuned",)).pins() == {}  # its default has not changed
+
+
 def test_the_ablation_runs_the_cluttered_reacher_at_the_registrys_epsilons():
     """The second seed set's cluttered parts take epsilon from the registry's scene choices (the
     first set's tuned part keeps the 0.012 it ran at)."""

@@ -52,6 +52,8 @@ CLUTTERED_EPSILON_TUNED_WHY = ("per scene: the smallest tried that froze A for a
                                "on scenes that change every episode (docs/presets.md#the-cluttered-reachers-epsilon)")
 CLUTTERED_SHIFT_WHY = ("per scene: the plain reacher's random shift is not measured on scenes that change every "
                        "episode; none until it is (docs/presets.md#the-reachers-tuned-variant)")
+CLUTTERED_REPLAY_WHY = ("per scene: the plain reacher's update every step is not measured on scenes that change every "
+                        "episode; every 5th until it is (docs/presets.md#the-reachers-tuned-variant)")
 CLUTTERED_EPSILON_PAPER_WHY = ("per scene: above the error B settles at when every episode is a new scene "
                                "(docs/presets.md#the-cluttered-reachers-epsilon)")
 PUSHER_CLUTTERED_EPSILON_TUNED_WHY = ("per scene: the smallest tried that froze A for at least half of 6 of 7 sessions, "
@@ -141,16 +143,18 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType({spec.name: spec for spec in (
     TaskSpec(name="reacher", summary="an object moves over the table; the end effector must stay over it",
              env_id="dcoach/Reacher-v0", make_env=reacher_module.make_env, env_config=EnvConfig,
              task_config=ReacherConfig, make_task=ReacherTask,
-             # A with DrQ's 4-pixel shift, the fastest to learn held out on two seed sets
-             # (docs/presets.md#the-reachers-tuned-variant); epsilon at B's settled error, window 50
-             # (docs/presets.md#the-reachers-tuned-epsilon).
+             # A with DrQ's 4-pixel shift and a batch update every step, the fastest to learn held
+             # out on two seed sets (docs/presets.md#the-reachers-tuned-variant); epsilon at B's
+             # settled error, window 50 (docs/presets.md#the-reachers-tuned-epsilon).
              option_defaults={**ARM_COACH_DEFAULTS, "AgentConfig.variant": "A", "AgentConfig.random_shift": 4,
-                              "AgentConfig.ae_threshold": 0.005, "AgentConfig.ae_window": 50},
+                              "AgentConfig.replay_interval": 1, "AgentConfig.ae_threshold": 0.005,
+                              "AgentConfig.ae_window": 50},
              paper_choices={"AgentConfig.error_magnitude": PresetValue(0.3, ARM_E_WHY),
                             "AgentConfig.ae_learning_rate": PresetValue(1e-3, AE_RATE_WHY),
                             "AgentConfig.ae_threshold": PresetValue(0.004, EPSILON_WHY)},
              scene_choices={"cluttered": {
                  "tuned": {"AgentConfig.random_shift": PresetValue(0, CLUTTERED_SHIFT_WHY),
+                           "AgentConfig.replay_interval": PresetValue(5, CLUTTERED_REPLAY_WHY),
                            "AgentConfig.ae_threshold": PresetValue(0.016, CLUTTERED_EPSILON_TUNED_WHY)},
                  "paper": {"AgentConfig.ae_threshold": PresetValue(0.0065, CLUTTERED_EPSILON_PAPER_WHY)}}}),
     TaskSpec(name="pusher", summary="push the puck out of the workspace across the image's bottom edge",
