@@ -41,9 +41,9 @@ CASES = {
     "coach": ["--variant", "coach", "--obs", "state"],
     "hg-dagger": ["--variant", "hg-dagger", "--teacher-delay", "0.3", "--learning-rate", "5e-4"],
     "bd-coach": ["--variant", "bd-coach"],
-    "clic": ["--variant", "clic"],
+    "clic": ["--variant", "clic", "--learning-rate", "5e-4"],  # an update every step saturates it here at 2.5e-3
     "credit": ["--variant", "A", "--credit-window", "0.65", "--credit-start", "0.25"],
-    "random-shift": ["--variant", "A", "--random-shift", "4"],
+    "unshifted": ["--variant", "A", "--random-shift", "0", "--replay-interval", "5"],  # the default before the reacher's
     "keypoints": ["--variant", "B", "--encoder-output", "keypoints", "--keypoint-maps", "8"],
 }
 
