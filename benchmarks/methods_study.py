@@ -82,6 +82,10 @@ def plan() -> list[Part]:
                           options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_COST))
     parts.append(Part(f"reacher-default-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
                       grid=("preset=tuned", *CHOSEN_DEFAULT), options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_COST))
+    # The same seeds with the shift alone: whether an update every step costs the late minutes.
+    parts.append(Part(f"reacher-shift-a-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
+                      grid=("preset=tuned", *ENCODER_OPTIONS[0][1]), options=HELD_OUT_CURVE,
+                      pace=REACHER_PACE * ENCODER_OPTIONS[0][2]))
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
         parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),
