@@ -92,7 +92,8 @@ class Part:
         presets = {value for point in self.points for option, value in point.values if option == "preset"}
         if "paper" in presets:
             return {}
-        named = " ".join((*self.grid, *self.options))
+        named = {GridAxis.parse(axis).option for axis in self.grid} | {
+            token.removeprefix("--") for token in self.options if token.startswith("--")}
         return {name: value for name, value in AS_PUBLISHED.get(self.task, {}).items() if name not in named}
 
     def finished_count(self, out: Path) -> int:

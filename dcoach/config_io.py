@@ -34,6 +34,12 @@ class LegacyDefaults(Protocol):
     """Field name -> the value a file without it had."""
 
 
+def legacy_of(cls: type) -> dict[str, Any]:
+    """Field name -> the value a file written before that field of `cls` existed meant by lacking
+    it (`LegacyDefaults`; none for a class that declares none)."""
+    return cls.LEGACY_DEFAULTS if isinstance(cls, LegacyDefaults) else {}
+
+
 def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     """An instance of dataclass `cls` from `config_to_dict`'s output.
 
@@ -50,8 +56,7 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
     if unknown:
         raise ConfigError(f"{cls.__name__} has no setting {', '.join(unknown)}; its settings are "
                           f"{', '.join(sorted(names))}")
-    legacy = cls.LEGACY_DEFAULTS if isinstance(cls, LegacyDefaults) else {}
-    kwargs = {name: value for name, value in legacy.items() if name not in values}
+    kwargs = {name: value for name, value in legacy_of(cls).items() if name not in values}
     for name, value in values.items():
         kind = hints[name]
         if kind in PLAIN_KINDS and not PLAIN_KINDS[kind](value):  # else a comparison in the class fails obscurely
@@ -68,8 +73,7 @@ def config_from_dict(cls: type, values: dict[str, Any]) -> Any:
 def legacy_dict(cls: type, values: dict[str, Any]) -> dict[str, Any]:
     """`config_to_dict`'s output of a `cls` with each field `cls.LEGACY_DEFAULTS` names (and its nested
     configurations' too) at that value: what a file written before those fields existed meant."""
-    legacy = cls.LEGACY_DEFAULTS if isinstance(cls, LegacyDefaults) else {}
-    hints = typing.get_type_hints(cls)
+    legacy, hints = legacy_of(cls), typing.get_type_hints(cls)
     return {name: legacy[name] if name in legacy
             else legacy_dict(hints[name], value) if dataclasses.is_dataclass(hints[name]) and isinstance(value, dict)
             else value for name, value in values.items()}

@@ -57,9 +57,8 @@ def encoder_options(config: AgentConfig) -> str:
     if not config.spec.network:
         return ""
     options = [f"batch images shifted by up to {config.random_shift} pixels (DrQ)"] if config.random_shift else []
-    if config.network.encoder_output != "flatten":
-        options.append(f"head on the latent's {config.network.encoder_output} (spatial softmax)"
-                       if config.network.encoder_output == "keypoints" else f"head on {config.network.encoder_output}")
+    if config.network.encoder_output == "keypoints":
+        options.append("head on the latent's keypoints (spatial softmax)")
     return "".join(f", {option}" for option in options)
 
 

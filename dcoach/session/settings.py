@@ -167,12 +167,14 @@ class SessionSettings:
     sources: Mapping[str, Setting] = field(default_factory=dict, compare=False, repr=False)
     """Each setting's layer, by key (empty for settings read back from a folder)."""
 
+    def configs(self) -> dict[str, Any]:
+        """The configurations the session is made of, by the name its record keeps each under."""
+        return {"agent": self.agent, "teacher": self.teacher, "env": self.env, "task": self.task, "coach": self.coach}
+
     def resolved(self) -> dict[str, Any]:
         """Every setting the session was made with, as plain values (summaries and folders keep it;
         'teacher_policy' only for a session taught by a policy)."""
-        return {"agent": config_to_dict(self.agent), "teacher": config_to_dict(self.teacher),
-                "env": config_to_dict(self.env), "task": config_to_dict(self.task),
-                "coach": config_to_dict(self.coach),
+        return {**{name: config_to_dict(config) for name, config in self.configs().items()},
                 **({"teacher_policy": self.teacher_policy} if self.teacher_policy is not None else {})}
 
     def manifest(self) -> dict[str, Any]:
@@ -191,9 +193,8 @@ class SessionSettings:
         """`comparable` with every setting that has a legacy value (`LEGACY_DEFAULTS`) at it: what a
         record made before such a setting existed meant by lacking it."""
         record = self.comparable()
-        configs = {"agent": self.agent, "teacher": self.teacher, "env": self.env, "task": self.task, "coach": self.coach}
         record["settings"] = {**record["settings"], **{name: legacy_dict(type(config), record["settings"][name])
-                                                      for name, config in configs.items()}}
+                                                      for name, config in self.configs().items()}}
         return record
 
     def to_dict(self) -> dict[str, Any]:
