@@ -59,6 +59,9 @@ measures it whatever the default is by then."""
 CHECK_SEED = 200
 """The seed set the chosen default is checked on, over the whole 20 minutes: neither of the sets it
 was chosen on."""
+NOISE_SEED = 0
+"""The seed set the teacher models teach; the tuned default taught there by the ideal teacher over 20
+minutes (`reacher-default-s0`) is the level each is held to (the best method within 1.3x of it)."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
@@ -66,7 +69,8 @@ BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
 
 def plan() -> list[Part]:
     """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options and
-    update rates (both seed sets), then the reacher's noisy teachers."""
+    update rates (both seed sets), then the reacher's noisy teachers, and the tuned default under
+    the ideal teacher and each noisy one."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:
@@ -88,8 +92,14 @@ def plan() -> list[Part]:
                       pace=REACHER_PACE * ENCODER_OPTIONS[0][2]))
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
-        parts.append(Part(f"reacher-{noise}-s0", "reacher", variants, 0, grid=("preset=tuned", *grid),
-                          options=HELD_OUT_CURVE, pace=REACHER_PACE))
+        parts.append(Part(f"reacher-{noise}-s{NOISE_SEED}", "reacher", variants, NOISE_SEED,
+                          grid=("preset=tuned", *grid), options=HELD_OUT_CURVE, pace=REACHER_PACE))
+    # The default itself, under the ideal teacher and each teacher model, on the same seeds: the
+    # parts above run the methods as the ideal teacher's parts did (AS_PUBLISHED), without its options.
+    for noise, grid in (("", ()), *TEACHER_NOISES):
+        parts.append(Part(f"reacher-{noise + '-' if noise else ''}default-s{NOISE_SEED}", "reacher", ("A",), NOISE_SEED,
+                          grid=("preset=tuned", *grid, *CHOSEN_DEFAULT), options=HELD_OUT_CURVE,
+                          pace=REACHER_PACE * UPDATE_COST))
     return parts
 
 

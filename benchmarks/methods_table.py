@@ -162,3 +162,57 @@ def default_candidates_table(data: Path) -> str:
     labelled = [((method, ", ".join(seeds_of(part) for part in by_part(members).values())), members)
                 for method, members in rows.items()]
     return markdown(("variant", "seeds"), labelled, columns)
+
+
+TEACHER_TARGET = 1.3
+"""The target under a teacher that errs (issue: beyond the paper): the best method's held-out cost at
+most this many times what the ideal teacher gives the tuned default on the same seeds."""
+FINAL_MINUTE = CHECKPOINTS[-1]
+DEFAULT_METHOD = "A, random-shift=4, replay-interval=1"
+"""The reacher's tuned default as a row's method (benchmarks.methods_study.CHOSEN_DEFAULT on A)."""
+
+
+def final_cost(session: PublishedSession) -> float | None:
+    """The policy alone's held-out cost at the session's end (FINAL_MINUTE)."""
+    return session.held_out.get(FINAL_MINUTE)
+
+
+def median_cell(sessions: Sessions) -> str:
+    """'median [95% interval] (n)' of the final held-out cost."""
+    numbers = np.array([value for value in map(final_cost, sessions) if value is not None], dtype=float)
+    if not len(numbers):
+        return "-"
+    low, high = bootstrap_interval(numbers, np.median)
+    return f"{np.median(numbers):.4f} [{low:.4f}-{high:.4f}] ({len(numbers)})"
+
+
+def final_median(sessions: Sessions) -> float:
+    return float(np.median([value for value in map(final_cost, sessions) if value is not None] or [math.nan]))
+
+
+def teacher_targets_table(data: Path) -> str:
+    """Under each teacher model on the reacher: the method with the lowest median held-out cost at
+    FINAL_MINUTE, the tuned default under the same teacher, and both against the tuned default
+    taught by the ideal teacher on the same seeds (the target: the best within TEACHER_TARGET)."""
+    sessions = [session for session in methods_sessions(data) if session.figures["task"] == "reacher"
+                and final_cost(session) is not None]
+    noisy = grouped([s for s in sessions if teacher_of(s.point) != IDEAL], lambda s: teacher_of(s.point))
+    if not noisy:
+        return "No part of the methods study with a teacher model is published yet.\n"
+    header = ("| teacher | sessions | best method | its held-out cost at 20 min: median [interval] (n) "
+              "| the tuned default under this teacher | the tuned default, ideal teacher, same seeds "
+              f"| best / ideal default | within {TEACHER_TARGET:g}x |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    rows = []
+    for teacher, members in noisy.items():
+        seeds = {session.seed for session in members}
+        ideal = [s for s in sessions if teacher_of(s.point) == IDEAL and s.seed in seeds
+                 and variant_of(s.point, s.variant) == DEFAULT_METHOD]
+        methods = grouped(members, lambda s: variant_of(s.point, s.variant))
+        best, best_sessions = min(methods.items(), key=lambda item: final_median(item[1]))
+        default = methods.get(DEFAULT_METHOD, [])
+        ratio = final_median(best_sessions) / final_median(ideal) if ideal else math.nan
+        verdict = "-" if math.isnan(ratio) else ("yes" if ratio <= TEACHER_TARGET else "no")
+        rows.append(f"| {teacher} | {len(members)} ({seeds_of(members)}) | {best} | {median_cell(best_sessions)} "
+                    f"| {median_cell(default)} | {median_cell(ideal)} | "
+                    f"{'-' if math.isnan(ratio) else f'{ratio:.2f}'} | {verdict} |\n")
+    return header + "".join(rows)

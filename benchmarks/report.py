@@ -64,6 +64,11 @@ def _default_candidates(data: Path) -> str:
     return default_candidates_table(data)
 
 
+def _teacher_targets(data: Path) -> str:
+    from benchmarks.methods_table import teacher_targets_table
+    return teacher_targets_table(data)
+
+
 def _methods(task: str) -> Callable[[Path], str]:
     from benchmarks.methods_table import methods_table
     return methods_table(task)
@@ -77,6 +82,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "car-paper-claims": _car_paper_claims,
     "car-paper-rates": _car_paper_rates,
     "methods-default-candidates": _default_candidates,
+    "methods-teacher-targets": _teacher_targets,
     **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},
     **RESULT_TABLES,
 }
