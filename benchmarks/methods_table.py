@@ -201,7 +201,7 @@ def teacher_targets_table(data: Path) -> str:
         return "No part of the methods study with a teacher model is published yet.\n"
     header = ("| teacher | sessions | best method | its held-out cost at 20 min: median [interval] (n) "
               "| the tuned default under this teacher | the tuned default, ideal teacher, same seeds "
-              f"| best / ideal default | within {TEACHER_TARGET:g}x |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+              f"| best / ideal default | within {TEACHER_TARGET:g}x |\n" + "| --- " * 8 + "|\n")
     rows = []
     for teacher, members in noisy.items():
         seeds = {session.seed for session in members}

@@ -2,10 +2,13 @@
 fixed minutes, and the minutes to claim 3's levels, a session that never reaches one counting as
 never."""
 
+from collections.abc import Iterator
+
 from PIL import Image
 
 from benchmarks.methods_figures import draw_task, relative_curve
-from benchmarks.methods_table import METHODS_DATA, default_candidates_table, methods_sessions, methods_table
+from benchmarks.methods_table import (METHODS_DATA, default_candidates_table, methods_sessions, methods_table,
+                                      teacher_targets_table)
 from tests.published_study import Written, write_published
 
 TEACHER, HOME = 0.01, 0.14
@@ -48,3 +51,26 @@ def test_a_part_s_rows_read_the_held_out_curve(tmp_path):
     assert minutes[[0, 2, 4]].tolist() == [0.0, 4.0, 8.0] and relative[[2, 4]].tolist() == [2.0, 1.2]
     draw_task("reacher", sessions, tmp_path / "methods-reacher.png")  # one panel: one seed set, one teacher
     assert Image.open(tmp_path / "methods-reacher.png").size == (572, 462)
+
+
+def test_each_teacher_model_s_best_method_is_held_to_the_ideal_teacher_s_default(tmp_path):
+    key = {"commit": "c", "task": "reacher", "preset": "tuned", "metric": "cost", "minutes": 20, "teacher": TEACHER,
+           "home": HOME, "corrections": 100, "realtime_factor": 10}
+    human = "preset=tuned teacher-preset=human"
+    finals = {("reacher-default-s0", "preset=tuned random-shift=4 replay-interval=1", "A"): 0.010,  # ideal teacher
+              ("reacher-human-s0", human, "A"): 0.030, ("reacher-human-s0", human, "C"): 0.0125,
+              ("reacher-human-default-s0", f"{human} random-shift=4 replay-interval=1", "A"): 0.02,
+              ("reacher-action-s0", "preset=tuned teacher-action-noise=0.5", "C"): 0.014}
+
+    def written(part: str, point: str, variant: str) -> Iterator[Written]:
+        final = finals[part, point, variant]
+        for seed in range(3):
+            yield Written(key | {"part": part, "point": point, "variant": variant, "seed": seed, "held_out": final},
+                          {0.0: HOME, 20.0: final})
+    for folder, parts in ((METHODS_DATA[0], list(finals)[:1]), (METHODS_DATA[-1], list(finals)[1:])):
+        write_published(tmp_path / folder, (row for part in parts for row in written(*part)))
+    rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in teacher_targets_table(tmp_path).splitlines()[2:]}
+    human, action = rows["teacher-preset=human"], rows["teacher-action-noise=0.5"]
+    assert human[1:3] == ["9 (0-2)", "C"]  # C's 0.0125 is below A's and the default's under this teacher
+    assert human[4].startswith("0.0200") and human[5].startswith("0.0100") and human[6:] == ["1.25", "yes |"]
+    assert action[2] == "C" and action[4] == "-" and action[6:] == ["1.40", "no |"]
