@@ -52,11 +52,15 @@ def freezing_rule(config: AgentConfig) -> str:
             f"below epsilon {config.ae_threshold:g} ({when})")
 
 
-def encoder_options(config: AgentConfig) -> str:
-    """The encoder options the session ran with, in words ('' for none, or no encoder)."""
+def learner_options(config: AgentConfig) -> str:
+    """How often the network learns from its buffer and the encoder options it ran with, in words
+    ('' without a network)."""
     if not config.spec.network:
         return ""
-    options = [f"batch images shifted by up to {config.random_shift} pixels (DrQ)"] if config.random_shift else []
+    every = "every step" if config.replay_interval == 1 else f"every {config.replay_interval} steps"
+    options = [f"a batch update {every}"]
+    if config.random_shift:
+        options.append(f"batch images shifted by up to {config.random_shift} pixels (DrQ)")
     if config.network.encoder_output == "keypoints":
         options.append("head on the latent's keypoints (spatial softmax)")
     return "".join(f", {option}" for option in options)
@@ -97,7 +101,7 @@ def finish_session(task_name: str, env: gym.Env, session: TeachingSession, setti
         title, variant = agent.config.spec.title, agent.config.variant
         method = title if title.endswith(variant) else f"{title} ({variant})"
         print(f"{label} ran: preset {settings.preset}, {method}, {freezing_rule(agent.config)}"
-              f"{encoder_options(agent.config)}")
+              f"{learner_options(agent.config)}")
     success = summary.success
     if success is not None and success.success_rate is not None:
         teacher_rate = success.teacher_success_rate

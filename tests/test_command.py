@@ -32,8 +32,8 @@ def test_the_default_reacher_command_runs_a_with_the_shift_and_writes_the_three_
     assert result.returncode == 0, result.stderr
     assert "cost" in result.stdout and "realtime x" in result.stdout
     assert ("[reacher A seed 0] ran: preset tuned, variant A, encoder frozen while the mean reconstruction error of "
-            "the last 50 batch updates is below epsilon 0.005 (decided after every batch update), batch images shifted "
-            "by up to 4 pixels (DrQ)") in result.stdout
+            "the last 50 batch updates is below epsilon 0.005 (decided after every batch update), a batch update every "
+            "step, batch images shifted by up to 4 pixels (DrQ)") in result.stdout
     summary = json.loads((out / "summary.json").read_text())
     for key in ("task", "variant", "seed", "minutes", "steps", "corrections", "final_cost", "teacher_cost",
                 "home_cost", "wall_s", "realtime_factor"):

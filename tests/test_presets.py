@@ -121,7 +121,7 @@ def test_a_paper_session_records_and_prints_its_preset_settings_and_freezing(tmp
         "--teacher", "sim", "--torch-threads", "1", "--preset", "paper", "--minutes", "0.3",
         "--ae-threshold", "1.0", "--ae-window", "5", "--session", str(folder)]).to_dict()
     assert ("[reacher A seed 0] ran: preset paper, variant A, encoder frozen while the mean reconstruction error of "
-            "the last 5 batch updates is below epsilon 1 (decided after every batch update)") in capsys.readouterr().out
+            "the last 5 batch updates is below epsilon 1 (decided after every batch update), a batch update every 10 steps") in capsys.readouterr().out
     written = json.loads((folder / "summary.json").read_text())
     assert written["preset"] == "paper" and written["agent_config"]["replay_interval"] == 10
     assert written["settings"]["agent"]["optimizer"] == "reference" and written["settings"]["teacher"]["tau"] == 1.5e-5
