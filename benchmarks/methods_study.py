@@ -45,14 +45,15 @@ ENCODER_OPTIONS = (("shift", ("random-shift=4",), 1.3),)
 """(name, its settings, its update's cost over none): the encoder options the tuned default may take
 on the reacher, A and C with each on both seed sets. DrQ's shift of 4 pixels: its 3-minute pointer
 halved A's held-out cost on two seeds, at 1.3x an update (docs/teaching.md, encoder options)."""
-UPDATE_RATES = ("random-shift=4", "replay-interval=1,2")
+UPDATE_GRID = ("random-shift=4", "replay-interval=1,2")
 """The tuned default (A with the shift) with a batch update every step and every 2nd against its
 every 5th: DrQ's augmentation is what lets a learner take more updates of the same data without
 learning it by heart, and without it every step cost 1.8x for a modest gain (docs/hyperparameters.md).
 10 minutes a session, past the targets' minutes 4 and 8."""
 UPDATE_MINUTES = 10.0
-UPDATE_COST = 2.0
-"""The mean update's cost over the default's (measured without the shift: 1.8x at every step)."""
+UPDATE_PACE = 2.0
+"""A session's wall time with the shift and an update every step over a plain one's (REACHER_PACE):
+reacher-default-s200 took 36 minutes for 7 sessions on 1 worker, 0.26 a minute against 0.11."""
 CHOSEN_DEFAULT = ("random-shift=4", "replay-interval=1")
 """The reacher's tuned default chosen by the parts above (A with these), named so that its check
 measures it whatever the default is by then."""
@@ -60,8 +61,10 @@ CHECK_SEED = 200
 """The seed set the chosen default is checked on, over the whole 20 minutes: neither of the sets it
 was chosen on."""
 NOISE_SEED = 0
-"""The seed set the teacher models teach; the tuned default taught there by the ideal teacher over 20
-minutes (`reacher-default-s0`) is the level each is held to (the best method within 1.3x of it)."""
+"""The seed set the teacher models teach."""
+IDEAL_DEFAULT_PART = f"reacher-default-s{NOISE_SEED}"
+"""The tuned default taught by the ideal teacher over 20 minutes on the teacher models' seeds: the
+level each teacher model's best method is held to (benchmarks.methods_table.teacher_targets_table)."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
@@ -82,10 +85,10 @@ def plan() -> list[Part]:
             parts.append(Part(f"reacher-{name}-s{seed}", "reacher", ("A", "C"), seed, grid=("preset=tuned", *settings),
                               options=HELD_OUT_CURVE, pace=REACHER_PACE * cost))
     for seed in (0, 100):
-        parts.append(Part(f"reacher-updates-s{seed}", "reacher", ("A",), seed, grid=("preset=tuned", *UPDATE_RATES),
-                          options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_COST))
+        parts.append(Part(f"reacher-updates-s{seed}", "reacher", ("A",), seed, grid=("preset=tuned", *UPDATE_GRID),
+                          options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_PACE))
     parts.append(Part(f"reacher-default-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
-                      grid=("preset=tuned", *CHOSEN_DEFAULT), options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_COST))
+                      grid=("preset=tuned", *CHOSEN_DEFAULT), options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE))
     # The same seeds with the shift alone: whether an update every step costs the late minutes.
     parts.append(Part(f"reacher-shift-a-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
                       grid=("preset=tuned", *ENCODER_OPTIONS[0][1]), options=HELD_OUT_CURVE,
@@ -96,10 +99,11 @@ def plan() -> list[Part]:
                           grid=("preset=tuned", *grid), options=HELD_OUT_CURVE, pace=REACHER_PACE))
     # The default itself, under the ideal teacher and each teacher model, on the same seeds: the
     # parts above run the methods as the ideal teacher's parts did (AS_PUBLISHED), without its options.
-    for noise, grid in (("", ()), *TEACHER_NOISES):
-        parts.append(Part(f"reacher-{noise + '-' if noise else ''}default-s{NOISE_SEED}", "reacher", ("A",), NOISE_SEED,
-                          grid=("preset=tuned", *grid, *CHOSEN_DEFAULT), options=HELD_OUT_CURVE,
-                          pace=REACHER_PACE * UPDATE_COST))
+    def default_part(name: str, teacher: tuple[str, ...]) -> Part:
+        return Part(name, "reacher", ("A",), NOISE_SEED, grid=("preset=tuned", *teacher, *CHOSEN_DEFAULT),
+                    options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE)
+    parts.append(default_part(IDEAL_DEFAULT_PART, ()))
+    parts += [default_part(f"reacher-{noise}-default-s{NOISE_SEED}", grid) for noise, grid in TEACHER_NOISES]
     return parts
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.claims_table import session_figures
+from benchmarks.methods_study import CHOSEN_DEFAULT, IDEAL_DEFAULT_PART
 from benchmarks.published import PublishedSession, read_study
 from benchmarks.published_tables import SESSIONS, Column, Figure, Sessions, grouped, groups, markdown, spread
 from dcoach.evaluation.spread import bootstrap_interval
@@ -164,12 +165,13 @@ def default_candidates_table(data: Path) -> str:
     return markdown(("variant", "seeds"), labelled, columns)
 
 
+
 TEACHER_TARGET = 1.3
 """The target under a teacher that errs (issue: beyond the paper): the best method's held-out cost at
 most this many times what the ideal teacher gives the tuned default on the same seeds."""
 FINAL_MINUTE = CHECKPOINTS[-1]
-DEFAULT_METHOD = "A, random-shift=4, replay-interval=1"
-"""The reacher's tuned default as a row's method (benchmarks.methods_study.CHOSEN_DEFAULT on A)."""
+DEFAULT_METHOD = variant_of(" ".join(CHOSEN_DEFAULT), "A")
+"""The reacher's tuned default as a row's method: 'A, random-shift=4, replay-interval=1'."""
 
 
 def final_cost(session: PublishedSession) -> float | None:
@@ -177,42 +179,69 @@ def final_cost(session: PublishedSession) -> float | None:
     return session.held_out.get(FINAL_MINUTE)
 
 
-def median_cell(sessions: Sessions) -> str:
-    """'median [95% interval] (n)' of the final held-out cost."""
-    numbers = np.array([value for value in map(final_cost, sessions) if value is not None], dtype=float)
+def final_costs(sessions: Sessions) -> np.ndarray:
+    return np.array([value for value in map(final_cost, sessions) if value is not None], dtype=float)
+
+
+def median_cell(numbers: np.ndarray, form: str = "{:.4f}") -> str:
+    """'median [95% interval] (n)' ('-' for none)."""
     if not len(numbers):
         return "-"
     low, high = bootstrap_interval(numbers, np.median)
-    return f"{np.median(numbers):.4f} [{low:.4f}-{high:.4f}] ({len(numbers)})"
+    return f"{form.format(np.median(numbers))} [{form.format(low)}-{form.format(high)}] ({len(numbers)})"
 
 
-def final_median(sessions: Sessions) -> float:
-    return float(np.median([value for value in map(final_cost, sessions) if value is not None] or [math.nan]))
+def best_method(sessions: Sessions) -> tuple[str, list[PublishedSession]]:
+    """The method (variant and learner settings) with the lowest median held-out cost at FINAL_MINUTE."""
+    methods = grouped(sessions, lambda session: variant_of(session.point, session.variant))
+    return min(methods.items(), key=lambda item: float(np.median(final_costs(item[1]))))
+
+
+def paired_ratios(sessions: Sessions, reference: Sessions) -> np.ndarray:
+    """Each session's final held-out cost over the reference session's of the same seed."""
+    by_seed = {session.seed: final_cost(session) for session in reference}
+    return np.array([final_cost(session) / by_seed[session.seed] for session in sessions
+                     if by_seed.get(session.seed) and final_cost(session) is not None], dtype=float)
+
+
+def target_verdict(ratios: np.ndarray) -> str:
+    """Whether the median ratio is within TEACHER_TARGET, and whether its interval says so too."""
+    if not len(ratios):
+        return "-"
+    low, high = bootstrap_interval(ratios, np.median)
+    verdict = "yes" if np.median(ratios) <= TEACHER_TARGET else "no"
+    separated = high <= TEACHER_TARGET or low > TEACHER_TARGET
+    return verdict if separated else f"{verdict} (the interval holds {TEACHER_TARGET:g})"
 
 
 def teacher_targets_table(data: Path) -> str:
     """Under each teacher model on the reacher: the method with the lowest median held-out cost at
-    FINAL_MINUTE, the tuned default under the same teacher, and both against the tuned default
-    taught by the ideal teacher on the same seeds (the target: the best within TEACHER_TARGET)."""
+    FINAL_MINUTE, the tuned default under the same teacher, and the best against the tuned default
+    taught by the ideal teacher (IDEAL_DEFAULT_PART), paired by seed (the target: within TEACHER_TARGET)."""
     sessions = [session for session in methods_sessions(data) if session.figures["task"] == "reacher"
                 and final_cost(session) is not None]
     noisy = grouped([s for s in sessions if teacher_of(s.point) != IDEAL], lambda s: teacher_of(s.point))
     if not noisy:
         return "No part of the methods study with a teacher model is published yet.\n"
-    header = ("| teacher | sessions | best method | its held-out cost at 20 min: median [interval] (n) "
-              "| the tuned default under this teacher | the tuned default, ideal teacher, same seeds "
-              f"| best / ideal default | within {TEACHER_TARGET:g}x |\n" + "| --- " * 8 + "|\n")
-    rows = []
-    for teacher, members in noisy.items():
-        seeds = {session.seed for session in members}
-        ideal = [s for s in sessions if teacher_of(s.point) == IDEAL and s.seed in seeds
-                 and variant_of(s.point, s.variant) == DEFAULT_METHOD]
-        methods = grouped(members, lambda s: variant_of(s.point, s.variant))
-        best, best_sessions = min(methods.items(), key=lambda item: final_median(item[1]))
-        default = methods.get(DEFAULT_METHOD, [])
-        ratio = final_median(best_sessions) / final_median(ideal) if ideal else math.nan
-        verdict = "-" if math.isnan(ratio) else ("yes" if ratio <= TEACHER_TARGET else "no")
-        rows.append(f"| {teacher} | {len(members)} ({seeds_of(members)}) | {best} | {median_cell(best_sessions)} "
-                    f"| {median_cell(default)} | {median_cell(ideal)} | "
-                    f"{'-' if math.isnan(ratio) else f'{ratio:.2f}'} | {verdict} |\n")
-    return header + "".join(rows)
+    ideal = [session for session in sessions if session.part == IDEAL_DEFAULT_PART]
+
+    def best(members: Sessions) -> list[PublishedSession]:
+        return best_method(members)[1]
+
+    def under_default(members: Sessions) -> Sessions:
+        return [session for session in members if variant_of(session.point, session.variant) == DEFAULT_METHOD]
+
+    def ideal_of(members: Sessions) -> Sessions:
+        return [session for session in ideal if session.seed in {member.seed for member in members}]
+    at = f"held-out cost at {FINAL_MINUTE:g} min: median [interval] (n)"
+    columns = [Column("sessions", lambda members: f"{len(members)} ({seeds_of(members)})"),
+               Column("best method", lambda members: best_method(members)[0]),
+               Column(f"its {at}", lambda members: median_cell(final_costs(best(members)))),
+               Column(f"the tuned default under this teacher: {at}",
+                      lambda members: median_cell(final_costs(under_default(members)))),
+               Column(f"the tuned default, ideal teacher, same seeds: {at}",
+                      lambda members: median_cell(final_costs(ideal_of(members)))),
+               Column("best / ideal default, paired by seed: median [interval] (n)",
+                      lambda members: median_cell(paired_ratios(best(members), ideal), "{:.2f}")),
+               Column(f"within {TEACHER_TARGET:g}x", lambda members: target_verdict(paired_ratios(best(members), ideal)))]
+    return markdown(("teacher",), [((teacher,), members) for teacher, members in noisy.items()], columns)

@@ -143,10 +143,12 @@ def markdown(labels: Sequence[str], rows: Sequence[Row], columns: Sequence[Colum
     if any(not sessions for _, sessions in rows):
         empty = [" ".join(cells) for cells, sessions in rows if not sessions]
         raise LookupError(f"no published session for the row(s) {empty}")
+
+    def line(cells: Iterable[str]) -> str:
+        return "| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |"  # a | in a cell is not a column
     headers = [*labels, *(column.header for column in columns)]
-    lines = ["| " + " | ".join(headers) + " |", "| " + " | ".join("---" for _ in headers) + " |"]
-    lines += ["| " + " | ".join([*cells, *(column.cell(sessions) for column in columns)]) + " |"
-              for cells, sessions in rows]
+    lines = [line(headers), line("---" for _ in headers)]
+    lines += [line([*cells, *(column.cell(sessions) for column in columns)]) for cells, sessions in rows]
     return "\n".join(lines) + "\n"
 
 

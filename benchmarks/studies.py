@@ -79,18 +79,15 @@ class Part:
 
     @property
     def session_options(self) -> tuple[str, ...]:
-        """Options for every session: its own, then the pins of `AS_PUBLISHED` for its task (none
-        for a part of baselines alone, which take no learner's settings)."""
-        from tasks.jobs import BASELINES
-        if all(variant in BASELINES for variant in self.variants):
-            return self.options
+        """Options for every session: its own, then its pins of `AS_PUBLISHED`."""
         return (*self.options, *(item for name, value in self.pins().items() for item in (f"--{name}", value)))
 
     def pins(self) -> dict[str, str]:
-        """The settings of `AS_PUBLISHED` it pins: none if it runs the paper preset, else those it
-        names in neither its grid nor its options."""
+        """The settings of `AS_PUBLISHED` it pins: none if it runs the paper preset or baselines alone
+        (which take no learner's settings), else those it names in neither its grid nor its options."""
+        from tasks.jobs import BASELINES
         presets = {value for point in self.points for option, value in point.values if option == "preset"}
-        if "paper" in presets:
+        if "paper" in presets or all(variant in BASELINES for variant in self.variants):
             return {}
         named = {GridAxis.parse(axis).option for axis in self.grid} | {
             token.removeprefix("--") for token in self.options if token.startswith("--")}

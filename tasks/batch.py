@@ -76,14 +76,14 @@ class SweepPlan:
         return job_settings(request.task, variant, request.seed + index, request.minutes, self.layers[point],
                             request.demonstration_minutes)
 
-    def default_records(self) -> dict[str, dict[str, Any]]:
+    def legacy_records(self) -> dict[str, dict[str, Any]]:
         """Each point's and variant's record with none of the user's settings but the preset, each
         setting with a legacy value at it: what a setting added since a folder was made meant for
         its sessions (they ran as the code did before it existed)."""
         request = self.request
         return {f"{point.folder}/{variant}": job_settings(
                     request.task, variant, request.seed, request.minutes, UserLayer(preset=self.layers[point].preset),
-                    request.demonstration_minutes).comparable_before()
+                    request.demonstration_minutes).comparable_as_legacy()
                 for point in self.points for variant in request.variants if variant not in BASELINES}
 
 
@@ -198,6 +198,6 @@ def open_batch(plan: SweepPlan, folder: SweepFolder) -> Batch:
     request resumes (or grows, for more sessions), another is refused (ConfigError naming what
     differs, before anything is written)."""
     request = plan.request
-    grown_from = folder.open(plan.manifest, plan.default_records())
+    grown_from = folder.open(plan.manifest, plan.legacy_records())
     todo = folder.unfinished(plan.points, list(request.variants), request.sessions)
     return Batch(plan, folder, plan.manifest["code_version"], todo, grown_from)

@@ -60,7 +60,10 @@ def test_each_teacher_model_s_best_method_is_held_to_the_ideal_teacher_s_default
     finals = {("reacher-default-s0", "preset=tuned random-shift=4 replay-interval=1", "A"): 0.010,  # ideal teacher
               ("reacher-human-s0", human, "A"): 0.030, ("reacher-human-s0", human, "C"): 0.0125,
               ("reacher-human-default-s0", f"{human} random-shift=4 replay-interval=1", "A"): 0.02,
-              ("reacher-action-s0", "preset=tuned teacher-action-noise=0.5", "C"): 0.014}
+              ("reacher-action-s0", "preset=tuned teacher-action-noise=0.5", "C"): 0.014,
+              ("reacher-partial-s0", "preset=tuned teacher-partial=0|1", "A"): 0.02,
+              # the default's settings on the same seeds in another part: not the reference
+              ("reacher-updates-s0", "preset=tuned random-shift=4 replay-interval=1", "A"): 0.001}
 
     def written(part: str, point: str, variant: str) -> Iterator[Written]:
         final = finals[part, point, variant]
@@ -72,5 +75,7 @@ def test_each_teacher_model_s_best_method_is_held_to_the_ideal_teacher_s_default
     rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in teacher_targets_table(tmp_path).splitlines()[2:]}
     human, action = rows["teacher-preset=human"], rows["teacher-action-noise=0.5"]
     assert human[1:3] == ["9 (0-2)", "C"]  # C's 0.0125 is below A's and the default's under this teacher
-    assert human[4].startswith("0.0200") and human[5].startswith("0.0100") and human[6:] == ["1.25", "yes |"]
-    assert action[2] == "C" and action[4] == "-" and action[6:] == ["1.40", "no |"]
+    assert human[4].startswith("0.0200") and human[5].startswith("0.0100")
+    assert human[6:] == ["1.25 [1.25-1.25] (3)", "yes |"]  # C over the ideal default, seed by seed
+    assert action[2] == "C" and action[4] == "-" and action[6:] == ["1.40 [1.40-1.40] (3)", "no |"]
+    assert rows["teacher-partial=0\\|1"][6:] == ["2.00 [2.00-2.00] (3)", "no |"]  # its | is not a column

@@ -81,7 +81,8 @@ def test_the_reachers_tuned_default_is_a_with_the_shift_and_the_paper_keeps_neit
     assert {settings(task).agent.random_shift for task in TASKS if task != "reacher"} == {0}
     # A state observation has no pixels: the preset's shift gives way, the user's own is refused.
     state = settings("reacher", "--obs", "state", "--variant", "C")
-    assert state.agent.random_shift == 0 and "no pixels" in state.sources["AgentConfig.random_shift"].source
+    assert state.agent.random_shift == 0 and state.sources["AgentConfig.random_shift"].layer == "observation"
+    assert "no pixels" in state.sources["AgentConfig.random_shift"].source
     with pytest.raises(SystemExit) as stop:
         run_teaching_command("reacher", ["--teacher", "sim", "--obs", "state", "--variant", "C", "--random-shift", "4"])
     assert stop.value.code == 2 and "state observations have no pixels to shift" in capsys.readouterr().err

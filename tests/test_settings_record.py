@@ -29,7 +29,7 @@ def test_each_layer_lies_over_the_one_below_and_says_so():
     assert layered["AgentConfig.ae_threshold"] == Setting(scene.value, "scene", scene.source)
     # the user's value wins over the paper's learning rate (a preset value) below it
     assert layered["AgentConfig.learning_rate"] == Setting(0.002, "user")
-    assert {setting.layer for setting in layered.values()} == set(LAYERS)
+    assert {setting.layer for setting in layered.values()} == set(LAYERS) - {"observation"}  # an image session
     # without the user layer's choices: the tuned preset on the plain table, the ideal teacher
     plain = layered_settings(spec, UserLayer())
     assert plain["AgentConfig.buffer_capacity"].layer == "default" and plain["TeacherConfig.delay"] == Setting(0.0, "default")

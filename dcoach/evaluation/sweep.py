@@ -33,11 +33,11 @@ by 'POINT/VARIANT'; a folder made before it existed has none."""
 
 
 def manifest_differences(saved: dict[str, Any], asked: dict[str, Any],
-                         label: Callable[[str], str] = str, defaults: Mapping[str, dict] | None = None) -> list[str]:
+                         label: Callable[[str], str] = str, legacy: Mapping[str, dict] | None = None) -> list[str]:
     """What differs between a sweep folder's manifest and the sweep asked for (the code version may).
     Where both hold their sessions' records, the records are compared, setting by setting, and
     the session options that made them are not (two spellings of the same settings agree);
-    `label` names a record's 'POINT/VARIANT' in the message; `defaults` (`record_differences`)
+    `label` names a record's 'POINT/VARIANT' in the message; `legacy` (`record_differences`)
     what a setting that the folder's records lack meant for their sessions."""
     saved, asked = {**MANIFEST_DEFAULTS, **saved}, {**MANIFEST_DEFAULTS, **asked}
     by_records = RECORDS in saved and RECORDS in asked
@@ -47,7 +47,7 @@ def manifest_differences(saved: dict[str, Any], asked: dict[str, Any],
                    if saved.get(key) != asked.get(key)]
     if by_records:
         differences += record_differences(saved[RECORDS], json.loads(json.dumps(asked[RECORDS])), label,
-                                          json.loads(json.dumps(defaults or {})))
+                                          json.loads(json.dumps(legacy or {})))
     return differences
 
 
@@ -63,15 +63,15 @@ def _flat(record: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def record_differences(saved: dict[str, dict], asked: dict[str, dict],
-                       label: Callable[[str], str] = str, defaults: Mapping[str, dict] | None = None) -> list[str]:
+                       label: Callable[[str], str] = str, legacy: Mapping[str, dict] | None = None) -> list[str]:
     """Each setting that differs between the records of the same point and variant, as
     'POINT/VARIANT agent.ae_threshold: the folder has 0.005, this command 0.007' (`label`
     names the 'POINT/VARIANT'). A setting the folder's record lacks was added since its sessions
-    ran, as its default did: it compares as `defaults`' record of the same name has it (the
-    record of no user setting; without one, as missing)."""
+    ran, as the code did before it existed: it compares as `legacy`'s record of the same name has it
+    (the record of no user setting, each setting at its legacy value; without one, as missing)."""
     differences = []
     for name in sorted(set(saved) & set(asked)):
-        had, wants = {**_flat((defaults or {}).get(name, {})), **_flat(saved[name])}, _flat(asked[name])
+        had, wants = {**_flat((legacy or {}).get(name, {})), **_flat(saved[name])}, _flat(asked[name])
         differences += [f"{label(name)} {key.removeprefix('settings.')}: the folder has {had.get(key)!r}, this command "
                         f"{wants.get(key)!r}" for key in sorted(set(had) | set(wants)) if had.get(key) != wants.get(key)]
     return differences
@@ -103,11 +103,11 @@ class SweepFolder:
         """A manifest's record key ('POINT/VARIANT') as a message names it."""
         return name
 
-    def open(self, manifest: dict[str, Any], defaults: Mapping[str, dict] | None = None) -> int | None:
+    def open(self, manifest: dict[str, Any], legacy: Mapping[str, dict] | None = None) -> int | None:
         """Start the sweep in the folder, or continue the one there, or grow it by more sessions a
         variant (session i keeps its seed, so the finished ones stay valid). Returns the session
         count the folder had when it grows, else None. A different sweep, or fewer sessions, is
-        refused (ConfigError naming what differs); `defaults`: each record with no user setting,
+        refused (ConfigError naming what differs); `legacy`: each record with no user setting,
         what a setting added since the folder was made meant for its sessions."""
         path = self.directory / self.manifest_file
         try:
@@ -123,7 +123,7 @@ class SweepFolder:
             counted = isinstance(had, int) and isinstance(asked, int)
             grows, shrinks = counted and asked > had, counted and asked < had
             differences = manifest_differences({**saved, "sessions": asked} if grows else saved, manifest,
-                                               self.record_label, defaults)
+                                               self.record_label, legacy)
             if differences:
                 raise ConfigError(f"{self.directory} holds another {self.noun}; " + "; ".join(differences)
                                   + (f" ({self.kind} grows by more sessions but does not shrink)" if shrinks else "")

@@ -29,7 +29,7 @@ from dcoach.registry import TaskSpec
 from dcoach.registry.preset_tables import DEFAULT_PRESET, PAPER_COMMON, check_preset
 from dcoach.teachers import TEACHER_PRESETS, TeacherConfig
 
-LAYERS = ("default", "task", "preset", "scene", "user")
+LAYERS = ("default", "task", "preset", "scene", "observation", "user")
 """The layers a setting's value can come from, the later over the earlier."""
 
 DEFAULT_TEACHER_PRESET = "ideal"
@@ -119,8 +119,8 @@ def layered_settings(spec: TaskSpec, user: UserLayer) -> dict[str, Setting]:
     """Every setting of a session of `spec` with the layer it came from: the dataclasses' defaults,
     the task's own table, the preset (the paper's common values and the task's choices under
     `paper`; the teacher preset's values), the scene's choices for that preset, `PIXEL_SETTINGS` on
-    a state observation, then `user`. Pure: the same layers give the same settings. A key the user gives that is no setting raises
-    ConfigError."""
+    a state observation, then `user`. Pure: the same layers give the same settings. A key the user
+    gives that is no setting raises ConfigError."""
     preset = check_preset(user.preset or DEFAULT_PRESET)
     teacher_preset = user.teacher_preset or DEFAULT_TEACHER_PRESET
     if teacher_preset not in TEACHER_PRESETS:
@@ -140,8 +140,9 @@ def layered_settings(spec: TaskSpec, user: UserLayer) -> dict[str, Setting]:
     scene = scene_of(spec, user.values)
     settings.update({key: Setting(entry.value, "scene", entry.source)
                      for key, entry in spec.scene_choices.get(scene, {}).get(preset, {}).items()})
-    if env_choice(spec, user.values, "obs", "image") == "state":
-        settings.update({key: Setting(value, settings[key].layer, PIXEL_WHY) for key, value in PIXEL_SETTINGS.items()
+    obs = f"{spec.env_config.__name__}.obs"
+    if obs in settings and user.values.get(obs, settings[obs].value) == "state":
+        settings.update({key: Setting(value, "observation", PIXEL_WHY) for key, value in PIXEL_SETTINGS.items()
                          if settings[key].layer != "default" and settings[key].value != value})
     settings.update({key: Setting(value, "user") for key, value in user.values.items()})
     return settings
@@ -189,7 +190,7 @@ class SessionSettings:
         session = {name: value for name, value in config_to_dict(self.session).items() if name != "seed"}
         return {"preset": self.preset, "settings": self.resolved(), "session": session}
 
-    def comparable_before(self) -> dict[str, Any]:
+    def comparable_as_legacy(self) -> dict[str, Any]:
         """`comparable` with every setting that has a legacy value (`LEGACY_DEFAULTS`) at it: what a
         record made before such a setting existed meant by lacking it."""
         record = self.comparable()
