@@ -72,8 +72,8 @@ BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
 
 def plan() -> list[Part]:
     """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options and
-    update rates (both seed sets), then the reacher's noisy teachers, and the tuned default under
-    the ideal teacher and each noisy one."""
+    update rates (both seed sets), the default chosen (three seed sets), then the reacher's noisy
+    teachers, each beside the default under it."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:
@@ -87,23 +87,25 @@ def plan() -> list[Part]:
     for seed in (0, 100):
         parts.append(Part(f"reacher-updates-s{seed}", "reacher", ("A",), seed, grid=("preset=tuned", *UPDATE_GRID),
                           options=HELD_OUT_CURVE, minutes=UPDATE_MINUTES, pace=REACHER_PACE * UPDATE_PACE))
-    parts.append(Part(f"reacher-default-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
-                      grid=("preset=tuned", *CHOSEN_DEFAULT), options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE))
+    # The default chosen, taught by the ideal teacher and by each teacher model: on unseen seeds
+    # first (the check), then on the seed sets of the ideal teacher's parts, which give it a
+    # same-seed comparison with A, B and C there and with the teacher models' parts (NOISE_SEED).
+    def default_part(name: str, seed: int, teacher: tuple[str, ...] = ()) -> Part:
+        return Part(name, "reacher", ("A",), seed, grid=("preset=tuned", *teacher, *CHOSEN_DEFAULT),
+                    options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE)
+    parts.append(default_part(f"reacher-default-s{CHECK_SEED}", CHECK_SEED))
     # The same seeds with the shift alone: whether an update every step costs the late minutes.
     parts.append(Part(f"reacher-shift-a-s{CHECK_SEED}", "reacher", ("A",), CHECK_SEED,
                       grid=("preset=tuned", *ENCODER_OPTIONS[0][1]), options=HELD_OUT_CURVE,
                       pace=REACHER_PACE * ENCODER_OPTIONS[0][2]))
+    parts += [default_part(f"reacher-default-s{seed}", seed) for seed in (NOISE_SEED, 100)]
+    # The parts of the teacher models run the methods as the ideal teacher's parts did (AS_PUBLISHED,
+    # without the default's options); the default's own parts under each teacher beside them.
     for noise, grid in TEACHER_NOISES:
         variants = ("A", "C") if noise == "absolute" else NOISE_METHODS
         parts.append(Part(f"reacher-{noise}-s{NOISE_SEED}", "reacher", variants, NOISE_SEED,
                           grid=("preset=tuned", *grid), options=HELD_OUT_CURVE, pace=REACHER_PACE))
-    # The default itself, under the ideal teacher and each teacher model, on the same seeds: the
-    # parts above run the methods as the ideal teacher's parts did (AS_PUBLISHED), without its options.
-    def default_part(name: str, teacher: tuple[str, ...]) -> Part:
-        return Part(name, "reacher", ("A",), NOISE_SEED, grid=("preset=tuned", *teacher, *CHOSEN_DEFAULT),
-                    options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE)
-    parts.append(default_part(IDEAL_DEFAULT_PART, ()))
-    parts += [default_part(f"reacher-{noise}-default-s{NOISE_SEED}", grid) for noise, grid in TEACHER_NOISES]
+        parts.append(default_part(f"reacher-{noise}-default-s{NOISE_SEED}", NOISE_SEED, grid))
     return parts
 
 

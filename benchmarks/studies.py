@@ -139,10 +139,11 @@ def run_study(parts: Sequence[Part], description: str, prog: str, argv: list[str
 
     def hours_left(part: Part) -> float:
         return part.wall_minutes * (1 - done[part.name] / part.session_count) / args.workers / 60
+    width = max(len(part.name) for part in chosen)
     for part in chosen:
-        print(f"{part.name:<30} {part.session_count:4d} sessions {done[part.name]:4d} done  ~{hours_left(part):.1f} h "
+        print(f"{part.name:<{width}} {part.session_count:4d} sessions {done[part.name]:4d} done  ~{hours_left(part):.1f} h "
               f"left on {args.workers} workers")
-    print(f"{'in all':<30} {sum(part.session_count for part in chosen):4d} sessions {sum(done.values()):4d} done  "
+    print(f"{'in all':<{width}} {sum(part.session_count for part in chosen):4d} sessions {sum(done.values()):4d} done  "
           f"~{sum(map(hours_left, chosen)):.1f} h left")
     if args.plan:
         return
