@@ -1,6 +1,7 @@
-"""The correction-rate table of the paper's set-up on Car Racing, from a published
-`benchmarks.car_paper_study` (docs/data/car-paper-*); its claims for each teacher and preset are
-`benchmarks.claims_table.claims_by_teacher_table`'s.
+"""The correction-rate tables of the paper's set-up on Car Racing, from a published
+`benchmarks.car_paper_study` (docs/data/car-paper-*): the policy alone at each rate point, and the
+claims judged at each (the same rules as `benchmarks.claims_table.claims_by_teacher_table`, which
+judges them for each teacher and preset).
 
 The table reads the policy alone (the held-out curve, every 2 minutes of teacher time) and sets each
 rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from benchmarks.claims_table import records_by_group, verdict_rows
 from benchmarks.published import PublishedSession, read_study
 from dcoach.evaluation.spread import Spread
 
@@ -63,4 +65,15 @@ def correction_rate_table(data: Path, folder: str) -> str:
             corrections = Spread.of([session.figures["corrections"] for session in chosen])
             lines.append(f"| {label} | {variant} | {len(chosen)} | {corrections.median:.0f} | {_spread(at[10.0])} "
                          f"| {_spread(at[20.0])} | {_spread(change)} |")
+    return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"
+
+
+def rate_claims_table(data: Path, folder: str) -> str:
+    """Each claim at each rate point, judged on its sessions as the paper's set-up's are (7 a
+    variant, the paper's set-up by its sessions of the same seeds)."""
+    lines = ["| claim | setting | sessions | verdict | curve | statistic | figures |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, sessions in rate_points(read_study(data / folder)).items():
+        for records in records_by_group(sessions, lambda session: (label,)).values():
+            lines += verdict_rows(records, (label,))
     return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"

@@ -59,6 +59,11 @@ def _car_paper_rates(data: Path) -> str:
     return correction_rate_table(data, CAR_PAPER_DATA)
 
 
+def _car_paper_rate_claims(data: Path) -> str:
+    from benchmarks.car_paper_tables import CAR_PAPER_DATA, rate_claims_table
+    return rate_claims_table(data, CAR_PAPER_DATA)
+
+
 def _default_candidates(data: Path) -> str:
     from benchmarks.methods_table import default_candidates_table
     return default_candidates_table(data)
@@ -81,6 +86,7 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "duckie-claims": _duckie_claims,
     "car-paper-claims": _car_paper_claims,
     "car-paper-rates": _car_paper_rates,
+    "car-paper-rate-claims": _car_paper_rate_claims,
     "methods-default-candidates": _default_candidates,
     "methods-teacher-targets": _teacher_targets,
     **{f"methods-{task}": _methods(task) for task in ("reacher", "pusher", "car_racing", "duckie")},

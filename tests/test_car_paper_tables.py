@@ -2,7 +2,7 @@
 teacher (the rate points in none of them), and each rate point beside the paper's sessions of the
 same seeds."""
 
-from benchmarks.car_paper_tables import BASE_LABEL, CAR_PAPER_DATA, correction_rate_table
+from benchmarks.car_paper_tables import BASE_LABEL, CAR_PAPER_DATA, correction_rate_table, rate_claims_table
 from benchmarks.claims_table import claims_by_teacher_table
 from tests.published_study import Written, write_published
 
@@ -48,6 +48,9 @@ def test_each_rate_point_stands_beside_the_papers_sessions_of_its_seeds(tmp_path
     base_b, alpha_b = rows[1], rows[3]
     assert base_b[3] == "1003" and base_b[4].startswith("803 [") and base_b[5].startswith("503 [")  # seeds 0-6
     assert base_b[6].startswith("-300 [-300, -300]") and alpha_b[6].startswith("0 [0, 0]")
+    dips = {row.split(" | ")[1]: row for row in rate_claims_table(tmp_path, "car").splitlines() if "(dips)" in row}
+    assert "**reproduced**" in dips[BASE_LABEL] and "A 7, B 7" in dips[BASE_LABEL]  # B falls by 300 on seeds 0-6
+    assert "**not reproduced**" in dips["alpha 0.3"]  # where it does not fall
 
 
 def test_the_figure_draws_the_papers_sessions_mean_over_the_minutes_all_of_them_have(tmp_path):
