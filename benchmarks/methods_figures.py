@@ -22,6 +22,8 @@ from dcoach.registry import TASKS
 from dcoach.scoring import metric_named
 
 ROOT = Path(__file__).resolve().parents[1]
+PANELS_A_ROW = 3
+"""Panels side by side before the figure starts another row."""
 
 
 def relative_curve(session: PublishedSession) -> tuple[np.ndarray, np.ndarray]:
@@ -46,9 +48,13 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
             panels[(teacher_of(session.point), seeds_of(members))][variant_of(session.point, session.variant)].append(
                 session)
     metric = metric_named(sessions[0].metric)
-    figure, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.2), squeeze=False, sharey=True)
+    columns = min(PANELS_A_ROW, len(panels))
+    rows = -(-len(panels) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(5.2 * columns, 4.2 * rows), squeeze=False, sharey=True)
+    for axis in axes.flat[len(panels):]:
+        axis.set_visible(False)
     order = sorted(panels.items(), key=lambda item: (item[0][0] != IDEAL, item[0]))  # the ideal teacher's first
-    for axis, ((teacher, seeds), variants) in zip(axes[0], order):
+    for axis, ((teacher, seeds), variants) in zip(axes.flat, order):
         for index, (variant, members) in enumerate(variants.items()):
             curves = [relative_curve(member) for member in members]
             common = sorted(set.intersection(*(set(minutes.tolist()) for minutes, _ in curves)))
@@ -70,8 +76,8 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
         axis.set_xlabel("teacher time [simulated min]")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)
-    axes[0][0].set_ylabel("held-out return / expert's" if metric.higher_is_better
-                          else "held-out cost / teacher's, log scale")
+    for axis in axes[:, 0]:
+        axis.set_ylabel("held-out return / expert's" if metric.higher_is_better else "held-out cost / teacher's, log scale")
     if not metric.higher_is_better:
         tidy_log_axis(axes[0][0])
     figure.tight_layout()
