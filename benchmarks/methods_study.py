@@ -65,6 +65,10 @@ NOISE_SEED = 0
 IDEAL_DEFAULT_PART = f"reacher-default-s{NOISE_SEED}"
 """The tuned default taught by the ideal teacher over 20 minutes on the teacher models' seeds: the
 level each teacher model's best method is held to (benchmarks.methods_table.teacher_targets_table)."""
+HUMAN_CREDIT = ("credit-window=0.65", "credit-start=0.25")
+"""Credit assignment over the human-like teacher's delays (0.25-0.65 s holds 90% of them:
+docs/results/teacher-study.md): the default with it is taught by that teacher too, since a person
+corrects late and the ideal teacher's choice of the default could not see it."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
@@ -106,6 +110,8 @@ def plan() -> list[Part]:
         parts.append(Part(f"reacher-{noise}-s{NOISE_SEED}", "reacher", variants, NOISE_SEED,
                           grid=("preset=tuned", *grid), options=HELD_OUT_CURVE, pace=REACHER_PACE))
         parts.append(default_part(f"reacher-{noise}-default-s{NOISE_SEED}", NOISE_SEED, grid))
+    parts.append(default_part(f"reacher-human-credit-default-s{NOISE_SEED}", NOISE_SEED,
+                              (*dict(TEACHER_NOISES)["human"], *HUMAN_CREDIT)))
     return parts
 
 
