@@ -57,6 +57,10 @@ reacher-default-s200 took 36 minutes for 7 sessions on 1 worker, 0.26 a minute a
 CHOSEN_DEFAULT = ("random-shift=4", "replay-interval=1")
 """The reacher's tuned default chosen by the parts above (A with these), named so that its check
 measures it whatever the default is by then."""
+SCHEDULE_GRID = ("learning-rate-floor=0.0002,0.0005",)
+"""The default's learning rate ends at the floor: it holds 2.5e-3 for 2 minutes, halves every 40 s
+and reaches 5e-5 at about minute 6, where the default's curve flattens (1.37x at minute 8, 1.47x
+at 20 on seeds 200-206). Floors 4 and 10 times higher, against the default's parts of the same seeds."""
 CHECK_SEED = 200
 """The seed set the chosen default is checked on, over the whole 20 minutes: neither of the sets it
 was chosen on."""
@@ -94,8 +98,9 @@ def plan() -> list[Part]:
     # The default chosen, taught by the ideal teacher and by each teacher model: on unseen seeds
     # first (the check), then on the seed sets of the ideal teacher's parts, which give it a
     # same-seed comparison with A, B and C there and with the teacher models' parts (NOISE_SEED).
-    def default_part(name: str, seed: int, teacher: tuple[str, ...] = ()) -> Part:
-        return Part(name, "reacher", ("A",), seed, grid=("preset=tuned", *teacher, *CHOSEN_DEFAULT),
+    def default_part(name: str, seed: int, settings: tuple[str, ...] = ()) -> Part:
+        """The default with `settings` (grid axes: a teacher model, or learner settings) beside its own."""
+        return Part(name, "reacher", ("A",), seed, grid=("preset=tuned", *settings, *CHOSEN_DEFAULT),
                     options=HELD_OUT_CURVE, pace=REACHER_PACE * UPDATE_PACE)
     parts.append(default_part(f"reacher-default-s{CHECK_SEED}", CHECK_SEED))
     # The same seeds with the shift alone: whether an update every step costs the late minutes.
@@ -103,6 +108,7 @@ def plan() -> list[Part]:
                       grid=("preset=tuned", *ENCODER_OPTIONS[0][1]), options=HELD_OUT_CURVE,
                       pace=REACHER_PACE * ENCODER_OPTIONS[0][2]))
     parts += [default_part(f"reacher-default-s{seed}", seed) for seed in (NOISE_SEED, 100)]
+    parts += [default_part(f"reacher-floor-s{seed}", seed, SCHEDULE_GRID) for seed in (NOISE_SEED, 100)]
     # The parts of the teacher models run the methods as the ideal teacher's parts did (AS_PUBLISHED,
     # without the default's options); the default's own parts under each teacher beside them.
     for noise, grid in TEACHER_NOISES:
