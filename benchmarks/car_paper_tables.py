@@ -3,8 +3,8 @@
 claims judged at each (the same rules as `benchmarks.claims_table.claims_by_teacher_table`, which
 judges them for each teacher and preset).
 
-The table reads the policy alone (the held-out curve, every 2 minutes of teacher time) and sets each
-rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
+Both tables read the policy alone (the held-out curve, every 2 minutes of teacher time) and set
+each rate point beside the paper's set-up on the same seeds (the first 7 of its first seed set).
 """
 
 from __future__ import annotations
@@ -74,6 +74,5 @@ def rate_claims_table(data: Path, folder: str) -> str:
     lines = ["| claim | setting | sessions | verdict | curve | statistic | figures |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for label, sessions in rate_points(read_study(data / folder)).items():
-        for records in records_by_group(sessions, lambda session: (label,)).values():
-            lines += verdict_rows(records, (label,))
+        lines += verdict_rows(records_by_group(sessions, lambda session: (label,))[label,], (label,))
     return "\n".join(lines) + f"\n\nData: [docs/data/{folder}](data/{folder}/).\n"

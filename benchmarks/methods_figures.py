@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.methods_table import IDEAL, by_part, methods_sessions, seeds_of, teacher_of, variant_of
+from benchmarks.methods_table import IDEAL, by_part, method_of, methods_sessions, seeds_of, teacher_of
 from benchmarks.published import PublishedSession
 from dcoach.evaluation.figure import line_style, tidy_log_axis
 from dcoach.evaluation.variant_figures import REACH_FACTORS
@@ -45,8 +45,7 @@ def draw_task(task: str, sessions: list[PublishedSession], path: Path) -> None:
     panels: dict[tuple[str, str], dict[str, list[PublishedSession]]] = defaultdict(lambda: defaultdict(list))
     for members in by_part(sessions).values():
         for session in members:
-            panels[(teacher_of(session.point), seeds_of(members))][variant_of(session.point, session.variant)].append(
-                session)
+            panels[(teacher_of(session.point), seeds_of(members))][method_of(session)].append(session)
     metric = metric_named(sessions[0].metric)
     columns = min(PANELS_A_ROW, len(panels))
     rows = -(-len(panels) // columns)

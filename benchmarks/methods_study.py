@@ -4,7 +4,9 @@ cluttered pusher, Car Racing and Duckie Racing, 7 sessions a variant over 20 min
 the ideal simulated teacher on two seed sets; then on the reacher, one seed set, each of the CLIC
 repository's teacher models at one level (docs/teaching.md) and the human-like teacher; and A and
 C with DrQ's random shift on both reacher seed sets (candidates for the tuned default), A with
-the shift at more batch updates a step, and the default so chosen on unseen seeds. Every
+the shift at more batch updates a step, the default so chosen on unseen seeds and on both seed
+sets, at higher learning-rate floors, under each teacher model, and with credit assignment under
+the human-like teacher. Every
 session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
 the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
 
@@ -58,9 +60,10 @@ CHOSEN_DEFAULT = ("random-shift=4", "replay-interval=1")
 """The reacher's tuned default chosen by the parts above (A with these), named so that its check
 measures it whatever the default is by then."""
 SCHEDULE_GRID = ("learning-rate-floor=0.0002,0.0005",)
-"""The default's learning rate ends at the floor: it holds 2.5e-3 for 2 minutes, halves every 40 s
-and reaches 5e-5 at about minute 6, where the default's curve flattens (1.37x at minute 8, 1.47x
-at 20 on seeds 200-206). Floors 4 and 10 times higher, against the default's parts of the same seeds."""
+"""The default's learning rate ends at its floor: it holds 2.5e-3 for 2 minutes, halves every 40 s
+and reaches 5e-5 at about minute 6, after which the default's curve gains little (on seeds
+200-206 the median held-out cost over the teacher's is 1.37x at minute 8 and 1.47x at 20).
+Whether the floor is why: floors 4 and 10 times higher, against the default's parts of the same seeds."""
 CHECK_SEED = 200
 """The seed set the chosen default is checked on, over the whole 20 minutes: neither of the sets it
 was chosen on."""
@@ -80,8 +83,9 @@ BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
 
 def plan() -> list[Part]:
     """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options and
-    update rates (both seed sets), the default chosen (three seed sets), then the reacher's noisy
-    teachers, each beside the default under it."""
+    update rates (both seed sets), the default chosen (three seed sets) and its learning-rate
+    floors (two), then the reacher's noisy teachers, each beside the default under it, and the
+    default with credit assignment under the human-like teacher."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:

@@ -89,6 +89,19 @@ def variant_of(point: str, variant: str) -> str:
     return ", ".join([variant, *settings])
 
 
+STUDY_MINUTES = 20.0
+"""The methods study's session length; a part of shorter sessions says so in its method's name."""
+
+
+def method_of(session: PublishedSession) -> str:
+    """A session's method as rows and lines name it: `variant_of` its point and variant, with its
+    minutes where they are not STUDY_MINUTES ('A, replay-interval=1 (10 min)'), so that a shorter
+    part of the same settings and seeds is not pooled with a whole one."""
+    method = variant_of(session.point, session.variant)
+    minutes = session.figures.get("minutes")
+    return method if minutes in (None, STUDY_MINUTES) else f"{method} ({minutes:g} min)"
+
+
 def by_part(sessions: Sessions) -> dict[str, list[PublishedSession]]:
     """The sessions by their part, in the order the parts first come."""
     return grouped(sessions, lambda session: session.part)
@@ -119,7 +132,7 @@ def methods_table(task: str) -> Callable[[Path], str]:
             return f"No part of the methods study on {task} is published yet (data: {links}).\n"
         columns = [SESSIONS, *held_out_columns(metric_named(sessions[0].metric))]
         parts = list(dict.fromkeys(session.part for session in sessions))
-        rows = [((seeds_of(members), teacher_of(point), variant_of(point, variant)), members)
+        rows = [((seeds_of(members), teacher_of(point), method_of(members[0])), members)
                 for _, point, variant, members in groups(sessions, parts)]
         rows.sort(key=lambda row: (row[0][1] != IDEAL, row[0][1]))  # the ideal teacher's parts first
         return markdown(("seeds", "teacher", "variant"), rows, columns) + f"\nData: {links}.\n"
@@ -157,7 +170,7 @@ def default_candidates_table(data: Path) -> str:
                 and teacher_of(session.point) == IDEAL and session.variant in CANDIDATES]
     if not sessions:
         return "No part of the methods study on the reacher is published yet.\n"
-    rows = grouped(sessions, lambda session: variant_of(session.point, session.variant))
+    rows = grouped(sessions, method_of)
     columns = [SESSIONS, *held_out_columns(metric_named("cost")),
                Column("the targets (2x by minute 4, 1.5x by minute 8): medians per seed set", targets_cell)]
     labelled = [((method, ", ".join(seeds_of(part) for part in by_part(members).values())), members)
@@ -193,7 +206,7 @@ def median_cell(numbers: np.ndarray, form: str = "{:.4f}") -> str:
 
 def best_method(sessions: Sessions) -> tuple[str, list[PublishedSession]]:
     """The method (variant and learner settings) with the lowest median held-out cost at FINAL_MINUTE."""
-    methods = grouped(sessions, lambda session: variant_of(session.point, session.variant))
+    methods = grouped(sessions, method_of)
     return min(methods.items(), key=lambda item: float(np.median(final_costs(item[1]))))
 
 
@@ -229,7 +242,7 @@ def teacher_targets_table(data: Path) -> str:
         return best_method(members)[1]
 
     def under_default(members: Sessions) -> Sessions:
-        return [session for session in members if variant_of(session.point, session.variant) == DEFAULT_METHOD]
+        return [session for session in members if method_of(session) == DEFAULT_METHOD]
 
     def ideal_of(members: Sessions) -> Sessions:
         return [session for session in ideal if session.seed in {member.seed for member in members}]

@@ -120,9 +120,11 @@ def test_a_paper_session_records_and_prints_its_preset_settings_and_freezing(tmp
     folder = tmp_path / "session"
     summary = run_teaching_command("reacher", [
         "--teacher", "sim", "--torch-threads", "1", "--preset", "paper", "--minutes", "0.3",
-        "--ae-threshold", "1.0", "--ae-window", "5", "--session", str(folder)]).to_dict()
+        "--ae-threshold", "1.0", "--ae-window", "5", "--credit-window", "0.65", "--credit-start", "0.25",
+        "--session", str(folder)]).to_dict()
     assert ("[reacher A seed 0] ran: preset paper, variant A, encoder frozen while the mean reconstruction error of "
-            "the last 5 batch updates is below epsilon 1 (decided after every batch update), a batch update every 10 steps") in capsys.readouterr().out
+            "the last 5 batch updates is below epsilon 1 (decided after every batch update), a batch update every 10 steps, "
+            "each correction credited to the steps 0.25-0.65 s before it") in capsys.readouterr().out
     written = json.loads((folder / "summary.json").read_text())
     assert written["preset"] == "paper" and written["agent_config"]["replay_interval"] == 10
     assert written["settings"]["agent"]["optimizer"] == "reference" and written["settings"]["teacher"]["tau"] == 1.5e-5
