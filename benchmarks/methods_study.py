@@ -5,8 +5,8 @@ the ideal simulated teacher on two seed sets; then on the reacher, one seed set,
 repository's teacher models at one level (docs/teaching.md) and the human-like teacher; and A and
 C with DrQ's random shift on both reacher seed sets (candidates for the tuned default), A with
 the shift at more batch updates a step, the default so chosen on unseen seeds and on both seed
-sets, at higher learning-rate floors, under each teacher model, and with credit assignment under
-the human-like teacher. Every
+sets, at higher learning-rate floors, under each teacher model, and with credit assignment and a
+label margin under the human-like teacher. Every
 session's policy is scored alone on 5 held-out episodes every 2 minutes of teacher time, so that
 the minutes to 2x and 1.5x of the teacher's level are read off the policy alone.
 
@@ -76,6 +76,13 @@ HUMAN_CREDIT = ("credit-window=0.65", "credit-start=0.25")
 """Credit assignment over the human-like teacher's delays (0.25-0.65 s holds 90% of them:
 docs/results/teacher-study.md): the default with it is taught by that teacher too, since a person
 corrects late and the ideal teacher's choice of the default could not see it."""
+HUMAN_MARGIN = ("label-margin=0.1",)
+"""Labels kept 10% of the half-range inside the bounds: under the human-like teacher the default's
+head saturated at a corner of the action space in some sessions (seed 0: a constant action, the
+held-out cost 0.39 from minute 2 to 20, above the home level's 0.14), where a label at the bound
+keeps pushing a tanh's pre-activation out and its gradient vanishes."""
+HUMAN_REMEDIES = (("credit", HUMAN_CREDIT), ("margin", HUMAN_MARGIN), ("credit-margin", (*HUMAN_CREDIT, *HUMAN_MARGIN)))
+"""The default's remedies for a person's mistakes, each taught by the human-like teacher."""
 NOISE_METHODS = ("A", "C", "bd-coach", "clic", "hg-dagger")
 """The variants the noisy teachers teach (B is A without freezing; absolute corrections are not for
 BD-COACH, CLIC and HG-DAgger, whose parts leave them out)."""
@@ -85,7 +92,7 @@ def plan() -> list[Part]:
     """The ideal teacher on every task (seed sets 0 and 100), the reacher's encoder options and
     update rates (both seed sets), the default chosen (three seed sets) and its learning-rate
     floors (two), then the reacher's noisy teachers, each beside the default under it, and the
-    default with credit assignment under the human-like teacher."""
+    default's remedies under the human-like teacher (credit assignment, a label margin)."""
     parts = []
     for seed in (0, 100):
         for name, options, pace in TASKS:
@@ -120,8 +127,8 @@ def plan() -> list[Part]:
         parts.append(Part(f"reacher-{noise}-s{NOISE_SEED}", "reacher", variants, NOISE_SEED,
                           grid=("preset=tuned", *grid), options=HELD_OUT_CURVE, pace=REACHER_PACE))
         parts.append(default_part(f"reacher-{noise}-default-s{NOISE_SEED}", NOISE_SEED, grid))
-    parts.append(default_part(f"reacher-human-credit-default-s{NOISE_SEED}", NOISE_SEED,
-                              (*dict(TEACHER_NOISES)["human"], *HUMAN_CREDIT)))
+    parts += [default_part(f"reacher-human-{name}-default-s{NOISE_SEED}", NOISE_SEED,
+                           (*dict(TEACHER_NOISES)["human"], *settings)) for name, settings in HUMAN_REMEDIES]
     return parts
 
 

@@ -129,6 +129,11 @@ class AgentConfig(OfVariant):
     pretrain_max_updates: int = 4000
     """basic: the most pre-training updates. Pre-training stops there even if the error has not
     settled."""
+    label_margin: float = 0.0
+    """Labels stop this fraction of each action's half-range inside its bounds (0: at the bounds, the
+    paper's clip). A tanh head reaches a label at a bound only at an infinite pre-activation: a
+    policy that a late or erring teacher keeps pushing to a bound saturates there and its gradient
+    vanishes (docs/methods.md, teachers that err); a margin keeps every label within reach."""
     random_shift: int = 0
     """Random shift of batch images [px] (0: none). Each image a batch
     update draws from the buffer is padded by this many border pixels and cropped back at a random
@@ -180,6 +185,9 @@ class AgentConfig(OfVariant):
         elif not (math.isfinite(self.credit_window) and self.credit_window == 0):
             raise ConfigError(f"credit_window must be a number of seconds >= 0 (0: no credit assignment), "
                               f"got {self.credit_window}")
+        if not 0.0 <= self.label_margin < 1.0:
+            raise ConfigError(f"agent label_margin must be a fraction of the action's half-range in [0, 1) (0: labels "
+                              f"reach the bounds), got {self.label_margin}")
         if self.random_shift < 0:
             raise ConfigError(f"agent random_shift must be a number of pixels >= 0 (0: no augmentation), "
                               f"got {self.random_shift}")
@@ -297,6 +305,10 @@ class DCoachAgent:
         low, high = self.network.action_low, self.network.action_high
         # [-1, 1] everywhere keeps the scalar clip bounds, so that labels are what they were before bounds existed.
         self.label_low, self.label_high = (-1.0, 1.0) if unit_bounds(low, high) else (low, high)
+        if config.label_margin:
+            inset = config.label_margin * (np.asarray(self.label_high) - np.asarray(self.label_low)) / 2
+            self.label_low = np.asarray(self.label_low + inset, dtype=np.float32)
+            self.label_high = np.asarray(self.label_high - inset, dtype=np.float32)
         self.error_magnitude = (np.asarray(config.error_magnitude, dtype=np.float32)
                                 if isinstance(config.error_magnitude, tuple) else config.error_magnitude)
         """e (A,) float32 per dimension, or one float for all."""
@@ -365,7 +377,7 @@ class DCoachAgent:
     # -- learning (Algorithm 2) ---------------------------------------------------------------
     def label(self, action: np.ndarray, h: np.ndarray) -> np.ndarray:
         """The label y = clip(a + e h) (A,) float32 for a correction h of the action a, clipped to the
-        action bounds."""
+        action bounds (label_margin inside them)."""
         return np.clip(np.asarray(action, dtype=np.float32) + self.error_magnitude * np.asarray(h, dtype=np.float32),
                        self.label_low, self.label_high)
 

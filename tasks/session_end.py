@@ -53,14 +53,16 @@ def freezing_rule(config: AgentConfig) -> str:
 
 
 def learner_options(config: AgentConfig) -> str:
-    """How often the network learns from its buffer, its credit assignment and the encoder options
-    it ran with, in words ('' without a network)."""
+    """How often the network learns from its buffer, its credit assignment, label margin and the
+    encoder options it ran with, in words ('' without a network)."""
     if not config.spec.network:
         return ""
     every = "every step" if config.replay_interval == 1 else f"every {config.replay_interval} steps"
     options = [f"a batch update {every}"]
     if config.credit_window:
         options.append(f"each correction credited to the steps {config.credit_start:g}-{config.credit_window:g} s before it")
+    if config.label_margin:
+        options.append(f"labels kept {config.label_margin:.0%} of the half-range inside the action bounds")
     if config.random_shift:
         options.append(f"batch images shifted by up to {config.random_shift} pixels (DrQ)")
     if config.network.encoder_output == "keypoints":

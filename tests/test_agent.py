@@ -118,6 +118,15 @@ def test_label_is_the_action_moved_by_e_times_h_and_clipped():
     assert len(agent.buffer) == 1
 
 
+def test_a_label_margin_keeps_labels_inside_the_bounds_a_tanh_head_reaches_only_at_infinity():
+    agent = DCoachAgent((32, 32, 3), 2, AgentConfig(error_magnitude=0.3, label_margin=0.1), seed=0)
+    label = agent.label(np.array([0.95, -0.5], dtype=np.float32), np.array([1, -1], dtype=np.int8))
+    np.testing.assert_allclose(label, [0.9, -0.8], atol=1e-6)  # the bound 1 moved in by 10% of the half-range
+    assert label.dtype == np.float32
+    with pytest.raises(ConfigError, match="label_margin must be a fraction"):
+        AgentConfig(label_margin=1.0)
+
+
 def test_same_seed_same_learning():
     runs = [teach(DCoachAgent((32, 32, 3), 2, AgentConfig(), seed=3), steps=150, seed=1) for _ in range(2)]
     assert runs[0] == runs[1]
