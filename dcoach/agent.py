@@ -130,10 +130,11 @@ class AgentConfig(OfVariant):
     """basic: the most pre-training updates. Pre-training stops there even if the error has not
     settled."""
     label_margin: float = 0.0
-    """Labels stop this fraction of each action's half-range inside its bounds (0: at the bounds, the
-    paper's clip). A tanh head reaches a label at a bound only at an infinite pre-activation: a
-    policy that a late or erring teacher keeps pushing to a bound saturates there and its gradient
-    vanishes (docs/methods.md, teachers that err); a margin keeps every label within reach."""
+    """Label inset from the bounds [half-range]. Labels are kept this fraction of each action's
+    half-range inside its bounds (0: at them, the paper's clip). A tanh head reaches a label at a
+    bound only at an infinite pre-activation: a policy that a late or erring teacher keeps pushing
+    to a bound saturates there and its gradient vanishes (docs/methods.md, teachers that err); a
+    margin keeps every label within reach."""
     random_shift: int = 0
     """Random shift of batch images [px] (0: none). Each image a batch
     update draws from the buffer is padded by this many border pixels and cropped back at a random

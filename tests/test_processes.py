@@ -20,6 +20,11 @@ STOP_SIGNALS = ["SIGINT", "SIGTERM", "SIGHUP", "SIGKILL"]
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process trees from /proc")
 
 
+PYTHONS_SIGINT = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler);"
+"""A parent that leaves SIGINT to Python (KeyboardInterrupt) even where the tests were started as
+a background job, which starts its programs with SIGINT ignored."""
+
+
 def python(code: str) -> list[str]:
     return [sys.executable, "-c", code]
 
@@ -37,7 +42,7 @@ def read_until(stream, text: str) -> list[str]:
 @pytest.mark.parametrize("name", STOP_SIGNALS)
 def test_a_child_process_dies_with_its_parent(name):
     """Not one of these signals is handled by the parent: only the kernel ends the child."""
-    code = ("import signal, sys; from dcoach.processes import child_process; "
+    code = (f"{PYTHONS_SIGINT} from dcoach.processes import child_process; "
             "child = child_process(['sleep', '600']); print(child.pid, flush=True); signal.pause()")
     with started(python(code), cwd=ROOT, env=ENV, stdout=subprocess.PIPE, text=True) as (parent, seen):
         child = int(parent.stdout.readline())
@@ -52,7 +57,7 @@ def test_a_child_process_dies_with_its_parent(name):
 def test_the_rerun_server_dies_with_its_parent(name):
     """The server is the rerun program itself, a child of the parent (no wrapper in between to
     leave it orphaned), and it is gone when the parent is, whatever ended the parent."""
-    code = ("import signal; from dcoach.viz.server import ViewerServer; server = ViewerServer('127.0.0.1'); "
+    code = (f"{PYTHONS_SIGINT} from dcoach.viz.server import ViewerServer; server = ViewerServer('127.0.0.1'); "
             "print(server.process.pid, server.grpc_port, flush=True); signal.pause()")
     with started(python(code), cwd=ROOT, env=ENV, stdout=subprocess.PIPE, text=True) as (parent, seen):
         server_pid, port = map(int, parent.stdout.readline().split())
