@@ -178,7 +178,6 @@ def default_candidates_table(data: Path) -> str:
     return markdown(("variant", "seeds"), labelled, columns)
 
 
-
 TEACHER_TARGET = 1.3
 """The target under a teacher that errs (issue: beyond the paper): the best method's held-out cost at
 most this many times what the ideal teacher gives the tuned default on the same seeds."""
@@ -227,6 +226,18 @@ def target_verdict(ratios: np.ndarray) -> str:
     return verdict if separated else f"{verdict} (the interval holds {TEACHER_TARGET:g})"
 
 
+def teacher_target_cells(members: Sessions, ideal: Sessions) -> tuple[str, ...]:
+    """One teacher model's row of `teacher_targets_table` from its sessions and the ideal teacher's
+    default's: the best method found once, its ratios paired once."""
+    name, best = best_method(members)
+    seeds = {member.seed for member in members}
+    ratios = paired_ratios(best, ideal)
+    return (f"{len(members)} ({seeds_of(members)})", name, median_cell(final_costs(best)),
+            median_cell(final_costs([session for session in members if method_of(session) == DEFAULT_METHOD])),
+            median_cell(final_costs([session for session in ideal if session.seed in seeds])),
+            median_cell(ratios, "{:.2f}"), target_verdict(ratios))
+
+
 def teacher_targets_table(data: Path) -> str:
     """Under each teacher model on the reacher: the method with the lowest median held-out cost at
     FINAL_MINUTE, the tuned default under the same teacher, and the best against the tuned default
@@ -237,24 +248,9 @@ def teacher_targets_table(data: Path) -> str:
     if not noisy:
         return "No part of the methods study with a teacher model is published yet.\n"
     ideal = [session for session in sessions if session.part == IDEAL_DEFAULT_PART]
-
-    def best(members: Sessions) -> list[PublishedSession]:
-        return best_method(members)[1]
-
-    def under_default(members: Sessions) -> Sessions:
-        return [session for session in members if method_of(session) == DEFAULT_METHOD]
-
-    def ideal_of(members: Sessions) -> Sessions:
-        return [session for session in ideal if session.seed in {member.seed for member in members}]
     at = f"held-out cost at {FINAL_MINUTE:g} min: median [interval] (n)"
-    columns = [Column("sessions", lambda members: f"{len(members)} ({seeds_of(members)})"),
-               Column("best method", lambda members: best_method(members)[0]),
-               Column(f"its {at}", lambda members: median_cell(final_costs(best(members)))),
-               Column(f"the tuned default under this teacher: {at}",
-                      lambda members: median_cell(final_costs(under_default(members)))),
-               Column(f"the tuned default, ideal teacher, same seeds: {at}",
-                      lambda members: median_cell(final_costs(ideal_of(members)))),
-               Column("best / ideal default, paired by seed: median [interval] (n)",
-                      lambda members: median_cell(paired_ratios(best(members), ideal), "{:.2f}")),
-               Column(f"within {TEACHER_TARGET:g}x", lambda members: target_verdict(paired_ratios(best(members), ideal)))]
-    return markdown(("teacher",), [((teacher,), members) for teacher, members in noisy.items()], columns)
+    headers = ("teacher", "sessions", "best method", f"its {at}", f"the tuned default under this teacher: {at}",
+               f"the tuned default, ideal teacher, same seeds: {at}",
+               "best / ideal default, paired by seed: median [interval] (n)", f"within {TEACHER_TARGET:g}x")
+    rows = [((teacher, *teacher_target_cells(members, ideal)), members) for teacher, members in noisy.items()]
+    return markdown(headers, rows, [])
